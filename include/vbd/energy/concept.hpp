@@ -20,6 +20,12 @@
 //                                           PSD so damping never injects energy, translation
 //                                           free so a rigid fall is not slowed)
 //
+// Optionally, a vertex-centric form the sweep prefers (model.hpp: HasVertexLocal): a record
+// E::Local per (vertex, incident element) with the rest data that vertex needs, built once by
+// E::make_local(e, i), and E::accumulate_local<PROJECT>(local, x_i, x, f, H) adding the same
+// block as accumulate() (H a SymMat3T) from the global positions x. The model stores the
+// records contiguously in sweep order; damped blocks keep the element path.
+//
 // Nothing here is virtual or allocates; all of it is VBD_HD so the CUDA backend can share it.
 #pragma once
 

@@ -259,6 +259,72 @@ struct DihedralBending {
     add_outer(Kii, k2, gi, gi);
   }
 
+  // ---- vertex-centric form (the solver's sweep; see StableNeoHookeanTet::Local) -----------
+  //
+  // The record is the element and the vertex's place in it; the projected block needs only
+  // θ and ∇_iθ, computed here for that one vertex (for k = 0, 1: c_kT/‖N_T‖² folded into one
+  // factor per triangle). The unprojected block (δ ∂²θ_ii) goes through accumulate().
+  struct Local {
+    Element e;
+    Index role;  // local index of the vertex in e
+  };
+
+  static Local make_local(const Element& e, int i) { return Local{e, Index(i)}; }
+
+  template <bool PROJECT>
+  VBD_HD VBD_FORCE_INLINE static void accumulate_local(const Local& l, const Vec3& xi,
+                                                       const Vec3* x, Vec3& f,
+                                                       SymMat3T<Real>& H) {
+    (void)xi;  // x[v[role]] is xi
+    const Vec3 xs[4] = {x[l.e.v[0]], x[l.e.v[1]], x[l.e.v[2]], x[l.e.v[3]]};
+    if constexpr (!PROJECT) {
+      Mat3 Hi = Mat3::zero();
+      accumulate<false>(l.e, xs, int(l.role), f, Hi);
+      H.xx += Hi.m[0][0];
+      H.yy += Hi.m[1][1];
+      H.zz += Hi.m[2][2];
+      H.xy += Real(0.5) * (Hi.m[0][1] + Hi.m[1][0]);
+      H.xz += Real(0.5) * (Hi.m[0][2] + Hi.m[2][0]);
+      H.yz += Real(0.5) * (Hi.m[1][2] + Hi.m[2][1]);
+    } else {
+      using std::atan2;
+      using std::sqrt;
+      const Vec3 e = xs[1] - xs[0];
+      const Real le2 = squared_norm(e);
+      const Vec3 N0 = cross(e, xs[2] - xs[0]);
+      const Vec3 N1 = cross(xs[0] - xs[1], xs[3] - xs[1]);
+      const Real n0 = squared_norm(N0), n1 = squared_norm(N1);
+      const Real lim = DEGENERATE * DEGENERATE * le2 * le2;
+      if (!(le2 > Real(0)) || !(n0 > lim) || !(n1 > lim)) return;
+      const Real le = sqrt(le2);
+      const Real theta = atan2(dot(cross(N0, N1), e), le * dot(N0, N1));
+      const Real d = wrapped_delta(l.e, theta);
+      Real a0, a1;  // ∇_iθ = a0 N0 + a1 N1
+      switch (l.role) {
+        case 0:
+          a0 = dot(xs[1] - xs[2], e) / (le * n0);
+          a1 = dot(xs[1] - xs[3], e) / (le * n1);
+          break;
+        case 1:
+          a0 = dot(xs[2] - xs[0], e) / (le * n0);
+          a1 = dot(xs[3] - xs[0], e) / (le * n1);
+          break;
+        case 2:
+          a0 = -le / n0;
+          a1 = Real(0);
+          break;
+        default:
+          a0 = Real(0);
+          a1 = -le / n1;
+          break;
+      }
+      const Vec3 gi = a0 * N0 + a1 * N1;
+      const Real k2 = Real(2) * l.e.stiffness;
+      f -= (k2 * d) * gi;
+      add_outer(H, k2, gi);
+    }
+  }
+
   template <bool PROJECT>
   VBD_HD VBD_FORCE_INLINE static void accumulate(const Element& el, const Vec3* x, int i, Vec3& f, Mat3& H) {
     Geometry g;

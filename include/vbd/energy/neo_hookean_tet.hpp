@@ -109,6 +109,74 @@ struct StableNeoHookeanTet {
     add_outer(Kii, V * e.lambda, Cg, Cg);
   }
 
+  // ---- vertex-centric form (the solver's sweep) -----------------------------------------
+  //
+  // One Local record per (vertex i, incident element), stored by the model next to the
+  // vertex's other records. With the element's other vertices o_p (p = 0, 1, 2, in local
+  // order), e_p = x_{o_p} − x_i and g_p their shape gradients, F = Σ_p e_p g_pᵀ because
+  // Σ_k g_k = 0. So, with M_pq = g_p·g_q and w_p = g_p·g_i = −Σ_q M_pq (g_i = −Σ_p g_p):
+  //   I_C = ‖F‖² = Σ_pq M_pq (e_p·e_q),   F g_i = Σ_p w_p e_p,   ‖g_i‖² = −Σ_p w_p,
+  // and, with κ = det[g₀ g₁ g₂] and n = (e₁ − e₀) × (e₂ − e₀) (the opposite face's area
+  // normal, twice its area), J = det F = κ e₀·n and C g_i = ∂J/∂x_i = −κ n. The block is then
+  //   f −= V (μ(1 − r) F g_i + λ(J − α) C g_i),   r = 1/(I_C + 1)
+  //   H += V μ(1 − r)‖g_i‖² I + 2Vμ r² (F g_i)(F g_i)ᵀ + Vλκ² n nᵀ,
+  // the same as accumulate() in fewer operations (no F, no cofactor matrix) and from data
+  // read contiguously. Only elements without damping use this form.
+  struct Local {
+    Index v[3];    // the other vertices o₀, o₁, o₂
+    Real M[6];     // M₀₀, M₁₁, M₂₂, M₀₁, M₀₂, M₁₂
+    Real Vmu;      // V μ
+    Real beta;     // V λ κ²
+    Real alpha_k;  // α / κ
+  };
+
+  // Rest data in double from the element's D_m⁻¹, then cast.
+  static Local make_local(const Element& e, int i) {
+    const Mat3d Dm_inv = cast<double>(e.Dm_inv);
+    Local l{};
+    Vec3d g[3];
+    int p = 0;
+    for (int k = 0; k < 4; ++k) {
+      if (k == i) continue;
+      l.v[p] = e.v[k];
+      g[p] = detail::shape_gradient(Dm_inv, k);
+      ++p;
+    }
+    const double M[6] = {dot(g[0], g[0]), dot(g[1], g[1]), dot(g[2], g[2]),
+                         dot(g[0], g[1]), dot(g[0], g[2]), dot(g[1], g[2])};
+    for (int k = 0; k < 6; ++k) l.M[k] = Real(M[k]);
+    const double kappa = dot(g[0], cross(g[1], g[2]));
+    const double V = double(e.volume);
+    l.Vmu = Real(V * double(e.mu));
+    l.beta = Real(V * double(e.lambda) * kappa * kappa);
+    l.alpha_k = Real(double(e.alpha) / kappa);
+    return l;
+  }
+
+  // Adds vertex xi's block of the record's element; x holds the other vertices' positions.
+  // PSD as it stands (see the header comment), so PROJECT changes nothing.
+  template <bool PROJECT>
+  VBD_HD VBD_FORCE_INLINE static void accumulate_local(const Local& l, const Vec3& xi,
+                                                       const Vec3* x, Vec3& f,
+                                                       SymMat3T<Real>& H) {
+    const Vec3 e0 = x[l.v[0]] - xi, e1 = x[l.v[1]] - xi, e2 = x[l.v[2]] - xi;
+    const Vec3 n = cross(e1 - e0, e2 - e0);
+    const Real detE = dot(e0, n);
+    const Real Ic = l.M[0] * dot(e0, e0) + l.M[1] * dot(e1, e1) + l.M[2] * dot(e2, e2) +
+                    Real(2) * (l.M[3] * dot(e0, e1) + l.M[4] * dot(e0, e2) + l.M[5] * dot(e1, e2));
+    const Real w0 = -(l.M[0] + l.M[3] + l.M[4]);
+    const Real w1 = -(l.M[3] + l.M[1] + l.M[5]);
+    const Real w2 = -(l.M[4] + l.M[5] + l.M[2]);
+    const Real gg = -(w0 + w1 + w2);
+    const Vec3 Fg = w0 * e0 + w1 * e1 + w2 * e2;
+    const Real r = Real(1) / (Ic + Real(1));
+    const Real Va = l.Vmu * (Real(1) - r);
+    f += (l.beta * (detE - l.alpha_k)) * n - Va * Fg;
+    add_diagonal(H, Va * gg);
+    add_outer(H, Real(2) * l.Vmu * r * r, Fg);
+    add_outer(H, l.beta, n);
+  }
+
   template <bool PROJECT>
   VBD_HD VBD_FORCE_INLINE static void accumulate(const Element& e, const Vec3* x, int i, Vec3& f, Mat3& H) {
     const Mat3 F = detail::deformation_gradient(e.Dm_inv, x);

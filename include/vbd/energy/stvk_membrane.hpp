@@ -203,6 +203,71 @@ struct StVKMembrane {
     Kii = e.area * Kii;
   }
 
+  // ---- vertex-centric form (the solver's sweep; see StableNeoHookeanTet::Local) -----------
+  //
+  // With the other vertices o_p (p = 0, 1, local order), e_p = x_{o_p} − x_i and g_p their
+  // shape gradients, F = Σ_p e_p g_pᵀ (Σ_k g_k = 0), so the columns of F are
+  // f_c = Σ_p g_p[c] e_p and F Fᵀ = f₀f₀ᵀ + f₁f₁ᵀ; g_i = −(g₀ + g₁). The block is accumulate()'s
+  // with the area folded into the Lamé parameters (A S is the stress of (Aμ, Aλ), and
+  // (A S)⁺ = A S⁺ for A >= 0).
+  struct Local {
+    Index v[2];    // the other vertices o₀, o₁
+    Real G[2][2];  // G[p] = g_{o_p}
+    Real Amu, Alambda;
+  };
+
+  static Local make_local(const Element& e, int i) {
+    const Mat2T<double> Dm_inv = cast<double>(e.Dm_inv);
+    Local l{};
+    int p = 0;
+    for (int k = 0; k < 3; ++k) {
+      if (k == i) continue;
+      l.v[p] = e.v[k];
+      const Vec2T<double> g = detail::membrane_shape_gradient(Dm_inv, k);
+      l.G[p][0] = Real(g[0]);
+      l.G[p][1] = Real(g[1]);
+      ++p;
+    }
+    l.Amu = Real(double(e.area) * double(e.mu));
+    l.Alambda = Real(double(e.area) * double(e.lambda));
+    return l;
+  }
+
+  template <bool PROJECT>
+  VBD_HD VBD_FORCE_INLINE static void accumulate_local(const Local& l, const Vec3& xi,
+                                                       const Vec3* x, Vec3& f,
+                                                       SymMat3T<Real>& H) {
+    const Vec3 e0 = x[l.v[0]] - xi, e1 = x[l.v[1]] - xi;
+    const Vec3 f0 = l.G[0][0] * e0 + l.G[1][0] * e1;
+    const Vec3 f1 = l.G[0][1] * e0 + l.G[1][1] * e1;
+    const Real gi0 = -(l.G[0][0] + l.G[1][0]), gi1 = -(l.G[0][1] + l.G[1][1]);
+    // A S = 2Aμ E + Aλ tr(E) I,  E = ½(FᵀF − I)
+    const Real E00 = Real(0.5) * (dot(f0, f0) - Real(1));
+    const Real E11 = Real(0.5) * (dot(f1, f1) - Real(1));
+    const Real E01 = Real(0.5) * dot(f0, f1);
+    const Real lt = l.Alambda * (E00 + E11);
+    Mat2 S{};
+    S.m[0][0] = Real(2) * l.Amu * E00 + lt;
+    S.m[1][1] = Real(2) * l.Amu * E11 + lt;
+    S.m[0][1] = S.m[1][0] = Real(2) * l.Amu * E01;
+    const Real Sg0 = S.m[0][0] * gi0 + S.m[0][1] * gi1;
+    const Real Sg1 = S.m[1][0] * gi0 + S.m[1][1] * gi1;
+    f -= Sg0 * f0 + Sg1 * f1;
+    const Vec3 Fg = gi0 * f0 + gi1 * f1;
+    const Real mgg = l.Amu * (gi0 * gi0 + gi1 * gi1);
+    add_outer(H, mgg, f0);
+    add_outer(H, mgg, f1);
+    add_outer(H, l.Amu + l.Alambda, Fg);
+    if constexpr (PROJECT) {
+      // See accumulate(): S⁺ in the geometric term.
+      const Mat2 Sp = detail::membrane_project_psd2(S);
+      add_diagonal(H, gi0 * (Sp.m[0][0] * gi0 + Sp.m[0][1] * gi1) +
+                          gi1 * (Sp.m[1][0] * gi0 + Sp.m[1][1] * gi1));
+    } else {
+      add_diagonal(H, gi0 * Sg0 + gi1 * Sg1);
+    }
+  }
+
   template <bool PROJECT>
   VBD_HD VBD_FORCE_INLINE static void accumulate(const Element& e, const Vec3* x, int i, Vec3& f, Mat3& H) {
     const Mat32 F = detail::membrane_deformation_gradient(e.Dm_inv, x);

@@ -158,6 +158,47 @@ VBD_HD inline Mat3T<Real> project_psd(const Mat3T<Real>& A) {
   return o;
 }
 
+// Symmetric 3×3 accumulator holding the six distinct entries: rank-one updates cost six
+// multiply-adds instead of nine. The vertex-centric element kernels sum an incident
+// element's block into it and the solver expands it once per vertex.
+template <typename Real>
+struct SymMat3T {
+  Real xx, yy, zz, xy, xz, yz;
+  VBD_HD static constexpr SymMat3T zero() {
+    return {Real(0), Real(0), Real(0), Real(0), Real(0), Real(0)};
+  }
+};
+// a += s u uᵀ
+template <typename Real>
+VBD_HD constexpr void add_outer(SymMat3T<Real>& a, Real s, const Vec3T<Real>& u) {
+  const Real s0 = s * u[0], s1 = s * u[1], s2 = s * u[2];
+  a.xx += s0 * u[0];
+  a.yy += s1 * u[1];
+  a.zz += s2 * u[2];
+  a.xy += s0 * u[1];
+  a.xz += s0 * u[2];
+  a.yz += s1 * u[2];
+}
+template <typename Real>
+VBD_HD constexpr void add_diagonal(SymMat3T<Real>& a, Real s) {
+  a.xx += s;
+  a.yy += s;
+  a.zz += s;
+}
+// H += a (all nine entries).
+template <typename Real>
+VBD_HD constexpr void add_to(Mat3T<Real>& H, const SymMat3T<Real>& a) {
+  H.m[0][0] += a.xx;
+  H.m[1][1] += a.yy;
+  H.m[2][2] += a.zz;
+  H.m[0][1] += a.xy;
+  H.m[1][0] += a.xy;
+  H.m[0][2] += a.xz;
+  H.m[2][0] += a.xz;
+  H.m[1][2] += a.yz;
+  H.m[2][1] += a.yz;
+}
+
 // [c]× such that [c]× u = c × u.
 template <typename Real>
 VBD_HD constexpr Mat3T<Real> cross_matrix(const Vec3T<Real>& c) {

@@ -44,6 +44,22 @@ struct Incidence {
 // The elements of one type and their vertex → (element, local index) incidence: the
 // entries of vertex v are entries[first[v] .. last[v]). Ranges (rather than one offsets
 // array) let topology changes remove entries and append vertices in place.
+// Element types with a vertex-centric form (E::Local records, E::make_local and
+// E::accumulate_local, see neo_hookean_tet.hpp) that the sweep uses when it can.
+template <typename E>
+concept HasVertexLocal = requires { typename E::Local; };
+
+namespace detail {
+template <typename E>
+struct LocalRecordOf {
+  using type = Incidence;  // unused placeholder for types without a vertex-centric form
+};
+template <HasVertexLocal E>
+struct LocalRecordOf<E> {
+  using type = typename E::Local;
+};
+}  // namespace detail
+
 template <typename E>
 struct ElementBlock {
   using Type = E;
@@ -52,6 +68,14 @@ struct ElementBlock {
   std::vector<Incidence> entries;
   // Largest principal stretch each element survives (tearing); empty: none tears.
   std::vector<typename E::Real> tear_stretch;
+  // Vertex-centric copies of the rest data (finalize), one record per incidence, stored in
+  // the order the sweep visits the vertices (color by color, ascending within a color):
+  // vertex v's records are local[local_range[v][0] .. local_range[v][1]). Empty when the type
+  // has no such form or when some element of the block is damped (the damping path needs
+  // the whole element): the sweep then reads `elements`. Built by finalize() (edit elements
+  // before it) and rebuilt after tearing.
+  std::vector<typename detail::LocalRecordOf<E>::type> local;
+  std::vector<std::array<Index, 2>> local_range;
   bool empty() const { return elements.empty(); }
   std::span<const Incidence> incident(Index v) const {
     return {entries.data() + first[v], std::size_t(last[v] - first[v])};
@@ -142,7 +166,8 @@ class Model {
                   const std::string& name = "cloth");
 
   // Appends bending hinges between existing vertices (model indices, {v0, v1, v2, v3} as in
-  // DihedralBending) with a stiffness k (N·m) and rest angle (rad) per hinge.
+  // DihedralBending) with a stiffness k (N·m) and rest angle (rad) per hinge. Hinges with
+  // k = 0 are validated and dropped (no energy, no work).
   void add_bending_hinges(std::span<const std::array<Index, 4>> hinges,
                           std::span<const double> k, std::span<const double> rest_angle,
                           double k_d = 0.0, const std::string& name = "hinges");
@@ -209,6 +234,8 @@ class Model {
 
  private:
   void require_not_finalized(const char* what) const;
+  template <typename B>
+  void build_local(B& block) const;
   template <typename B>
   static void remove_element(B& block, Index idx);
   template <typename B>
@@ -420,6 +447,8 @@ void Model<Real>::add_bending_hinges(std::span<const std::array<Index, 4>> hinge
     if (!std::isfinite(rest_angle[h]) || std::abs(rest_angle[h]) > 3.14159265358979323846)
       throw InvalidInput(what + ": rest angle " + std::to_string(rest_angle[h]) +
                          ", expected a value in [-pi, pi]");
+    // k = 0 carries no energy: dropped, it costs neither a sweep nor a coloring edge.
+    if (k[h] == 0) continue;
     const auto& q = hinges[h];
     block.elements.push_back(DihedralBending<Real>::make_element(
         cast<double>(m_X[q[0]]), cast<double>(m_X[q[1]]), cast<double>(m_X[q[2]]),
@@ -540,7 +569,30 @@ void Model<Real>::finalize(const ColoringSettings& coloring) {
       m_blocks);
   m_graph = build_vertex_graph();
   m_coloring = color_graph(m_graph, coloring);
+  std::apply([&](auto&... block) { (build_local(block), ...); }, m_blocks);
   m_finalized = true;
+}
+
+template <typename Real>
+template <typename B>
+void Model<Real>::build_local(B& b) const {
+  using E = typename B::Type;
+  b.local.clear();
+  b.local_range.clear();
+  if constexpr (HasVertexLocal<E>) {
+    if (b.elements.empty()) return;
+    for (const auto& e : b.elements)
+      if (e.k_d != Real(0)) return;
+    b.local.reserve(b.entries.size());
+    b.local_range.assign(std::size_t(num_vertices()), {0, 0});
+    for (int c = 0; c < m_coloring.num_colors(); ++c)
+      for (const Index v : m_coloring.group(c)) {
+        const Index begin = Index(b.local.size());
+        for (const Incidence inc : b.incident(v))
+          b.local.push_back(E::make_local(b.elements[inc.element], int(inc.local)));
+        b.local_range[v] = {begin, Index(b.local.size())};
+      }
+  }
 }
 
 template <typename Real>
@@ -813,6 +865,8 @@ typename Model<Real>::TearResult Model<Real>::tear(std::span<const Vec3> x, OnSp
     for (Index i = 0; i < num_vertices(); ++i) m_coloring.vertices[count[m_coloring.color[i]]++] = i;
   }
   m_graph = build_vertex_graph();
+  // The vertex-centric records follow the edited elements and the grown coloring.
+  std::apply([&](auto&... block) { (build_local(block), ...); }, m_blocks);
   return out;
 }
 

@@ -96,6 +96,16 @@ class Solver {
   // x^t of the current step.
   std::span<const Vec3> step_start_positions() const { return m_x_prev; }
 
+  // Vertex i's local system at the current iterate (SPEC §2): f = f_i (−∂G_i/∂x_i, plus
+  // damping, friction and contacts as in a sweep) and H = H_i (element blocks PSD-projected
+  // when settings().psd_projection). Contacts read the other vertices from the iterate
+  // itself, not a sweep snapshot. For reference iterations (Jacobi, gradient descent).
+  void vertex_system(Index i, Vec3& f, Mat3& H) const;
+  // Replaces the iterate x of the step begun by begin_step (#V entries), for reference
+  // iterations and error measures. Fixed vertices keep their targets (their entries in x
+  // are ignored); x^t, y, the velocities and the targets are untouched.
+  void set_iterate(std::span<const Vec3> x);
+
  private:
   // sweeping: contacts read same-color partners from the ContactSet's snapshot (a sweep);
   // otherwise from x directly (residuals, nothing moving).
@@ -369,6 +379,18 @@ VBD_FORCE_INLINE void Solver<Real>::accumulate_vertex(Index i, Vec3& f, Mat3& H,
             [&](const auto& b) {
               if (b.empty()) return;  // element type not in this scene
               using E = typename std::remove_cvref_t<decltype(b)>::Type;
+              if constexpr (HasVertexLocal<E>) {
+                if (!b.local.empty()) {
+                  // Vertex-centric records: contiguous, in sweep order (see ElementBlock).
+                  const auto range = b.local_range[i];
+                  const auto* rec = b.local.data();
+                  SymMat3T<Real> Hs = SymMat3T<Real>::zero();
+                  for (Index k = range[0]; k < range[1]; ++k)
+                    E::template accumulate_local<PROJECT>(rec[k], xi, x, f, Hs);
+                  add_to(H, Hs);
+                  return;
+                }
+              }
               for (const Incidence inc : b.incident(i)) {
                 const auto& e = b.elements[inc.element];
                 Vec3 xs[E::VERTICES];
@@ -505,6 +527,30 @@ bool Solver<Real>::update_vertex(Index i) {
     throw InvalidInput("update_vertex: vertex index " + std::to_string(i) + " out of range");
   if (m_model->constraints()[i] == VertexConstraint::fixed) return false;
   return m_settings.psd_projection ? update_vertex_impl<true>(i) : update_vertex_impl<false>(i);
+}
+
+template <typename Real>
+void Solver<Real>::vertex_system(Index i, Vec3& f, Mat3& H) const {
+  if (i < 0 || i >= m_model->num_vertices())
+    throw InvalidInput("vertex_system: vertex index " + std::to_string(i) + " out of range");
+  bool contact = false;
+  if (m_settings.psd_projection) accumulate_vertex<true>(i, f, H, contact, false);
+  else accumulate_vertex<false>(i, f, H, contact, false);
+}
+
+template <typename Real>
+void Solver<Real>::set_iterate(std::span<const Vec3> x) {
+  if (!m_in_step) throw InvalidInput("set_iterate: call begin_step first");
+  if (x.size() != m_x.size())
+    throw InvalidInput("set_iterate: " + std::to_string(x.size()) + " positions for " +
+                       std::to_string(m_x.size()) + " vertices");
+  const auto& cons = m_model->constraints();
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (cons[i] == VertexConstraint::fixed) continue;
+    if (!all_finite(x[i]))
+      throw InvalidInput("set_iterate: vertex " + std::to_string(i) + ": non-finite position");
+    m_x[i] = x[i];
+  }
 }
 
 template <typename Real>

@@ -1,0 +1,260 @@
+// The vertex-centric element form (E::Local, make_local, accumulate_local) the sweep uses:
+// it must give the same block as accumulate() for every vertex and deformation, the model
+// must store one record per incidence in sweep order, and a sweep through it must move the
+// vertices as the element path does.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <memory>
+#include <cstdio>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "fixtures/cloth_fixtures.hpp"
+#include "fixtures/energy_fixtures.hpp"
+#include "vbd/mesh/builders.hpp"
+#include "vbd/solver/model.hpp"
+#include "vbd/solver/solver.hpp"
+
+namespace {
+
+using namespace vbd;
+using vbd::test::Deformation;
+
+template <typename R, int N>
+double max_abs(const Vec<R, N>& v) {
+  double m = 0.0;
+  for (int i = 0; i < N; ++i) m = std::max(m, std::abs(double(v[i])));
+  return m;
+}
+template <typename R>
+double max_abs(const Mat3T<R>& a) {
+  double m = 0.0;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) m = std::max(m, std::abs(double(a.m[r][c])));
+  return m;
+}
+template <typename R, typename S>
+double max_abs_diff(const Vec3T<R>& a, const Vec3T<S>& b) {
+  double m = 0.0;
+  for (int i = 0; i < 3; ++i) m = std::max(m, std::abs(double(a[i]) - double(b[i])));
+  return m;
+}
+template <typename R, typename S>
+double max_abs_diff(const Mat3T<R>& a, const Mat3T<S>& b) {
+  double m = 0.0;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) m = std::max(m, std::abs(double(a.m[r][c]) - double(b.m[r][c])));
+  return m;
+}
+
+std::string sci(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2e", v);
+  return buf;
+}
+
+template <typename E, bool PROJECT = false>
+void local_block(const typename E::Element& e, const Vec3T<typename E::Real>* x, int i,
+                 Vec3T<typename E::Real>& f, Mat3T<typename E::Real>& H) {
+  using Real = typename E::Real;
+  const typename E::Local l = E::make_local(e, i);
+  SymMat3T<Real> Hs = SymMat3T<Real>::zero();
+  f = Vec3T<Real>::zero();
+  E::template accumulate_local<PROJECT>(l, x[i], x, f, Hs);
+  H = Mat3T<Real>::zero();
+  add_to(H, Hs);
+}
+
+constexpr unsigned kSeed = 20261213u;
+constexpr int kSamples = 100;
+
+// Same algebra in another order: agreement to rounding, relative to the block's scale.
+TEST(VertexLocal, StableNeoHookeanDoubleMatchesAccumulate) {
+  using E = StableNeoHookeanTet<double>;
+  std::mt19937 rng(kSeed);
+  double worst_f = 0.0, worst_H = 0.0;
+  for (Deformation mode : vbd::test::kAllDeformations)
+    for (int n = 0; n < kSamples; ++n) {
+      const auto s = vbd::test::make_sample<E>(rng);
+      const auto x = vbd::test::deform(s, mode, rng);
+      for (int i = 0; i < 4; ++i) {
+        Vec3d f_ref = Vec3d::zero(), f;
+        Mat3d H_ref = Mat3d::zero(), H;
+        E::accumulate<false>(s.e, x.data(), i, f_ref, H_ref);
+        local_block<E>(s.e, x.data(), i, f, H);
+        const double ef = max_abs_diff(f, f_ref) / (max_abs(f_ref) + s.force_scale);
+        const double eH = max_abs_diff(H, H_ref) / (max_abs(H_ref) + s.stiffness_scale);
+        worst_f = std::max(worst_f, ef);
+        worst_H = std::max(worst_H, eH);
+        EXPECT_LT(ef, 1e-11) << vbd::test::to_string(mode) << " sample " << n << " vertex " << i;
+        EXPECT_LT(eH, 1e-11) << vbd::test::to_string(mode) << " sample " << n << " vertex " << i;
+      }
+    }
+  RecordProperty("worst_relative_f", sci(worst_f));
+  RecordProperty("worst_relative_H", sci(worst_H));
+}
+
+// Float record (rest data cast from double) against the double element: float rounding only.
+TEST(VertexLocal, StableNeoHookeanFloatMatchesDouble) {
+  using Ed = StableNeoHookeanTet<double>;
+  using Ef = StableNeoHookeanTet<float>;
+  std::mt19937 rng(kSeed + 1);
+  double worst_f = 0.0, worst_H = 0.0;
+  for (Deformation mode : vbd::test::kAllDeformations)
+    for (int n = 0; n < kSamples; ++n) {
+      auto s = vbd::test::make_sample<Ed>(rng);
+      auto x = vbd::test::deform(s, mode, rng);
+      // Centred at the origin: float resolution far from it is the coordinates' business.
+      Vec3d c = Vec3d::zero();
+      for (const auto& p : s.X) c += 0.25 * p;
+      for (auto& p : x) p -= c;
+      Ef::Element ef{};
+      for (int k = 0; k < 4; ++k) ef.v[k] = s.e.v[k];
+      ef.Dm_inv = cast<float>(s.e.Dm_inv);
+      ef.volume = float(s.e.volume);
+      Ef::set_material(ef, float(s.lame.mu), float(s.lame.lambda));
+      const auto xf = vbd::test::cast_positions<float>(x);
+      for (int i = 0; i < 4; ++i) {
+        Vec3d f_ref = Vec3d::zero();
+        Mat3d H_ref = Mat3d::zero();
+        Ed::accumulate<false>(s.e, x.data(), i, f_ref, H_ref);
+        Vec3f f;
+        Mat3f H;
+        local_block<Ef>(ef, xf.data(), i, f, H);
+        ASSERT_TRUE(all_finite(f) && all_finite(H));
+        const double e1 = max_abs_diff(f, f_ref) / (max_abs(f_ref) + s.force_scale);
+        const double e2 = max_abs_diff(H, H_ref) / (max_abs(H_ref) + s.stiffness_scale);
+        worst_f = std::max(worst_f, e1);
+        worst_H = std::max(worst_H, e2);
+        EXPECT_LT(e1, 1e-4) << vbd::test::to_string(mode) << " sample " << n << " vertex " << i;
+        EXPECT_LT(e2, 1e-4) << vbd::test::to_string(mode) << " sample " << n << " vertex " << i;
+      }
+    }
+  RecordProperty("worst_relative_f", sci(worst_f));
+  RecordProperty("worst_relative_H", sci(worst_H));
+}
+
+// Cloth elements, projected and unprojected, over the cloth fixtures' states (degenerate
+// hinges and nearly collapsed triangles included).
+template <typename E>
+class VertexLocalCloth : public ::testing::Test {};
+using ClothElements = ::testing::Types<StVKMembrane<double>, DihedralBending<double>>;
+TYPED_TEST_SUITE(VertexLocalCloth, ClothElements);
+
+template <typename E, bool PROJECT>
+void compare_cloth(unsigned seed, double& worst) {
+  namespace cl = vbd::test::cloth;
+  constexpr int N = E::VERTICES;
+  std::mt19937 rng(seed);
+  std::vector<cl::Mode> modes(std::begin(cl::kSmoothModes), std::end(cl::kSmoothModes));
+  modes.push_back(cl::Mode::near_collapse);
+  for (cl::Mode mode : modes)
+    for (int n = 0; n < kSamples; ++n) {
+      const auto s = cl::make_sample<E>(rng);
+      const auto x = cl::deform(s, mode, rng);
+      for (int i = 0; i < N; ++i) {
+        Vec3d f_ref = Vec3d::zero(), f;
+        Mat3d H_ref = Mat3d::zero(), H;
+        E::template accumulate<PROJECT>(s.e, x.data(), i, f_ref, H_ref);
+        // The records accumulate a symmetric block: compare with accumulate()'s symmetric
+        // part (the unprojected hinge block is symmetric only up to rounding).
+        H_ref = 0.5 * (H_ref + transpose(H_ref));
+        local_block<E, PROJECT>(s.e, x.data(), i, f, H);
+        const double ef = max_abs_diff(f, f_ref) / (max_abs(f_ref) + s.force_scale);
+        const double eH = max_abs_diff(H, H_ref) / (max_abs(H_ref) + s.stiffness_scale);
+        worst = std::max({worst, ef, eH});
+        EXPECT_LT(ef, 1e-11) << E::NAME << " " << cl::to_string(mode) << " sample " << n
+                             << " vertex " << i << " project " << PROJECT;
+        EXPECT_LT(eH, 1e-11) << E::NAME << " " << cl::to_string(mode) << " sample " << n
+                             << " vertex " << i << " project " << PROJECT;
+      }
+    }
+}
+
+TYPED_TEST(VertexLocalCloth, MatchesAccumulateProjectedAndNot) {
+  double worst = 0.0;
+  compare_cloth<TypeParam, true>(kSeed + 2, worst);
+  compare_cloth<TypeParam, false>(kSeed + 3, worst);
+  this->RecordProperty("worst_relative", sci(worst));
+}
+
+SolidMaterial snh(double damping) {
+  SolidMaterial m;
+  m.youngs_modulus = 1e5;
+  m.poisson_ratio = 0.3;
+  m.density = 1000.0;
+  m.damping = damping;
+  m.model = SolidModel::stable_neo_hookean;
+  return m;
+}
+
+std::shared_ptr<Model<double>> clamped_box(double damping) {
+  const TetMesh mesh = make_tet_box(4, 3, 3, {{1.0, 0.5, 0.5}});
+  auto m = std::make_shared<Model<double>>();
+  m->add_tet_mesh(mesh, snh(damping), "box");
+  for (Index i = 0; i < m->num_vertices(); ++i)
+    if (mesh.X[i][0] <= 1e-12) m->fix_vertex(i);
+  m->finalize();
+  return m;
+}
+
+TEST(VertexLocal, ModelStoresOneRecordPerIncidenceInSweepOrder) {
+  using E = StableNeoHookeanTet<double>;
+  const auto m = clamped_box(0.0);
+  const auto& b = m->block<E>();
+  ASSERT_EQ(b.local.size(), b.entries.size());
+  ASSERT_EQ(b.local_range.size(), std::size_t(m->num_vertices()));
+  Index next = 0;
+  const Coloring& col = m->coloring();
+  for (int c = 0; c < col.num_colors(); ++c)
+    for (Index v : col.group(c)) {
+      const auto r = b.local_range[v];
+      ASSERT_EQ(r[0], next) << "vertex " << v << ": records not contiguous in sweep order";
+      ASSERT_EQ(r[1] - r[0], Index(b.incident(v).size())) << "vertex " << v;
+      Index k = r[0];
+      for (const Incidence inc : b.incident(v)) {
+        const auto& e = b.elements[inc.element];
+        std::vector<Index> others;
+        for (int q = 0; q < 4; ++q)
+          if (q != inc.local) others.push_back(e.v[q]);
+        const auto& l = b.local[k++];
+        EXPECT_EQ(std::vector<Index>(l.v, l.v + 3), others) << "vertex " << v;
+      }
+      next = r[1];
+    }
+  EXPECT_EQ(next, Index(b.local.size()));
+
+  // Damped elements need the whole element (damping path): no records.
+  const auto damped = clamped_box(1e-3);
+  EXPECT_TRUE(damped->block<E>().local.empty());
+}
+
+// A step through the records against the same step through the elements (records removed
+// from a copy of the model): the same iterates up to rounding.
+TEST(VertexLocal, SweepMatchesElementPath) {
+  using E = StableNeoHookeanTet<double>;
+  const auto fast = clamped_box(0.0);
+  auto plain = std::make_shared<Model<double>>(*fast);
+  std::get<ElementBlock<E>>(plain->blocks()).local.clear();
+  ASSERT_FALSE(fast->block<E>().local.empty());
+  Solver<double> a(fast), b(plain);
+  for (auto* s : {&a, &b}) s->settings().iterations = 10;
+  double sag = 0.0, diff = 0.0;
+  for (int step = 0; step < 5; ++step) {
+    ASSERT_TRUE(a.step(1.0 / 60.0).ok());
+    ASSERT_TRUE(b.step(1.0 / 60.0).ok());
+  }
+  for (Index i = 0; i < fast->num_vertices(); ++i) {
+    sag = std::max(sag, fast->rest_positions()[i][1] - a.positions()[i][1]);
+    diff = std::max(diff, max_abs_diff(a.positions()[i], b.positions()[i]));
+  }
+  EXPECT_GT(sag, 1e-3);  // it moved
+  EXPECT_LT(diff, 1e-9 * sag);
+  RecordProperty("max_position_difference", sci(diff));
+}
+
+}  // namespace
