@@ -15,6 +15,7 @@ option(VBD_BUILD_TESTS "Build the GoogleTest suite" ${VBD_TOP_LEVEL})
 option(VBD_BUILD_APPS "Build the command-line apps" ${VBD_TOP_LEVEL})
 option(VBD_BUILD_BENCHMARKS "Build the benchmarks" ${VBD_TOP_LEVEL})
 option(VBD_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
+option(VBD_NATIVE_ARCH "Compile for the build machine's CPU (-march=native): faster, not portable" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -62,8 +63,12 @@ add_library(vbd
   src/io_vtk.cpp
   src/io_obj.cpp
   src/io_surface.cpp
+  src/io_png.cpp
+  src/io_vtu.cpp
   src/broad_phase.cpp
   src/contact_set.cpp
+  src/io_json.cpp
+  src/io_scene.cpp
 )
 add_library(vbd::vbd ALIAS vbd)
 set_target_properties(vbd PROPERTIES EXPORT_NAME vbd POSITION_INDEPENDENT_CODE ON)
@@ -75,6 +80,10 @@ target_include_directories(vbd PUBLIC
 # BUILD_INTERFACE: a static library lists its PRIVATE links in its exported interface
 # ($<LINK_ONLY:...>); the warnings are a build-only detail and are not exported.
 target_link_libraries(vbd PUBLIC Eigen3::Eigen PRIVATE $<BUILD_INTERFACE:vbd_warnings>)
+if(VBD_NATIVE_ARCH)
+  # PUBLIC in the build tree: the solver is header code compiled into its users.
+  target_compile_options(vbd PUBLIC $<BUILD_INTERFACE:$<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang>:-march=native>>)
+endif()
 if(VBD_WITH_OPENMP)
   target_link_libraries(vbd PRIVATE OpenMP::OpenMP_CXX)
 endif()

@@ -55,9 +55,69 @@ endif()
                ARGS run cloth_hang --frames 3 --quiet --out ${cloth_dir}
                REGEX "triangles: +2048 membranes.*hinges: +3008 dihedral.*frames written: 3"
                FILE ${cloth_dir}/frame_0002.obj CLEAN ${cloth_dir})
+  # Contact scenes: a few frames each; the two solids run until they touch (max > 0).
+  set(contact_dir ${CMAKE_CURRENT_BINARY_DIR}/smoke_contact_frames)
+  vbd_app_test(vbd_app.run_cloth_sphere_smoke RC 0
+               ARGS run cloth_sphere --frames 3 --quiet --out ${contact_dir}
+               REGEX "mesh contacts: +[0-9]+ at the end.*\\(1 collider\\).*frames written: 3"
+               FILE ${contact_dir}/collider_0000.obj CLEAN ${contact_dir})
+  vbd_app_test(vbd_app.run_cube_stack_smoke RC 0 ARGS run cube_stack --frames 20 --quiet
+               REGEX "mesh contacts: +[0-9]+ at the end, avg [0-9.]+, max [1-9][0-9]* per step")
+  vbd_app_test(vbd_app.run_ball_bounce_smoke RC 0 ARGS run ball_bounce --frames 30 --quiet
+               REGEX "mesh contacts: +[0-9]+ at the end, avg [0-9.]+, max [1-9][0-9]* per step")
+  vbd_app_test(vbd_app.run_cloth_fold_smoke RC 0 ARGS run cloth_fold --frames 3 --quiet
+               REGEX "mesh contacts: +[0-9]+ at the end")
   vbd_app_test(vbd_app.unknown_scene RC 2 ARGS run nosuchscene
                REGEX "unknown scene 'nosuchscene'")
   vbd_app_test(vbd_app.bad_number RC 2 ARGS run beam --frames abc
                REGEX "--frames expects an integer")
   vbd_app_test(vbd_app.help RC 0 ARGS run --help REGEX "cube_drop")
+
+  # Scene files: every scenes/*.json for 2 frames; the file's frames/substeps are defaults that
+  # flags override; a bad key is an error naming the key's path.
+  file(GLOB VBD_SCENE_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenes/*.json)
+  foreach(scene_file ${VBD_SCENE_FILES})
+    get_filename_component(scene_name ${scene_file} NAME_WE)
+    vbd_app_test(vbd_app.scene_file_${scene_name}_smoke RC 0
+                 ARGS run ${scene_file} --frames 2 --quiet REGEX "steps: +[0-9]+ \\(2 frames x")
+  endforeach()
+  vbd_app_test(vbd_app.scene_file_defaults RC 0 ARGS run ${PROJECT_SOURCE_DIR}/scenes/tet_pendulum.json --quiet
+               REGEX "steps: +180 \\(90 frames x 2 substeps")
+  vbd_app_test(vbd_app.scene_file_flags_override RC 0
+               ARGS run ${PROJECT_SOURCE_DIR}/scenes/tet_pendulum.json --frames 3 --substeps 1 --quiet
+               REGEX "steps: +3 \\(3 frames x 1 substeps")
+  set(bad_scene ${CMAKE_CURRENT_BINARY_DIR}/bad_scene.json)
+  file(WRITE ${bad_scene} "{\"objects\": [{\"shape\": {\"type\": \"tet_ball\"},\n  \"material\": {\"yong\": 1}}]}\n")
+  vbd_app_test(vbd_app.scene_file_unknown_key RC 1 ARGS run ${bad_scene}
+               REGEX "bad_scene.json:2:16: objects\\[0\\].material: unknown key \"yong\"")
+
+  # Frame export, pictures and the JSON summary: a chain run writes .obj frames, a PNG per
+  # frame and the summary; `vbd render` then draws the run directory and one frame file.
+  set(render_dir ${CMAKE_CURRENT_BINARY_DIR}/smoke_render)
+  vbd_app_test(vbd_app.run_render_every_smoke RC 0
+               ARGS run chain --frames 2 --quiet --out ${render_dir} --render-every 1
+                    --summary-json ${render_dir}/summary.json
+               REGEX "pictures: +2 PNG.*summary JSON:" FILE ${render_dir}/frame_0001.png
+               CLEAN ${render_dir})
+  vbd_app_test(vbd_app.render_dir_smoke RC 0
+               ARGS render ${render_dir} --every 2 -o ${render_dir}/pictures --width 64 --height 48
+               REGEX "rendered 1 of 2 frames \\(every 2\\)" FILE ${render_dir}/pictures/frame_0000.png)
+  vbd_app_test(vbd_app.render_frame_smoke RC 0
+               ARGS render ${render_dir}/frame_0001.obj -o ${render_dir}/one.png --view 0,1,0.2
+               REGEX "0 triangles, 20 lines" FILE ${render_dir}/one.png)
+  set_tests_properties(vbd_app.run_render_every_smoke PROPERTIES FIXTURES_SETUP vbd_render_frames)
+  set_tests_properties(vbd_app.render_dir_smoke vbd_app.render_frame_smoke
+                       PROPERTIES FIXTURES_REQUIRED vbd_render_frames)
+  vbd_app_test(vbd_app.render_missing_file RC 1 ARGS render ${render_dir}/nosuchframe.obj
+               REGEX "nosuchframe.obj: no such file")
+  vbd_app_test(vbd_app.render_bad_option RC 2 ARGS render x.obj --width abc
+               REGEX "--width expects an integer")
+  vbd_app_test(vbd_app.render_every_needs_out RC 2 ARGS run beam --render-every 2
+               REGEX "--render-every needs --out")
+  set(vtu_dir ${CMAKE_CURRENT_BINARY_DIR}/smoke_vtu_frames)
+  vbd_app_test(vbd_app.run_vtu_smoke RC 0
+               ARGS run cloth_hang --frames 2 --quiet --format vtu --out ${vtu_dir}
+               REGEX "frames written: 2 .*frame_0000.vtu.*collection: .*frames.pvd"
+               FILE ${vtu_dir}/frames.pvd
+               CLEAN ${vtu_dir})
 endif()

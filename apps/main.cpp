@@ -1,6 +1,8 @@
 // `vbd`: command-line front end of the Vertex Block Descent solver.
 //
 //   vbd run [SCENE] [options]     simulate a built-in scene (see --help)
+//   vbd run FILE.json [options]   simulate a JSON scene file (docs/scene_format.md)
+//   vbd render FRAME|DIR [options] PNG pictures of frame files (see render.hpp)
 //
 // Exit codes: 0 success, 1 the run failed (non-finite step, I/O or library error),
 // 2 bad command line.
@@ -18,7 +20,9 @@
 #include <vector>
 
 #include "mesh_output.hpp"
+#include "render.hpp"
 #include "run.hpp"
+#include "scene_file.hpp"
 #include "scenes.hpp"
 #include "vbd/config.hpp"
 #include "vbd/core/error.hpp"
@@ -51,8 +55,10 @@ constexpr OptionInfo OPTIONS[] = {
     {"--float", "", "single precision, Solver<float> (default double)"},
     {"--threads", "N", "worker threads (default: OpenMP's default)"},
     {"--out", "DIR", "write DIR/frame_0000.EXT, ... one per frame (default: no output)"},
-    {"--format", "FMT", "frame file format: obj or ply (ASCII) (default obj)"},
-    {"--quiet", "", "no progress lines, only the final summary"},
+    {"--format", "FMT", "frame file format: obj or ply (ASCII), or vtu (VTK XML: all cells, velocity) (default obj)"},
+    {"--render-every", "N", "also write DIR/frame_*.png for every N-th frame (needs --out)"},
+    {"--quiet", "", "no progress output, only the final summary"},
+    {"--summary-json", "FILE", "also write the summary as JSON to FILE"},
     {"--help", "", "show this help"},
 };
 
@@ -61,23 +67,34 @@ void print_usage(std::FILE* f) {
                "vbd %s - Vertex Block Descent elastic-body simulation\n\n"
                "Usage:\n"
                "  vbd run [SCENE] [options]   simulate a built-in scene\n"
+               "  vbd run FILE.json [options] simulate a scene file (docs/scene_format.md); its\n"
+               "                              frames, fps, substeps, solver and output settings\n"
+               "                              are defaults that the options below override\n"
+               "  vbd render FRAME|DIR [opts] PNG pictures of frame files (vbd render --help)\n"
                "  vbd --help, vbd run --help  show this help\n"
                "  vbd --version               show the version\n\n"
                "Scenes (default: %s):\n",
                VBD_VERSION_STRING, std::string(scene_catalog()[0].name).c_str());
   for (const auto& s : scene_catalog())
-    std::fprintf(f, "  %-12s %s\n", std::string(s.name).c_str(), std::string(s.summary).c_str());
+    std::fprintf(f, "  %-13s %s\n", std::string(s.name).c_str(), std::string(s.summary).c_str());
   std::fprintf(f, "\nOptions (also as --option=VALUE):\n");
   for (const auto& o : OPTIONS) {
     const std::string lhs = std::string(o.name) + (o.value.empty() ? "" : " ") + std::string(o.value);
     std::fprintf(f, "  %-17s %s\n", lhs.c_str(), std::string(o.help).c_str());
   }
   std::fprintf(f,
-               "\nWithout --quiet a progress line per frame goes to stderr; the summary goes to\n"
-               "stdout. frame_0000 is the state after the first frame. Tet scenes write their\n"
+               "\nWithout --quiet, progress goes to stderr (a bar on a terminal, otherwise a line\n"
+               "every 10 frames: frames/s, ms and sweeps per step, relative residual, contacts);\n"
+               "the summary goes to stdout. frame_0000 is the state after the first frame.\n"
+               "Tet scenes write their "
                "boundary surface with vertex normals, the chain its springs as line segments,\n"
                "cloth scenes their membrane triangles as they are in that frame (a torn cloth's\n"
-               "vertex and triangle counts change between frames).\n\n"
+               "vertex and triangle counts change between frames). Scenes with collider meshes\n"
+               "also write each once as collider_0000, collider_0001, ...\n"
+               "--format vtu writes every cell (tets, membranes, springs) over all vertices with\n"
+               "the point data 'velocity' and the frame time, for ParaView (colliders as OBJ).\n"
+               "--render-every N pictures use one camera framed on the first frame; 'vbd render\n"
+               "DIR' frames all of them (see 'vbd render --help').\n\n"
                "Exit status: 0 success, 1 the simulation or output failed, 2 bad arguments.\n");
 }
 
@@ -143,8 +160,8 @@ double parse_real(std::string_view option, std::string_view text, double lo, boo
 }
 
 // The arguments after `run`. --help is handled before (it wins over any mistakes).
-RunOptions parse_run(std::span<char*> args) {
-  RunOptions o;
+// `o` holds the defaults (a scene file's, see scene_file_defaults); flags override them.
+RunOptions parse_run(std::span<char*> args, RunOptions o = {}) {
   bool scene_given = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string_view arg = args[i];
@@ -152,7 +169,7 @@ RunOptions parse_run(std::span<char*> args) {
       if (scene_given)
         throw UsageError("unexpected argument " + quote(arg) + " (the scene is already " +
                          quote(o.scene) + ")");
-      if (!is_scene(arg)) {
+      if (!is_scene(arg) && !is_scene_file(arg)) {
         std::vector<std::string_view> names;
         std::string list;
         for (const auto& s : scene_catalog()) {
@@ -212,11 +229,17 @@ RunOptions parse_run(std::span<char*> args) {
       o.out_dir = std::string(value);
     } else if (name == "--format") {
       const auto f = parse_mesh_format(value);
-      if (!f) throw UsageError("--format expects 'obj' or 'ply', got " + quote(value));
+      if (!f) throw UsageError("--format expects 'obj', 'ply' or 'vtu', got " + quote(value));
       o.format = *f;
     } else if (name == "--quiet") o.quiet = true;
+    else if (name == "--render-every") o.render_every = parse_int(name, value, 1, 10'000'000);
+    else if (name == "--summary-json") {
+      if (value.empty()) throw UsageError("--summary-json expects a file name, got ''");
+      o.summary_json = std::string(value);
+    }
   }
   if (o.rho && !o.chebyshev) throw UsageError("--rho needs --chebyshev");
+  if (o.render_every > 0 && o.out_dir.empty()) throw UsageError("--render-every needs --out DIR");
   return o;
 }
 
@@ -228,7 +251,7 @@ int usage_error(const std::string& message) {
 
 int main_impl(int argc, char** argv) {
   std::span<char*> args(argv + 1, argc > 0 ? std::size_t(argc - 1) : 0);
-  if (args.empty()) return usage_error("no command given; expected 'run'");
+  if (args.empty()) return usage_error("no command given; expected 'run' or 'render'");
   const std::string_view command = args[0];
   if (command == "--help" || command == "-h" || command == "help") {
     print_usage(stdout);
@@ -238,10 +261,11 @@ int main_impl(int argc, char** argv) {
     std::printf("vbd %s\n", VBD_VERSION_STRING);
     return EXIT_OK;
   }
+  if (command == "render") return render_command(args.subspan(1));
   if (command != "run") {
-    const std::string_view commands[] = {"run"};
+    const std::string_view commands[] = {"run", "render"};
     return usage_error("unknown command " + quote(command) + suggestion(command, commands) +
-                       "; expected 'run'");
+                       "; expected 'run' or 'render'");
   }
   // --help anywhere wins over mistakes elsewhere on the line.
   for (std::string_view a : args.subspan(1))
@@ -252,6 +276,8 @@ int main_impl(int argc, char** argv) {
   RunOptions options;
   try {
     options = parse_run(args.subspan(1));
+    if (is_scene_file(options.scene))  // the file's settings are defaults under the flags
+      options = parse_run(args.subspan(1), scene_file_defaults(options.scene, RunOptions{}));
   } catch (const UsageError& e) {
     return usage_error(e.what());
   }

@@ -1,5 +1,8 @@
 #include "mesh_output.hpp"
 
+#include "vbd/core/error.hpp"
+#include "vbd/io/vtu.hpp"
+
 #include <algorithm>
 #include <cerrno>
 #include <charconv>
@@ -130,11 +133,19 @@ void write_file(const std::filesystem::path& path, const std::string& text) {
 
 }  // namespace
 
-std::string_view extension(MeshFormat f) { return f == MeshFormat::obj ? "obj" : "ply"; }
+std::string_view extension(MeshFormat f) {
+  switch (f) {
+    case MeshFormat::obj: return "obj";
+    case MeshFormat::ply: return "ply";
+    case MeshFormat::vtu: return "vtu";
+  }
+  return "obj";
+}
 
 std::optional<MeshFormat> parse_mesh_format(std::string_view s) {
   if (s == "obj") return MeshFormat::obj;
   if (s == "ply") return MeshFormat::ply;
+  if (s == "vtu") return MeshFormat::vtu;
   return std::nullopt;
 }
 
@@ -178,25 +189,42 @@ FrameWriter::FrameWriter(std::filesystem::path dir, MeshFormat format, OutputTop
 std::filesystem::path FrameWriter::frame_path(int frame) const {
   char name[64];
   std::snprintf(name, sizeof name, "frame_%0*d.%s", m_digits, frame,
-                m_format == MeshFormat::obj ? "obj" : "ply");
+                std::string(extension(m_format)).c_str());
   return m_dir / name;
 }
 
 template <typename Real>
 void FrameWriter::write(int frame, std::span<const Vec3T<Real>> x, double time,
-                        const OutputTopology& topology) const {
-  for (Index v : topology.vertices)
-    if (v < 0 || std::size_t(v) >= x.size())
+                        const OutputTopology& topology, std::span<const Vec3T<Real>> v) const {
+  for (Index i : topology.vertices)
+    if (i < 0 || std::size_t(i) >= x.size())
       throw OutputError("frame " + std::to_string(frame) + ": output vertex " +
-                        std::to_string(v) + " out of range [0, " + std::to_string(x.size()) +
+                        std::to_string(i) + " out of range [0, " + std::to_string(x.size()) +
                         ")");
+  if (m_format == MeshFormat::vtu) {
+    if (!v.empty() && v.size() != x.size())
+      throw OutputError("frame " + std::to_string(frame) + ": " + std::to_string(v.size()) +
+                        " velocities for " + std::to_string(x.size()) + " vertices");
+    std::vector<Vec3d> xo, vo;
+    xo.reserve(topology.vertices.size());
+    for (Index i : topology.vertices) xo.push_back(cast<double>(x[i]));
+    if (!v.empty())
+      for (Index i : topology.vertices) vo.push_back(cast<double>(v[i]));
+    io::VtuCells cells{xo, topology.tets, topology.triangles, topology.lines, vo, time};
+    try {
+      io::write_vtu_cells(frame_path(frame).string(), cells);
+    } catch (const InvalidInput& e) {
+      throw OutputError(e.what());
+    }
+    return;
+  }
   write_file(frame_path(frame), m_format == MeshFormat::obj ? obj_text(topology, x, frame, time)
                                                             : ply_text(topology, x, frame, time));
 }
 
 template void FrameWriter::write<float>(int, std::span<const Vec3f>, double,
-                                        const OutputTopology&) const;
+                                        const OutputTopology&, std::span<const Vec3f>) const;
 template void FrameWriter::write<double>(int, std::span<const Vec3d>, double,
-                                         const OutputTopology&) const;
+                                         const OutputTopology&, std::span<const Vec3d>) const;
 
 }  // namespace vbd::app

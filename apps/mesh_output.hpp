@@ -1,4 +1,4 @@
-// Per-frame mesh files for the `vbd` app: OBJ or ASCII PLY, one file per frame.
+// Per-frame mesh files for the `vbd` app: OBJ, ASCII PLY or VTK XML .vtu, one file per frame.
 #pragma once
 
 #include <array>
@@ -21,15 +21,18 @@ class OutputError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-enum class MeshFormat { obj, ply };
+// vtu: all cells (tets, triangles, lines) with point data "velocity" (vbd/io/vtu.hpp).
+enum class MeshFormat { obj, ply, vtu };
 
-std::string_view extension(MeshFormat f);  // "obj" / "ply"
+std::string_view extension(MeshFormat f);  // "obj" / "ply" / "vtu"
 std::optional<MeshFormat> parse_mesh_format(std::string_view s);
 
-// What of a model goes into a frame file: a subset of its vertices and either triangles
-// (the boundary of a tet mesh) or line segments (springs), indexing that subset.
+// What of a model goes into a frame file: a subset of its vertices and triangles (the boundary
+// of a tet mesh, membranes), line segments (springs) and, for .vtu only, tets, indexing that
+// subset. OBJ and PLY files ignore `tets`.
 struct OutputTopology {
   std::vector<Index> vertices;                 // model vertex of each output vertex
+  std::vector<std::array<Index, 4>> tets;       // into `vertices` (.vtu)
   std::vector<std::array<Index, 3>> triangles;  // into `vertices`, counter-clockwise outside
   std::vector<std::array<Index, 2>> lines;      // into `vertices`
 };
@@ -51,6 +54,7 @@ class FrameWriter {
   std::filesystem::path frame_path(int frame) const;
   const std::filesystem::path& directory() const { return m_dir; }
   MeshFormat format() const { return m_format; }
+  const OutputTopology& topology() const { return m_topology; }
 
   // Writes frame `frame` from the model positions `x` (all model vertices); `time` goes into
   // a comment. Throws OutputError when the file cannot be written.
@@ -58,10 +62,11 @@ class FrameWriter {
   void write(int frame, std::span<const Vec3T<Real>> x, double time) const {
     write(frame, x, time, m_topology);
   }
-  // The same with the topology of this frame (for meshes that change during the run).
+  // The same with the topology of this frame (for meshes that change during the run) and,
+  // for .vtu, the model velocities `v` (all model vertices, or empty: no velocity field).
   template <typename Real>
   void write(int frame, std::span<const Vec3T<Real>> x, double time,
-             const OutputTopology& topology) const;
+             const OutputTopology& topology, std::span<const Vec3T<Real>> v = {}) const;
 
  private:
   std::filesystem::path m_dir;

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <concepts>
 #include <cstdint>
+#include <cmath>
 #include <cstdio>
 #include <limits>
 #include <optional>
@@ -14,9 +15,12 @@
 #include <utility>
 #include <vector>
 
+#include "render.hpp"
+#include "scene_file.hpp"
 #include "scenes.hpp"
 #include "vbd/config.hpp"
 #include "vbd/core/parallel.hpp"
+#include "vbd/io/tet_io.hpp"
 #include "vbd/solver/solver.hpp"
 
 #if defined(_WIN32)
@@ -34,22 +38,49 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// Per-frame progress on stderr: one line rewritten with '\r' on a terminal, otherwise a
-// line every 10 frames (and for the last one) so logs stay short.
+// Progress on stderr. On a terminal: one bar rewritten with '\r' (at most ~10 times a second,
+// and for the last frame); otherwise a line every 10 frames (and for the last one) so logs
+// stay short. Both show frames/s (wall clock, output included), ms and sweeps per step, the
+// relative residual and the contact count.
 class Progress {
  public:
   Progress(bool enabled, int frames)
-      : m_enabled(enabled), m_tty(VBD_ISATTY(VBD_FILENO(stderr)) != 0), m_frames(frames) {}
+      : m_enabled(enabled),
+        m_tty(VBD_ISATTY(VBD_FILENO(stderr)) != 0),
+        m_frames(frames),
+        m_start(Clock::now()) {}
 
-  void frame(int done, double ms_per_step, double iterations, double residual) {
+  // contacts: the contact count at the frame's end, < 0 for a scene without contacts.
+  void frame(int done, double ms_per_step, double iterations, double residual,
+             long long contacts = -1) {
     if (!m_enabled) return;
+    const auto now = Clock::now();
+    if (m_tty && done != m_frames && now - m_last < std::chrono::milliseconds(100)) return;
     if (!m_tty && done % 10 != 0 && done != m_frames) return;
+    m_last = now;
+    const double elapsed = std::chrono::duration<double>(now - m_start).count();
+    const double fps = elapsed > 0 ? done / elapsed : 0.0;
     char res[32];
-    if (residual >= 0) std::snprintf(res, sizeof res, "%.3e", residual);
+    if (residual >= 0) std::snprintf(res, sizeof res, "%.2e", residual);
     else std::snprintf(res, sizeof res, "n/a");
-    std::fprintf(stderr, "%sframe %*d/%d  %8.3f ms/step  %5.1f it  rel. residual %s%s",
-                 m_tty ? "\r" : "", digits(m_frames), done, m_frames, ms_per_step, iterations,
-                 res, m_tty ? "   " : "\n");
+    char con[48] = "";
+    if (contacts >= 0) std::snprintf(con, sizeof con, "  %lld contacts", contacts);
+    if (m_tty) {
+      constexpr int WIDTH = 24;
+      const int filled = int(double(WIDTH) * done / std::max(1, m_frames));
+      char bar[WIDTH + 1];
+      for (int k = 0; k < WIDTH; ++k) bar[k] = k < filled ? '#' : '-';
+      bar[WIDTH] = '\0';
+      const double eta = fps > 0 ? (m_frames - done) / fps : 0.0;
+      std::fprintf(stderr,
+                   "\r[%s] %*d/%d  %6.1f frames/s  %7.2f ms/step  %5.1f it/step  res %s%s  ETA %.0fs   ",
+                   bar, digits(m_frames), done, m_frames, fps, ms_per_step, iterations, res, con,
+                   eta);
+    } else {
+      std::fprintf(stderr,
+                   "frame %*d/%d  %6.1f frames/s  %8.3f ms/step  %5.1f it  rel. residual %s%s\n",
+                   digits(m_frames), done, m_frames, fps, ms_per_step, iterations, res, con);
+    }
     std::fflush(stderr);
     m_open_line = m_tty;
   }
@@ -63,8 +94,55 @@ class Progress {
   static int digits(int n) { return int(std::to_string(n).size()); }
   bool m_enabled, m_tty;
   int m_frames;
+  Clock::time_point m_start, m_last{};
   bool m_open_line = false;
 };
+
+// Every cell of the model over all its vertices, for .vtu frames: tets, membrane triangles
+// and springs (bending hinges are not cells). Re-read each frame: tearing changes the model.
+template <typename Real>
+OutputTopology model_cells(const Model<Real>& model) {
+  OutputTopology t;
+  t.vertices.resize(std::size_t(model.num_vertices()));
+  for (std::size_t v = 0; v < t.vertices.size(); ++v) t.vertices[v] = Index(v);
+  for (const auto& e : model.template block<StVKTet<Real>>().elements)
+    t.tets.push_back({e.v[0], e.v[1], e.v[2], e.v[3]});
+  for (const auto& e : model.template block<StableNeoHookeanTet<Real>>().elements)
+    t.tets.push_back({e.v[0], e.v[1], e.v[2], e.v[3]});
+  for (const auto& e : model.template block<StVKMembrane<Real>>().elements)
+    t.triangles.push_back({e.v[0], e.v[1], e.v[2]});
+  for (const auto& e : model.template block<NeoHookeanMembrane<Real>>().elements)
+    t.triangles.push_back({e.v[0], e.v[1], e.v[2]});
+  for (const auto& e : model.template block<Spring<Real>>().elements)
+    t.lines.push_back({e.v[0], e.v[1]});
+  return t;
+}
+
+// JSON text of a string (quotes, backslashes and control characters escaped).
+std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (const char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(c));
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+// A JSON number, or null for a value that was not measured (negative) or is not finite.
+std::string json_number(double v, bool negative_is_null = false) {
+  if (!std::isfinite(v) || (negative_is_null && v < 0)) return "null";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
 
 template <typename Real>
 std::string element_breakdown(const Model<Real>& model) {
@@ -175,7 +253,9 @@ int run_scene(const RunOptions& o) {
     set_num_threads(o.threads);
   }
 
-  Scene<Real> scene = build_scene<Real>(o.scene);
+  SceneFileState file_state;  // initial state and settings of a .json scene file
+  Scene<Real> scene = is_scene_file(o.scene) ? load_scene_file<Real>(o.scene, file_state)
+                                             : build_scene<Real>(o.scene);
   // Create the output directory before simulating, so a bad --out fails at once.
   std::optional<FrameWriter> writer;
   if (!o.out_dir.empty()) writer.emplace(o.out_dir, o.format, std::move(scene.output), o.frames);
@@ -183,6 +263,20 @@ int run_scene(const RunOptions& o) {
   SolverSettings settings = make_settings(o);
   settings.gravity = scene.gravity;
   Solver<Real> solver(std::move(scene.model), settings);
+  if (is_scene_file(o.scene)) apply_scene_file_state(solver, file_state);
+  const bool with_contacts = scene.contacts != nullptr;
+  if (with_contacts) solver.set_contacts(scene.contacts, scene.ccd_interval);
+  // .vtu frames hold the simulated cells; the static colliders go next to them as OBJ.
+  if (writer)
+    write_colliders(scene.colliders, writer->directory(),
+                    o.format == MeshFormat::vtu ? MeshFormat::obj : o.format);
+  std::optional<RunRenderer> renderer;
+  if (writer && o.render_every > 0) {
+    std::optional<double> floor_y;
+    for (const auto& p : solver.model().planes())
+      if (p.normal[1] > 0.99) floor_y = double(p.point[1]);
+    renderer.emplace(writer->directory(), o.render_every, floor_y, scene.colliders, o.frames);
+  }
   // Always through solver.model(), never a reference kept across steps: tearing changes the
   // model during the run.
   const Index vertices_at_start = solver.model().num_vertices();
@@ -192,11 +286,60 @@ int run_scene(const RunOptions& o) {
   const std::int64_t total_steps = std::int64_t(o.frames) * o.substeps;
   Progress progress(!o.quiet, o.frames);
 
-  double sum_ms = 0.0, max_ms = 0.0, sum_res = 0.0, sum_iters = 0.0;
+  double sum_ms = 0.0, max_ms = 0.0, sum_res = 0.0, sum_iters = 0.0, max_res = -1.0;
+  int max_iters = 0, frames_done = 0;
+  const auto run_start = Clock::now();
+  auto wall_s = [&] { return std::chrono::duration<double>(Clock::now() - run_start).count(); };
   std::int64_t steps = 0, res_count = 0;
   StepReport last;
   long long torn = 0;
   bool torn_reported = false;
+  long long sum_contacts = 0, max_contacts = 0;
+  // --summary-json: the figures of the human summary, machine-readable (also for a failed run).
+  auto write_json = [&](const char* status, const std::string& error) {
+    if (o.summary_json.empty()) return;
+    const double wall = wall_s();
+    std::string j = "{\n";
+    auto field = [&](const char* key, const std::string& value) {
+      if (j.size() > 2) j += ",\n";
+      j += std::string("  \"") + key + "\": " + value;
+    };
+    field("status", json_string(status));
+    if (!error.empty()) field("error", json_string(error));
+    field("scene", json_string(scene.name));
+    field("description", json_string(scene.description));
+    field("precision", json_string(o.use_float ? "float" : "double"));
+    field("threads", std::to_string(max_threads()));
+    field("frames", std::to_string(o.frames));
+    field("frames_done", std::to_string(frames_done));
+    field("substeps", std::to_string(o.substeps));
+    field("steps", std::to_string(steps));
+    field("h", json_number(h));
+    field("simulated_time_s", json_number(double(steps) * h));
+    field("wall_time_s", json_number(wall));
+    field("frames_per_second", json_number(wall > 0 ? frames_done / wall : 0.0));
+    field("ms_per_step_mean", json_number(steps > 0 ? sum_ms / double(steps) : 0.0));
+    field("ms_per_step_max", json_number(max_ms));
+    field("sweeps_per_step_mean", json_number(steps > 0 ? sum_iters / double(steps) : 0.0));
+    field("sweeps_per_step_max", std::to_string(max_iters));
+    field("relative_residual_final", json_number(last.relative_residual, true));
+    field("relative_residual_mean", res_count > 0 ? json_number(sum_res / double(res_count)) : "null");
+    field("relative_residual_max", json_number(max_res, true));
+    field("non_finite_steps", std::to_string(last.status == StepStatus::non_finite ? 1 : 0));
+    field("contacts_max", with_contacts ? std::to_string(max_contacts) : "null");
+    field("contacts_final", with_contacts ? std::to_string(last.contacts) : "null");
+    field("torn_elements", torn_reported ? std::to_string(torn) : "null");
+    field("vertices", std::to_string(solver.model().num_vertices()));
+    field("elements", std::to_string(solver.model().num_elements()));
+    field("output_dir", writer ? json_string(writer->directory().string()) : "null");
+    field("frame_format", writer ? json_string(std::string(extension(o.format))) : "null");
+    field("pngs_written", std::to_string(renderer ? renderer->written() : 0));
+    j += "\n}\n";
+    std::FILE* f = std::fopen(o.summary_json.c_str(), "wb");
+    const bool ok = f && std::fwrite(j.data(), 1, j.size(), f) == j.size();
+    if (f && std::fclose(f) != 0) throw OutputError("cannot write '" + o.summary_json + "'");
+    if (!ok) throw OutputError("cannot write '" + o.summary_json + "'");
+  };
   for (int frame = 1; frame <= o.frames; ++frame) {
     double frame_ms = 0.0, frame_iters = 0.0, frame_res = 0.0;
     int frame_res_count = 0;
@@ -209,15 +352,21 @@ int run_scene(const RunOptions& o) {
         progress.finish();
         std::fprintf(stderr, "vbd: error: step %lld (frame %d) failed: %s\n",
                      static_cast<long long>(steps), frame, last.message.c_str());
+        write_json("failed", "step " + std::to_string(steps) + " (frame " +
+                                 std::to_string(frame) + "): " + last.message);
         return EXIT_FAILURE_RUN;
       }
       if (const long long t = torn_in_step(last); t >= 0) {
         torn += t;
         torn_reported = true;
       }
+      sum_contacts += last.contacts;
+      max_contacts = std::max(max_contacts, (long long)last.contacts);
       frame_ms += ms;
       max_ms = std::max(max_ms, ms);
       frame_iters += last.iterations;
+      max_iters = std::max(max_iters, last.iterations);
+      max_res = std::max(max_res, last.relative_residual);
       if (last.relative_residual >= 0) {
         frame_res += last.relative_residual;
         ++frame_res_count;
@@ -228,14 +377,22 @@ int run_scene(const RunOptions& o) {
     sum_res += frame_res;
     res_count += frame_res_count;
     progress.frame(frame, frame_ms / o.substeps, frame_iters / o.substeps,
-                   frame_res_count > 0 ? frame_res / frame_res_count : -1.0);
+                   frame_res_count > 0 ? frame_res / frame_res_count : -1.0,
+                   with_contacts ? (long long)last.contacts : -1);
+    frames_done = frame;
     if (writer) {
       try {
-        if (scene.cloth)
+        const bool png = renderer && renderer->due(frame - 1);
+        OutputTopology cloth;
+        if (scene.cloth && (png || o.format != MeshFormat::vtu))
+          cloth = membrane_topology(solver.model());
+        const OutputTopology& shown = scene.cloth ? cloth : writer->topology();
+        if (o.format == MeshFormat::vtu)
           writer->write<Real>(frame - 1, solver.positions(), frame / o.fps,
-                              membrane_topology(solver.model()));
+                              model_cells(solver.model()), solver.velocities());
         else
-          writer->write<Real>(frame - 1, solver.positions(), frame / o.fps);
+          writer->write<Real>(frame - 1, solver.positions(), frame / o.fps, shown);
+        if (png) renderer->render<Real>(frame - 1, solver.positions(), shown);
       } catch (...) {
         progress.finish();  // the caller's error message starts on a fresh line
         throw;
@@ -243,6 +400,13 @@ int run_scene(const RunOptions& o) {
     }
   }
   progress.finish();
+  // .vtu frames: a ParaView collection listing them with their times.
+  if (writer && o.format == MeshFormat::vtu) {
+    std::vector<PvdEntry> entries;
+    for (int k = 0; k < o.frames; ++k)
+      entries.push_back({(k + 1) / o.fps, writer->frame_path(k).filename()});
+    write_pvd(writer->directory() / "frames.pvd", entries);
+  }
 
   const Model<Real>& model = solver.model();
   Index fixed = 0;
@@ -271,7 +435,7 @@ int run_scene(const RunOptions& o) {
               static_cast<long long>(steps), o.frames, o.substeps, h, double(total_steps) * h);
   std::printf("ms per step:    avg %.3f, max %.3f (total %.1f ms)\n", sum_ms / double(steps),
               max_ms, sum_ms);
-  std::printf("iterations:     avg %.2f per step\n", sum_iters / double(steps));
+  std::printf("iterations:     avg %.2f, max %d per step\n", sum_iters / double(steps), max_iters);
   if (res_count > 0)
     std::printf("rel. residual:  avg %.3e, last %.3e\n", sum_res / double(res_count),
                 last.relative_residual);
@@ -285,8 +449,15 @@ int run_scene(const RunOptions& o) {
     else std::printf(" (this library reports no torn elements)");
     std::printf("\n");
   }
-  if (!model.planes().empty())
-    std::printf("contacts:       %d vertices on a plane at the end\n", last.active_plane_contacts);
+  // StepReport::active_plane_contacts counts the vertices pushed by any contact: planes and,
+  // with a contact set, mesh contacts too.
+  if (!model.planes().empty() || with_contacts)
+    std::printf("contacts:       %d vertices %s at the end\n", last.active_plane_contacts,
+                with_contacts ? "in contact (planes or meshes)" : "on a plane");
+  if (with_contacts)
+    std::printf("mesh contacts:  %d at the end, avg %.1f, max %lld per step (%zu collider%s)\n",
+                last.contacts, double(sum_contacts) / double(steps), max_contacts,
+                scene.colliders.size(), scene.colliders.size() == 1 ? "" : "s");
   std::printf("bounding box:   [%.4f, %.4f, %.4f] .. [%.4f, %.4f, %.4f]\n", lo[0], lo[1], lo[2],
               hi[0], hi[1], hi[2]);
   if (writer)
@@ -294,8 +465,18 @@ int run_scene(const RunOptions& o) {
                 writer->directory().string().c_str(),
                 writer->frame_path(0).filename().string().c_str(),
                 writer->frame_path(o.frames - 1).filename().string().c_str());
+  if (writer && o.format == MeshFormat::vtu)
+    std::printf("collection:     %s (open in ParaView)\n",
+                (writer->directory() / "frames.pvd").string().c_str());
   else
     std::printf("frames written: none (use --out DIR)\n");
+  if (renderer)
+    std::printf("pictures:       %d PNG (every %d frames) to %s\n", renderer->written(),
+                o.render_every, writer->directory().string().c_str());
+  const double wall = wall_s();
+  std::printf("wall time:      %.3f s (%.1f frames/s)\n", wall, wall > 0 ? o.frames / wall : 0.0);
+  write_json("ok", "");
+  if (!o.summary_json.empty()) std::printf("summary JSON:   %s\n", o.summary_json.c_str());
   return EXIT_OK;
 }
 

@@ -24,6 +24,8 @@ struct RunOptions {
   std::string out_dir;        // empty: no frame files
   MeshFormat format = MeshFormat::obj;
   bool quiet = false;
+  int render_every = 0;       // > 0: also DIR/frame_*.png every N-th frame (render.hpp)
+  std::string summary_json;   // non-empty: the summary as JSON into this file
 };
 
 // Exit codes of `vbd`.

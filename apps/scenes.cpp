@@ -2,6 +2,8 @@
 
 #include <array>
 #include <cmath>
+#include <cstdio>
+#include <memory>
 #include <numbers>
 #include <sstream>
 #include <utility>
@@ -11,17 +13,22 @@
 
 #include "vbd/core/error.hpp"
 #include "vbd/mesh/builders.hpp"
+#include "vbd/solver/solver.hpp"
 
 namespace vbd::app {
 namespace {
 
-constexpr std::array<SceneInfo, 6> CATALOG{{
+constexpr std::array<SceneInfo, 10> CATALOG{{
     {"beam", "soft Neo-Hookean beam (2 m) clamped at x = 0, sagging under gravity"},
     {"cube_drop", "soft tet cube (0.5 m) dropped from 1 m onto a ground plane with friction"},
     {"chain", "spring chain pinned at the top, released horizontal so it swings"},
     {"cloth_hang", "1 m StVK cloth pinned at two corners, released horizontal so it swings down"},
     {"cloth_twist", "1 x 0.4 m cloth strip, short edges turned opposite ways: a helicoid (no gravity)"},
     {"cloth_tear", "50x50-vertex cloth hanging from two grabbed edges pulled apart until it tears"},
+    {"cloth_sphere", "cloth dropped on a sphere collider mesh, with friction and self-contact"},
+    {"cube_stack", "3 soft tet cubes falling into a stack on the ground (body-body contact)"},
+    {"ball_bounce", "soft tet ball bouncing on a ground collider mesh"},
+    {"cloth_fold", "cloth dropped edge-first, folding onto itself on the ground (self-contact)"},
 }};
 
 std::string format_g(double v) {
@@ -234,6 +241,233 @@ Scene<Real> cloth_tear() {
   return s;
 }
 
+
+// ---- contact scenes ---------------------------------------------------------------------
+
+// A ContactSet over the model's collidable surface (membranes and tet boundaries, one body
+// per connected component) with the given parameters, no colliders yet.
+template <typename Real>
+std::shared_ptr<ContactSet<Real>> surface_contacts(const Model<Real>& model,
+                                                   const ContactParams& params) {
+  auto contacts = std::make_shared<ContactSet<Real>>();
+  std::vector<std::array<Index, 3>> tris;
+  std::vector<Index> body;
+  collision_surface(model, tris, body);
+  contacts->set_surface(model.num_vertices(), tris, body);
+  contacts->set_params(params);
+  return contacts;
+}
+
+// Adds a static collider mesh to the scene's contacts and to the meshes its frames show.
+template <typename Real>
+void add_static_collider(Scene<Real>& s, const TriMesh& mesh) {
+  const Index id = s.contacts->add_collider(mesh.X, mesh.tris);
+  s.contacts->set_collider_pose(id, mesh.X);
+  s.colliders.push_back(mesh);
+}
+
+// UV sphere of radius r at `center`: `rings` bands of latitude, `segments` of longitude,
+// 2 + (rings − 1) segments vertices, triangles counter-clockwise seen from outside.
+TriMesh make_uv_sphere(double r, int rings, int segments, const Vec3d& center) {
+  TriMesh m;
+  const double pi = std::numbers::pi;
+  m.X.push_back(center + Vec3d{{0.0, r, 0.0}});  // north pole, vertex 0
+  for (int j = 1; j < rings; ++j) {
+    const double th = pi * j / rings;
+    for (int i = 0; i < segments; ++i) {
+      const double ph = 2.0 * pi * i / segments;
+      m.X.push_back(center + Vec3d{{r * std::sin(th) * std::cos(ph), r * std::cos(th),
+                                    r * std::sin(th) * std::sin(ph)}});
+    }
+  }
+  const Index south = Index(m.X.size());
+  m.X.push_back(center + Vec3d{{0.0, -r, 0.0}});
+  auto ring = [&](int j, int i) { return Index(1 + (j - 1) * segments + (i % segments)); };
+  auto add = [&](Index a, Index b, Index c) {
+    // Orient outwards: the normal along the direction from the centre to the face.
+    const Vec3d n = cross(m.X[b] - m.X[a], m.X[c] - m.X[a]);
+    if (dot(n, m.X[a] + m.X[b] + m.X[c] - 3.0 * center) < 0.0) std::swap(b, c);
+    m.tris.push_back({a, b, c});
+  };
+  for (int i = 0; i < segments; ++i) {
+    add(0, ring(1, i), ring(1, i + 1));
+    add(south, ring(rings - 1, i), ring(rings - 1, i + 1));
+    for (int j = 1; j + 1 < rings; ++j) {
+      add(ring(j, i), ring(j + 1, i), ring(j + 1, i + 1));
+      add(ring(j, i), ring(j + 1, i + 1), ring(j, i + 1));
+    }
+  }
+  return m;
+}
+
+std::string contact_text(const ContactParams& p) {
+  return "contact k_c = " + format_g(p.k_c) + " N/m, d_hat = " + format_g(p.d_hat * 1e3) +
+         " mm, mu_c = " + format_g(p.mu_c) + (p.self_contact ? ", self-contact" : "") +
+         (p.body_contact ? ", body-body contact" : "");
+}
+
+template <typename Real>
+Scene<Real> cloth_sphere() {
+  const int n = 24;  // quads per side: 25 x 25 vertices
+  const double size = 1.0, height = 1.0, radius = 0.3;
+  const Vec3d center{{0.0, 0.45, 0.0}};
+  const ClothMaterial mat = cotton();
+  Scene<Real> s;
+  s.name = "cloth_sphere";
+  s.cloth = true;
+  // Horizontal, normal +y, its centre a little off the sphere's axis so it slides off one way.
+  const TriMesh mesh = make_cloth_grid(n, n, size, size,
+                                       {{-0.5 * size + 0.08, height, 0.5 * size + 0.05}},
+                                       {{1.0, 0.0, 0.0}}, {{0.0, 0.0, -1.0}});
+  s.model.add_cloth(mesh, mat, "cloth");
+  double mass = 0.0;
+  for (Real m : s.model.masses()) mass += double(m);
+  s.model.add_plane({{0.0, 0.0, 0.0}}, {{0.0, 1.0, 0.0}}, 1e4 * mass, 0.5);
+  s.model.finalize();
+  ContactParams p;
+  p.k_c = 1e4;
+  p.mu_c = 0.4;
+  // 1 cm: with 4 mm the layers of the draped cloth were seen to cross in places.
+  p.d_hat = 1e-2;
+  p.self_contact = true;
+  p.body_contact = false;  // one body
+  s.contacts = surface_contacts(s.model, p);
+  const int rings = 16, segments = 32;
+  add_static_collider(s, make_uv_sphere(radius, rings, segments, center));
+  s.ccd_interval = 5;
+  s.description = "1 x 1 m cloth, " + std::to_string(n) + "x" + std::to_string(n) +
+                  " quads, " + cloth_material_text(mat) + ", dropped from y = " +
+                  format_g(height) + " onto a sphere r = " + format_g(radius) +
+                  " m at y = " + format_g(center[1]) + " (UV mesh, " + std::to_string(rings) +
+                  "x" + std::to_string(segments) + "), ground plane y = 0; " + contact_text(p) +
+                  ", CCD every " + std::to_string(s.ccd_interval) + " sweeps";
+  return s;
+}
+
+template <typename Real>
+Scene<Real> cube_stack() {
+  const int n = 4;  // cells per cube edge: 125 vertices, 320 tets a cube
+  const double edge = 0.3, gap = 0.05;
+  SolidMaterial mat;
+  mat.youngs_modulus = 2e5;
+  mat.poisson_ratio = 0.35;
+  mat.density = 500.0;
+  mat.damping = 0.005;
+  mat.model = SolidModel::stable_neo_hookean;
+  Scene<Real> s;
+  s.name = "cube_stack";
+  OutputTopology out;
+  for (int k = 0; k < 3; ++k) {
+    // Each one turned about the vertical axis against the one below; centred on one axis (a
+    // stack offset by a few cm was seen to creep sideways and topple within 2 s).
+    const double bottom = 0.02 + k * (edge + gap);
+    TetMesh mesh = make_tet_box(n, n, n, {{edge, edge, edge}},
+                                {{-0.5 * edge, bottom, -0.5 * edge}});
+    rotate(mesh, {{0.0, bottom + 0.5 * edge, 0.0}}, {{0.0, 1.0, 0.0}},
+           (15.0 * k) * std::numbers::pi / 180.0);
+    const Index first = s.model.add_tet_mesh(mesh, mat, "cube" + std::to_string(k));
+    const OutputTopology t = surface_topology(mesh, first);
+    const Index base = Index(out.vertices.size());
+    out.vertices.insert(out.vertices.end(), t.vertices.begin(), t.vertices.end());
+    for (const auto& tri : t.triangles)
+      out.triangles.push_back({base + tri[0], base + tri[1], base + tri[2]});
+  }
+  double mass = 0.0;
+  for (Real m : s.model.masses()) mass += double(m);
+  s.model.add_plane({{0.0, 0.0, 0.0}}, {{0.0, 1.0, 0.0}}, 1e4 * mass, 0.5);
+  s.model.finalize();
+  s.output = std::move(out);
+  ContactParams p;
+  p.k_c = 2e4 * mass / 3.0;
+  p.mu_c = 0.5;
+  p.d_hat = 5e-3;
+  p.self_contact = false;
+  p.body_contact = true;
+  s.contacts = surface_contacts(s.model, p);
+  s.ccd_interval = 5;
+  s.description = "3 cubes of " + format_g(edge) + " m, " + std::to_string(n) + "^3 cells each, " +
+                  "stable Neo-Hookean E = " + format_g(mat.youngs_modulus) + " Pa, nu = " +
+                  format_g(mat.poisson_ratio) + ", " + format_g(mass / 3.0) +
+                  " kg each, stacked " + format_g(gap) +
+                  " m apart, each turned 15 deg about the vertical against the one below; ground plane y = 0 (k_c = " +
+                  format_g(1e4 * mass) + " N/m, mu_c = 0.5); " + contact_text(p) +
+                  ", CCD every " + std::to_string(s.ccd_interval) + " sweeps";
+  return s;
+}
+
+template <typename Real>
+Scene<Real> ball_bounce() {
+  const int n = 6;  // cells across: 343 vertices
+  const double radius = 0.2, drop_height = 1.0;
+  SolidMaterial mat;
+  mat.youngs_modulus = 5e4;
+  mat.poisson_ratio = 0.4;
+  mat.density = 300.0;
+  mat.model = SolidModel::stable_neo_hookean;
+  Scene<Real> s;
+  s.name = "ball_bounce";
+  const TetMesh mesh = make_tet_ball(radius, n, {{0.0, drop_height + radius, 0.0}});
+  const Index first = s.model.add_tet_mesh(mesh, mat, "ball");
+  s.model.finalize();
+  s.output = surface_topology(mesh, first);
+  double mass = 0.0;
+  for (Real m : s.model.masses()) mass += double(m);
+  ContactParams p;
+  p.k_c = 1e4 * mass;
+  p.mu_c = 0.3;
+  p.d_hat = 5e-3;
+  p.self_contact = false;
+  p.body_contact = false;  // one body
+  s.contacts = surface_contacts(s.model, p);
+  // Ground: a 4 x 4 m square of 8 x 8 quads at y = 0, facing up.
+  add_static_collider(s, make_cloth_grid(8, 8, 4.0, 4.0, {{-2.0, 0.0, 2.0}}, {{1.0, 0.0, 0.0}},
+                                         {{0.0, 0.0, -1.0}}));
+  s.ccd_interval = 5;
+  s.description = "ball r = " + format_g(radius) + " m, " + std::to_string(n) +
+                  " cells across, stable Neo-Hookean E = " + format_g(mat.youngs_modulus) +
+                  " Pa, nu = " + format_g(mat.poisson_ratio) + ", " + format_g(mass) +
+                  " kg, dropped from " + format_g(drop_height) +
+                  " m onto a 4 x 4 m ground collider mesh (8x8 quads) at y = 0; " +
+                  contact_text(p) + ", CCD every " + std::to_string(s.ccd_interval) + " sweeps";
+  return s;
+}
+
+template <typename Real>
+Scene<Real> cloth_fold() {
+  const int n = 20;  // quads per side: 21 x 21 vertices
+  const double size = 1.0, bottom = 0.02, tilt = 20.0;
+  ClothMaterial mat = cotton();
+  Scene<Real> s;
+  s.name = "cloth_fold";
+  s.cloth = true;
+  // Nearly vertical, leaning over by `tilt` degrees: the bottom edge lands first, the rest
+  // buckles and falls over onto it, folding over itself where it lands.
+  const double a = tilt * std::numbers::pi / 180.0;
+  const TriMesh mesh = make_cloth_grid(n, n, size, size, {{-0.5 * size, bottom, 0.0}},
+                                       {{1.0, 0.0, 0.0}}, {{0.0, std::cos(a), std::sin(a)}});
+  s.model.add_cloth(mesh, mat, "cloth");
+  double mass = 0.0;
+  for (Real m : s.model.masses()) mass += double(m);
+  s.model.add_plane({{0.0, 0.0, 0.0}}, {{0.0, 1.0, 0.0}}, 1e4 * mass, 0.6);
+  s.model.finalize();
+  ContactParams p;
+  p.k_c = 1e4;
+  p.mu_c = 0.3;
+  // A 1 cm contact distance and CCD every sweep keep the folds from passing through each
+  // other (checked on the frames: no edge crosses a triangle); with 4 mm or CCD every 2-5
+  // sweeps some did.
+  p.d_hat = 1e-2;
+  p.self_contact = true;
+  p.body_contact = false;  // one body
+  s.contacts = surface_contacts(s.model, p);
+  s.ccd_interval = 1;
+  s.description = "1 x 1 m cloth, " + std::to_string(n) + "x" + std::to_string(n) + " quads, " +
+                  cloth_material_text(mat) + ", standing on its bottom edge leaning " +
+                  format_g(tilt) + " deg, dropped on the ground plane y = 0 (mu_c = 0.6); " +
+                  contact_text(p) + ", CCD every " + std::to_string(s.ccd_interval) + " sweeps";
+  return s;
+}
+
 }  // namespace
 
 std::span<const SceneInfo> scene_catalog() { return CATALOG; }
@@ -244,6 +478,50 @@ bool is_scene(std::string_view name) {
   return false;
 }
 
+void write_colliders(std::span<const TriMesh> colliders, const std::filesystem::path& dir,
+                     MeshFormat format) {
+  for (std::size_t c = 0; c < colliders.size(); ++c) {
+    const TriMesh& m = colliders[c];
+    char name[32];
+    std::snprintf(name, sizeof name, "collider_%04zu.", c);
+    const std::filesystem::path path = dir / (name + std::string(extension(format)));
+    std::FILE* f = std::fopen(path.string().c_str(), "w");
+    if (!f) throw OutputError("cannot write " + path.string());
+    if (format == MeshFormat::obj) {
+      std::fprintf(f, "# vbd collider %zu (static)\n", c);
+      for (const auto& x : m.X) std::fprintf(f, "v %.9g %.9g %.9g\n", x[0], x[1], x[2]);
+      for (const auto& t : m.tris) std::fprintf(f, "f %d %d %d\n", t[0] + 1, t[1] + 1, t[2] + 1);
+    } else if (format == MeshFormat::vtu) {
+      // VTK XML unstructured grid, ASCII: the triangles as VTK_TRIANGLE (type 5) cells.
+      std::fprintf(f,
+                   "<?xml version=\"1.0\"?>\n<!-- vbd collider %zu (static) -->\n"
+                   "<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
+                   "<UnstructuredGrid>\n<Piece NumberOfPoints=\"%zu\" NumberOfCells=\"%zu\">\n"
+                   "<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n",
+                   c, m.X.size(), m.tris.size());
+      for (const auto& x : m.X) std::fprintf(f, "%.9g %.9g %.9g\n", x[0], x[1], x[2]);
+      std::fprintf(f, "</DataArray>\n</Points>\n<Cells>\n"
+                      "<DataArray type=\"Int32\" Name=\"connectivity\" format=\"ascii\">\n");
+      for (const auto& t : m.tris) std::fprintf(f, "%d %d %d\n", t[0], t[1], t[2]);
+      std::fprintf(f, "</DataArray>\n<DataArray type=\"Int32\" Name=\"offsets\" format=\"ascii\">\n");
+      for (std::size_t k = 0; k < m.tris.size(); ++k) std::fprintf(f, "%zu\n", 3 * (k + 1));
+      std::fprintf(f, "</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n");
+      for (std::size_t k = 0; k < m.tris.size(); ++k) std::fprintf(f, "5\n");
+      std::fprintf(f, "</DataArray>\n</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
+    } else {
+      std::fprintf(f,
+                   "ply\nformat ascii 1.0\ncomment vbd collider %zu (static)\n"
+                   "element vertex %zu\nproperty float x\nproperty float y\nproperty float z\n"
+                   "element face %zu\nproperty list uchar int vertex_indices\nend_header\n",
+                   c, m.X.size(), m.tris.size());
+      for (const auto& x : m.X) std::fprintf(f, "%.9g %.9g %.9g\n", x[0], x[1], x[2]);
+      for (const auto& t : m.tris) std::fprintf(f, "3 %d %d %d\n", t[0], t[1], t[2]);
+    }
+    const bool ok = std::ferror(f) == 0;
+    if (std::fclose(f) != 0 || !ok) throw OutputError("cannot write " + path.string());
+  }
+}
+
 template <typename Real>
 Scene<Real> build_scene(std::string_view name) {
   if (name == "beam") return beam<Real>();
@@ -252,6 +530,10 @@ Scene<Real> build_scene(std::string_view name) {
   if (name == "cloth_hang") return cloth_hang<Real>();
   if (name == "cloth_twist") return cloth_twist<Real>();
   if (name == "cloth_tear") return cloth_tear<Real>();
+  if (name == "cloth_sphere") return cloth_sphere<Real>();
+  if (name == "cube_stack") return cube_stack<Real>();
+  if (name == "ball_bounce") return ball_bounce<Real>();
+  if (name == "cloth_fold") return cloth_fold<Real>();
   throw InvalidInput("unknown scene '" + std::string(name) + "'");
 }
 

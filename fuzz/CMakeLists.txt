@@ -1,14 +1,15 @@
-# libFuzzer targets for the mesh readers (VBD_BUILD_FUZZERS=ON, clang only). Each parses its
-# input from memory, checks the invariants of what it read and that write → read reproduces it
-# bit for bit. fuzz/run_fuzzers.sh configures a sanitized clang build in build-fuzz/ and runs
-# them; the whole library should be compiled with -fsanitize=fuzzer-no-link for coverage.
+# libFuzzer targets for the mesh readers and the scene-file parser (VBD_BUILD_FUZZERS=ON, clang
+# only). Each parses its input from memory and checks the invariants of what it read; the mesh
+# targets also check that write → read reproduces it bit for bit. fuzz/run_fuzzers.sh configures
+# a sanitized clang build in build-fuzz/ and runs them; the whole library should be compiled with
+# -fsanitize=fuzzer-no-link for coverage.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(WARNING "VBD_BUILD_FUZZERS: libFuzzer needs clang (compiler is "
                   "${CMAKE_CXX_COMPILER_ID}); the fuzz targets are not built")
   return()
 endif()
 
-foreach(target fuzz_msh fuzz_tetgen fuzz_vtk fuzz_obj)
+foreach(target fuzz_msh fuzz_tetgen fuzz_vtk fuzz_obj fuzz_scene)
   add_executable(${target} ${target}.cpp)
   target_link_libraries(${target} PRIVATE vbd::vbd vbd_warnings)
   target_compile_options(${target} PRIVATE -fsanitize=fuzzer)

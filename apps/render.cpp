@@ -1,0 +1,800 @@
+#include "render.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <string_view>
+#include <system_error>
+
+#include "vbd/core/error.hpp"
+#include "vbd/io/surface_io.hpp"
+
+namespace vbd::app {
+namespace {
+
+constexpr double INF = std::numeric_limits<double>::infinity();
+
+Vec3d unit(const Vec3d& v) {
+  const double n = norm(v);
+  return n > 0 ? (1.0 / n) * v : v;
+}
+
+// ---- frame file readers ---------------------------------------------------------------------
+
+[[noreturn]] void fail_at(const std::filesystem::path& path, std::size_t line, const std::string& what) {
+  throw InvalidInput(path.string() + ":" + std::to_string(line) + ": " + what);
+}
+
+bool parse_double(std::string_view s, double& v) {
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  return r.ec == std::errc() && r.ptr == s.data() + s.size() && std::isfinite(v);
+}
+
+bool parse_long(std::string_view s, long long& v) {
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  return r.ec == std::errc() && r.ptr == s.data() + s.size();
+}
+
+std::vector<std::string_view> split(std::string_view line) {
+  std::vector<std::string_view> t;
+  std::size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
+    const std::size_t b = i;
+    while (i < line.size() && line[i] != ' ' && line[i] != '\t' && line[i] != '\r') ++i;
+    if (i > b) t.push_back(line.substr(b, i - b));
+  }
+  return t;
+}
+
+std::string read_text(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InvalidInput(path.string() + ": cannot open for reading");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// Index checks are done once at the end (OBJ may refer forward).
+void check_indices(const std::filesystem::path& path, const RenderMesh& m) {
+  const auto n = Index(m.x.size());
+  for (std::size_t f = 0; f < m.triangles.size(); ++f)
+    for (Index v : m.triangles[f])
+      if (v < 0 || v >= n)
+        throw InvalidInput(path.string() + ": triangle " + std::to_string(f) + ": vertex " +
+                           std::to_string(v) + " out of range [0, " + std::to_string(n) + ")");
+  for (std::size_t l = 0; l < m.lines.size(); ++l)
+    for (Index v : m.lines[l])
+      if (v < 0 || v >= n)
+        throw InvalidInput(path.string() + ": line " + std::to_string(l) + ": vertex " +
+                           std::to_string(v) + " out of range [0, " + std::to_string(n) + ")");
+}
+
+RenderMesh read_obj_frame(const std::filesystem::path& path) {
+  const std::string text = read_text(path);
+  RenderMesh m;
+  std::size_t line_no = 0, at = 0;
+  std::vector<Index> poly;
+  while (at < text.size()) {
+    const std::size_t end = std::min(text.find('\n', at), text.size());
+    std::string_view line(text.data() + at, end - at);
+    at = end + 1;
+    ++line_no;
+    if (const std::size_t hash = line.find('#'); hash != std::string_view::npos)
+      line = line.substr(0, hash);
+    const auto tok = split(line);
+    if (tok.empty()) continue;
+    if (tok[0] == "v") {
+      if (tok.size() < 4) fail_at(path, line_no, "vertex needs 3 coordinates");
+      Vec3d p;
+      for (int k = 0; k < 3; ++k)
+        if (!parse_double(tok[std::size_t(k) + 1], p[k]))
+          fail_at(path, line_no, "coordinate '" + std::string(tok[std::size_t(k) + 1]) +
+                                     "' is not a finite number");
+      m.x.push_back(p);
+    } else if (tok[0] == "f" || tok[0] == "l") {
+      poly.clear();
+      for (std::size_t k = 1; k < tok.size(); ++k) {
+        const std::string_view item = tok[k].substr(0, tok[k].find('/'));
+        long long i = 0;
+        if (!parse_long(item, i) || i == 0)
+          fail_at(path, line_no, "vertex index '" + std::string(tok[k]) + "' is not a non-zero integer");
+        // 1-based, or negative: relative to the vertices so far.
+        const long long idx = i > 0 ? i - 1 : static_cast<long long>(m.x.size()) + i;
+        if (idx < 0 || idx > std::numeric_limits<Index>::max())
+          fail_at(path, line_no, "vertex index " + std::to_string(i) + " out of range");
+        poly.push_back(Index(idx));
+      }
+      if (tok[0] == "f") {
+        if (poly.size() < 3) fail_at(path, line_no, "face needs at least 3 vertices");
+        for (std::size_t k = 1; k + 1 < poly.size(); ++k)
+          m.triangles.push_back({poly[0], poly[k], poly[k + 1]});
+      } else {
+        if (poly.size() < 2) fail_at(path, line_no, "line needs at least 2 vertices");
+        for (std::size_t k = 0; k + 1 < poly.size(); ++k) m.lines.push_back({poly[k], poly[k + 1]});
+      }
+    }
+  }
+  check_indices(path, m);
+  return m;
+}
+
+// ASCII PLY with the elements the frame writer uses; nullopt for binary PLY.
+std::optional<RenderMesh> read_ply_frame(const std::filesystem::path& path) {
+  const std::string text = read_text(path);
+  struct Property {
+    std::string name;
+    bool list = false;
+  };
+  struct Element {
+    std::string name;
+    long long count = 0;
+    std::vector<Property> props;
+  };
+  std::vector<Element> elements;
+  std::size_t at = 0, line_no = 0;
+  auto next_line = [&]() -> std::optional<std::string_view> {
+    if (at >= text.size()) return std::nullopt;
+    const std::size_t end = std::min(text.find('\n', at), text.size());
+    std::string_view line(text.data() + at, end - at);
+    at = end + 1;
+    ++line_no;
+    return line;
+  };
+  auto first = next_line();
+  if (!first || split(*first).empty() || split(*first)[0] != "ply")
+    fail_at(path, 1, "not a PLY file (expected 'ply')");
+  bool header_done = false;
+  while (auto line = next_line()) {
+    const auto tok = split(*line);
+    if (tok.empty()) continue;
+    if (tok[0] == "format") {
+      if (tok.size() < 2) fail_at(path, line_no, "format line needs a format");
+      if (tok[1] != "ascii") return std::nullopt;
+    } else if (tok[0] == "element") {
+      Element e;
+      if (tok.size() < 3 || !parse_long(tok[2], e.count) || e.count < 0)
+        fail_at(path, line_no, "element line needs a name and a count");
+      e.name = std::string(tok[1]);
+      elements.push_back(e);
+    } else if (tok[0] == "property") {
+      if (elements.empty()) fail_at(path, line_no, "property before any element");
+      Property p;
+      p.list = tok.size() >= 2 && tok[1] == "list";
+      if (tok.size() < (p.list ? 5U : 3U)) fail_at(path, line_no, "incomplete property line");
+      p.name = std::string(tok.back());
+      elements.back().props.push_back(p);
+    } else if (tok[0] == "end_header") {
+      header_done = true;
+      break;
+    }
+  }
+  if (!header_done) fail_at(path, line_no, "no end_header");
+  RenderMesh m;
+  for (const Element& e : elements) {
+    auto prop_index = [&](const char* n) {
+      for (std::size_t k = 0; k < e.props.size(); ++k)
+        if (e.props[k].name == n) return int(k);
+      return -1;
+    };
+    const int px = prop_index("x"), py = prop_index("y"), pz = prop_index("z");
+    int pf = prop_index("vertex_indices");
+    if (pf < 0) pf = prop_index("vertex_index");
+    const int p1 = prop_index("vertex1"), p2 = prop_index("vertex2");
+    if (e.name == "vertex" && (px < 0 || py < 0 || pz < 0))
+      fail_at(path, line_no, "vertex element without x, y, z");
+    for (long long r = 0; r < e.count; ++r) {
+      const auto line = next_line();
+      if (!line) fail_at(path, line_no, "file ends inside element '" + e.name + "'");
+      const auto tok = split(*line);
+      std::size_t t = 0;
+      Vec3d p{};
+      std::vector<Index> list;
+      long long v1 = -1, v2 = -1;
+      for (std::size_t k = 0; k < e.props.size(); ++k) {
+        if (t >= tok.size()) fail_at(path, line_no, "too few values in element '" + e.name + "'");
+        if (e.props[k].list) {
+          long long n = 0;
+          if (!parse_long(tok[t++], n) || n < 0 || t + std::size_t(n) > tok.size())
+            fail_at(path, line_no, "bad list in element '" + e.name + "'");
+          for (long long j = 0; j < n; ++j) {
+            long long i = 0;
+            if (!parse_long(tok[t++], i) || i < 0 || i > std::numeric_limits<Index>::max())
+              fail_at(path, line_no, "bad vertex index in element '" + e.name + "'");
+            if (int(k) == pf) list.push_back(Index(i));
+          }
+          continue;
+        }
+        const std::string_view value = tok[t++];
+        if (e.name == "vertex" && (int(k) == px || int(k) == py || int(k) == pz)) {
+          if (!parse_double(value, p[int(k) == px ? 0 : int(k) == py ? 1 : 2]))
+            fail_at(path, line_no, "coordinate '" + std::string(value) + "' is not a finite number");
+        } else if (int(k) == p1 || int(k) == p2) {
+          long long i = 0;
+          if (!parse_long(value, i)) fail_at(path, line_no, "bad edge vertex '" + std::string(value) + "'");
+          (int(k) == p1 ? v1 : v2) = i;
+        }
+      }
+      if (e.name == "vertex") {
+        m.x.push_back(p);
+      } else if (e.name == "face") {
+        if (list.size() < 3) fail_at(path, line_no, "face needs at least 3 vertices");
+        for (std::size_t k = 1; k + 1 < list.size(); ++k)
+          m.triangles.push_back({list[0], list[k], list[k + 1]});
+      } else if (e.name == "edge" && p1 >= 0 && p2 >= 0) {
+        if (v1 < 0 || v2 < 0 || v1 > std::numeric_limits<Index>::max() ||
+            v2 > std::numeric_limits<Index>::max())
+          fail_at(path, line_no, "bad edge vertex index");
+        m.lines.push_back({Index(v1), Index(v2)});
+      }
+    }
+  }
+  check_indices(path, m);
+  return m;
+}
+
+// ---- rasterizer -----------------------------------------------------------------------------
+
+struct Frame {
+  int w = 0, h = 0;
+  std::vector<float> depth;          // view-space depth, INF: nothing
+  std::vector<std::uint8_t> floor;   // 1 where the floor is the visible surface
+  std::vector<std::uint8_t> shadow;  // 1 where a floor sample is in shadow
+  std::vector<std::array<float, 3>> color;
+};
+
+struct Projected {
+  double sx, sy, z;  // pixel coordinates (samples) and view depth
+};
+
+struct View {
+  const Camera& cam;
+  double fx, fy, cx, cy;  // sample-space focal lengths and center
+  Projected project(const Vec3d& p) const {
+    const Vec3d d = p - cam.eye;
+    const double z = dot(d, cam.forward);
+    return {cx + fx * dot(d, cam.right) / z, cy - fy * dot(d, cam.up) / z, z};
+  }
+};
+
+std::array<float, 3> sky(double v) {  // v in [0, 1], 0 at the top
+  const double t = std::clamp(v, 0.0, 1.0);
+  return {float(0.80 + 0.12 * t), float(0.86 + 0.09 * t), float(0.95 + 0.03 * t)};
+}
+
+double nice_step(double target) {
+  const double k = std::floor(std::log10(target));
+  const double base = std::pow(10.0, k);
+  const double m = target / base;
+  return base * (m < 1.5 ? 1.0 : m < 3.5 ? 2.0 : m < 7.5 ? 5.0 : 10.0);
+}
+
+void draw_floor(Frame& f, const View& v) {
+  const Camera& c = v.cam;
+  const double step = nice_step(c.scale / 2.5);
+  for (int y = 0; y < f.h; ++y)
+    for (int x = 0; x < f.w; ++x) {
+      const std::size_t i = std::size_t(y) * std::size_t(f.w) + std::size_t(x);
+      const double a = (x + 0.5 - v.cx) / v.fx;
+      const double b = -(y + 0.5 - v.cy) / v.fy;
+      const Vec3d dir = c.forward + a * c.right + b * c.up;
+      f.color[i] = sky(double(y) / f.h);
+      if (!c.floor || dir[1] >= 0 || c.eye[1] <= c.floor_y) continue;
+      const double t = (c.floor_y - c.eye[1]) / dir[1];
+      const Vec3d hit = c.eye + t * dir;
+      const bool odd = (static_cast<long long>(std::floor(hit[0] / step)) +
+                        static_cast<long long>(std::floor(hit[2] / step))) & 1;
+      const double shade = odd ? 0.74 : 0.84;
+      const double dist = norm(hit - c.eye);
+      const double fade = std::exp(-dist / (12.0 * c.scale));
+      const auto bg = sky(1.0);
+      for (int k = 0; k < 3; ++k)
+        f.color[i][std::size_t(k)] = float(fade * shade + (1 - fade) * bg[std::size_t(k)]);
+      f.depth[i] = float(t);  // dir·forward = 1: t is the view depth
+      f.floor[i] = 1;
+    }
+}
+
+template <typename Fn>
+void raster_triangle(const Frame& f, const Projected& a, const Projected& b, const Projected& c,
+                     Fn&& fn) {
+  const double area = (b.sx - a.sx) * (c.sy - a.sy) - (b.sy - a.sy) * (c.sx - a.sx);
+  if (std::abs(area) < 1e-12) return;
+  const int x0 = std::max(0, int(std::floor(std::min({a.sx, b.sx, c.sx}))));
+  const int x1 = std::min(f.w - 1, int(std::ceil(std::max({a.sx, b.sx, c.sx}))));
+  const int y0 = std::max(0, int(std::floor(std::min({a.sy, b.sy, c.sy}))));
+  const int y1 = std::min(f.h - 1, int(std::ceil(std::max({a.sy, b.sy, c.sy}))));
+  for (int y = y0; y <= y1; ++y)
+    for (int x = x0; x <= x1; ++x) {
+      const double px = x + 0.5, py = y + 0.5;
+      const double w0 = ((b.sx - px) * (c.sy - py) - (b.sy - py) * (c.sx - px)) / area;
+      const double w1 = ((c.sx - px) * (a.sy - py) - (c.sy - py) * (a.sx - px)) / area;
+      const double w2 = 1.0 - w0 - w1;
+      if (w0 < 0 || w1 < 0 || w2 < 0) continue;
+      fn(std::size_t(y) * std::size_t(f.w) + std::size_t(x), w0, w1, w2);
+    }
+}
+
+std::vector<Vec3d> vertex_normals(const RenderMesh& m) {
+  std::vector<Vec3d> n(m.x.size(), Vec3d::zero());
+  for (const auto& t : m.triangles) {
+    const Vec3d fn = cross(m.x[t[1]] - m.x[t[0]], m.x[t[2]] - m.x[t[0]]);
+    for (Index v : t) n[v] += fn;
+  }
+  for (auto& v : n) v = unit(v);
+  return n;
+}
+
+void draw_mesh(Frame& f, const View& v, const RenderMesh& m, int samples) {
+  const Camera& c = v.cam;
+  const double near = 1e-6 * c.scale;
+  std::vector<Projected> p(m.x.size());
+  for (std::size_t i = 0; i < m.x.size(); ++i) p[i] = v.project(m.x[i]);
+  const std::vector<Vec3d> n = vertex_normals(m);
+  const Vec3d& LIGHT = c.light;
+  const Vec3d half = unit(LIGHT - c.forward);
+  const std::array<double, 3> back{{0.62, 0.70, 0.88}};  // the other side of open surfaces
+
+  // Shadows: each triangle pushed along the light onto the floor.
+  if (c.floor) {
+    for (const auto& t : m.triangles) {
+      std::array<Projected, 3> q;
+      bool ok = true;
+      for (int k = 0; k < 3; ++k) {
+        const Vec3d& x = m.x[t[std::size_t(k)]];
+        const double lift = std::max(0.0, x[1] - c.floor_y);
+        Vec3d on_floor = x - (lift / LIGHT[1]) * LIGHT;
+        on_floor[1] = c.floor_y;
+        q[std::size_t(k)] = v.project(on_floor);
+        ok = ok && q[std::size_t(k)].z > near;
+      }
+      if (!ok) continue;
+      raster_triangle(f, q[0], q[1], q[2], [&](std::size_t i, double, double, double) {
+        if (f.floor[i]) f.shadow[i] = 1;
+      });
+    }
+  }
+
+  for (const auto& t : m.triangles) {
+    const Projected &a = p[t[0]], &b = p[t[1]], &cc = p[t[2]];
+    if (a.z <= near || b.z <= near || cc.z <= near) continue;
+    const Vec3d face = unit(cross(m.x[t[1]] - m.x[t[0]], m.x[t[2]] - m.x[t[0]]));
+    // Smooth shading except across creases (a cube's edges): corners whose vertex normal is
+    // more than ~37 degrees off the face use the face normal.
+    std::array<Vec3d, 3> cn;
+    for (int k = 0; k < 3; ++k) {
+      const Vec3d& vn = n[t[std::size_t(k)]];
+      cn[std::size_t(k)] = dot(vn, face) > 0.8 ? vn : face;
+    }
+    raster_triangle(f, a, b, cc, [&](std::size_t i, double w0, double w1, double w2) {
+      // Perspective-correct depth: 1/z is linear in screen space.
+      const double inv = w0 / a.z + w1 / b.z + w2 / cc.z;
+      const double z = 1.0 / inv;
+      if (z >= f.depth[i]) return;
+      const double q0 = w0 / a.z * z, q1 = w1 / b.z * z, q2 = w2 / cc.z * z;
+      Vec3d nn = unit(q0 * cn[0] + q1 * cn[1] + q2 * cn[2]);
+      if (norm(nn) == 0) nn = face;
+      const Vec3d pos = q0 * m.x[t[0]] + q1 * m.x[t[1]] + q2 * m.x[t[2]];
+      bool front = dot(face, pos - c.eye) < 0;
+      if (!front) nn = -1.0 * nn;
+      if (dot(nn, pos - c.eye) > 0) nn = -1.0 * nn;  // smooth normal turned away: face the eye
+      const double diffuse = std::max(0.0, dot(nn, LIGHT));
+      const double spec = std::pow(std::max(0.0, dot(nn, half)), 40.0);
+      const double fill = 0.5 + 0.5 * nn[1];  // sky light from above
+      const double head = std::max(0.0, -dot(nn, c.forward));  // a dim light at the camera
+      const double light = 0.20 + 0.08 * fill + 0.42 * diffuse + 0.45 * head;
+      const auto& base = front ? m.color : back;
+      for (int k = 0; k < 3; ++k)
+        f.color[i][std::size_t(k)] =
+            float(std::min(1.0, base[std::size_t(k)] * light + 0.15 * spec));
+      f.depth[i] = float(z);
+      f.floor[i] = 0;
+    });
+  }
+
+  // Lines: discs of about 2 output pixels along each segment, depth tested.
+  const double radius = 1.0 * samples + 0.5;
+  const std::array<float, 3> ink{{0.12f, 0.22f, 0.40f}};
+  for (const auto& l : m.lines) {
+    const Projected &a = p[l[0]], &b = p[l[1]];
+    if (a.z <= near || b.z <= near) continue;
+    const double len = std::hypot(b.sx - a.sx, b.sy - a.sy);
+    const int steps = std::max(1, int(std::ceil(len / 0.5)));
+    for (int s = 0; s <= steps; ++s) {
+      const double t = double(s) / steps;
+      const double sx = a.sx + t * (b.sx - a.sx), sy = a.sy + t * (b.sy - a.sy);
+      const double z = 1.0 / ((1 - t) / a.z + t / b.z);
+      for (int y = int(sy - radius); y <= int(sy + radius); ++y)
+        for (int x = int(sx - radius); x <= int(sx + radius); ++x) {
+          if (x < 0 || y < 0 || x >= f.w || y >= f.h) continue;
+          if ((x + 0.5 - sx) * (x + 0.5 - sx) + (y + 0.5 - sy) * (y + 0.5 - sy) > radius * radius)
+            continue;
+          const std::size_t i = std::size_t(y) * std::size_t(f.w) + std::size_t(x);
+          if (z > f.depth[i] + 1e-3 * c.scale) continue;
+          f.color[i] = ink;
+          f.depth[i] = float(z);
+          f.floor[i] = 0;
+        }
+    }
+  }
+}
+
+// Camera-space extents of the points for a camera at distance `dist` from `center`.
+void fit(const std::vector<Vec3d>& pts, const Vec3d& center, const Vec3d& back, const Vec3d& right,
+         const Vec3d& up, double tx, double ty, double& dist, double& shift_x, double& shift_y) {
+  // The smallest distance along `back` at which every point is inside the frustum.
+  dist = 0;
+  for (const Vec3d& p : pts) {
+    const Vec3d d = p - center;
+    const double q = dot(d, back);  // towards the camera
+    dist = std::max({dist, std::abs(dot(d, right)) / tx + q, std::abs(dot(d, up)) / ty + q});
+  }
+  // The picture's center of the points at that distance, as an offset to re-aim by.
+  double lo_x = INF, hi_x = -INF, lo_y = INF, hi_y = -INF;
+  for (const Vec3d& p : pts) {
+    const Vec3d d = p - center;
+    const double z = dist - dot(d, back);
+    if (z <= 0) continue;
+    lo_x = std::min(lo_x, dot(d, right) / z);
+    hi_x = std::max(hi_x, dot(d, right) / z);
+    lo_y = std::min(lo_y, dot(d, up) / z);
+    hi_y = std::max(hi_y, dot(d, up) / z);
+  }
+  shift_x = lo_x < hi_x ? 0.5 * (lo_x + hi_x) * dist : 0.0;
+  shift_y = lo_y < hi_y ? 0.5 * (lo_y + hi_y) * dist : 0.0;
+}
+
+std::string quote(std::string_view s) { return "'" + std::string(s) + "'"; }
+
+class RenderUsage : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+int parse_int_arg(std::string_view opt, std::string_view s, int lo, int hi) {
+  long long v = 0;
+  if (!parse_long(s, v) || v < lo || v > hi)
+    throw RenderUsage(std::string(opt) + " expects an integer in [" + std::to_string(lo) + ", " +
+                      std::to_string(hi) + "], got " + quote(s));
+  return int(v);
+}
+
+double parse_real_arg(std::string_view opt, std::string_view s, double lo, double hi) {
+  double v = 0;
+  if (!parse_double(s, v) || v < lo || v > hi)
+    throw RenderUsage(std::string(opt) + " expects a number in [" + std::to_string(lo) + ", " +
+                      std::to_string(hi) + "], got " + quote(s));
+  return v;
+}
+
+bool is_frame_file(const std::filesystem::path& p, std::string_view stem_prefix) {
+  const std::string name = p.filename().string();
+  const std::string ext = p.extension().string();
+  return name.starts_with(stem_prefix) && (ext == ".obj" || ext == ".ply");
+}
+
+std::vector<std::filesystem::path> files_with_prefix(const std::filesystem::path& dir,
+                                                     std::string_view prefix) {
+  std::vector<std::filesystem::path> out;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec))
+    if (e.is_regular_file() && is_frame_file(e.path(), prefix)) out.push_back(e.path());
+  if (ec) throw InvalidInput(dir.string() + ": cannot list directory: " + ec.message());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+}  // namespace
+
+RenderMesh load_render_mesh(const std::filesystem::path& path) {
+  const std::string ext = path.extension().string();
+  if (ext == ".obj") return read_obj_frame(path);
+  if (ext == ".ply") {
+    if (auto m = read_ply_frame(path)) return *m;
+    const TriMesh t = load_surface_mesh(path);
+    RenderMesh m;
+    m.x = t.X;
+    m.triangles = t.tris;
+    return m;
+  }
+  throw InvalidInput(path.string() + ": unsupported frame file extension '" + ext +
+                     "' (expected .obj or .ply)");
+}
+
+Camera frame_camera(std::span<const RenderMesh* const> meshes, const RenderOptions& o) {
+  // Points to fit: at most ~20 000 of all vertices (every k-th).
+  std::size_t total = 0;
+  for (const RenderMesh* m : meshes) total += m->x.size();
+  const std::size_t stride = std::max<std::size_t>(1, total / 20000);
+  std::vector<Vec3d> pts;
+  Vec3d lo{{INF, INF, INF}}, hi{{-INF, -INF, -INF}};
+  std::size_t k = 0;
+  for (const RenderMesh* m : meshes)
+    for (const Vec3d& x : m->x) {
+      for (int d = 0; d < 3; ++d) {
+        lo[d] = std::min(lo[d], x[d]);
+        hi[d] = std::max(hi[d], x[d]);
+      }
+      if (k++ % stride == 0) pts.push_back(x);
+    }
+  if (pts.empty()) {  // nothing to frame: a unit box at the origin
+    lo = Vec3d{{-0.5, 0, -0.5}};
+    hi = Vec3d{{0.5, 1, 0.5}};
+    pts = {lo, hi};
+  }
+  Camera c;
+  c.floor = o.floor;
+  c.floor_y = o.floor_y ? *o.floor_y : lo[1];
+  if (o.floor && c.floor_y < lo[1]) {  // a floor below the objects: keep their contact area in view
+    pts.push_back(Vec3d{{lo[0], c.floor_y, 0.5 * (lo[2] + hi[2])}});
+    pts.push_back(Vec3d{{hi[0], c.floor_y, 0.5 * (lo[2] + hi[2])}});
+    lo[1] = c.floor_y;
+  }
+  const Vec3d center = 0.5 * (lo + hi);
+  c.scale = std::max(1e-9, 0.5 * norm(hi - lo));
+  const Vec3d back = unit(norm(o.view) > 0 ? o.view : Vec3d{{0, 0, 1}});
+  c.forward = -1.0 * back;
+  Vec3d up_hint{{0, 1, 0}};
+  if (std::abs(dot(up_hint, back)) > 0.999) up_hint = Vec3d{{0, 0, -1}};
+  c.right = unit(cross(c.forward, up_hint));
+  c.up = cross(c.right, c.forward);
+  // Key light above and a little to the side of the camera, so the visible sides are lit
+  // and shadows fall behind the objects.
+  Vec3d level{{back[0], 0.0, back[2]}};
+  level = norm(level) > 1e-6 ? unit(level) : Vec3d{{0, 0, 1}};
+  c.light = unit(0.8 * level + Vec3d{{0, 0.9, 0}} - 0.35 * c.right);
+  c.tan_half_y = std::tan(0.5 * o.fov_deg * 3.14159265358979323846 / 180.0);
+  c.tan_half_x = c.tan_half_y * double(o.width) / double(o.height);
+  // A margin of ~6 % around the objects.
+  const double tx = 0.94 * c.tan_half_x, ty = 0.94 * c.tan_half_y;
+  Vec3d aim = center;
+  double dist = 0, sx = 0, sy = 0;
+  for (int pass = 0; pass < 3; ++pass) {
+    fit(pts, aim, back, c.right, c.up, tx, ty, dist, sx, sy);
+    aim = aim + sx * c.right + sy * c.up;
+  }
+  fit(pts, aim, back, c.right, c.up, tx, ty, dist, sx, sy);
+  dist = std::max(dist, 1e-3 * c.scale);
+  c.eye = aim + dist * back;
+  return c;
+}
+
+io::RgbImage render_image(std::span<const RenderMesh* const> meshes, const Camera& cam,
+                          const RenderOptions& o) {
+  const int s = std::clamp(o.supersample, 1, 8);
+  Frame f;
+  f.w = o.width * s;
+  f.h = o.height * s;
+  const std::size_t n = std::size_t(f.w) * std::size_t(f.h);
+  f.depth.assign(n, std::numeric_limits<float>::infinity());
+  f.floor.assign(n, 0);
+  f.shadow.assign(n, 0);
+  f.color.assign(n, {0, 0, 0});
+  const View v{cam, 0.5 * f.w / cam.tan_half_x, 0.5 * f.h / cam.tan_half_y, 0.5 * f.w, 0.5 * f.h};
+  draw_floor(f, v);
+  for (const RenderMesh* m : meshes) draw_mesh(f, v, *m, s);
+  for (std::size_t i = 0; i < n; ++i)
+    if (f.floor[i] && f.shadow[i])
+      for (auto& ch : f.color[i]) ch *= 0.62f;
+
+  io::RgbImage img;
+  img.width = o.width;
+  img.height = o.height;
+  img.rgb.resize(std::size_t(o.width) * std::size_t(o.height) * 3);
+  for (int y = 0; y < o.height; ++y)
+    for (int x = 0; x < o.width; ++x)
+      for (int k = 0; k < 3; ++k) {
+        double sum = 0;
+        for (int dy = 0; dy < s; ++dy)
+          for (int dx = 0; dx < s; ++dx)
+            sum += f.color[std::size_t(y * s + dy) * std::size_t(f.w) + std::size_t(x * s + dx)]
+                          [std::size_t(k)];
+        const double c = std::clamp(sum / (s * s), 0.0, 1.0);
+        img.rgb[(std::size_t(y) * std::size_t(o.width) + std::size_t(x)) * 3 + std::size_t(k)] =
+            static_cast<std::uint8_t>(std::lround(255.0 * c));
+      }
+  return img;
+}
+
+void print_render_usage(std::FILE* f) {
+  std::fprintf(f,
+               "Usage:\n"
+               "  vbd render FRAME.obj|FRAME.ply [-o OUT.png] [options]\n"
+               "      one picture (default OUT: the frame's name with .png); for a frame_* file,\n"
+               "      the collider_* files next to it are drawn too\n"
+               "  vbd render DIR [--every N] [-o OUTDIR] [options]\n"
+               "      every N-th DIR/frame_*.obj|ply to OUTDIR/frame_*.png (default OUTDIR: DIR),\n"
+               "      with one camera for all; DIR/collider_*.obj|ply are drawn in each\n\n"
+               "Options:\n"
+               "  -o, --out PATH      output file (one frame) or directory (DIR)\n"
+               "  --every N           render frames 0, N, 2N, ... of DIR (default 1)\n"
+               "  --width W           picture width in pixels (default 640)\n"
+               "  --height H          picture height in pixels (default 480)\n"
+               "  --view X,Y,Z        direction from the scene to the camera, y up (default 0.9,0.55,1.5)\n"
+               "  --fov DEG           vertical field of view (default 30)\n"
+               "  --floor Y           floor height (default: the lowest vertex)\n"
+               "  --no-floor          no floor and no shadows\n"
+               "  --samples S         supersampling per axis, 1..8 (default 3)\n"
+               "  --no-colliders      do not draw the collider_* files next to the frames\n");
+}
+
+int render_command(std::span<char*> args) {
+  RenderOptions o;
+  std::string input, out;
+  int every = 1;
+  bool colliders_too = true;
+  try {
+    for (std::size_t i = 0; i < args.size(); ++i) {
+      std::string_view a = args[i];
+      if (a == "--help" || a == "-h") {
+        print_render_usage(stdout);
+        return 0;
+      }
+    }
+    for (std::size_t i = 0; i < args.size(); ++i) {
+      std::string_view a = args[i];
+      std::string_view value;
+      const std::size_t eq = a.find('=');
+      std::string_view name = a.starts_with("--") ? a.substr(0, eq) : a;
+      const bool flag = name == "--no-floor" || name == "--no-colliders";
+      if (!a.starts_with("-")) {
+        if (!input.empty()) throw RenderUsage("unexpected argument " + quote(a));
+        input = std::string(a);
+        continue;
+      }
+      if (!flag) {
+        if (a.starts_with("--") && eq != std::string_view::npos) {
+          value = a.substr(eq + 1);
+        } else {
+          if (i + 1 >= args.size()) throw RenderUsage(std::string(name) + " is missing its value");
+          value = args[++i];
+        }
+      }
+      if (name == "-o" || name == "--out") out = std::string(value);
+      else if (name == "--every") every = parse_int_arg(name, value, 1, 1'000'000);
+      else if (name == "--width") o.width = parse_int_arg(name, value, 16, 8192);
+      else if (name == "--height") o.height = parse_int_arg(name, value, 16, 8192);
+      else if (name == "--fov") o.fov_deg = parse_real_arg(name, value, 1, 170);
+      else if (name == "--floor") o.floor_y = parse_real_arg(name, value, -1e12, 1e12);
+      else if (name == "--no-floor") o.floor = false;
+      else if (name == "--no-colliders") colliders_too = false;
+      else if (name == "--samples") o.supersample = parse_int_arg(name, value, 1, 8);
+      else if (name == "--view") {
+        Vec3d d;
+        std::size_t at = 0;
+        for (int k = 0; k < 3; ++k) {
+          const std::size_t comma = k < 2 ? value.find(',', at) : value.size();
+          if (comma == std::string_view::npos || !parse_double(value.substr(at, comma - at), d[k]))
+            throw RenderUsage("--view expects three numbers X,Y,Z, got " + quote(value));
+          at = comma + 1;
+        }
+        if (norm(d) == 0) throw RenderUsage("--view must not be 0,0,0");
+        o.view = d;
+      } else {
+        throw RenderUsage("unknown render option " + quote(name));
+      }
+    }
+    if (input.empty()) throw RenderUsage("render needs a frame file or a run directory");
+  } catch (const RenderUsage& e) {
+    std::fprintf(stderr, "vbd: error: %s\nRun 'vbd render --help' for the options.\n", e.what());
+    return 2;
+  }
+
+  const std::filesystem::path in(input);
+  std::error_code ec;
+  if (!std::filesystem::exists(in, ec)) {
+    std::fprintf(stderr, "vbd: error: %s: no such file or directory\n", input.c_str());
+    return 1;
+  }
+  // Static colliders of a run directory, drawn with every frame.
+  auto load_colliders = [&](const std::filesystem::path& dir) {
+    std::vector<RenderMesh> out;
+    if (!colliders_too) return out;
+    for (const auto& p : files_with_prefix(dir, "collider_")) {
+      out.push_back(load_render_mesh(p));
+      out.back().color = {0.55, 0.62, 0.72};
+    }
+    return out;
+  };
+  if (!std::filesystem::is_directory(in, ec)) {
+    const RenderMesh m = load_render_mesh(in);
+    const std::filesystem::path parent = in.has_parent_path() ? in.parent_path() : ".";
+    const std::vector<RenderMesh> colliders =
+        in.filename().string().starts_with("frame_") ? load_colliders(parent)
+                                                     : std::vector<RenderMesh>{};
+    std::vector<const RenderMesh*> list;
+    for (const auto& c : colliders) list.push_back(&c);
+    list.push_back(&m);
+    const Camera cam = frame_camera(list, o);
+    std::filesystem::path target = out.empty() ? std::filesystem::path(in).replace_extension(".png")
+                                               : std::filesystem::path(out);
+    const io::RgbImage img = render_image(list, cam, o);
+    io::write_png(target.string(), img.width, img.height, img.rgb);
+    std::printf("rendered %s -> %s (%dx%d, %zu triangles, %zu lines)\n", input.c_str(),
+                target.string().c_str(), img.width, img.height, m.triangles.size(), m.lines.size());
+    return 0;
+  }
+
+  const auto all = files_with_prefix(in, "frame_");
+  if (all.empty()) {
+    std::fprintf(stderr, "vbd: error: %s: no frame_*.obj or frame_*.ply files\n", input.c_str());
+    return 1;
+  }
+  const std::vector<RenderMesh> colliders = load_colliders(in);
+  std::vector<RenderMesh> frames;
+  std::vector<std::filesystem::path> names;
+  for (std::size_t k = 0; k < all.size(); k += std::size_t(every)) {
+    frames.push_back(load_render_mesh(all[k]));
+    names.push_back(all[k]);
+  }
+  std::vector<const RenderMesh*> fit_list;
+  for (const auto& c : colliders) fit_list.push_back(&c);
+  for (const auto& m : frames) fit_list.push_back(&m);
+  const Camera cam = frame_camera(fit_list, o);
+  const std::filesystem::path out_dir = out.empty() ? in : std::filesystem::path(out);
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec) {
+    std::fprintf(stderr, "vbd: error: cannot create directory %s: %s\n", out_dir.string().c_str(),
+                 ec.message().c_str());
+    return 1;
+  }
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    std::vector<const RenderMesh*> list;
+    for (const auto& c : colliders) list.push_back(&c);
+    list.push_back(&frames[k]);
+    const io::RgbImage img = render_image(list, cam, o);
+    const auto target = out_dir / std::filesystem::path(names[k].filename()).replace_extension(".png");
+    io::write_png(target.string(), img.width, img.height, img.rgb);
+  }
+  std::printf("rendered %zu of %zu frames (every %d) to %s (%dx%d)\n", frames.size(), all.size(),
+              every, out_dir.string().c_str(), o.width, o.height);
+  return 0;
+}
+
+RunRenderer::RunRenderer(std::filesystem::path dir, int every, std::optional<double> floor_y,
+                         std::span<const TriMesh> colliders, int frame_count)
+    : m_dir(std::move(dir)),
+      m_every(every),
+      m_floor_y(floor_y),
+      m_digits(std::max(4, int(std::to_string(std::max(0, frame_count - 1)).size()))) {
+  for (const TriMesh& t : colliders) {
+    RenderMesh m;
+    m.x = t.X;
+    m.triangles = t.tris;
+    m.color = {0.55, 0.62, 0.72};
+    m_colliders.push_back(std::move(m));
+  }
+  m_options.floor_y = floor_y;
+}
+
+template <typename Real>
+void RunRenderer::render(int frame, std::span<const Vec3T<Real>> x, const OutputTopology& t) {
+  RenderMesh m;
+  m.x.reserve(t.vertices.size());
+  for (Index v : t.vertices) m.x.push_back(cast<double>(x[v]));
+  m.triangles = t.triangles;
+  m.lines = t.lines;
+  std::vector<const RenderMesh*> list;
+  for (const auto& c : m_colliders) list.push_back(&c);
+  list.push_back(&m);
+  if (!m_camera) m_camera = frame_camera(list, m_options);
+  const io::RgbImage img = render_image(list, *m_camera, m_options);
+  char name[64];
+  std::snprintf(name, sizeof name, "frame_%0*d.png", m_digits, frame);
+  try {
+    io::write_png((m_dir / name).string(), img.width, img.height, img.rgb);
+  } catch (const InvalidInput& e) {
+    throw OutputError(e.what());
+  }
+  ++m_written;
+}
+
+template void RunRenderer::render<float>(int, std::span<const Vec3f>, const OutputTopology&);
+template void RunRenderer::render<double>(int, std::span<const Vec3d>, const OutputTopology&);
+
+}  // namespace vbd::app

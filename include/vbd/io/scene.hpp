@@ -1,0 +1,203 @@
+// JSON scene files (documented key by key in docs/scene_format.md).
+//
+//   auto desc  = vbd::read_scene("scenes/beam_sag.json");     // parse + validate
+//   auto scene = vbd::build_scene<double>(desc);               // Model, settings, contacts, ...
+//   vbd::Solver<double> solver(std::move(scene.model), scene.settings);
+//   solver.set_positions(scene.initial_positions); solver.set_velocities(scene.initial_velocities);
+//   if (scene.contacts) solver.set_contacts(scene.contacts, scene.ccd_interval);
+//
+// Reading is strict: an unknown key, a wrong type, a value out of range or non-finite is a
+// vbd::InvalidInput naming the file, line and column, the key's path (objects[2].material) and
+// what was expected. Relative mesh paths resolve against the scene file's directory; mesh
+// reader errors propagate with the mesh file's name.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "vbd/contact/contact_set.hpp"
+#include "vbd/energy/material.hpp"
+#include "vbd/mesh/mesh.hpp"
+#include "vbd/solver/model.hpp"
+#include "vbd/solver/settings.hpp"
+
+namespace vbd {
+
+// ---- the description (what the file says, validated) -------------------------------------
+
+// Vertices of one object: mesh-local indices and/or those whose placed rest position lies in
+// an axis-aligned box (inclusive). A selection that matches no vertex is an error at build.
+struct SceneSelection {
+  std::vector<Index> vertices;
+  std::optional<std::array<Vec3d, 2>> box;  // {min, max}, world coordinates
+  std::string where;                        // "file:line:col: objects[0].pins[1]" for errors
+};
+
+enum class SceneObjectKind : std::uint8_t { solid, cloth, springs };
+
+enum class SceneShapeType : std::uint8_t {
+  tet_box,      // solid: make_tet_box centred at the origin
+  tet_ball,     // solid: make_tet_ball at the origin
+  tet_file,     // solid: load_tet_mesh(path)
+  cloth_grid,   // cloth: make_cloth_grid in the xz plane centred at the origin, normal +y
+  surface_file, // cloth: load_surface_mesh(path)
+  chain,        // springs: make_spring_chain from the origin
+};
+
+struct SceneShape {
+  SceneShapeType type = SceneShapeType::tet_box;
+  std::array<int, 3> cells{{1, 1, 1}};  // tet_box: nx ny nz; cloth_grid: nx ny; tet_ball: n
+  Vec3d size{{1.0, 1.0, 1.0}};          // tet_box: edge lengths; cloth_grid: size[0], size[1]
+  double radius = 0.5;                  // tet_ball
+  int springs = 10;                     // chain
+  double segment = 0.1;                 // chain
+  Vec3d direction{{0.0, -1.0, 0.0}};    // chain
+  std::filesystem::path path;           // files, resolved against the scene's directory
+};
+
+// x_world = R_n ⋯ R_1 (scale ⊙ x) + translation
+struct SceneTransform {
+  Vec3d scale{{1.0, 1.0, 1.0}};
+  struct Rotation {
+    Vec3d axis;      // unit
+    double degrees;
+  };
+  std::vector<Rotation> rotations;  // applied in order
+  Vec3d translation{};
+  Vec3d apply(const Vec3d& x) const;
+};
+
+enum class InitialStateType : std::uint8_t {
+  rest,       // x = X
+  random,     // every free vertex uniform in the object's rest bounding box (seeded)
+  flattened,  // every free vertex projected onto the plane through the centroid ⊥ axis
+  scaled,     // x = c + scale ⊙ (X − c), c the centroid (an initial stretch or squash)
+};
+
+struct SceneInitialState {
+  InitialStateType type = InitialStateType::rest;
+  std::uint64_t seed = 1;     // random
+  int axis = 1;               // flattened: 0 x, 1 y, 2 z
+  Vec3d scale{{1.0, 1.0, 1.0}};  // scaled
+};
+
+struct SceneAnimation {
+  SceneSelection select;
+  RigidMotion motion;  // pivot in world coordinates
+};
+
+struct SceneSprings {
+  double k = 1000.0;        // N/m
+  double k_d = 0.0;         // s
+  double vertex_mass = 0.01;  // kg
+};
+
+struct SceneObject {
+  std::string name;
+  SceneObjectKind kind = SceneObjectKind::solid;
+  SceneShape shape;
+  SolidMaterial solid;
+  ClothMaterial cloth;
+  SceneSprings springs;
+  SceneTransform transform;
+  std::vector<SceneSelection> pins;
+  std::vector<SceneAnimation> animations;
+  Vec3d velocity{};  // initial, m/s (free vertices)
+  SceneInitialState initial_state;
+  double thickness = -1.0;  // contact thickness of the body, m; < 0: the contact d_hat
+  std::string where;
+};
+
+enum class SceneColliderType : std::uint8_t { plane, world_box, sphere, box, mesh };
+
+struct SceneCollider {
+  SceneColliderType type = SceneColliderType::plane;
+  Vec3d point{};                       // plane
+  Vec3d normal{{0.0, 1.0, 0.0}};       // plane (unit)
+  Vec3d min{}, max{};                  // world_box, box
+  Vec3d center{};                      // sphere
+  double radius = 0.5;                 // sphere
+  int subdivisions = 3;                // sphere: icosphere levels
+  std::filesystem::path path;          // mesh
+  SceneTransform transform;            // mesh
+  std::optional<double> k_c, mu_c;     // plane / world_box: override contact.k_c / mu_c
+  std::string where;
+};
+
+struct SceneContact {
+  ContactParams params;      // k_c, mu_c, eps_v, d_hat, self_contact, body_contact
+  int ccd_interval = 1;      // CCD every n sweeps, 0: DCD only
+};
+
+struct SceneOutput {
+  std::string directory;     // empty: no frame files; relative: to the working directory
+  std::string format = "obj";  // "obj" or "ply"
+};
+
+struct SceneDescription {
+  std::string name;
+  std::string description;
+  std::filesystem::path file;  // the scene file (for messages)
+  int frames = 120;
+  double fps = 60.0;
+  int substeps = 1;
+  SolverSettings solver;       // gravity included
+  SceneContact contact;
+  bool contact_given = false;  // a "contact" section is present
+  std::vector<SceneObject> objects;
+  std::vector<SceneCollider> colliders;
+  SceneOutput output;
+};
+
+// Parses and validates a scene document; `name` (the file name) prefixes errors and `base`
+// resolves relative mesh paths.
+SceneDescription parse_scene(std::string_view json_text, std::string_view name,
+                             const std::filesystem::path& base = {});
+// Reads the file and parses it (relative mesh paths against the file's directory).
+SceneDescription read_scene(const std::filesystem::path& path);
+
+// ---- the built scene ------------------------------------------------------------------------
+
+// Where an object landed in the model, and its placed rest mesh (one of the three).
+struct BuiltObject {
+  std::string name;
+  SceneObjectKind kind;
+  Index first_vertex;
+  Index num_vertices;
+  TetMesh tets;
+  TriMesh cloth;
+  SpringMesh springs;
+};
+
+template <typename Real>
+struct BuiltScene {
+  Model<Real> model;                            // finalized
+  SolverSettings settings;                      // the file's solver settings and gravity
+  std::shared_ptr<ContactSet<Real>> contacts;   // null: no mesh collider, no self/body contact
+  int ccd_interval = 1;
+  int frames = 120;
+  double fps = 60.0;
+  int substeps = 1;
+  SceneOutput output;
+  std::vector<Vec3d> initial_positions;   // #V (rest positions unless initial_state says)
+  std::vector<Vec3d> initial_velocities;  // #V
+  std::vector<BuiltObject> objects;
+  std::vector<TriMesh> collider_meshes;   // the ContactSet's colliders, in world coordinates
+};
+
+template <typename Real>
+BuiltScene<Real> build_scene(const SceneDescription& description);
+
+extern template BuiltScene<float> build_scene<float>(const SceneDescription&);
+extern template BuiltScene<double> build_scene<double>(const SceneDescription&);
+
+// An icosphere (subdivided icosahedron, outward counter-clockwise triangles) for colliders.
+TriMesh make_icosphere(double radius, int subdivisions, const Vec3d& center = {});
+
+}  // namespace vbd

@@ -1,0 +1,840 @@
+// JSON scene files: schema (parse_scene) and construction (build_scene). The format is
+// documented in docs/scene_format.md; keep the two in step.
+#include "vbd/io/scene.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <initializer_list>
+#include <map>
+#include <numbers>
+#include <sstream>
+#include <utility>
+
+#include "vbd/core/error.hpp"
+#include "vbd/io/json.hpp"
+#include "vbd/io/surface_io.hpp"
+#include "vbd/io/tet_io.hpp"
+#include "vbd/mesh/builders.hpp"
+#include "vbd/solver/solver.hpp"
+
+namespace vbd {
+
+Vec3d SceneTransform::apply(const Vec3d& x) const {
+  Vec3d p{{scale[0] * x[0], scale[1] * x[1], scale[2] * x[2]}};
+  for (const auto& r : rotations) {
+    const double th = r.degrees * std::numbers::pi / 180.0, c = std::cos(th), s = std::sin(th);
+    p = c * p + s * cross(r.axis, p) + ((1.0 - c) * dot(r.axis, p)) * r.axis;  // Rodrigues
+  }
+  return p + translation;
+}
+
+namespace {
+
+// Size caps: a scene file cannot ask for more than this (hostile or mistyped counts).
+constexpr long long MAX_CELLS = 2'000'000;     // tet_box cells, cloth_grid quads
+constexpr int MAX_BALL_CELLS = 160;            // tet_ball cells across
+constexpr int MAX_SPRINGS = 2'000'000;         // chain
+constexpr int MAX_SUBDIVISIONS = 7;            // icosphere levels (327 680 triangles)
+constexpr int MAX_FRAMES = 10'000'000;
+
+struct Ctx {
+  std::string name;  // the file, for messages
+  std::filesystem::path base;
+};
+
+std::string join_path(const std::string& path, std::string_view key) {
+  return path.empty() ? std::string(key) : path + "." + std::string(key);
+}
+
+std::string fmt_number(double v) {
+  std::ostringstream s;
+  s.precision(17);
+  s << v;
+  return s.str();
+}
+
+// Reads one JSON object of the schema: rejects unknown keys on construction and offers
+// typed getters that name the key's path and location in their errors.
+class ObjectReader {
+ public:
+  ObjectReader(const Ctx& ctx, const JsonValue& v, std::string path,
+               std::initializer_list<std::string_view> allowed)
+      : m_ctx(ctx), m_v(v), m_path(std::move(path)) {
+    if (!v.is_object())
+      fail(v.location(), m_path.empty() ? std::string("(top level)") : m_path,
+           std::string("expected an object, got ") + json_type_name(v.type()));
+    for (const auto& m : v.as_object()) {
+      if (std::find(allowed.begin(), allowed.end(), m.key) != allowed.end()) continue;
+      std::string list;
+      for (auto a : allowed) list += std::string(list.empty() ? "" : ", ") + std::string(a);
+      fail(m.key_location, m_path.empty() ? std::string("(top level)") : m_path,
+           "unknown key \"" + m.key + "\"; expected one of: " + list);
+    }
+  }
+
+  [[noreturn]] void fail(JsonLocation at, const std::string& path, const std::string& what) const {
+    throw InvalidInput(json_where(m_ctx.name, at) + path + ": " + what);
+  }
+  [[noreturn]] void fail_key(std::string_view key, const std::string& what) const {
+    const JsonValue* v = m_v.find(key);
+    fail(v ? v->location() : m_v.location(), join_path(m_path, key), what);
+  }
+
+  const JsonValue* get(std::string_view key) const { return m_v.find(key); }
+  bool has(std::string_view key) const { return get(key) != nullptr; }
+  const std::string& path() const { return m_path; }
+  std::string path_of(std::string_view key) const { return join_path(m_path, key); }
+  std::string where(std::string_view key) const {
+    const JsonValue* v = get(key);
+    return json_where(m_ctx.name, v ? v->location() : m_v.location()) + path_of(key);
+  }
+  std::string where() const {
+    return json_where(m_ctx.name, m_v.location()) + (m_path.empty() ? "(top level)" : m_path);
+  }
+  const Ctx& ctx() const { return m_ctx; }
+
+  const JsonValue& require(std::string_view key) const {
+    const JsonValue* v = get(key);
+    if (!v) fail(m_v.location(), m_path.empty() ? "(top level)" : m_path,
+                 "missing required key \"" + std::string(key) + "\"");
+    return *v;
+  }
+
+  void expect_type(std::string_view key, const JsonValue& v, JsonType t) const {
+    if (v.type() != t)
+      fail(v.location(), path_of(key),
+           std::string("expected ") + json_type_name(t) + ", got " + json_type_name(v.type()));
+  }
+
+  // A number in [lo, hi] (open ends where asked); `expected` describes the range.
+  double number(std::string_view key, double def, double lo, double hi, bool lo_open = false,
+                bool hi_open = false, const char* expected = nullptr) const {
+    const JsonValue* v = get(key);
+    if (!v) return def;
+    return number_value(*v, path_of(key), lo, hi, lo_open, hi_open, expected);
+  }
+  double number_value(const JsonValue& v, const std::string& path, double lo, double hi,
+                      bool lo_open, bool hi_open, const char* expected) const {
+    std::string range = expected ? std::string(expected) : range_text(lo, hi, lo_open, hi_open);
+    if (!v.is_number())
+      fail(v.location(), path, "expected " + range + ", got " + json_type_name(v.type()));
+    const double d = v.as_number();
+    const bool below = lo_open ? !(d > lo) : !(d >= lo);
+    const bool above = hi_open ? !(d < hi) : !(d <= hi);
+    if (!std::isfinite(d) || below || above)
+      fail(v.location(), path, "expected " + range + ", got " + fmt_number(d));
+    return d;
+  }
+  static std::string range_text(double lo, double hi, bool lo_open, bool hi_open) {
+    const bool no_lo = lo == -HUGE_VAL, no_hi = hi == HUGE_VAL;
+    if (no_lo && no_hi) return "a finite number";
+    if (no_hi) return std::string("a number ") + (lo_open ? "> " : ">= ") + fmt_number(lo);
+    if (no_lo) return std::string("a number ") + (hi_open ? "< " : "<= ") + fmt_number(hi);
+    return std::string("a number in ") + (lo_open ? "(" : "[") + fmt_number(lo) + ", " +
+           fmt_number(hi) + (hi_open ? ")" : "]");
+  }
+
+  long long integer_value(const JsonValue& v, const std::string& path, long long lo,
+                          long long hi) const {
+    const std::string range = "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+    if (!v.is_number())
+      fail(v.location(), path, "expected " + range + ", got " + json_type_name(v.type()));
+    const double d = v.as_number();
+    if (!(d >= double(lo) && d <= double(hi)) || std::floor(d) != d)
+      fail(v.location(), path, "expected " + range + ", got " + fmt_number(d));
+    return static_cast<long long>(d);
+  }
+  long long integer(std::string_view key, long long def, long long lo, long long hi) const {
+    const JsonValue* v = get(key);
+    return v ? integer_value(*v, path_of(key), lo, hi) : def;
+  }
+
+  bool boolean(std::string_view key, bool def) const {
+    const JsonValue* v = get(key);
+    if (!v) return def;
+    expect_type(key, *v, JsonType::boolean);
+    return v->as_bool();
+  }
+
+  std::string string(std::string_view key, std::string def) const {
+    const JsonValue* v = get(key);
+    if (!v) return def;
+    expect_type(key, *v, JsonType::string);
+    return v->as_string();
+  }
+
+  // One of `choices`; returns its index (or def when the key is absent).
+  int choice(std::string_view key, int def, std::initializer_list<std::string_view> choices) const {
+    const JsonValue* v = get(key);
+    if (!v) return def;
+    std::string list;
+    for (auto c : choices) list += std::string(list.empty() ? "" : ", ") + "\"" + std::string(c) + "\"";
+    if (!v->is_string())
+      fail(v->location(), path_of(key),
+           "expected one of " + list + ", got " + json_type_name(v->type()));
+    int k = 0;
+    for (auto c : choices) {
+      if (c == v->as_string()) return k;
+      ++k;
+    }
+    fail(v->location(), path_of(key), "unknown value \"" + v->as_string() + "\"; expected one of " + list);
+  }
+
+  Vec3d vec3_value(const JsonValue& v, const std::string& path) const {
+    if (!v.is_array() || v.as_array().size() != 3)
+      fail(v.location(), path,
+           std::string("expected an array of 3 numbers, got ") +
+               (v.is_array() ? "an array of " + std::to_string(v.as_array().size()) : json_type_name(v.type())));
+    Vec3d out{};
+    for (int k = 0; k < 3; ++k)
+      out[k] = number_value(v.as_array()[k], path + "[" + std::to_string(k) + "]", -HUGE_VAL,
+                            HUGE_VAL, false, false, "a finite number");
+    return out;
+  }
+  Vec3d vec3(std::string_view key, const Vec3d& def) const {
+    const JsonValue* v = get(key);
+    return v ? vec3_value(*v, path_of(key)) : def;
+  }
+  // A non-zero vector, normalized.
+  Vec3d direction(std::string_view key, const Vec3d& def) const {
+    if (!has(key)) return def;
+    const Vec3d d = vec3(key, def);
+    const double n = norm(d);
+    if (!(n > 1e-12)) fail_key(key, "expected a non-zero direction, got [0, 0, 0]");
+    return (1.0 / n) * d;
+  }
+
+  const JsonValue::Array& array(std::string_view key) const {
+    static const JsonValue::Array EMPTY;
+    const JsonValue* v = get(key);
+    if (!v) return EMPTY;
+    expect_type(key, *v, JsonType::array);
+    return v->as_array();
+  }
+
+ private:
+  const Ctx& m_ctx;
+  const JsonValue& m_v;
+  std::string m_path;
+};
+
+std::filesystem::path resolve(const Ctx& ctx, const ObjectReader& r, std::string_view key) {
+  const std::string p = r.string(key, "");
+  if (p.empty()) r.fail_key(key, "expected a non-empty file path");
+  std::filesystem::path path(p);
+  if (path.is_relative()) path = ctx.base / path;
+  return path;
+}
+
+SceneTransform read_transform(const ObjectReader& parent, std::string_view key) {
+  SceneTransform t;
+  const JsonValue* v = parent.get(key);
+  if (!v) return t;
+  ObjectReader r(parent.ctx(), *v, parent.path_of(key), {"scale", "rotations", "translation"});
+  if (const JsonValue* s = r.get("scale")) {
+    if (s->is_number()) {
+      const double k = r.number("scale", 1.0, 0.0, HUGE_VAL, true);
+      t.scale = {{k, k, k}};
+    } else {
+      t.scale = r.vec3("scale", t.scale);
+      for (int d = 0; d < 3; ++d)
+        if (!(t.scale[d] > 0))
+          r.fail_key("scale", "expected positive scale factors (a mirror would invert the elements), got " +
+                                  fmt_number(t.scale[d]));
+    }
+  }
+  const auto& rots = r.array("rotations");
+  for (std::size_t k = 0; k < rots.size(); ++k) {
+    ObjectReader rr(r.ctx(), rots[k], r.path_of("rotations") + "[" + std::to_string(k) + "]",
+                    {"axis", "degrees"});
+    rr.require("axis");
+    rr.require("degrees");
+    t.rotations.push_back({rr.direction("axis", {}), rr.number("degrees", 0, -HUGE_VAL, HUGE_VAL)});
+  }
+  t.translation = r.vec3("translation", t.translation);
+  return t;
+}
+
+SceneSelection read_selection(const ObjectReader& parent, const JsonValue& v, const std::string& path,
+                              bool animated, std::function<void(const ObjectReader&)> more = {}) {
+  const ObjectReader r =
+      animated ? ObjectReader(parent.ctx(), v, path,
+                              {"vertices", "box", "linear_velocity", "angular_velocity", "axis", "pivot"})
+               : ObjectReader(parent.ctx(), v, path, {"vertices", "box"});
+  SceneSelection s;
+  s.where = r.where();
+  const auto& idx = r.array("vertices");
+  for (std::size_t k = 0; k < idx.size(); ++k)
+    s.vertices.push_back(Index(r.integer_value(idx[k], r.path_of("vertices") + "[" + std::to_string(k) + "]",
+                                               0, 2'147'483'646)));
+  if (const JsonValue* b = r.get("box")) {
+    ObjectReader br(r.ctx(), *b, r.path_of("box"), {"min", "max"});
+    br.require("min");
+    br.require("max");
+    const Vec3d lo = br.vec3("min", {}), hi = br.vec3("max", {});
+    for (int d = 0; d < 3; ++d)
+      if (lo[d] > hi[d]) br.fail_key("max", "expected max >= min in every coordinate");
+    s.box = std::array<Vec3d, 2>{lo, hi};
+  }
+  if (idx.empty() && !s.box)
+    r.fail(v.location(), path, "expected \"vertices\" (mesh indices) or \"box\" ({\"min\", \"max\"})");
+  if (more) more(r);
+  return s;
+}
+
+SceneShape read_shape(const ObjectReader& parent, SceneObjectKind& kind) {
+  const JsonValue& v = parent.require("shape");
+  const std::string path = parent.path_of("shape");
+  if (!v.is_object())
+    parent.fail(v.location(), path, std::string("expected an object, got ") + json_type_name(v.type()));
+  // The type decides which keys are allowed.
+  ObjectReader peek(parent.ctx(), v, path,
+                    {"type", "cells", "size", "radius", "springs", "segment", "direction", "path"});
+  peek.require("type");
+  const int type = peek.choice("type", 0, {"tet_box", "tet_ball", "tet_file", "cloth_grid", "surface_file", "chain"});
+  SceneShape s;
+  s.type = SceneShapeType(type);
+  auto cells = [&](const ObjectReader& r, int n, int cap) {
+    const auto& a = r.array("cells");
+    if (int(a.size()) != n)
+      r.fail_key("cells", "expected an array of " + std::to_string(n) + " integers, got " +
+                              std::to_string(a.size()) + " entries");
+    long long total = 1;
+    for (int k = 0; k < n; ++k) {
+      s.cells[k] = int(r.integer_value(a[k], r.path_of("cells") + "[" + std::to_string(k) + "]", 1, cap));
+      total *= s.cells[k];
+    }
+    if (total > MAX_CELLS)
+      r.fail_key("cells", std::to_string(total) + " cells, more than the limit of " + std::to_string(MAX_CELLS));
+  };
+  switch (s.type) {
+    case SceneShapeType::tet_box: {
+      kind = SceneObjectKind::solid;
+      ObjectReader r(parent.ctx(), v, path, {"type", "cells", "size"});
+      r.require("cells");
+      cells(r, 3, 1000);
+      s.size = r.vec3("size", s.size);
+      for (int k = 0; k < 3; ++k)
+        if (!(s.size[k] > 0)) r.fail_key("size", "expected positive lengths, got " + fmt_number(s.size[k]));
+      break;
+    }
+    case SceneShapeType::tet_ball: {
+      kind = SceneObjectKind::solid;
+      ObjectReader r(parent.ctx(), v, path, {"type", "cells", "radius"});
+      s.cells[0] = int(r.integer("cells", 8, 1, MAX_BALL_CELLS));
+      s.radius = r.number("radius", 0.5, 0.0, HUGE_VAL, true);
+      break;
+    }
+    case SceneShapeType::cloth_grid: {
+      kind = SceneObjectKind::cloth;
+      ObjectReader r(parent.ctx(), v, path, {"type", "cells", "size"});
+      r.require("cells");
+      cells(r, 2, 100000);
+      if (const JsonValue* sz = r.get("size")) {
+        if (!sz->is_array() || sz->as_array().size() != 2)
+          r.fail_key("size", "expected an array of 2 lengths [u, v]");
+        for (int k = 0; k < 2; ++k)
+          s.size[k] = r.number_value(sz->as_array()[k], r.path_of("size") + "[" + std::to_string(k) + "]",
+                                     0.0, HUGE_VAL, true, false, "a length > 0");
+      }
+      break;
+    }
+    case SceneShapeType::chain: {
+      kind = SceneObjectKind::springs;
+      ObjectReader r(parent.ctx(), v, path, {"type", "springs", "segment", "direction"});
+      s.springs = int(r.integer("springs", 10, 1, MAX_SPRINGS));
+      s.segment = r.number("segment", 0.1, 0.0, HUGE_VAL, true);
+      s.direction = r.direction("direction", s.direction);
+      break;
+    }
+    case SceneShapeType::tet_file:
+    case SceneShapeType::surface_file: {
+      kind = s.type == SceneShapeType::tet_file ? SceneObjectKind::solid : SceneObjectKind::cloth;
+      ObjectReader r(parent.ctx(), v, path, {"type", "path"});
+      r.require("path");
+      s.path = resolve(parent.ctx(), r, "path");
+      break;
+    }
+  }
+  return s;
+}
+
+SceneObject read_object(const Ctx& ctx, const JsonValue& v, const std::string& path) {
+  ObjectReader r(ctx, v, path,
+                 {"name", "shape", "material", "transform", "pins", "animated", "velocity",
+                  "initial_state"});
+  SceneObject o;
+  o.where = r.where();
+  o.name = r.string("name", path);
+  o.shape = read_shape(r, o.kind);
+  o.transform = read_transform(r, "transform");
+  if (const JsonValue* m = r.get("material")) {
+    const std::string mp = r.path_of("material");
+    if (o.kind == SceneObjectKind::solid) {
+      ObjectReader mr(ctx, *m, mp, {"model", "youngs_modulus", "poisson_ratio", "density", "damping"});
+      o.solid.model = mr.choice("model", 0, {"neo_hookean", "stvk"}) == 0 ? SolidModel::stable_neo_hookean
+                                                                           : SolidModel::stvk;
+      o.solid.youngs_modulus = mr.number("youngs_modulus", o.solid.youngs_modulus, 0, HUGE_VAL, true);
+      o.solid.poisson_ratio = mr.number("poisson_ratio", o.solid.poisson_ratio, 0, 0.5, false, true);
+      o.solid.density = mr.number("density", o.solid.density, 0, HUGE_VAL, true);
+      o.solid.damping = mr.number("damping", o.solid.damping, 0, HUGE_VAL);
+    } else if (o.kind == SceneObjectKind::cloth) {
+      ObjectReader mr(ctx, *m, mp,
+                      {"model", "youngs_modulus", "poisson_ratio", "thickness", "areal_density",
+                       "damping", "bending_stiffness", "flat_rest", "tear_stretch"});
+      o.cloth.model = mr.choice("model", 0, {"stvk", "neo_hookean"}) == 0 ? MembraneModel::stvk
+                                                                           : MembraneModel::neo_hookean;
+      o.cloth.youngs_modulus = mr.number("youngs_modulus", o.cloth.youngs_modulus, 0, HUGE_VAL, true);
+      o.cloth.poisson_ratio = mr.number("poisson_ratio", o.cloth.poisson_ratio, 0, 0.5, false, true);
+      o.cloth.thickness = mr.number("thickness", o.cloth.thickness, 0, HUGE_VAL, true);
+      o.cloth.areal_density = mr.number("areal_density", o.cloth.areal_density, 0, HUGE_VAL, true);
+      o.cloth.damping = mr.number("damping", o.cloth.damping, 0, HUGE_VAL);
+      o.cloth.bending_stiffness = mr.number("bending_stiffness", -1.0, 0, HUGE_VAL);
+      o.cloth.flat_rest = mr.boolean("flat_rest", false);
+      o.cloth.tear_stretch = mr.number("tear_stretch", 0.0, 1.0, HUGE_VAL, true, false, "a stretch > 1");
+    } else {
+      ObjectReader mr(ctx, *m, mp, {"stiffness", "damping", "vertex_mass"});
+      o.springs.k = mr.number("stiffness", o.springs.k, 0, HUGE_VAL, true);
+      o.springs.k_d = mr.number("damping", o.springs.k_d, 0, HUGE_VAL);
+      o.springs.vertex_mass = mr.number("vertex_mass", o.springs.vertex_mass, 0, HUGE_VAL, true);
+    }
+  }
+  const auto& pins = r.array("pins");
+  for (std::size_t k = 0; k < pins.size(); ++k)
+    o.pins.push_back(read_selection(r, pins[k], r.path_of("pins") + "[" + std::to_string(k) + "]", false));
+  const auto& anim = r.array("animated");
+  for (std::size_t k = 0; k < anim.size(); ++k) {
+    SceneAnimation a;
+    a.select = read_selection(r, anim[k], r.path_of("animated") + "[" + std::to_string(k) + "]",
+                              true, [&](const ObjectReader& ar) {
+                                a.motion.linear_velocity = ar.vec3("linear_velocity", {});
+                                a.motion.angular_velocity =
+                                    ar.number("angular_velocity", 0.0, -HUGE_VAL, HUGE_VAL);
+                                a.motion.axis = ar.direction("axis", a.motion.axis);
+                                a.motion.pivot = ar.vec3("pivot", {});
+                              });
+    o.animations.push_back(std::move(a));
+  }
+  o.velocity = r.vec3("velocity", {});
+  if (const JsonValue* is = r.get("initial_state")) {
+    ObjectReader ir(ctx, *is, r.path_of("initial_state"), {"type", "seed", "axis", "scale"});
+    ir.require("type");
+    o.initial_state.type = InitialStateType(ir.choice("type", 0, {"rest", "random", "flattened", "scaled"}));
+    o.initial_state.seed = std::uint64_t(ir.integer("seed", 1, 0, 9'007'199'254'740'991LL));
+    o.initial_state.axis = ir.choice("axis", 1, {"x", "y", "z"});
+    if (ir.has("scale")) {
+      o.initial_state.scale = ir.vec3("scale", {});
+      for (int d = 0; d < 3; ++d)
+        if (!(o.initial_state.scale[d] > 0))
+          ir.fail_key("scale", "expected positive factors, got " + fmt_number(o.initial_state.scale[d]));
+    }
+    const auto t = o.initial_state.type;
+    if (ir.has("seed") && t != InitialStateType::random) ir.fail_key("seed", "only for type \"random\"");
+    if (ir.has("axis") && t != InitialStateType::flattened) ir.fail_key("axis", "only for type \"flattened\"");
+    if (ir.has("scale") && t != InitialStateType::scaled) ir.fail_key("scale", "only for type \"scaled\"");
+  }
+  return o;
+}
+
+SceneCollider read_collider(const Ctx& ctx, const JsonValue& v, const std::string& path) {
+  if (!v.is_object())
+    throw InvalidInput(json_where(ctx.name, v.location()) + path + ": expected an object, got " +
+                       json_type_name(v.type()));
+  ObjectReader peek(ctx, v, path,
+                    {"type", "point", "normal", "min", "max", "center", "radius", "subdivisions",
+                     "path", "transform", "k_c", "mu_c"});
+  peek.require("type");
+  SceneCollider c;
+  c.where = peek.where();
+  c.type = SceneColliderType(peek.choice("type", 0, {"plane", "world_box", "sphere", "box", "mesh"}));
+  auto penalty = [&](const ObjectReader& r) {
+    if (r.has("k_c")) c.k_c = r.number("k_c", 0, 0, HUGE_VAL, true);
+    if (r.has("mu_c")) c.mu_c = r.number("mu_c", 0, 0, HUGE_VAL);
+  };
+  auto box = [&](const ObjectReader& r) {
+    r.require("min");
+    r.require("max");
+    c.min = r.vec3("min", {});
+    c.max = r.vec3("max", {});
+    for (int d = 0; d < 3; ++d)
+      if (!(c.min[d] < c.max[d])) r.fail_key("max", "expected max > min in every coordinate");
+  };
+  switch (c.type) {
+    case SceneColliderType::plane: {
+      ObjectReader r(ctx, v, path, {"type", "point", "normal", "k_c", "mu_c"});
+      c.point = r.vec3("point", {});
+      c.normal = r.direction("normal", c.normal);
+      penalty(r);
+      break;
+    }
+    case SceneColliderType::world_box: {
+      ObjectReader r(ctx, v, path, {"type", "min", "max", "k_c", "mu_c"});
+      box(r);
+      penalty(r);
+      break;
+    }
+    case SceneColliderType::box: {
+      ObjectReader r(ctx, v, path, {"type", "min", "max"});
+      box(r);
+      break;
+    }
+    case SceneColliderType::sphere: {
+      ObjectReader r(ctx, v, path, {"type", "center", "radius", "subdivisions"});
+      c.center = r.vec3("center", {});
+      c.radius = r.number("radius", 0.5, 0, HUGE_VAL, true);
+      c.subdivisions = int(r.integer("subdivisions", 3, 0, MAX_SUBDIVISIONS));
+      break;
+    }
+    case SceneColliderType::mesh: {
+      ObjectReader r(ctx, v, path, {"type", "path", "transform"});
+      r.require("path");
+      c.path = resolve(ctx, r, "path");
+      c.transform = read_transform(r, "transform");
+      break;
+    }
+  }
+  return c;
+}
+
+}  // namespace
+
+SceneDescription parse_scene(std::string_view json_text, std::string_view name,
+                             const std::filesystem::path& base) {
+  const JsonValue doc = parse_json(json_text, name);
+  Ctx ctx{std::string(name), base};
+  ObjectReader r(ctx, doc, "",
+                 {"name", "description", "frames", "fps", "substeps", "gravity", "solver",
+                  "contact", "objects", "colliders", "output"});
+  SceneDescription d;
+  d.file = std::filesystem::path(std::string(name));
+  d.name = r.string("name", std::filesystem::path(std::string(name)).stem().string());
+  d.description = r.string("description", "");
+  d.frames = int(r.integer("frames", d.frames, 1, MAX_FRAMES));
+  d.fps = r.number("fps", d.fps, 0, 1e6, true);
+  d.substeps = int(r.integer("substeps", d.substeps, 1, 10'000));
+  d.solver.gravity = r.vec3("gravity", d.solver.gravity);
+
+  if (const JsonValue* s = r.get("solver")) {
+    ObjectReader sr(ctx, *s, "solver",
+                    {"iterations", "tolerance", "residual_check_interval", "report_residual",
+                     "initialization", "psd_projection", "line_search", "line_search_max_halvings",
+                     "chebyshev", "chebyshev_rho", "chebyshev_guard", "singular_epsilon"});
+    auto& st = d.solver;
+    st.iterations = int(sr.integer("iterations", st.iterations, 1, 1'000'000));
+    st.residual_tolerance = sr.number("tolerance", st.residual_tolerance, 0, 1, false, true);
+    st.residual_check_interval = int(sr.integer("residual_check_interval", st.residual_check_interval, 1, 1'000'000));
+    st.report_residual = sr.boolean("report_residual", st.report_residual);
+    st.initialization = Initialization(sr.choice(
+        "initialization", int(st.initialization),
+        {"previous_position", "inertia", "inertial_target", "adaptive"}));
+    st.psd_projection = sr.boolean("psd_projection", st.psd_projection);
+    st.line_search = sr.boolean("line_search", st.line_search);
+    st.line_search_max_halvings = int(sr.integer("line_search_max_halvings", st.line_search_max_halvings, 0, 64));
+    st.chebyshev = sr.boolean("chebyshev", st.chebyshev);
+    st.chebyshev_rho = sr.number("chebyshev_rho", st.chebyshev_rho, 0, 1, true, true);
+    st.chebyshev_guard = sr.boolean("chebyshev_guard", st.chebyshev_guard);
+    st.singular_epsilon = sr.number("singular_epsilon", st.singular_epsilon, 0, 1, false, true);
+  }
+
+  // Scene files turn self contact off unless asked (ContactParams defaults it on), and body
+  // contact too unless there is a "contact" section (where it defaults to on).
+  d.contact.params.self_contact = false;
+  d.contact.params.body_contact = false;
+  if (const JsonValue* c = r.get("contact")) {
+    d.contact_given = true;
+    ObjectReader cr(ctx, *c, "contact",
+                    {"k_c", "mu_c", "eps_v", "d_hat", "self_contact", "body_contact", "ccd_interval"});
+    auto& p = d.contact.params;
+    p.k_c = cr.number("k_c", p.k_c, 0, HUGE_VAL, true);
+    p.mu_c = cr.number("mu_c", p.mu_c, 0, HUGE_VAL);
+    p.eps_v = cr.number("eps_v", p.eps_v, 0, HUGE_VAL, true);
+    p.d_hat = cr.number("d_hat", p.d_hat, 0, HUGE_VAL);
+    p.self_contact = cr.boolean("self_contact", false);
+    p.body_contact = cr.boolean("body_contact", true);
+    d.contact.ccd_interval = int(cr.integer("ccd_interval", d.contact.ccd_interval, 0, 1'000'000));
+  }
+
+  const JsonValue& objects = r.require("objects");
+  r.expect_type("objects", objects, JsonType::array);
+  if (objects.as_array().empty())
+    r.fail(objects.location(), "objects", "expected at least one object");
+  for (std::size_t k = 0; k < objects.as_array().size(); ++k)
+    d.objects.push_back(read_object(ctx, objects.as_array()[k], "objects[" + std::to_string(k) + "]"));
+
+  const auto& colliders = r.array("colliders");
+  for (std::size_t k = 0; k < colliders.size(); ++k)
+    d.colliders.push_back(read_collider(ctx, colliders[k], "colliders[" + std::to_string(k) + "]"));
+
+  if (const JsonValue* o = r.get("output")) {
+    ObjectReader orr(ctx, *o, "output", {"directory", "format"});
+    d.output.directory = orr.string("directory", "");
+    d.output.format = orr.choice("format", 0, {"obj", "ply"}) == 0 ? "obj" : "ply";
+  }
+  return d;
+}
+
+SceneDescription read_scene(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw InvalidInput(path.string() + ": " +
+                       (std::filesystem::exists(path, ec) ? "not a regular file" : "cannot open scene file (no such file)"));
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InvalidInput(path.string() + ": cannot open scene file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return parse_scene(ss.str(), path.string(), path.parent_path());
+}
+
+// ---- building -----------------------------------------------------------------------------
+
+TriMesh make_icosphere(double radius, int subdivisions, const Vec3d& center) {
+  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
+  std::vector<Vec3d> X{{{-1, t, 0}}, {{1, t, 0}}, {{-1, -t, 0}}, {{1, -t, 0}},
+                       {{0, -1, t}}, {{0, 1, t}}, {{0, -1, -t}}, {{0, 1, -t}},
+                       {{t, 0, -1}}, {{t, 0, 1}}, {{-t, 0, -1}}, {{-t, 0, 1}}};
+  std::vector<std::array<Index, 3>> F{{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                                      {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                                      {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                                      {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
+  for (auto& x : X) x = (1.0 / norm(x)) * x;
+  for (int level = 0; level < subdivisions; ++level) {
+    std::map<std::pair<Index, Index>, Index> mid;
+    auto midpoint = [&](Index a, Index b) {
+      const auto key = std::minmax(a, b);
+      auto it = mid.find(key);
+      if (it != mid.end()) return it->second;
+      const Vec3d m = 0.5 * (X[a] + X[b]);
+      X.push_back((1.0 / norm(m)) * m);
+      const Index id = Index(X.size() - 1);
+      mid.emplace(key, id);
+      return id;
+    };
+    std::vector<std::array<Index, 3>> G;
+    G.reserve(F.size() * 4);
+    for (const auto& f : F) {
+      const Index a = midpoint(f[0], f[1]), b = midpoint(f[1], f[2]), c = midpoint(f[2], f[0]);
+      G.push_back({f[0], a, c});
+      G.push_back({f[1], b, a});
+      G.push_back({f[2], c, b});
+      G.push_back({a, b, c});
+    }
+    F = std::move(G);
+  }
+  TriMesh m;
+  m.X.reserve(X.size());
+  for (const auto& x : X) m.X.push_back(center + radius * x);
+  m.tris = std::move(F);
+  return m;
+}
+
+namespace {
+
+TriMesh box_mesh(const Vec3d& lo, const Vec3d& hi) {
+  TriMesh m;
+  for (int k = 0; k < 8; ++k)
+    m.X.push_back({{(k & 1) ? hi[0] : lo[0], (k & 2) ? hi[1] : lo[1], (k & 4) ? hi[2] : lo[2]}});
+  // Outward, counter-clockwise: -x, +x, -y, +y, -z, +z.
+  m.tris = {{0, 4, 6}, {0, 6, 2}, {1, 3, 7}, {1, 7, 5}, {0, 1, 5}, {0, 5, 4},
+            {2, 6, 7}, {2, 7, 3}, {0, 2, 3}, {0, 3, 1}, {4, 5, 7}, {4, 7, 6}};
+  return m;
+}
+
+// Deterministic uniform numbers in [0, 1) (SplitMix64), the same on every platform.
+struct SplitMix64 {
+  std::uint64_t state;
+  double next() {
+    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z ^= z >> 31;
+    return double(z >> 11) * (1.0 / 9007199254740992.0);
+  }
+};
+
+std::vector<Index> select(const SceneSelection& s, const std::vector<Vec3d>& X, const std::string& obj) {
+  std::vector<Index> out;
+  for (Index v : s.vertices) {
+    if (v < 0 || std::size_t(v) >= X.size())
+      throw InvalidInput(s.where + ": vertex " + std::to_string(v) + " out of range: object \"" + obj +
+                         "\" has " + std::to_string(X.size()) + " vertices");
+    out.push_back(v);
+  }
+  if (s.box) {
+    const auto& [lo, hi] = *s.box;
+    for (std::size_t v = 0; v < X.size(); ++v) {
+      bool in = true;
+      for (int d = 0; d < 3; ++d) in = in && X[v][d] >= lo[d] && X[v][d] <= hi[d];
+      if (in) out.push_back(Index(v));
+    }
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  if (out.empty())
+    throw InvalidInput(s.where + ": selects no vertex of object \"" + obj + "\"");
+  return out;
+}
+
+std::string prefixed(const std::string& where, const InvalidInput& e) {
+  return where + ": " + e.what();
+}
+
+}  // namespace
+
+template <typename Real>
+BuiltScene<Real> build_scene(const SceneDescription& d) {
+  BuiltScene<Real> out;
+  out.settings = d.solver;
+  out.frames = d.frames;
+  out.fps = d.fps;
+  out.substeps = d.substeps;
+  out.output = d.output;
+  out.ccd_interval = d.contact.ccd_interval;
+  const ContactParams& cp = d.contact.params;
+  std::vector<char> is_free;  // per model vertex, for the initial state
+
+  for (const SceneObject& o : d.objects) {
+    BuiltObject b;
+    b.name = o.name;
+    b.kind = o.kind;
+    const SceneShape& s = o.shape;
+    std::vector<Vec3d>* X = nullptr;
+    try {
+      switch (s.type) {
+        case SceneShapeType::tet_box:
+          b.tets = make_tet_box(s.cells[0], s.cells[1], s.cells[2], s.size, -0.5 * s.size);
+          break;
+        case SceneShapeType::tet_ball: b.tets = make_tet_ball(s.radius, s.cells[0]); break;
+        case SceneShapeType::tet_file: b.tets = load_tet_mesh(s.path); break;
+        case SceneShapeType::cloth_grid:
+          // xz plane, normal +y (x × −z), centred at the origin.
+          b.cloth = make_cloth_grid(s.cells[0], s.cells[1], s.size[0], s.size[1],
+                                    {{-0.5 * s.size[0], 0.0, 0.5 * s.size[1]}}, {{1.0, 0.0, 0.0}},
+                                    {{0.0, 0.0, -1.0}});
+          break;
+        case SceneShapeType::surface_file: b.cloth = load_surface_mesh(s.path); break;
+        case SceneShapeType::chain: b.springs = make_spring_chain(s.springs, s.segment, {}, s.direction); break;
+      }
+    } catch (const InvalidInput& e) {
+      throw InvalidInput(prefixed(o.where + ".shape", e));
+    }
+    X = o.kind == SceneObjectKind::solid ? &b.tets.X : o.kind == SceneObjectKind::cloth ? &b.cloth.X : &b.springs.X;
+    for (auto& x : *X) x = o.transform.apply(x);
+
+    Index first = 0;
+    try {
+      if (o.kind == SceneObjectKind::solid) first = out.model.add_tet_mesh(b.tets, o.solid, o.name);
+      else if (o.kind == SceneObjectKind::cloth) first = out.model.add_cloth(b.cloth, o.cloth, o.name);
+      else first = out.model.add_spring_mesh(b.springs, o.springs.vertex_mass, o.springs.k, o.springs.k_d, o.name);
+    } catch (const InvalidInput& e) {
+      throw InvalidInput(prefixed(o.where, e));
+    }
+    b.first_vertex = first;
+    b.num_vertices = Index(X->size());
+    is_free.resize(std::size_t(first) + X->size(), 1);
+    for (const auto& pin : o.pins)
+      for (Index v : select(pin, *X, o.name)) {
+        out.model.fix_vertex(first + v);
+        is_free[std::size_t(first + v)] = 0;
+      }
+    for (const auto& a : o.animations) {
+      std::vector<Index> vs = select(a.select, *X, o.name);
+      for (Index& v : vs) {
+        v += first;
+        is_free[std::size_t(v)] = 0;
+      }
+      try {
+        out.model.add_kinematic_group(vs, a.motion);
+      } catch (const InvalidInput& e) {
+        throw InvalidInput(prefixed(a.select.where, e));
+      }
+    }
+
+    // Initial state of the free vertices.
+    Vec3d c{}, lo = (*X)[0], hi = (*X)[0];
+    for (const auto& x : *X) {
+      c = c + x;
+      for (int k = 0; k < 3; ++k) {
+        lo[k] = std::min(lo[k], x[k]);
+        hi[k] = std::max(hi[k], x[k]);
+      }
+    }
+    c = (1.0 / double(X->size())) * c;
+    SplitMix64 rng{o.initial_state.seed};
+    for (std::size_t v = 0; v < X->size(); ++v) {
+      Vec3d x = (*X)[v];
+      const bool free_vertex = is_free[std::size_t(first) + v] != 0;
+      if (free_vertex) {
+        switch (o.initial_state.type) {
+          case InitialStateType::rest: break;
+          case InitialStateType::random:
+            for (int k = 0; k < 3; ++k) x[k] = lo[k] + (hi[k] - lo[k]) * rng.next();
+            break;
+          case InitialStateType::flattened: x[o.initial_state.axis] = c[o.initial_state.axis]; break;
+          case InitialStateType::scaled:
+            for (int k = 0; k < 3; ++k) x[k] = c[k] + o.initial_state.scale[k] * (x[k] - c[k]);
+            break;
+        }
+      }
+      if (!all_finite(x))
+        throw InvalidInput(o.where + ".initial_state: vertex " + std::to_string(v) +
+                           " starts at a non-finite position (overflow); use smaller values");
+      out.initial_positions.push_back(x);
+      out.initial_velocities.push_back(free_vertex ? o.velocity : Vec3d::zero());
+    }
+    out.objects.push_back(std::move(b));
+  }
+
+  // Colliders: planes and world boxes are Model planes; meshes go to the ContactSet.
+  for (const SceneCollider& c : d.colliders) {
+    const double k_c = c.k_c.value_or(cp.k_c), mu_c = c.mu_c.value_or(cp.mu_c);
+    try {
+      switch (c.type) {
+        case SceneColliderType::plane: out.model.add_plane(c.point, c.normal, k_c, mu_c, cp.eps_v); break;
+        case SceneColliderType::world_box: out.model.add_world_box(c.min, c.max, k_c, mu_c, cp.eps_v); break;
+        case SceneColliderType::sphere:
+          out.collider_meshes.push_back(make_icosphere(c.radius, c.subdivisions, c.center));
+          break;
+        case SceneColliderType::box: out.collider_meshes.push_back(box_mesh(c.min, c.max)); break;
+        case SceneColliderType::mesh: {
+          TriMesh m = load_surface_mesh(c.path);
+          for (auto& x : m.X) x = c.transform.apply(x);
+          out.collider_meshes.push_back(std::move(m));
+          break;
+        }
+      }
+    } catch (const InvalidInput& e) {
+      throw InvalidInput(prefixed(c.where, e));
+    }
+  }
+  out.model.finalize();
+
+  // Without a "contact" section only mesh colliders ask for a ContactSet (body_contact and
+  // self_contact are then off, see parse_scene).
+  const bool want_contacts = !out.collider_meshes.empty() || cp.self_contact ||
+                             (cp.body_contact && d.objects.size() >= 2);
+  if (want_contacts) {
+    if (out.model.has_tearing())
+      throw InvalidInput(d.file.string() +
+                         ": contacts and tearing cannot be combined yet: remove the mesh colliders "
+                         "and set contact.self_contact and contact.body_contact to false");
+    auto cs = std::make_shared<ContactSet<Real>>();
+    std::vector<std::array<Index, 3>> tris;
+    std::vector<Index> body;
+    collision_surface(out.model, tris, body);
+    cs->set_surface(out.model.num_vertices(), tris, body);
+    cs->set_params(cp);
+    for (const TriMesh& m : out.collider_meshes) {
+      const Index id = cs->add_collider(m.X, m.tris);
+      cs->set_collider_pose(id, m.X);
+    }
+    if (!cs->empty()) out.contacts = std::move(cs);
+  }
+  return out;
+}
+
+template BuiltScene<float> build_scene<float>(const SceneDescription&);
+template BuiltScene<double> build_scene<double>(const SceneDescription&);
+
+}  // namespace vbd
