@@ -33,10 +33,26 @@
 // (the Hessian drops the derivative through ‖u‖: PSD). Contacts with a collider read the
 // collider's vertices at t + h (and at t for x^t).
 //
-// Every pair found is kept (growable vectors, no per-vertex slots): a vertex near an edge of
-// a convex ridge gets one VT contact per adjacent triangle, and EE pairs whose closest points
-// are at an endpoint overlap VT pairs; for a penalty this only stiffens such spots, while
-// dropping a pair could let it through.
+// Every pair found is kept in the list (growable vectors, no per-vertex slots): a vertex near
+// an edge of a convex ridge gets one VT contact per adjacent triangle. A pair that another
+// pair of the list covers is kept but marked `covered` and applies no force (it is not in the
+// incidence, nor in energy()): its normal is that of a vertex–edge or vertex–vertex distance,
+// tilted against the surface where the surface is flat, and a set of such tilted penalties
+// pushes a resting body sideways (measured: a 3×3×3-cell tet cube resting on a collider box,
+// μ_c = 0.5, crept 1.4e-4 m in 700 steps across the diagonal of the box's top face; with
+// these rules it stays within 1e-5 m). Covered, at the pair's frame configuration:
+//   VT (p, T) with the closest point on an edge or a corner of T, when a triangle T' sharing
+//     that feature (not containing p) is strictly closer to p and (p, T') is in the list: the
+//     closer pair holds p (on a flat or concave spot it is a face contact; on a convex ridge
+//     the two triangles are equally close and both stay);
+//   EE (e, e') with the closest point at an endpoint p of one edge, or parallel edges, when p
+//     has a VT contact in the list with a triangle adjacent to the other edge (not containing
+//     p): that pair is at most as far (parallel edges: their overlap ends at an endpoint);
+//   EE (e, e') with interior closest points x_e, x_e', when x_e is strictly closer to a face
+//     adjacent to e' than to e' (an edge near a face, not near a ridge: the normal between the
+//     closest points would be tilted against the face) and an endpoint of e has a VT pair in
+//     the list at most as far (a segment comes closest to a face's plane at an endpoint).
+// Neither rule drops a pair that is not held by another one of the list.
 //
 // ---- filtering ----------------------------------------------------------------------------
 // Primitives that share a vertex never collide. Pairs within one body need self_contact,
@@ -130,6 +146,7 @@ struct Contact {
   Real lambda;         // lagged normal force k_c min(d, τ) for friction (0 when μ_c = 0)
   Vec3 t1, t2;         // tangent basis (zero when μ_c = 0)
   Real toi;            // CCD: the frame's time in [0, 1] of x^t → x; DCD: 0
+  bool covered;        // held by a closer pair of the list: no force (see the top of the file)
 };
 
 // Counters of the last detection.
@@ -139,6 +156,8 @@ struct ContactStats {
   std::size_t vt_contacts = 0;
   std::size_t ee_contacts = 0;
   std::size_t ccd_capped = 0;  // CCD queries stopped by ccd_max_iterations (kept, conservative)
+  std::size_t friction_contacts = 0;  // uncovered contacts with friction (λ > 0; 0 at μ_c = 0)
+  std::size_t covered = 0;  // contacts held by a closer pair (no force; in vt/ee_contacts)
   bool ccd = false;            // the last detection was CCD
   // Wall-clock time of its phases, ms (for benchmarks; not deterministic).
   double boxes_ms = 0, broad_phase_ms = 0, narrow_phase_ms = 0, total_ms = 0;
@@ -300,6 +319,7 @@ class ContactSet {
   std::vector<Index> m_tri_owner, m_edge_owner;  // body >= 0, or −1 − collider id
   Index m_ntd = 0, m_ned = 0;
   std::vector<Index> m_vd, m_vc;  // collidable vertices: deformable, collider (unified)
+  std::vector<Index> m_ring_first, m_ring;  // triangles incident to each unified vertex (CSR)
   std::vector<Index> m_vertex_owner;  // #(m_nv + collider vertices)
   std::vector<Real> m_tau;            // per unified vertex, refreshed at each detection
 
@@ -599,6 +619,16 @@ void ContactSet<Real>::rebuild_topology() {
       m_edge_owner.push_back(owner);
     }
   }
+  m_ring_first.assign(std::size_t(m_nv + ncv) + 1, 0);
+  for (const auto& t : m_tris)
+    for (Index v : t) ++m_ring_first[v + 1];
+  for (Index u = 0; u < m_nv + ncv; ++u) m_ring_first[u + 1] += m_ring_first[u];
+  m_ring.resize(m_tris.size() * 3);
+  {
+    std::vector<Index> fill(m_ring_first.begin(), m_ring_first.end() - 1);
+    for (std::size_t t = 0; t < m_tris.size(); ++t)
+      for (Index v : m_tris[t]) m_ring[fill[v]++] = Index(t);
+  }
   m_vd.clear();
   m_vc.clear();
   for (Index u = 0; u < m_nv + ncv; ++u)
@@ -849,6 +879,7 @@ void ContactSet<Real>::detect(std::span<const Vec3> x_t, std::span<const Vec3> x
     for (int q = 0; q < 4; ++q) c.v[q] = vs[q];
     c.thickness = tau;
     c.toi = toi;
+    c.covered = false;
     c.lambda = Real(0);
     c.t1 = Vec3::zero();
     c.t2 = Vec3::zero();
@@ -905,6 +936,115 @@ void ContactSet<Real>::detect(std::span<const Vec3> x_t, std::span<const Vec3> x
   };
   m_stats.vt_contacts = run(m_cand_vt, ContactKind::vertex_triangle);
   m_stats.ee_contacts = run(m_cand_ee, ContactKind::edge_edge);
+
+  // ---- pairs covered by a closer pair of the list (see the top of the file) ----
+  const std::size_t nvt = m_stats.vt_contacts;
+  // Whether (p, t) is a VT contact of the list (VT contacts are sorted by vertex, triangle).
+  auto listed = [&](Index p, Index t) {
+    const auto it = std::lower_bound(
+        m_contacts.begin(), m_contacts.begin() + std::ptrdiff_t(nvt), std::pair<Index, Index>{p, t},
+        [](const ContactType& c, const std::pair<Index, Index>& k) {
+          return c.v[0] != k.first ? c.v[0] < k.first : c.primitive[1] < k.second;
+        });
+    return it != m_contacts.begin() + std::ptrdiff_t(nvt) && it->v[0] == p &&
+           it->primitive[1] == t;
+  };
+  auto at = [&](Index u, Real toi) {
+    const Vec3 a = p0(u);
+    return toi > Real(0) ? a + toi * (p1(u) - a) : a;
+  };
+  auto contains = [&](Index t, Index u) {
+    const Triangle& tri = m_tris[t];
+    return tri[0] == u || tri[1] == u || tri[2] == u;
+  };
+  // A triangle adjacent to edge (e0, e1), without vertex p, whose pair with p is listed.
+  auto edge_covers = [&](Index e0, Index e1, Index p) {
+    for (Index k = m_ring_first[e0]; k < m_ring_first[e0 + 1]; ++k) {
+      const Index t = m_ring[k];
+      if (contains(t, e1) && !contains(t, p) && listed(p, t)) return true;
+    }
+    return false;
+  };
+  parallel_for(m_contacts.size(), GRAIN, [&](std::size_t b, std::size_t e) {
+    for (std::size_t ci = b; ci < e; ++ci) {
+      ContactType& c = m_contacts[ci];
+      if (c.kind == ContactKind::vertex_triangle) {
+        const Index p = c.v[0];
+        const Vec3 xp = at(p, c.toi);
+        const PointTriangleClosest<Real> r =
+            point_triangle_closest(xp, at(c.v[1], c.toi), at(c.v[2], c.toi), at(c.v[3], c.toi));
+        if (r.region == triangle_region::FACE) continue;
+        const Real limit = r.squared_distance * (Real(1) - Real(64) * detail::Epsilon<Real>::value);
+        for (int q = 0; q < 3 && !c.covered; ++q) {
+          if (!(r.bary[q] > Real(0))) continue;
+          const Index corner = c.v[1 + q];
+          for (Index k = m_ring_first[corner]; k < m_ring_first[corner + 1]; ++k) {
+            const Index t = m_ring[k];
+            if (t == c.primitive[1] || contains(t, p)) continue;
+            const Triangle& tri = m_tris[t];
+            const Real d2 = point_triangle_squared_distance(xp, at(tri[0], c.toi),
+                                                            at(tri[1], c.toi), at(tri[2], c.toi));
+            if (d2 < limit && listed(p, t)) {
+              c.covered = true;
+              break;
+            }
+          }
+        }
+      } else {
+        const EdgeEdgeClosest<Real> r = edge_edge_closest(
+            at(c.v[0], c.toi), at(c.v[1], c.toi), at(c.v[2], c.toi), at(c.v[3], c.toi));
+        // (p, the other edge): an endpoint of one edge against the other edge
+        const bool s0 = r.s == Real(0), s1 = r.s == Real(1);
+        const bool t0 = r.t == Real(0), t1 = r.t == Real(1);
+        if (r.parallel) {
+          c.covered = edge_covers(c.v[2], c.v[3], c.v[0]) || edge_covers(c.v[2], c.v[3], c.v[1]) ||
+                      edge_covers(c.v[0], c.v[1], c.v[2]) || edge_covers(c.v[0], c.v[1], c.v[3]);
+        } else if (s0 || s1) {
+          c.covered = edge_covers(c.v[2], c.v[3], c.v[s0 ? 0 : 1]);
+        } else if (t0 || t1) {
+          c.covered = edge_covers(c.v[0], c.v[1], c.v[t0 ? 2 : 3]);
+        } else {
+          // Interior closest points: an edge–face proximity when one edge's closest point is
+          // strictly closer to a face adjacent to the other edge than to that edge, covered
+          // when an endpoint of the first edge has a listed VT pair at most this far.
+          const Real d2 = r.squared_distance;
+          const Real limit = d2 * (Real(1) - Real(64) * detail::Epsilon<Real>::value);
+          auto face_closer = [&](const Vec3& x, Index e0, Index e1) {
+            for (Index k = m_ring_first[e0]; k < m_ring_first[e0 + 1]; ++k) {
+              const Index t = m_ring[k];
+              if (!contains(t, e1)) continue;
+              const Triangle& tri = m_tris[t];
+              if (point_triangle_squared_distance(x, at(tri[0], c.toi), at(tri[1], c.toi),
+                                                  at(tri[2], c.toi)) < limit)
+                return true;
+            }
+            return false;
+          };
+          auto endpoint_held = [&](Index p) {
+            const Vec3 xp = at(p, c.toi);
+            auto it = std::lower_bound(
+                m_contacts.begin(), m_contacts.begin() + std::ptrdiff_t(nvt), p,
+                [](const ContactType& cc, Index key) { return cc.v[0] < key; });
+            for (; it != m_contacts.begin() + std::ptrdiff_t(nvt) && it->v[0] == p; ++it) {
+              const Triangle& tri = m_tris[it->primitive[1]];
+              if (point_triangle_squared_distance(xp, at(tri[0], c.toi), at(tri[1], c.toi),
+                                                  at(tri[2], c.toi)) <= d2)
+                return true;
+            }
+            return false;
+          };
+          c.covered = (face_closer(r.pa, c.v[2], c.v[3]) &&
+                       (endpoint_held(c.v[0]) || endpoint_held(c.v[1]))) ||
+                      (face_closer(r.pb, c.v[0], c.v[1]) &&
+                       (endpoint_held(c.v[2]) || endpoint_held(c.v[3])));
+        }
+      }
+    }
+  });
+  for (const auto& c : m_contacts) {
+    m_stats.covered += c.covered ? 1 : 0;
+    m_stats.friction_contacts += !c.covered && c.lambda > Real(0) ? 1 : 0;
+  }
   build_incidence();
   const Clock::time_point t_end = Clock::now();
   m_stats.narrow_phase_ms = ms(t_narrow, t_end);
@@ -940,6 +1080,7 @@ void ContactSet<Real>::build_incidence() {
   m_referenced.assign(std::size_t(m_nv), 0);
   for (std::size_t ci = 0; ci < m_contacts.size(); ++ci) {
     const auto& c = m_contacts[ci];
+    if (c.covered) continue;
     for (int q = 0; q < 4; ++q)
       if (c.v[q] < m_nv) {
         m_referenced[c.v[q]] = 1;
@@ -1036,6 +1177,7 @@ Real ContactSet<Real>::energy(std::span<const Vec3> x) const {
   check_positions(x, "ContactSet::energy");
   double e = 0.0;
   for (const ContactType& c : m_contacts) {
+    if (c.covered) continue;
     Vec3 gap = Vec3::zero();
     for (int q = 0; q < 4; ++q) gap += c.w[q] * position(c.v[q], x);
     const Real d = c.thickness - dot(c.n, gap);
@@ -1051,7 +1193,7 @@ Real ContactSet<Real>::friction_energy(std::span<const Vec3> x, std::span<const 
   check_positions(x_t, "ContactSet::friction_energy");
   double e = 0.0;
   for (const ContactType& c : m_contacts) {
-    if (!(c.lambda > Real(0))) continue;
+    if (c.covered || !(c.lambda > Real(0))) continue;
     Vec3 dx = Vec3::zero();
     for (int q = 0; q < 4; ++q)
       dx += c.w[q] * (position(c.v[q], x) - start_position(c.v[q], x_t));
