@@ -1,0 +1,860 @@
+// Run time against error for one implicit Euler step: VBD configurations and the reference
+// methods, per scene. Writes a CSV and a log–log PNG (error against time, one curve per
+// configuration) per scene, a summary CSV, and prints a markdown table of the time needed to
+// reach a relative position error of 1e-2, 1e-4 and 1e-6.
+//
+// Method of measurement, per scene:
+//  1. Warm-up: `warmup` steps of the exact implicit Euler step (each step minimized by
+//     NewtonReference to ‖∇G‖ <= 1e-10 ‖∇G(x_init)‖), so the measured step starts
+//     mid-motion, not at rest. Gives the start state (x^t, v^t) at time t.
+//  2. Reference: begin_step from that state (double) and x* = Newton's minimizer of G to
+//     ‖∇G‖ <= 1e-12 ‖∇G(x_init)‖ (or as far as double resolves).
+//  3. For every configuration and every iteration count k of a geometric grid (1, 2, 3, 4, 6,
+//     8, 12, ... up to the cap): the wall time of one whole step (begin_step + k iterations +
+//     end_step) from the restored (x^t, v^t), `--reps` times; the CSV has the median and the
+//     minimum. Iterative methods are timed piecewise in one cap-iteration step per repetition
+//     (the clock stopped while the error at a grid point is read), which is the same as
+//     timing a separate k-iteration step; XPBD with substeps and Newton run a separate step
+//     per k. The state after k iterations is compared with x* by the SPEC §11 measures
+//     (vbd::measure_step_error on a double solver holding the same begun step): relative
+//     position error ‖x − x*‖/‖x* − x_init‖, relative residual ‖∇G(x)‖/‖∇G(x_init)‖ and
+//     relative energy gap (G(x) − G*)/(G(x_init) − G*).
+//  The initial guess of the measured step is Initialization::inertia (x^t + h v^t) for every
+//  configuration: restoring a state resets the last step's acceleration that the adaptive
+//  guess needs, and every method must start from the same x_init.
+//
+// Configurations: vbd (double, PSD projection on, no line search, no Chebyshev), vbd_float,
+// vbd_cheb_<rho> for each --rhos value (guard on), vbd_linesearch, vbd_no_psd; jacobi
+// (JacobiVbd, ω = 2/3: VBD without the coloring) and gradient_descent (Armijo) on the same
+// begun step; xpbd (XpbdSolver, one substep, k constraint passes) and xpbd_substeps (k
+// substeps of h/k, one pass each) — XPBD solves a different problem (its constraint energy,
+// and with substeps a different time discretization), so its error against x* does not go
+// to 0: it measures how far its step lands from the implicit Euler step; newton
+// (NewtonReference limited to k iterations: sparse LDLT with a fresh factorization each
+// iteration, Armijo line search; serial Eigen, double).
+//
+//   bench_error_time [--scenes a,b,...] [--quick] [--out DIR] [--threads N] [--reps N]
+//                    [--max-sweeps N] [--newton-max N] [--rhos 0.9,0.95,0.99]
+//
+// Files (DIR = bench/results by default): error_time_<scene>.csv, error_time_<scene>.png,
+// error_time_summary.csv. '#' lines in the CSVs are comments.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <numbers>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+#include <span>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include "plot.hpp"
+#include "vbd/io/png.hpp"
+#include "vbd/reference/ablations.hpp"
+#include "vbd/reference/error.hpp"
+#include "vbd/reference/newton.hpp"
+#include "vbd/reference/xpbd.hpp"
+#include "vbd/vbd.hpp"
+
+namespace {
+
+using namespace vbd;
+using Clock = std::chrono::steady_clock;
+
+const char* const ALL_SCENES[] = {"beam_sag",  "beam_twist",  "beam_stiff", "beam_fine",
+                                  "ball_drop", "random_init", "cloth_drape"};
+constexpr double TOLS[] = {1e-2, 1e-4, 1e-6};
+
+struct Options {
+  std::vector<std::string> scenes;
+  bool quick = false;
+  std::string out = "bench/results";
+  int threads = 1;
+  int reps = 3;
+  int max_sweeps = 1024;
+  int newton_max = 64;
+  double rep_limit_s = 1.0;  // no further repetition after one that took longer
+  std::vector<double> rhos{0.9, 0.95, 0.99};
+};
+
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+[[noreturn]] void usage(const char* msg) {
+  if (msg) std::fprintf(stderr, "error: %s\n", msg);
+  std::fprintf(msg ? stderr : stdout,
+               "usage: bench_error_time [--scenes a,b,...] [--quick] [--out DIR] [--threads N]\n"
+               "         [--reps N] [--max-sweeps N] [--newton-max N] [--rhos 0.9,0.95,0.99]\n"
+               "         [--rep-limit SECONDS]\n"
+               "scenes: beam_sag beam_twist beam_stiff beam_fine ball_drop random_init cloth_drape\n"
+               "--quick: 1 rep, at most 32 sweeps and 6 Newton iterations, one rho\n");
+  std::exit(msg ? 2 : 0);
+}
+
+Options parse(int argc, char** argv) {
+  Options o;
+  bool reps_set = false, sweeps_set = false, newton_set = false, rhos_set = false;
+  for (int k = 1; k < argc; ++k) {
+    const std::string a = argv[k];
+    auto value = [&]() -> std::string {
+      if (k + 1 >= argc) usage(("missing value after " + a).c_str());
+      return argv[++k];
+    };
+    try {
+      if (a == "--scenes") o.scenes = split(value());
+      else if (a == "--quick") o.quick = true;
+      else if (a == "--out") o.out = value();
+      else if (a == "--threads") o.threads = std::stoi(value());
+      else if (a == "--reps") o.reps = std::stoi(value()), reps_set = true;
+      else if (a == "--max-sweeps") o.max_sweeps = std::stoi(value()), sweeps_set = true;
+      else if (a == "--newton-max") o.newton_max = std::stoi(value()), newton_set = true;
+      else if (a == "--rep-limit") o.rep_limit_s = std::stod(value());
+      else if (a == "--rhos") {
+        o.rhos.clear();
+        for (const auto& s : split(value())) o.rhos.push_back(std::stod(s));
+        rhos_set = true;
+      } else if (a == "--help" || a == "-h") usage(nullptr);
+      else usage(("unknown option " + a).c_str());
+    } catch (const std::logic_error&) {
+      usage(("bad value for " + a).c_str());
+    }
+  }
+  if (o.quick) {
+    if (!reps_set) o.reps = 1;
+    if (!sweeps_set) o.max_sweeps = 32;
+    if (!newton_set) o.newton_max = 6;
+    if (!rhos_set) o.rhos = {0.95};
+  }
+  if (o.scenes.empty()) o.scenes.assign(std::begin(ALL_SCENES), std::end(ALL_SCENES));
+  for (const auto& s : o.scenes)
+    if (std::find(std::begin(ALL_SCENES), std::end(ALL_SCENES), s) == std::end(ALL_SCENES))
+      usage(("unknown scene " + s).c_str());
+  if (o.threads < 1 || o.reps < 1 || o.max_sweeps < 1 || o.newton_max < 1 ||
+      !(o.rep_limit_s >= 0))
+    usage("non-positive count");
+  for (double r : o.rhos)
+    if (!(r > 0 && r < 1)) usage("rho must lie in (0, 1)");
+  return o;
+}
+
+std::string load_average() {
+  std::ifstream f("/proc/loadavg");
+  double a = 0, b = 0, c = 0;
+  if (!(f >> a >> b >> c)) return "n/a";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.2f %.2f %.2f", a, b, c);
+  return buf;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+std::string fmt(const char* f, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+// ---- scenes ----------------------------------------------------------------------------
+
+// Vertices whose positions a scene prescribes over time (beam_twist's turning end).
+struct Driven {
+  std::vector<Index> vertices;
+  std::vector<Vec3d> rest;
+  RigidMotion motion;
+};
+
+struct Scene {
+  std::string name, description;
+  std::shared_ptr<const Model<double>> model_d;
+  std::shared_ptr<const Model<float>> model_f;
+  double h = 1.0 / 60.0;
+  Vec3d gravity{{0.0, -9.81, 0.0}};
+  int warmup = 0;
+  std::vector<Vec3d> x0, v0;  // initial state (rest / zero when empty)
+  Driven driven;
+};
+
+// A model built for both precisions from the same description.
+template <typename Build>
+void build_models(Scene& s, Build&& build) {
+  Model<double> md;
+  Model<float> mf;
+  build(md);
+  build(mf);
+  md.finalize();
+  mf.finalize();
+  s.model_d = std::make_shared<const Model<double>>(std::move(md));
+  s.model_f = std::make_shared<const Model<float>>(std::move(mf));
+}
+
+SolidMaterial snh(double E, double nu) {
+  SolidMaterial m;
+  m.model = SolidModel::stable_neo_hookean;
+  m.youngs_modulus = E;
+  m.poisson_ratio = nu;
+  m.density = 1000.0;
+  return m;
+}
+
+// res: cells across the beam's width (4: 20x4x4 cells; 8: 40x8x8, the high-resolution one).
+Scene beam_scene(const std::string& name, double E, bool twist, int res = 4) {
+  Scene s;
+  s.name = name;
+  const int nx = 5 * res, ny = res, nz = res;
+  const Vec3d size{{1.0, 0.2, 0.2}};
+  const TetMesh mesh = make_tet_box(nx, ny, nz, size, {{0.0, -0.1, -0.1}});
+  const SolidMaterial mat = snh(E, 0.3);
+  const double omega = std::numbers::pi;  // rad/s: half a turn per second
+  for (std::size_t v = 0; v < mesh.X.size(); ++v)
+    if (twist && mesh.X[v][0] >= size[0] - 1e-12) {
+      s.driven.vertices.push_back(Index(v));
+      s.driven.rest.push_back(mesh.X[v]);
+    }
+  s.driven.motion.axis = {{1.0, 0.0, 0.0}};
+  s.driven.motion.angular_velocity = omega;
+  build_models(s, [&](auto& m) {
+    m.add_tet_mesh(mesh, mat, "beam");
+    for (std::size_t v = 0; v < mesh.X.size(); ++v)
+      if (mesh.X[v][0] <= 1e-12 || (twist && mesh.X[v][0] >= size[0] - 1e-12))
+        m.fix_vertex(Index(v));
+  });
+  s.warmup = twist ? 20 : 12;
+  s.description = "1 x 0.2 x 0.2 m beam, " + std::to_string(nx) + "x" + std::to_string(ny) +
+                  "x" + std::to_string(nz) + " cells (" + std::to_string(mesh.X.size()) +
+                  " vertices), stable Neo-Hookean E = " + fmt("%g", E) +
+                  " Pa, nu = 0.3, 1000 kg/m^3, clamped at x = 0" +
+                  (twist ? ", the x = 1 end clamped and turned about x at pi rad/s" : "") +
+                  ", gravity -y, h = 1/60, " + std::to_string(s.warmup) + " warm-up steps";
+  return s;
+}
+
+Scene ball_scene() {
+  Scene s;
+  s.name = "ball_drop";
+  const double r = 0.15;
+  const TetMesh mesh = make_tet_ball(r, 8, {{0.0, r + 0.02, 0.0}});
+  const SolidMaterial mat = snh(5e4, 0.4);
+  double mass = 0.0;
+  build_models(s, [&](auto& m) {
+    m.add_tet_mesh(mesh, mat, "ball");
+    mass = 0.0;
+    for (auto mi : m.masses()) mass += double(mi);
+    m.add_plane({{0.0, 0.0, 0.0}}, {{0.0, 1.0, 0.0}}, 1e4 * mass, 0.0);
+  });
+  s.v0.assign(mesh.X.size(), Vec3d{{0.0, -2.0, 0.0}});
+  s.warmup = 4;
+  s.description = "ball r = 0.15 m, 8 cells across (" + std::to_string(mesh.X.size()) +
+                  " vertices), stable Neo-Hookean E = 5e4 Pa, nu = 0.4, 1000 kg/m^3, lowest "
+                  "point 0.02 m above the ground plane y = 0 (k_c = " +
+                  fmt("%g", 1e4 * mass) + " N/m, no friction) moving down at 2 m/s; h = 1/60, " +
+                  std::to_string(s.warmup) + " warm-up steps (it is squashed on the ground)";
+  return s;
+}
+
+Scene random_scene() {
+  Scene s;
+  s.name = "random_init";
+  const int n = 6;
+  const double edge = 0.5;
+  const TetMesh mesh = make_tet_box(n, n, n, {{edge, edge, edge}}, {{-0.5 * edge, 0.5, -0.5 * edge}});
+  const SolidMaterial mat = snh(1e5, 0.3);
+  build_models(s, [&](auto& m) { m.add_tet_mesh(mesh, mat, "cube"); });
+  std::mt19937 rng(12345);
+  std::uniform_real_distribution<double> u(-0.5 * edge, 0.5 * edge);
+  s.x0.resize(mesh.X.size());
+  for (auto& x : s.x0) x = {{u(rng), 0.75 + u(rng), u(rng)}};
+  s.gravity = Vec3d::zero();
+  s.warmup = 2;
+  s.description = "0.5 m cube, 6^3 cells (" + std::to_string(mesh.X.size()) +
+                  " vertices), stable Neo-Hookean E = 1e5 Pa, nu = 0.3, 1000 kg/m^3, every "
+                  "vertex placed uniformly at random in the cube's box (seed 12345), at rest, "
+                  "no gravity; h = 1/60, " + std::to_string(s.warmup) +
+                  " warm-up (recovery) steps";
+  return s;
+}
+
+Scene cloth_scene() {
+  Scene s;
+  s.name = "cloth_drape";
+  const int n = 20;
+  const TriMesh mesh = make_cloth_grid(n, n, 1.0, 1.0, {{-0.5, 1.5, 0.5}}, {{1.0, 0.0, 0.0}},
+                                       {{0.0, 0.0, -1.0}});
+  ClothMaterial mat;
+  mat.youngs_modulus = 1e6;
+  mat.poisson_ratio = 0.3;
+  mat.thickness = 1e-3;
+  mat.areal_density = 0.2;
+  mat.model = MembraneModel::stvk;
+  mat.bending_stiffness = -1.0;
+  build_models(s, [&](auto& m) {
+    m.add_cloth(mesh, mat, "cloth");
+    m.fix_vertex(0);
+    m.fix_vertex(n);
+  });
+  s.warmup = 20;
+  s.description = "1 x 1 m cloth, 20x20 quads (441 vertices), StVK membrane E = 1e6 Pa, "
+                  "nu = 0.3, t = 1 mm, 0.2 kg/m^2, dihedral bending from E and t, no damping, "
+                  "released horizontal, pinned at two corners; h = 1/60, " +
+                  std::to_string(s.warmup) + " warm-up steps (mid-swing)";
+  return s;
+}
+
+Scene make_scene(const std::string& name) {
+  if (name == "beam_sag") return beam_scene(name, 1e5, false);
+  if (name == "beam_twist") return beam_scene(name, 1e5, true);
+  if (name == "beam_stiff") return beam_scene(name, 1e6, false);
+  if (name == "beam_fine") return beam_scene(name, 1e5, false, 8);
+  if (name == "ball_drop") return ball_scene();
+  if (name == "random_init") return random_scene();
+  return cloth_scene();
+}
+
+// ---- state handling ----------------------------------------------------------------------
+
+struct StartState {
+  std::vector<Vec3d> x, v;
+  double t = 0.0;
+};
+
+template <typename Real>
+std::vector<Vec3T<Real>> to_real(const std::vector<Vec3d>& x) {
+  std::vector<Vec3T<Real>> out(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) out[i] = cast<Real>(x[i]);
+  return out;
+}
+
+template <typename Real>
+std::vector<Vec3d> to_double(std::span<const Vec3T<Real>> x) {
+  std::vector<Vec3d> out(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) out[i] = cast<double>(x[i]);
+  return out;
+}
+
+// Puts (x^t, v^t) into the solver and the driven vertices' targets for time t + h.
+template <typename SolverT>
+void restore(SolverT& s, const Scene& sc, const StartState& st) {
+  using Real = typename SolverT::Real;
+  s.set_positions(to_real<Real>(st.x));
+  s.set_velocities(to_real<Real>(st.v));
+  for (std::size_t k = 0; k < sc.driven.vertices.size(); ++k)
+    s.set_kinematic_target(sc.driven.vertices[k],
+                           cast<Real>(sc.driven.motion.at(sc.driven.rest[k], st.t + sc.h)));
+}
+
+// Warm-up with exact (Newton) steps: the start state of the measured step.
+StartState warm_up(const Scene& sc) {
+  SolverSettings set;
+  set.gravity = sc.gravity;
+  set.report_residual = false;
+  Solver<double> s(sc.model_d, set);
+  StartState st;
+  st.x = sc.x0.empty() ? sc.model_d->rest_positions() : sc.x0;
+  st.v = sc.v0.empty() ? std::vector<Vec3d>(st.x.size(), Vec3d::zero()) : sc.v0;
+  NewtonSettings ns;
+  ns.tolerance = 1e-10;
+  ns.max_iterations = 200;
+  for (int k = 0; k < sc.warmup; ++k) {
+    restore(s, sc, st);
+    s.begin_step(sc.h);
+    const auto r = newton_minimize(s, ns);
+    s.set_iterate(r.x);
+    s.end_step();
+    st.x.assign(s.positions().begin(), s.positions().end());
+    st.v.assign(s.velocities().begin(), s.velocities().end());
+    st.t += sc.h;
+  }
+  return st;
+}
+
+// ---- measurement ---------------------------------------------------------------------------
+
+struct Point {
+  int k = 0;  // iterations (sweeps / Newton iterations)
+  double t_median_ms = 0, t_min_ms = 0;
+  StepError err;
+  int restarts = 0;
+  int reps = 0;  // repetitions timed
+};
+
+struct Curve {
+  std::string config, real;
+  std::vector<Point> points;
+};
+
+// Reference: a double solver holding the begun measured step, x_init and x*.
+struct Reference {
+  std::unique_ptr<Solver<double>> solver;
+  std::vector<Vec3d> x_init, x_star;
+  NewtonResult<double> newton;
+};
+
+Reference make_reference(const Scene& sc, const StartState& st) {
+  Reference ref;
+  SolverSettings set;
+  set.gravity = sc.gravity;
+  set.initialization = Initialization::inertia;
+  set.report_residual = false;
+  ref.solver = std::make_unique<Solver<double>>(sc.model_d, set);
+  restore(*ref.solver, sc, st);
+  ref.solver->begin_step(sc.h);
+  ref.x_init.assign(ref.solver->positions().begin(), ref.solver->positions().end());
+  NewtonSettings ns;
+  ns.tolerance = 1e-12;
+  ns.max_iterations = 300;
+  ref.newton = newton_minimize(*ref.solver, ns);
+  ref.x_star = ref.newton.x;
+  return ref;
+}
+
+std::vector<int> sweep_grid(int cap) {
+  std::vector<int> g;
+  for (int p = 1; p <= cap; p *= 2) {
+    g.push_back(p);
+    const int q = p + p / 2;  // 1.5 p
+    if (p >= 2 && q <= cap) g.push_back(q);
+  }
+  g.push_back(cap);
+  std::sort(g.begin(), g.end());
+  g.erase(std::unique(g.begin(), g.end()), g.end());
+  return g;
+}
+
+double ms_since(Clock::time_point t0, Clock::time_point t1) {
+  return std::chrono::duration<double, std::milli>(t1 - t0).count();
+}
+
+// One step of an iterative method, timed piecewise: begin() + the first k of `cap` calls of
+// iter() + end(), for every k of the grid, in one step per repetition (the clock stops while
+// the error at a grid point is read, on the first repetition; the iterates are the same every
+// repetition, the methods being deterministic). Equivalent to timing a separate k-iteration
+// step for each k, at the cost of one cap-iteration step. iter() returning false (a
+// non-finite value) ends the curve there.
+template <typename Restore, typename Begin, typename Iter, typename End, typename Positions,
+          typename Extra>
+Curve measure_piecewise(const std::string& config, const std::string& real, int cap,
+                        const Options& o, Reference& ref, Restore&& restore_state, Begin&& begin,
+                        Iter&& iter, End&& end, Positions&& positions, Extra&& extra) {
+  const std::vector<int> grid = sweep_grid(cap);
+  Curve c{config, real, {}};
+  std::vector<std::vector<double>> times(grid.size());  // [grid point][rep]
+  std::size_t reached = grid.size();
+  for (int r = 0; r < o.reps; ++r) {
+    const auto rep_start = Clock::now();
+    restore_state();
+    const auto t0 = Clock::now();
+    begin();
+    double acc = ms_since(t0, Clock::now());
+    std::vector<double> at(grid.size(), 0.0);
+    std::size_t g = 0;
+    bool failed = false;
+    for (int k = 1; k <= grid.back() && g < reached; ++k) {
+      const auto a = Clock::now();
+      const bool ok = iter();
+      acc += ms_since(a, Clock::now());
+      if (!ok) {
+        if (r == 0)
+          std::fprintf(stderr, "  %s: non-finite value at iteration %d\n", config.c_str(), k);
+        reached = g;
+        failed = true;
+        break;
+      }
+      if (k == grid[g]) {
+        at[g] = acc;
+        if (r == 0) {
+          Point p;
+          p.k = k;
+          const std::vector<Vec3d> x = positions();
+          p.err = measure_step_error(*ref.solver, x, ref.x_star, ref.x_init);
+          p.restarts = extra();
+          c.points.push_back(p);
+        }
+        ++g;
+      }
+    }
+    double t_end = 0.0;
+    if (!failed) {
+      const auto a = Clock::now();
+      end();
+      t_end = ms_since(a, Clock::now());
+    }
+    for (std::size_t q = 0; q < std::min(reached, grid.size()); ++q)
+      times[q].push_back(at[q] + t_end);
+    if (std::chrono::duration<double>(Clock::now() - rep_start).count() > o.rep_limit_s) break;
+  }
+  c.points.resize(std::min(c.points.size(), reached));
+  for (std::size_t q = 0; q < c.points.size(); ++q) {
+    c.points[q].t_median_ms = median(times[q]);
+    c.points[q].t_min_ms = *std::min_element(times[q].begin(), times[q].end());
+    c.points[q].reps = int(times[q].size());
+  }
+  return c;
+}
+
+template <typename Real>
+const std::shared_ptr<const Model<Real>>& model_of(const Scene& sc) {
+  if constexpr (std::is_same_v<Real, float>) return sc.model_f;
+  else return sc.model_d;
+}
+
+template <typename Real>
+const char* real_name() {
+  return std::is_same_v<Real, float> ? "float" : "double";
+}
+
+// VBD: begin_step, sweeps, end_step (what Solver::step does without a tolerance).
+template <typename Real>
+Curve measure_vbd(const Scene& sc, const StartState& st, Reference& ref, const Options& o,
+                  const std::string& config, const SolverSettings& settings) {
+  Solver<Real> s(model_of<Real>(sc), settings);
+  return measure_piecewise(
+      config, real_name<Real>(), o.max_sweeps, o, ref, [&] { restore(s, sc, st); },
+      [&] { s.begin_step(sc.h); }, [&] { return s.sweep(); }, [&] { s.end_step(); },
+      [&] { return to_double<Real>(s.positions()); },
+      [&] { return s.report().chebyshev_restarts; });
+}
+
+// Jacobi VBD and gradient descent iterate on a Solver's begun step.
+template <typename Method>
+Curve measure_on_solver(const Scene& sc, const StartState& st, Reference& ref, const Options& o,
+                        const std::string& config, const SolverSettings& settings, Method& m) {
+  Solver<double> s(sc.model_d, settings);
+  return measure_piecewise(
+      config, "double", o.max_sweeps, o, ref,
+      [&] {
+        restore(s, sc, st);
+        if constexpr (requires { m.reset(); }) m.reset();
+      },
+      [&] { s.begin_step(sc.h); }, [&] { return m.iterate(s); }, [&] { s.end_step(); },
+      [&] { return to_double<double>(s.positions()); }, [] { return 0; });
+}
+
+// XPBD, one substep of h: k Gauss–Seidel passes over the constraints.
+Curve measure_xpbd(const Scene& sc, const StartState& st, Reference& ref, const Options& o) {
+  XpbdSettings xs;
+  xs.gravity = sc.gravity;
+  XpbdSolver<double> s(sc.model_d, xs);
+  return measure_piecewise(
+      "xpbd", "double", o.max_sweeps, o, ref, [&] { restore(s, sc, st); },
+      [&] { s.begin_step(sc.h); }, [&] { return s.iterate(); }, [&] { s.end_step(); },
+      [&] { return to_double<double>(s.positions()); }, [] { return 0; });
+}
+
+// XPBD with k substeps of h/k, one pass each (the usual way to use it): a separate step per k.
+Curve measure_xpbd_substeps(const Scene& sc, const StartState& st, Reference& ref,
+                            const Options& o) {
+  XpbdSettings xs;
+  xs.gravity = sc.gravity;
+  xs.iterations = 1;
+  XpbdSolver<double> s(sc.model_d, xs);
+  Curve c{"xpbd_substeps", "double", {}};
+  for (int k : sweep_grid(o.max_sweeps)) {
+    s.settings().substeps = k;
+    std::vector<double> times;
+    bool failed = false;
+    for (int r = 0; r < o.reps && !failed; ++r) {
+      restore(s, sc, st);
+      const auto t0 = Clock::now();
+      failed = !s.step(sc.h).ok();
+      times.push_back(ms_since(t0, Clock::now()));
+      if (times.back() > 1e3 * o.rep_limit_s) break;
+    }
+    if (failed) {
+      std::fprintf(stderr, "  xpbd_substeps: step failed with %d substeps\n", k);
+      break;
+    }
+    Point p;
+    p.k = k;
+    p.t_median_ms = median(times);
+    p.t_min_ms = *std::min_element(times.begin(), times.end());
+    p.reps = int(times.size());
+    p.err = measure_step_error(*ref.solver, std::span<const Vec3d>(s.positions()), ref.x_star,
+                               ref.x_init);
+    c.points.push_back(p);
+  }
+  return c;
+}
+
+// Newton (NewtonReference) limited to k iterations: a separate step per k (its iterations
+// cannot be interrupted). Stops once Newton stalls at double resolution.
+Curve measure_newton(const Scene& sc, const StartState& st, Reference& ref, const Options& o) {
+  SolverSettings set;
+  set.gravity = sc.gravity;
+  set.initialization = Initialization::inertia;
+  set.report_residual = false;
+  Solver<double> s(sc.model_d, set);
+  Curve c{"newton", "double", {}};
+  for (int k : sweep_grid(o.newton_max)) {
+    NewtonSettings ns;
+    ns.max_iterations = k;
+    ns.tolerance = 0.0;
+    std::vector<double> times;
+    NewtonResult<double> r;
+    for (int rep = 0; rep < o.reps; ++rep) {
+      restore(s, sc, st);
+      const auto t0 = Clock::now();
+      s.begin_step(sc.h);
+      r = newton_minimize(s, ns);
+      s.set_iterate(r.x);
+      s.end_step();
+      times.push_back(ms_since(t0, Clock::now()));
+      if (times.back() > 1e3 * o.rep_limit_s) break;
+    }
+    Point p;
+    p.k = r.iterations;
+    p.t_median_ms = median(times);
+    p.t_min_ms = *std::min_element(times.begin(), times.end());
+    p.reps = int(times.size());
+    p.err = measure_step_error(*ref.solver, std::span<const Vec3d>(s.positions()), ref.x_star,
+                               ref.x_init);
+    c.points.push_back(p);
+    if (r.iterations < k) break;  // stalled: more iterations change nothing
+  }
+  return c;
+}
+
+// First measured point reaching the tolerance (by relative position error).
+const Point* first_below(const Curve& c, double tol) {
+  for (const Point& p : c.points)
+    if (p.err.position <= tol) return &p;
+  return nullptr;
+}
+
+struct Outputs {
+  std::ofstream csv;
+  void line(const std::string& s) {
+    if (csv) csv << s << '\n';
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = parse(argc, argv);
+  set_num_threads(o.threads);
+  std::string cmd;
+  for (int k = 0; k < argc; ++k) cmd += (k ? " " : "") + std::string(argv[k]);
+  try {
+    std::filesystem::create_directories(o.out);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: cannot create the output directory %s: %s\n", o.out.c_str(),
+                 e.what());
+    return 1;
+  }
+
+  struct SceneResult {
+    std::string name;
+    std::vector<Curve> curves;
+  };
+  std::vector<SceneResult> results;
+  const auto t_start = Clock::now();
+  try {
+    for (const std::string& name : o.scenes) {
+      const auto ts = Clock::now();
+      const std::string load_before = load_average();
+      const Scene sc = make_scene(name);
+      std::fprintf(stderr, "%s: %s\n", sc.name.c_str(), sc.description.c_str());
+      const StartState st = warm_up(sc);
+      Reference ref = make_reference(sc, st);
+      std::fprintf(stderr, "  x*: %d Newton iterations, |grad G| %.3e -> %.3e (relative %.2e), |x* - x_init| = %.4g m\n",
+                   ref.newton.iterations, ref.newton.initial_gradient, ref.newton.gradient,
+                   ref.newton.gradient / ref.newton.initial_gradient,
+                   std::sqrt([&] {
+                     double s2 = 0;
+                     for (std::size_t i = 0; i < ref.x_star.size(); ++i)
+                       s2 += squared_norm(ref.x_star[i] - ref.x_init[i]);
+                     return s2;
+                   }()));
+
+      SolverSettings base;
+      base.gravity = sc.gravity;
+      base.initialization = Initialization::inertia;
+      base.report_residual = false;
+      base.residual_tolerance = 0.0;
+      SceneResult res{sc.name, {}};
+      auto note = [&](const Curve& c) {
+        if (c.points.empty()) {
+          std::fprintf(stderr, "  %-16s no point (failed at the first iteration)\n", c.config.c_str());
+          return;
+        }
+        const Point& last = c.points.back();
+        std::fprintf(stderr, "  %-16s k=%-5d %9.3f ms  pos %.3e  res %.3e  gap %.3e\n",
+                     c.config.c_str(), last.k, last.t_median_ms, last.err.position,
+                     last.err.residual, last.err.energy_gap);
+      };
+      res.curves.push_back(measure_vbd<double>(sc, st, ref, o, "vbd", base));
+      note(res.curves.back());
+      res.curves.push_back(measure_vbd<float>(sc, st, ref, o, "vbd_float", base));
+      note(res.curves.back());
+      for (double rho : o.rhos) {
+        SolverSettings s = base;
+        s.chebyshev = true;
+        s.chebyshev_rho = rho;
+        res.curves.push_back(measure_vbd<double>(sc, st, ref, o, "vbd_cheb_" + fmt("%g", rho), s));
+        note(res.curves.back());
+      }
+      {
+        SolverSettings s = base;
+        s.line_search = true;
+        res.curves.push_back(measure_vbd<double>(sc, st, ref, o, "vbd_linesearch", s));
+        note(res.curves.back());
+      }
+      {
+        SolverSettings s = base;
+        s.psd_projection = false;
+        res.curves.push_back(measure_vbd<double>(sc, st, ref, o, "vbd_no_psd", s));
+        note(res.curves.back());
+      }
+      {
+        JacobiVbd<double> jacobi;
+        res.curves.push_back(measure_on_solver(sc, st, ref, o, "jacobi", base, jacobi));
+        note(res.curves.back());
+        GradientDescent<double> gd;
+        res.curves.push_back(measure_on_solver(sc, st, ref, o, "gradient_descent", base, gd));
+        note(res.curves.back());
+      }
+      res.curves.push_back(measure_xpbd(sc, st, ref, o));
+      note(res.curves.back());
+      res.curves.push_back(measure_xpbd_substeps(sc, st, ref, o));
+      note(res.curves.back());
+      res.curves.push_back(measure_newton(sc, st, ref, o));
+      note(res.curves.back());
+      // Curves without a single point (a configuration that failed at k = 1) are dropped.
+      std::erase_if(res.curves, [](const Curve& c) { return c.points.empty(); });
+
+      // CSV.
+      Outputs out;
+      const std::string csv_path = o.out + "/error_time_" + sc.name + ".csv";
+      out.csv.open(csv_path);
+      if (!out.csv) throw std::runtime_error("cannot write " + csv_path);
+      out.line("# bench_error_time, scene " + sc.name + ": " + sc.description);
+      out.line("# command: " + cmd);
+      out.line("# threads " + std::to_string(o.threads) + ", reps " + std::to_string(o.reps) +
+               " (fewer, column reps, after a repetition longer than " +
+               fmt("%g", o.rep_limit_s) +
+               " s; time = median and min of one whole step: begin_step + k iterations + "
+               "end_step, state restored untimed before each), load average before " +
+               load_before + ", after " + load_average());
+      out.line("# the measured step starts from a state after the warm-up (exact implicit "
+               "Euler steps), initial guess x_init = x^t + h v^t (Initialization::inertia) "
+               "for every configuration");
+      out.line("# errors against x* = Newton minimizer of G (" +
+               std::to_string(ref.newton.iterations) + " iterations, |grad G| " +
+               fmt("%.3e", ref.newton.initial_gradient) + " -> " +
+               fmt("%.3e", ref.newton.gradient) + ", relative " +
+               fmt("%.2e", ref.newton.gradient / ref.newton.initial_gradient) +
+               "): rel_position = |x - x*|/|x* - x_init|, rel_residual = "
+               "|grad G(x)|/|grad G(x_init)|, rel_energy_gap = (G(x) - G*)/(G(x_init) - G*) "
+               "(SPEC 11); G and grad G in double");
+      out.line("# iterations: VBD sweeps or Newton iterations; chebyshev_restarts: times the "
+               "Chebyshev guard undid an extrapolation in the step");
+      out.line("scene,config,real,iterations,time_ms_median,time_ms_min,reps,rel_position,"
+               "rel_residual,rel_energy_gap,chebyshev_restarts");
+      for (const Curve& c : res.curves)
+        for (const Point& p : c.points) {
+          char buf[320];
+          std::snprintf(buf, sizeof buf, "%s,%s,%s,%d,%.6g,%.6g,%d,%.6e,%.6e,%.6e,%d",
+                        sc.name.c_str(), c.config.c_str(), c.real.c_str(), p.k, p.t_median_ms,
+                        p.t_min_ms, p.reps, p.err.position, p.err.residual, p.err.energy_gap,
+                        p.restarts);
+          out.line(buf);
+        }
+
+      // Plot: relative position error against median time.
+      bench::LogLogPlot plot;
+      plot.title = sc.name + ": relative position error |x - x*|/|x* - x_init| vs time per step";
+      plot.x_label = "wall time of one step [ms] (median of " + std::to_string(o.reps) + ", " +
+                     std::to_string(o.threads) + " thread" + (o.threads > 1 ? "s" : "") + ")";
+      plot.y_label = "relative position error";
+      for (const Curve& c : res.curves) {
+        bench::Series s{c.config, {}, {}};
+        for (const Point& p : c.points) {
+          s.x.push_back(p.t_median_ms);
+          s.y.push_back(p.err.position);
+        }
+        plot.series.push_back(std::move(s));
+      }
+      const auto rgb = bench::render(plot);
+      const std::string png_path = o.out + "/error_time_" + sc.name + ".png";
+      io::write_png(png_path, plot.width, plot.height, rgb);
+      std::fprintf(stderr, "  wrote %s, %s (%.1f s)\n", csv_path.c_str(), png_path.c_str(),
+                   std::chrono::duration<double>(Clock::now() - ts).count());
+      results.push_back(std::move(res));
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+
+  // Summary CSV and the markdown table.
+  const std::string sum_path = o.out + "/error_time_summary.csv";
+  std::ofstream sum(sum_path);
+  if (!sum) {
+    std::fprintf(stderr, "error: cannot write %s\n", sum_path.c_str());
+    return 1;
+  }
+  sum << "# bench_error_time summary: first measured point whose relative position error is "
+         "<= tol (time = median ms of the whole step; -1: not reached within the cap)\n";
+  sum << "# command: " << cmd << "\n";
+  sum << "scene,config,tol,iterations,time_ms\n";
+  std::printf("Time per step (ms, median) to reach a relative position error of 1e-2 / 1e-4 / "
+              "1e-6 (iterations in brackets; '-' = not reached within %d sweeps / %d Newton "
+              "iterations). %d thread(s).\n\n",
+              o.max_sweeps, o.newton_max, o.threads);
+  std::printf("| scene | method | 1e-2 | 1e-4 | 1e-6 |\n|---|---|---|---|---|\n");
+  for (const SceneResult& r : results)
+    for (const Curve& c : r.curves) {
+      std::printf("| %s | %s |", r.name.c_str(), c.config.c_str());
+      for (double tol : TOLS) {
+        const Point* p = first_below(c, tol);
+        sum << r.name << ',' << c.config << ',' << fmt("%g", tol) << ','
+            << (p ? p->k : -1) << ',' << (p ? fmt("%.6g", p->t_median_ms) : "-1") << '\n';
+        if (p) std::printf(" %.3g (%d) |", p->t_median_ms, p->k);
+        else std::printf(" - |");
+      }
+      std::printf("\n");
+    }
+  // Where VBD loses: best VBD configuration against Newton per tolerance.
+  std::printf("\nBest VBD configuration against Newton (ratio = VBD time / Newton time):\n\n");
+  for (const SceneResult& r : results) {
+    const Curve* newton = nullptr;
+    for (const Curve& c : r.curves)
+      if (c.config == "newton") newton = &c;
+    for (double tol : TOLS) {
+      const Point* best = nullptr;
+      const Curve* best_c = nullptr;
+      for (const Curve& c : r.curves) {
+        if (c.config == "newton") continue;
+        const Point* p = first_below(c, tol);
+        if (p && (!best || p->t_median_ms < best->t_median_ms)) best = p, best_c = &c;
+      }
+      const Point* np = newton ? first_below(*newton, tol) : nullptr;
+      std::string line = "- " + r.name + ", " + fmt("%g", tol) + ": ";
+      if (best) line += best_c->config + " " + fmt("%.3g", best->t_median_ms) + " ms";
+      else line += "no VBD configuration within " + std::to_string(o.max_sweeps) + " sweeps";
+      if (np) line += ", newton " + fmt("%.3g", np->t_median_ms) + " ms";
+      else line += ", newton not reached";
+      if (best && np) line += " (ratio " + fmt("%.2f", best->t_median_ms / np->t_median_ms) + ")";
+      std::printf("%s\n", line.c_str());
+    }
+  }
+  std::fprintf(stderr, "total %.1f s; wrote %s\n",
+               std::chrono::duration<double>(Clock::now() - t_start).count(), sum_path.c_str());
+  return 0;
+}
