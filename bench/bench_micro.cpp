@@ -1,26 +1,39 @@
 // Google Benchmark micro-benchmarks of the solver's building blocks:
 //
 //   BM_Accumulate<E>      E::accumulate<false> per element on 256 random valid elements
-//                         (positions pre-gathered: element math only), items = elements
+//                         (positions pre-gathered: element math only), items = elements;
+//                         E = Spring, StVKTet, StableNeoHookeanTet, StVKMembrane,
+//                         NeoHookeanMembrane, DihedralBending (float and double)
+//   BM_AccumulateProjected<E>  the same with accumulate<true> (the PSD-projected block the
+//                         solver uses by default), double
+//   BM_Coloring/V         color_graph (smallest-last + balancing) of the vertex graph of a tet
+//                         box of ~V vertices, items = vertices
 //   BM_SolveSymmetric3    the 3×3 block solve on random SPD matrices, items = solves
 //   BM_ProjectPSD         3×3 PSD projection (Jacobi eigen) on random indefinite symmetric
 //                         matrices, items = projections
 //   BM_Sweep<Real>/V/T    one full Solver::sweep() on a clamped SNH tet box of ~V vertices
-//                         with T threads, after two warm-up steps; items = vertex updates, so
-//                         items_per_second = vertex updates / s (wall clock)
+//                         (1K, 10K, 100K, 1M) with T threads, after two warm-up steps; items =
+//                         vertex updates, so items_per_second = vertex updates / s (wall
+//                         clock), and the counters ns_per_vertex (wall) and cpu_ns_per_vertex
+//                         (process CPU time, all threads) per vertex update: flat across sizes
+//                         when the sweep scales linearly
 //
-//   bench_micro [--benchmark_filter=REGEX] [--benchmark_format=csv] ...
+//   bench_micro [--benchmark_filter=REGEX] [--benchmark_out=micro.json
+//                --benchmark_out_format=json] ...
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
+#include <ctime>
 #include <map>
 #include <memory>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "fixtures/cloth_fixtures.hpp"
 #include "vbd/vbd.hpp"
 
 namespace {
@@ -133,8 +146,35 @@ void fill(Batch<Spring<Real>>& b, std::mt19937& rng) {
   }
 }
 
+// Membranes and hinges: the random valid rest elements and general deformations (stretches
+// 0.6–1.6, noise 0.1) of the cloth energy tests.
 template <typename E>
-void BM_Accumulate(benchmark::State& state) {
+void fill_cloth(Batch<E>& b, std::mt19937& rng) {
+  namespace tc = vbd::test::cloth;
+  for (int k = 0; k < BATCH; ++k) {
+    const tc::Sample<E> smp = tc::make_sample<E>(rng);
+    const auto x = tc::deform(smp, tc::Mode::general, rng);
+    typename E::Element e = smp.e;
+    for (int q = 0; q < E::VERTICES; ++q) e.v[q] = q;
+    b.elements.push_back(e);
+    b.x.push_back(tc::cast_positions<typename E::Real>(x));
+  }
+}
+template <typename Real>
+void fill(Batch<StVKMembrane<Real>>& b, std::mt19937& rng) {
+  fill_cloth(b, rng);
+}
+template <typename Real>
+void fill(Batch<NeoHookeanMembrane<Real>>& b, std::mt19937& rng) {
+  fill_cloth(b, rng);
+}
+template <typename Real>
+void fill(Batch<DihedralBending<Real>>& b, std::mt19937& rng) {
+  fill_cloth(b, rng);
+}
+
+template <typename E, bool PROJECT>
+void accumulate_batch(benchmark::State& state) {
   using Real = typename E::Real;
   std::mt19937 rng(42);
   Batch<E> b;
@@ -143,11 +183,42 @@ void BM_Accumulate(benchmark::State& state) {
     Vec3T<Real> f = Vec3T<Real>::zero();
     Mat3T<Real> H = Mat3T<Real>::zero();
     for (int k = 0; k < BATCH; ++k)
-      E::template accumulate<false>(b.elements[k], b.x[k].data(), k % E::VERTICES, f, H);
+      E::template accumulate<PROJECT>(b.elements[k], b.x[k].data(), k % E::VERTICES, f, H);
     benchmark::DoNotOptimize(f);
     benchmark::DoNotOptimize(H);
   }
   state.SetItemsProcessed(state.iterations() * BATCH);
+}
+
+template <typename E>
+void BM_Accumulate(benchmark::State& state) {
+  accumulate_batch<E, false>(state);
+}
+template <typename E>
+void BM_AccumulateProjected(benchmark::State& state) {
+  accumulate_batch<E, true>(state);
+}
+
+// ---- coloring -----------------------------------------------------------------------------
+
+void BM_Coloring(benchmark::State& state) {
+  const int n = std::max(2, int(std::lround(std::cbrt(double(state.range(0))))));
+  const TetMesh mesh = make_tet_box(n - 1, n - 1, n - 1, {{1.0, 1.0, 1.0}});
+  GraphBuilder builder(Index(mesh.X.size()));
+  std::vector<Index> flat;
+  flat.reserve(4 * mesh.tets.size());
+  for (const auto& t : mesh.tets) flat.insert(flat.end(), t.begin(), t.end());
+  builder.add_elements(flat, 4);
+  const Graph g = builder.build();
+  int colors = 0;
+  for (auto _ : state) {
+    Coloring c = color_graph(g);
+    colors = c.num_colors();
+    benchmark::DoNotOptimize(c);
+  }
+  state.SetItemsProcessed(state.iterations() * g.num_vertices());
+  state.SetLabel(std::to_string(g.num_vertices()) + " vertices, " + std::to_string(colors) +
+                 " colors");
 }
 
 template <typename Real>
@@ -199,6 +270,16 @@ void BM_ProjectPSD(benchmark::State& state) {
 
 // ---- full sweep -------------------------------------------------------------------------
 
+double wall_seconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+double cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
 template <typename Real>
 struct SweepScene {
   std::shared_ptr<const Model<Real>> model;
@@ -242,16 +323,23 @@ void BM_Sweep(benchmark::State& state) {
   s.set_positions(scene.x);
   s.set_velocities(scene.v);
   s.begin_step(1.0 / 60.0);
+  const double wall0 = wall_seconds(), cpu0 = cpu_seconds();
   for (auto _ : state) {
     if (!s.sweep()) {
       state.SkipWithError("sweep failed");
       break;
     }
   }
+  const double wall = wall_seconds() - wall0, cpu = cpu_seconds() - cpu0;
   if (s.report().ok()) s.end_step();
   set_num_threads(saved);
   state.SetItemsProcessed(state.iterations() * scene.free_vertices);
-  // A label, not counters: the CSV reporter wants the same counters in every run.
+  // ns per vertex update, wall clock and process CPU time (all threads; with one thread the
+  // steadier figure on a shared machine). The CSV reporter wants the same counters in every
+  // run: use --benchmark_out_format=json.
+  const double updates = double(state.iterations()) * double(scene.free_vertices);
+  state.counters["ns_per_vertex"] = 1e9 * wall / updates;
+  state.counters["cpu_ns_per_vertex"] = 1e9 * cpu / updates;
   state.SetLabel(std::to_string(scene.model->num_vertices()) + " vertices, " +
                  std::to_string(scene.model->coloring().num_colors()) + " colors");
 }
@@ -264,18 +352,31 @@ BENCHMARK(BM_Accumulate<vbd::StVKTet<float>>);
 BENCHMARK(BM_Accumulate<vbd::StVKTet<double>>);
 BENCHMARK(BM_Accumulate<vbd::StableNeoHookeanTet<float>>);
 BENCHMARK(BM_Accumulate<vbd::StableNeoHookeanTet<double>>);
+BENCHMARK(BM_Accumulate<vbd::StVKMembrane<float>>);
+BENCHMARK(BM_Accumulate<vbd::StVKMembrane<double>>);
+BENCHMARK(BM_Accumulate<vbd::NeoHookeanMembrane<float>>);
+BENCHMARK(BM_Accumulate<vbd::NeoHookeanMembrane<double>>);
+BENCHMARK(BM_Accumulate<vbd::DihedralBending<float>>);
+BENCHMARK(BM_Accumulate<vbd::DihedralBending<double>>);
+BENCHMARK(BM_AccumulateProjected<vbd::Spring<double>>);
+BENCHMARK(BM_AccumulateProjected<vbd::StVKTet<double>>);
+BENCHMARK(BM_AccumulateProjected<vbd::StableNeoHookeanTet<double>>);
+BENCHMARK(BM_AccumulateProjected<vbd::StVKMembrane<double>>);
+BENCHMARK(BM_AccumulateProjected<vbd::NeoHookeanMembrane<double>>);
+BENCHMARK(BM_AccumulateProjected<vbd::DihedralBending<double>>);
 BENCHMARK(BM_SolveSymmetric3<float>);
 BENCHMARK(BM_SolveSymmetric3<double>);
 BENCHMARK(BM_ProjectPSD<float>);
 BENCHMARK(BM_ProjectPSD<double>);
+BENCHMARK(BM_Coloring)->ArgName("vertices")->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Sweep<float>)
     ->ArgNames({"vertices", "threads"})
-    ->ArgsProduct({{1000, 10000, 100000}, {1, 2}})
+    ->ArgsProduct({{1000, 10000, 100000, 1000000}, {1, 2}})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Sweep<double>)
     ->ArgNames({"vertices", "threads"})
-    ->ArgsProduct({{1000, 10000, 100000}, {1, 2}})
+    ->ArgsProduct({{1000, 10000, 100000, 1000000}, {1, 2}})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 

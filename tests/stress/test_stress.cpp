@@ -6,52 +6,12 @@
 #include <cstdio>
 #include <random>
 
-#include "fixtures/scenes.hpp"
+#include "stress/stress_helpers.hpp"
 
 using namespace vbd;
+using namespace vbd::stress;
 
 namespace {
-
-SolidMaterial material(double E, double nu, double k_d = 0.0) {
-  SolidMaterial m;
-  m.youngs_modulus = E;
-  m.poisson_ratio = nu;
-  m.damping = k_d;
-  return m;
-}
-
-// Worst relative edge-length error and the smallest det F over the tets: a body recovered
-// to its rest shape (up to a rigid motion) has both errors near zero and det F near 1.
-struct ShapeError {
-  double edge = 0;
-  double min_det = 1e300;
-};
-
-ShapeError shape_error(const Solver<double>& s) {
-  ShapeError out;
-  const auto& X = s.model().rest_positions();
-  const auto x = s.positions();
-  using E = StableNeoHookeanTet<double>;
-  for (const auto& e : s.model().block<E>().elements) {
-    Vec3d xs[4];
-    for (int k = 0; k < 4; ++k) xs[k] = x[e.v[k]];
-    out.min_det = std::min(out.min_det, determinant(detail::deformation_gradient(e.Dm_inv, xs)));
-    for (int a = 0; a < 4; ++a)
-      for (int b = a + 1; b < 4; ++b) {
-        const double L = norm(X[e.v[a]] - X[e.v[b]]);
-        out.edge = std::max(out.edge, std::abs(norm(x[e.v[a]] - x[e.v[b]]) - L) / L);
-      }
-  }
-  return out;
-}
-
-bool all_finite_state(const Solver<double>& s) {
-  for (const auto& p : s.positions())
-    if (!all_finite(p)) return false;
-  for (const auto& v : s.velocities())
-    if (!all_finite(v)) return false;
-  return true;
-}
 
 Solver<double> free_box(double k_d) {
   Model<double> m;
@@ -126,8 +86,8 @@ TEST(Stress, MassRatio1To1000Chain) {
   // Static: spring j carries (N − j) m + heavy; the total stretch bounds the swing.
   double y = 0;
   for (int j = 1; j <= N; ++j) y -= L + ((N - j) * m + heavy) * g / k;
-  std::printf("mass ratio 1:1000: bottom at %.6f (static %.6f), lowest %.6f\n",
-              s.positions()[N][1], y, lowest);
+  std::printf("mass ratio 1:1000: bottom at %.6f (static %.6f), lowest %.6f\n", s.positions()[N][1],
+              y, lowest);
   EXPECT_GT(lowest, 2.5 * y);  // bounded: no runaway stretch
   EXPECT_NEAR(s.positions()[N][1], y, 0.02 * std::abs(y));
 }
