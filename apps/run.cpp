@@ -468,8 +468,7 @@ int run_scene(const RunOptions& o) {
   if (writer && o.format == MeshFormat::vtu)
     std::printf("collection:     %s (open in ParaView)\n",
                 (writer->directory() / "frames.pvd").string().c_str());
-  else
-    std::printf("frames written: none (use --out DIR)\n");
+  if (!writer) std::printf("frames written: none (use --out DIR)\n");
   if (renderer)
     std::printf("pictures:       %d PNG (every %d frames) to %s\n", renderer->written(),
                 o.render_every, writer->directory().string().c_str());
