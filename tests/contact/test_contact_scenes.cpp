@@ -515,3 +515,81 @@ TEST(ContactScenes, StackIsBitIdenticalForOneAndTwoThreads) {
   ASSERT_EQ(one.x.size(), two.x.size());
   EXPECT_EQ(std::memcmp(one.x.data(), two.x.data(), one.x.size() * sizeof(Vec3d)), 0);
 }
+
+// A vertical cloth dropped onto a collider ground folds onto itself with self-contact; the
+// brute-force audit finds no edge crossing a triangle after any step (the displacement bound
+// of ContactParams::gamma_p, Chen et al. 2024 §4, at its default; with γ_p = 0 an edge
+// crosses a triangle at step 51).
+TEST(ContactScenes, FoldingClothStaysIntersectionFree) {
+  ClothMaterial mat;
+  mat.youngs_modulus = 1e5;
+  mat.areal_density = 0.1;
+  mat.damping = 0.01;
+  TriMesh cloth = make_cloth_grid(12, 12, 0.5, 0.5, {{-0.25, 0.01, 0.0}}, {{1.0, 0.0, 0.0}},
+                                  {{0.0, 1.0, 0.0}});
+  // a small ripple so that it buckles instead of standing
+  for (auto& x : cloth.X) x[2] = 0.01 * std::sin(6.0 * x[1]) * std::cos(5.0 * x[0]);
+  Model<double> m;
+  m.add_cloth(cloth, mat);
+  m.finalize();
+  Solver<double> s(std::move(m));
+  ContactParams p;
+  p.k_c = 1e4;
+  p.mu_c = 0.2;
+  p.d_hat = 0.004;
+  p.self_contact = true;  // γ_p and bound_radius at their defaults (0.4, 8 d_hat)
+  auto cs = attach_contacts(s, p, {box_collider({{-1, -0.1, -1}}, {{1, 0, 1}})});
+  ASSERT_TRUE(cs->bounds_active());
+  const Audit audit(cloth.tris);
+  ASSERT_EQ(audit.crossings(s.positions()), 0);
+  std::size_t most = 0;
+  for (int step = 0; step < 60; ++step) {
+    const auto r = s.step(1.0 / 60.0);
+    ASSERT_TRUE(r.ok()) << r.message;
+    ASSERT_EQ(audit.crossings(s.positions()), 0) << "step " << step;
+    most = std::max(most, std::size_t(r.contacts));
+  }
+  double highest = -1e300;
+  for (const auto& x : s.positions()) highest = std::max(highest, x[1]);
+  std::printf("folding cloth: top at %.3g m, most contacts %zu\n", highest, most);
+  EXPECT_LT(highest, 0.2) << "it did not fall";
+  EXPECT_GT(most, std::size_t(0)) << "it never touched anything";
+}
+
+// The displacement bound (Chen et al. 2024 §4) of two parallel triangles 3 mm apart: γ_p d
+// for their six vertices, γ_p r with nothing within r; clamp keeps a vertex in its ball; a
+// bad γ_p is rejected; γ_p = 0 keeps no bound.
+TEST(ContactScenes, DisplacementBoundIsTheNearestPairDistance) {
+  const double d = 0.003;
+  std::vector<Vec3d> x = {{{0, 0, 0}},    {{0.1, 0, 0}},    {{0, 0.1, 0}},
+                          {{0.02, 0.02, d}}, {{0.12, 0.02, d}}, {{0.02, 0.12, d}},
+                          {{5, 5, 5}},    {{5.1, 5, 5}},    {{5, 5.1, 5}}};
+  const std::vector<Tri> tris = {{0, 1, 2}, {3, 4, 5}, {6, 7, 8}};
+  const std::vector<Index> body(9, 0);
+  ContactSet<double> cs;
+  cs.set_surface(9, tris, body);
+  ContactParams p;
+  p.d_hat = 0.001;
+  p.gamma_p = 0.4;
+  p.bound_radius = 0.01;
+  cs.set_params(p);
+  ASSERT_TRUE(cs.bounds_active());
+  cs.refresh_bounds(x);
+  ASSERT_EQ(cs.bounds().size(), 9u);
+  for (int v = 0; v < 6; ++v) EXPECT_NEAR(cs.bounds()[v], 0.4 * d, 1e-15) << "vertex " << v;
+  for (int v = 6; v < 9; ++v) EXPECT_DOUBLE_EQ(cs.bounds()[v], 0.4 * 0.01) << "vertex " << v;
+  Vec3d y = x[3] + Vec3d{{0, 0, -0.01}};
+  EXPECT_TRUE(cs.clamp(3, y));
+  EXPECT_NEAR(norm(y - x[3]), 0.4 * d, 1e-15);
+  EXPECT_GT(y[2], 0.0);  // still above the lower triangle
+  Vec3d z = x[3] + Vec3d{{0, 0, 0.001}};
+  EXPECT_FALSE(cs.clamp(3, z));
+  p.gamma_p = 0.5;
+  EXPECT_THROW(cs.set_params(p), InvalidInput);
+  p.gamma_p = 0.0;
+  cs.set_params(p);
+  EXPECT_FALSE(cs.bounds_active());
+  cs.refresh_bounds(x);
+  EXPECT_TRUE(cs.bounds().empty());
+  EXPECT_FALSE(cs.clamp(3, y = x[3] + Vec3d{{0, 0, -1}}));
+}

@@ -77,6 +77,33 @@
 // contact partners (a Jacobi update for that pair). The snapshot is written only between
 // colors, never while a color runs: race free and bit-identical for any thread count.
 //
+// ---- displacement bound (Chen et al. 2024, §4) -------------------------------------------
+// Penalty contacts alone do not keep a surface from passing through itself: a pair farther
+// than τ at a detection is not in the list, and a vertex squeezed by other contacts can cross
+// it before the next detection. So DCD, and every refresh_bounds (the solver calls it at a
+// sweep's start when a vertex was clamped), records the positions x^det and, for every
+// deformable surface vertex v,
+//   b_v = γ_p · min(d_min(v), r),
+// d_min(v) the smallest distance at x^det over the pairs that can collide (same filtering
+// as contacts, deformable surfaces only) that involve v: v against a triangle not containing
+// it, an edge of v against an edge sharing no vertex with it, and a vertex not in a triangle
+// of v against that triangle. The solver keeps ‖x_v − x_v^det‖ ≤ b_v (clamp()).
+// Why no edge can then cross a triangle, and no vertex pass one, on the straight path from
+// x^det (intersection-free) to any such x: for a segment and a triangle sharing no vertex to
+// meet, some VT pair (an endpoint of the segment, the triangle) or EE pair (the segment, an
+// edge of the triangle) has to reach distance 0 first (the distance of a disjoint segment and
+// triangle is the least of these pair distances). Take such a pair A, B at distance d at
+// x^det. Every point of A or B is a convex combination of its vertices, so it moves at most
+// the largest bound of those vertices. If d < r the pair is one of those that define the
+// bounds of all its (up to four) vertices, so each point moves at most γ_p d and the
+// distance stays ≥ d − 2 γ_p d > 0 for γ_p < 0.5. If d ≥ r each point moves at most γ_p r
+// and the distance stays ≥ r − 2 γ_p r > 0. By induction (each x^det is an x of the
+// previous bound) the surface stays intersection-free. Vertices that are not on a surface
+// are unbounded (+∞). Colliders are not part of the bound (a kinematic collider's motion is
+// not the solver's to limit; its contacts are the penalty's and CCD's). Pairs are found with
+// the broad phase on boxes at x^det: vertices inflated by r, triangles not, edges by r / 2;
+// the distances are computed in fixed chunks and reduced by min (order-independent).
+//
 // ---- how a solver calls it (SPEC §9) -------------------------------------------------------
 //   once        set_surface, set_params, set_thickness, add_collider; skip it all if empty()
 //   each step   set_collider_pose(id, X(t), X(t + h)) for the moving colliders
@@ -103,6 +130,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <span>
 #include <string>
@@ -128,6 +156,11 @@ struct ContactParams {
   bool body_contact = true;  // pairs between two deformable bodies
   double ccd_s = 0.1;        // additive CCD: fraction of the gap kept at the toi, in (0, 1)
   int ccd_max_iterations = 1000;  // additive CCD iteration cap (capped = conservative hit)
+  // Conservative per-vertex displacement bound (see "displacement bound" at the top of the
+  // file): b_v = gamma_p · min(d_min(v), r) with r = bound_radius, or 8 d_hat when
+  // bound_radius is 0. gamma_p in [0, 0.5); 0 (or r = 0) turns the bound off.
+  double gamma_p = 0.4;
+  double bound_radius = 0.0;  // m (>= 0)
 };
 
 enum class ContactKind : std::uint8_t { vertex_triangle, edge_edge };
@@ -222,10 +255,37 @@ class ContactSet {
   //   detect_ccd: pairs whose distance may reach τ during x^t → x (colliders t → t + h, the
   //               additive CCD of vbd/contact/ccd.hpp; already closer at x^t: toi 0); frame at
   //               the toi, λ at x.
-  // Both end with snapshot() of the positions they were given (x^t for DCD, x for CCD).
+  // Both end with snapshot() of the positions they were given (x^t for DCD, x for CCD);
+  // detect_dcd then refreshes the displacement bound at x^t (refresh_bounds).
   void detect_dcd(std::span<const Vec3> x_t, Real h);
   void detect_ccd(std::span<const Vec3> x_t, std::span<const Vec3> x, Real h);
   void clear();  // drops the contacts
+
+  // ---- displacement bound (see the top of this file) ----------------------------------
+  // Whether a bound is kept: γ_p > 0, r > 0 and deformable pairs can collide. When false,
+  // refresh_bounds does nothing and clamp never moves a vertex.
+  bool bounds_active() const;
+  // Recomputes the bounds at x (#num_vertices, intersection-free), x^det ← x. detect_dcd
+  // calls it on x^t. A bound stays valid until it is refreshed (x^det is intersection-free
+  // and the clamped iterate stays within it), so a caller refreshes it only to give a vertex
+  // that reached its bound new room (the solver: at a sweep's start after a clamp).
+  void refresh_bounds(std::span<const Vec3> x);
+  // The bound b_v (+∞ off the surface) and x^det, #num_vertices each (empty before the
+  // first refresh, or when inactive).
+  std::span<const Real> bounds() const { return m_bound; }
+  std::span<const Vec3> bound_anchor() const { return m_bound_x; }
+  // Clamps xi to the ball of radius b_i around x_i^det; returns whether it moved it. Thread
+  // safe (reads only); nothing happens when inactive.
+  bool clamp(Index i, Vec3& xi) const {
+    if (m_bound.empty()) return false;
+    const Real b = m_bound[i];
+    const Vec3 d = xi - m_bound_x[i];
+    const Real d2 = squared_norm(d);
+    if (!(d2 > b * b)) return false;
+    using std::sqrt;
+    xi = m_bound_x[i] + (b / sqrt(d2)) * d;
+    return true;
+  }
 
   // ---- snapshot (see the top of this file) --------------------------------------------
   // Copies x (#num_vertices) of every model vertex in a contact into the snapshot.
@@ -324,6 +384,11 @@ class ContactSet {
   std::vector<Real> m_tau;            // per unified vertex, refreshed at each detection
 
   std::unique_ptr<BroadPhase> m_bp[NUM_SETS];
+  std::unique_ptr<BroadPhase> m_bbp[3];  // displacement bound: vertices, triangles, edges
+  std::vector<Real> m_bound;             // #m_nv when active
+  std::vector<Vec3> m_bound_x;           // x^det
+  std::vector<IndexPair> m_bound_vt, m_bound_ee;
+  std::vector<Real> m_bound_dvt, m_bound_dee;
   std::vector<Aabb> m_boxes;
   std::vector<IndexPair> m_pairs, m_cand_vt, m_cand_ee, m_sort_tmp;
   std::vector<Index> m_sort_count;
@@ -455,6 +520,7 @@ inline std::vector<std::array<Index, 2>> unique_edges(std::span<const std::array
 template <typename Real>
 ContactSet<Real>::ContactSet(BroadPhaseKind broad_phase) {
   for (auto& bp : m_bp) bp = make_broad_phase(broad_phase);
+  for (auto& bp : m_bbp) bp = make_broad_phase(broad_phase);
   m_inc_first.assign(1, 0);
   set_params(ContactParams{});
 }
@@ -471,6 +537,9 @@ void ContactSet<Real>::set_params(const ContactParams& p) {
   if (!std::isfinite(p.d_hat) || p.d_hat < 0) bad("d_hat", p.d_hat, "a finite value >= 0");
   if (!(p.ccd_s > 0 && p.ccd_s < 1)) bad("ccd_s", p.ccd_s, "a value in (0, 1)");
   if (p.ccd_max_iterations < 1) bad("ccd_max_iterations", p.ccd_max_iterations, ">= 1");
+  if (!(p.gamma_p >= 0 && p.gamma_p < 0.5)) bad("gamma_p", p.gamma_p, "a value in [0, 0.5)");
+  if (!std::isfinite(p.bound_radius) || p.bound_radius < 0)
+    bad("bound_radius", p.bound_radius, "a finite value >= 0");
   m_params = p;
   m_k_c = Real(p.k_c);
   m_mu_c = Real(p.mu_c);
@@ -501,6 +570,8 @@ void ContactSet<Real>::set_surface(Index num_vertices, std::span<const Triangle>
   m_surface.assign(triangles.begin(), triangles.end());
   m_dirty = true;
   clear();
+  m_bound.clear();
+  m_bound_x.clear();
 }
 
 template <typename Real>
@@ -688,6 +759,7 @@ void ContactSet<Real>::detect_dcd(std::span<const Vec3> x_t, Real h) {
   check_positions(x_t, "detect_dcd");
   detect<false>(x_t, x_t, h);
   snapshot(x_t);
+  refresh_bounds(x_t);
 }
 
 template <typename Real>
@@ -696,6 +768,163 @@ void ContactSet<Real>::detect_ccd(std::span<const Vec3> x_t, std::span<const Vec
   check_positions(x, "detect_ccd");
   detect<true>(x_t, x, h);
   snapshot(x);
+}
+
+template <typename Real>
+bool ContactSet<Real>::bounds_active() const {
+  if (!(m_params.gamma_p > 0) || m_surface.empty()) return false;
+  const double r = m_params.bound_radius > 0 ? m_params.bound_radius : 8.0 * m_params.d_hat;
+  if (!(r > 0)) return false;
+  if (m_params.self_contact) return true;
+  if (!m_params.body_contact) return false;
+  const Index b0 = m_body[m_surface[0][0]];
+  for (const auto& t : m_surface)
+    if (m_body[t[0]] != b0) return true;
+  return false;
+}
+
+template <typename Real>
+void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
+  check_positions(x, "refresh_bounds");
+  if (!bounds_active()) {
+    m_bound.clear();
+    m_bound_x.clear();
+    return;
+  }
+  if (m_dirty) rebuild_topology();
+  const double r = m_params.bound_radius > 0 ? m_params.bound_radius : 8.0 * m_params.d_hat;
+  const Real gamma = Real(m_params.gamma_p);
+  m_bound_x.assign(x.begin(), x.end());
+  m_bound.assign(std::size_t(m_nv), std::numeric_limits<Real>::infinity());
+  const Real cap = gamma * Real(r);
+  for (Index v : m_vd) m_bound[v] = cap;
+
+  // boxes at x: vertices inflated by r, triangles by nothing, edges by r / 2 (plus the
+  // relative rounding margin of the contact boxes)
+  auto set_boxes = [&](BroadPhase& bp, std::size_t count, double inflate, auto&& verts_of) {
+    m_boxes.resize(count);
+    Aabb* out = m_boxes.data();
+    parallel_for(count, 1024, [&](std::size_t b, std::size_t e) {
+      for (std::size_t k = b; k < e; ++k) {
+        Index vs[3];
+        const int nvs = verts_of(k, vs);
+        const Vec3d a0 = cast<double>(x[vs[0]]);
+        Aabb box{a0, a0};
+        for (int q = 1; q < nvs; ++q) {
+          const Vec3d a = cast<double>(x[vs[q]]);
+          for (int d = 0; d < 3; ++d) {
+            box.lo[d] = std::min(box.lo[d], a[d]);
+            box.hi[d] = std::max(box.hi[d], a[d]);
+          }
+        }
+        for (int d = 0; d < 3; ++d) {
+          box.lo[d] -= inflate + 1e-12 * std::abs(box.lo[d]);
+          box.hi[d] += inflate + 1e-12 * std::abs(box.hi[d]);
+        }
+        out[k] = box;
+      }
+    });
+    bp.set_boxes(m_boxes);
+  };
+  set_boxes(*m_bbp[0], m_vd.size(), r, [this](std::size_t k, Index* vs) {
+    vs[0] = m_vd[k];
+    return 1;
+  });
+  set_boxes(*m_bbp[1], std::size_t(m_ntd), 0.0, [this](std::size_t k, Index* vs) {
+    const Triangle& t = m_tris[k];
+    vs[0] = t[0];
+    vs[1] = t[1];
+    vs[2] = t[2];
+    return 3;
+  });
+  set_boxes(*m_bbp[2], std::size_t(m_ned), 0.5 * r, [this](std::size_t k, Index* vs) {
+    vs[0] = m_edges[k][0];
+    vs[1] = m_edges[k][1];
+    return 2;
+  });
+  m_bound_vt.clear();
+  m_bound_ee.clear();
+  // The boxes overlap when the pair is within r in every axis; a pair whose (uninflated)
+  // boxes are r or more apart in the Euclidean sense cannot be closer than r: skipped.
+  const Real r2 = Real(r) * Real(r);
+  auto box_gap2 = [&](const Index* a, int na, const Index* b, int nb) {
+    Real g2 = Real(0);
+    for (int d = 0; d < 3; ++d) {
+      Real alo = x[a[0]][d], ahi = alo, blo = x[b[0]][d], bhi = blo;
+      for (int q = 1; q < na; ++q) {
+        alo = std::min(alo, x[a[q]][d]);
+        ahi = std::max(ahi, x[a[q]][d]);
+      }
+      for (int q = 1; q < nb; ++q) {
+        blo = std::min(blo, x[b[q]][d]);
+        bhi = std::max(bhi, x[b[q]][d]);
+      }
+      const Real gap = std::max(blo - ahi, alo - bhi);
+      if (gap > Real(0)) g2 += gap * gap;
+    }
+    return g2;
+  };
+  m_pairs.clear();
+  m_bbp[0]->pairs_with(*m_bbp[1], m_pairs);
+  for (const auto& pr : m_pairs) {
+    const Index p = m_vd[pr[0]];
+    const Triangle& t = m_tris[pr[1]];
+    if (p == t[0] || p == t[1] || p == t[2]) continue;
+    if (!allowed(m_vertex_owner[p], m_tri_owner[pr[1]])) continue;
+    if (!(box_gap2(&p, 1, t.data(), 3) < r2)) continue;
+    m_bound_vt.push_back({p, pr[1]});
+  }
+  m_pairs.clear();
+  m_bbp[2]->self_pairs(m_pairs);
+  for (const auto& pr : m_pairs) {
+    const Edge& ea = m_edges[pr[0]];
+    const Edge& eb = m_edges[pr[1]];
+    if (ea[0] == eb[0] || ea[0] == eb[1] || ea[1] == eb[0] || ea[1] == eb[1]) continue;
+    if (!allowed(m_edge_owner[pr[0]], m_edge_owner[pr[1]])) continue;
+    if (!(box_gap2(ea.data(), 2, eb.data(), 2) < r2)) continue;
+    m_bound_ee.push_back(pr);
+  }
+  // distances in parallel (pure functions of the pair), then a serial min: the result does
+  // not depend on the pair order or the thread count
+  m_bound_dvt.resize(m_bound_vt.size());
+  m_bound_dee.resize(m_bound_ee.size());
+  parallel_for(m_bound_vt.size(), 512, [&](std::size_t b, std::size_t e) {
+    for (std::size_t k = b; k < e; ++k) {
+      const Triangle& t = m_tris[m_bound_vt[k][1]];
+      m_bound_dvt[k] = point_triangle_squared_distance(x[m_bound_vt[k][0]], x[t[0]], x[t[1]],
+                                                       x[t[2]]);
+    }
+  });
+  parallel_for(m_bound_ee.size(), 512, [&](std::size_t b, std::size_t e) {
+    for (std::size_t k = b; k < e; ++k) {
+      const Edge& ea = m_edges[m_bound_ee[k][0]];
+      const Edge& eb = m_edges[m_bound_ee[k][1]];
+      m_bound_dee[k] = edge_edge_squared_distance(x[ea[0]], x[ea[1]], x[eb[0]], x[eb[1]]);
+    }
+  });
+  using std::sqrt;
+  auto lower = [&](Index v, Real b) {
+    if (b < m_bound[v]) m_bound[v] = b;
+  };
+  for (std::size_t k = 0; k < m_bound_vt.size(); ++k) {
+    const Real b = gamma * sqrt(m_bound_dvt[k]);
+    if (!(b < cap)) continue;
+    const Triangle& t = m_tris[m_bound_vt[k][1]];
+    lower(m_bound_vt[k][0], b);
+    lower(t[0], b);
+    lower(t[1], b);
+    lower(t[2], b);
+  }
+  for (std::size_t k = 0; k < m_bound_ee.size(); ++k) {
+    const Real b = gamma * sqrt(m_bound_dee[k]);
+    if (!(b < cap)) continue;
+    const Edge& ea = m_edges[m_bound_ee[k][0]];
+    const Edge& eb = m_edges[m_bound_ee[k][1]];
+    lower(ea[0], b);
+    lower(ea[1], b);
+    lower(eb[0], b);
+    lower(eb[1], b);
+  }
 }
 
 template <typename Real>

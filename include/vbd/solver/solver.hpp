@@ -64,8 +64,13 @@ class Solver {
   // Vertex–triangle and edge–edge contacts (SPEC §5) through a ContactSet over this model's
   // vertices, configured by the caller (set_surface — see collision_surface() —, params,
   // colliders). Each step runs DCD on x^t; with ccd_interval = n > 0, CCD on the iterate
-  // every n sweeps (Algorithm 1, line 5). nullptr turns contacts off (the default: no
-  // detection work at all). Not combinable with tearing (the vertex count must not change).
+  // every n sweeps (Algorithm 1, line 5). When the set keeps a displacement bound
+  // (ContactSet::bounds_active(), Chen et al. 2024 §4) every vertex update, the initial guess
+  // and the Chebyshev extrapolation of the free vertices are clamped to it, and a sweep that
+  // follows a clamp refreshes the bound at its start: the surfaces of the free vertices then
+  // stay intersection-free, the step's end positions included (no detection after the last
+  // sweep is needed). nullptr turns contacts off (the default: no detection work at all).
+  // Not combinable with tearing (the vertex count must not change).
   void set_contacts(std::shared_ptr<ContactSet<Real>> contacts, int ccd_interval = 1);
   const ContactSet<Real>* contacts() const { return m_contacts.get(); }
 
@@ -129,6 +134,8 @@ class Solver {
   std::shared_ptr<ModelType> m_owned_model;  // set once tearing made a private copy
   std::shared_ptr<ContactSet<Real>> m_contacts;
   int m_ccd_interval = 1;
+  bool m_bounded = false;  // m_contacts keeps a displacement bound this step
+  std::atomic<bool> m_clamped{false};  // a vertex was clamped to it since its last refresh
   SolverSettings m_settings;
   std::vector<std::vector<Index>> m_groups;  // free vertices of each color
 
@@ -186,6 +193,7 @@ void Solver<Real>::set_contacts(std::shared_ptr<ContactSet<Real>> contacts, int 
                        ", expected >= 0 (0: DCD only)");
   m_contacts = contacts && !contacts->empty() ? std::move(contacts) : nullptr;
   m_ccd_interval = ccd_interval;
+  m_bounded = false;  // a new set keeps its bound from the next step on
 }
 
 template <typename Real>
@@ -346,8 +354,19 @@ void Solver<Real>::begin_step(double h) {
     m_y[i] = xt + project_to_subspace(i, m_y[i] - xt);
   }
   if (m_contacts) {
-    m_contacts->detect_dcd(m_x_prev, m_h);  // DCD on x^t (SPEC §5)
+    m_contacts->detect_dcd(m_x_prev, m_h);  // DCD on x^t (SPEC §5); bound at x^t
+    m_bounded = m_contacts->bounds_active();
+    m_clamped.store(false);
+    if (m_bounded) {
+      // the initial guess within the bound around x^t (fixed vertices follow their targets)
+      bool any = false;
+      for (Index i = 0; i < n; ++i)
+        if (cons[i] != VertexConstraint::fixed) any = m_contacts->clamp(i, m_x[i]) || any;
+      m_clamped.store(any);
+    }
     m_contacts->snapshot(m_x);
+  } else {
+    m_bounded = false;
   }
   m_in_step = true;
   if (m_settings.report_residual || m_settings.residual_tolerance > 0)
@@ -515,9 +534,12 @@ bool Solver<Real>::update_vertex_impl(Index i) {
         break;
       }
     }
+    if (accepted && m_bounded && m_contacts->clamp(i, m_x[i]))
+      m_clamped.store(true, std::memory_order_relaxed);
     return accepted;
   }
   m_x[i] += dx;
+  if (m_bounded && m_contacts->clamp(i, m_x[i])) m_clamped.store(true, std::memory_order_relaxed);
   return true;
 }
 
@@ -681,6 +703,10 @@ bool Solver<Real>::sweep() {
       m_contacts->detect_ccd(m_x_prev, m_x, m_h);  // CCD on the iterate (snapshots x)
     else
       m_contacts->snapshot(m_x);
+    if (m_bounded && m_clamped.load()) {
+      m_contacts->refresh_bounds(m_x);  // a clamped vertex gets a new bound around x
+      m_clamped.store(false);
+    }
   }
   for (const auto& group : m_groups) {
     const Index* verts = group.data();
@@ -722,6 +748,8 @@ bool Solver<Real>::sweep() {
         for (std::size_t i = b; i < e; ++i) {
           if (cons[i] == VertexConstraint::fixed || m_in_contact[i]) continue;
           m_x[i] = w * (m_x[i] - m_cheb_prev2[i]) + m_cheb_prev2[i];
+          if (m_bounded && m_contacts->clamp(Index(i), m_x[i]))
+            m_clamped.store(true, std::memory_order_relaxed);
         }
       });
       if (m_settings.chebyshev_guard) {
