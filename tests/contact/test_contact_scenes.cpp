@@ -593,3 +593,38 @@ TEST(ContactScenes, DisplacementBoundIsTheNearestPairDistance) {
   EXPECT_TRUE(cs.bounds().empty());
   EXPECT_FALSE(cs.clamp(3, y = x[3] + Vec3d{{0, 0, -1}}));
 }
+
+// The displacement bound must not slow down free motion: a soft cube with self-contact on,
+// thrown down at 10 m/s with nothing near it, falls exactly like the same cube without a
+// contact set (the step moves each vertex ~17 cm, 50× the bound's base radius 8 d_hat).
+TEST(ContactScenes, DisplacementBoundDoesNotSlowFreeMotion) {
+  auto make = [] {
+    Model<double> m;
+    m.add_tet_mesh(make_tet_box(3, 3, 3, {{0.2, 0.2, 0.2}}), solid(1e5), "cube");
+    m.finalize();
+    return m;
+  };
+  SolverSettings st;
+  st.iterations = 10;
+  Solver<double> free_fall(make(), st);
+  Solver<double> bounded(make(), st);
+  const std::vector<Vec3d> v0(free_fall.model().num_vertices(), Vec3d{{0.0, -10.0, 0.0}});
+  free_fall.set_velocities(v0);
+  bounded.set_velocities(v0);
+  ContactParams p;
+  p.d_hat = 1e-3;
+  p.self_contact = true;
+  auto cs = attach_contacts(bounded, p, {});
+  ASSERT_TRUE(cs->bounds_active());
+  for (int step = 0; step < 20; ++step) {
+    ASSERT_TRUE(free_fall.step(1.0 / 60.0).ok());
+    ASSERT_TRUE(bounded.step(1.0 / 60.0).ok());
+  }
+  double worst = 0.0;
+  for (Index i = 0; i < free_fall.model().num_vertices(); ++i)
+    worst = std::max(worst, norm(bounded.positions()[i] - free_fall.positions()[i]));
+  std::printf("free motion with the bound: %.3g m from the unbounded run, v_y %.6g m/s\n", worst,
+              bounded.velocities()[0][1]);
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_LT(bounded.velocities()[0][1], -13.0);  // it kept falling (-10 - g t = -13.27)
+}

@@ -158,7 +158,10 @@ struct ContactParams {
   int ccd_max_iterations = 1000;  // additive CCD iteration cap (capped = conservative hit)
   // Conservative per-vertex displacement bound (see "displacement bound" at the top of the
   // file): b_v = gamma_p · min(d_min(v), r) with r = bound_radius, or 8 d_hat when
-  // bound_radius is 0. gamma_p in [0, 0.5); 0 (or r = 0) turns the bound off.
+  // bound_radius is 0. gamma_p in [0, 0.5); 0 (or r = 0) turns the bound off. For each step
+  // the anchors are shifted by the mean displacement of the initial guess
+  // (shift_bound_anchor), and r is raised to at least 3× the largest deviation from that
+  // mean (set_motion_hint), so that the bound does not slow down free motion.
   double gamma_p = 0.4;
   double bound_radius = 0.0;  // m (>= 0)
 };
@@ -270,10 +273,27 @@ class ContactSet {
   // and the clamped iterate stays within it), so a caller refreshes it only to give a vertex
   // that reached its bound new room (the solver: at a sweep's start after a clamp).
   void refresh_bounds(std::span<const Vec3> x);
+  // The largest displacement expected in this step (m, >= 0; non-finite counts as 0): the
+  // bound radius of the following refreshes is at least 3× it (see ContactParams::gamma_p).
+  void set_motion_hint(double displacement) {
+    m_motion = std::isfinite(displacement) && displacement > 0 ? displacement : 0.0;
+  }
+  // The radius r the next refresh uses.
+  double bound_radius_now() const {
+    const double r = m_params.bound_radius > 0 ? m_params.bound_radius : 8.0 * m_params.d_hat;
+    return r > 0 ? std::max(r, 3.0 * m_motion) : 0.0;
+  }
   // The bound b_v (+∞ off the surface) and x^det, #num_vertices each (empty before the
   // first refresh, or when inactive).
   std::span<const Real> bounds() const { return m_bound; }
   std::span<const Vec3> bound_anchor() const { return m_bound_x; }
+  // Moves every anchor x_i^det by the same T (a uniform translation keeps every distance
+  // between deformable primitives, so the argument above holds for the shifted anchors): the
+  // solver passes the mean displacement of its initial guess, so that a body's common motion
+  // is not limited by the bound, only its deviation from it.
+  void shift_bound_anchor(const Vec3& T) {
+    for (auto& a : m_bound_x) a = a + T;
+  }
   // Clamps xi to the ball of radius b_i around x_i^det; returns whether it moved it. Thread
   // safe (reads only); nothing happens when inactive.
   bool clamp(Index i, Vec3& xi) const {
@@ -387,6 +407,7 @@ class ContactSet {
   std::unique_ptr<BroadPhase> m_bbp[3];  // displacement bound: vertices, triangles, edges
   std::vector<Real> m_bound;             // #m_nv when active
   std::vector<Vec3> m_bound_x;           // x^det
+  double m_motion = 0.0;                 // set_motion_hint
   std::vector<IndexPair> m_bound_vt, m_bound_ee;
   std::vector<Real> m_bound_dvt, m_bound_dee;
   std::vector<Aabb> m_boxes;
@@ -792,7 +813,7 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
     return;
   }
   if (m_dirty) rebuild_topology();
-  const double r = m_params.bound_radius > 0 ? m_params.bound_radius : 8.0 * m_params.d_hat;
+  const double r = bound_radius_now();
   const Real gamma = Real(m_params.gamma_p);
   m_bound_x.assign(x.begin(), x.end());
   m_bound.assign(std::size_t(m_nv), std::numeric_limits<Real>::infinity());

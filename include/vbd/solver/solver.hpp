@@ -354,7 +354,28 @@ void Solver<Real>::begin_step(double h) {
     m_y[i] = xt + project_to_subspace(i, m_y[i] - xt);
   }
   if (m_contacts) {
+    // The displacement bound follows the mean motion T of the initial guess (free vertices,
+    // summed in order), and its radius covers the largest deviation from T.
+    Vec3 T = Vec3::zero();
+    Index n_free = 0;
+    if (m_contacts->bounds_active()) {
+      for (Index i = 0; i < n; ++i) {
+        if (cons[i] == VertexConstraint::fixed) continue;
+        T = T + (m_x[i] - m_x_prev[i]);
+        ++n_free;
+      }
+      if (n_free > 0) T = (Real(1) / Real(n_free)) * T;
+      Real dev2 = Real(0);
+      for (Index i = 0; i < n; ++i) {
+        if (cons[i] == VertexConstraint::fixed) continue;
+        dev2 = std::max({dev2, squared_norm(m_x[i] - m_x_prev[i] - T),
+                         squared_norm(m_y[i] - m_x_prev[i] - T)});
+      }
+      using std::sqrt;
+      m_contacts->set_motion_hint(double(sqrt(dev2)));
+    }
     m_contacts->detect_dcd(m_x_prev, m_h);  // DCD on x^t (SPEC §5); bound at x^t
+    if (n_free > 0) m_contacts->shift_bound_anchor(T);
     m_bounded = m_contacts->bounds_active();
     m_clamped.store(false);
     if (m_bounded) {
