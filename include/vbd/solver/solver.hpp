@@ -354,8 +354,9 @@ void Solver<Real>::begin_step(double h) {
     m_y[i] = xt + project_to_subspace(i, m_y[i] - xt);
   }
   if (m_contacts) {
-    // The displacement bound follows the mean motion T of the initial guess (free vertices,
-    // summed in order), and its radius covers the largest deviation from T.
+    // The displacement bound follows the mean motion T of the initial guess (summed in
+    // order; zero when some vertex is fixed), and its radius covers the largest deviation
+    // from T.
     Vec3 T = Vec3::zero();
     Index n_free = 0;
     if (m_contacts->bounds_active()) {
@@ -364,7 +365,14 @@ void Solver<Real>::begin_step(double h) {
         T = T + (m_x[i] - m_x_prev[i]);
         ++n_free;
       }
-      if (n_free > 0) T = (Real(1) / Real(n_free)) * T;
+      // Only a translation of every vertex keeps all distances: with fixed vertices (which
+      // stay put or follow their targets) the anchors are not shifted.
+      if (n_free == n && n > 0) {
+        T = (Real(1) / Real(n_free)) * T;
+      } else {
+        T = Vec3::zero();
+        n_free = 0;
+      }
       Real dev2 = Real(0);
       for (Index i = 0; i < n; ++i) {
         if (cons[i] == VertexConstraint::fixed) continue;
