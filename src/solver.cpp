@@ -2,9 +2,44 @@
 // test suite compile them once.
 #include "vbd/solver/solver.hpp"
 
+#include <cmath>
+#include <cstdio>
+
 namespace vbd {
 template class Model<float>;
 template class Model<double>;
 template class Solver<float>;
 template class Solver<double>;
+}  // namespace vbd
+
+namespace vbd {
+
+void validate(const SolverSettings& s, const std::string& where) {
+  auto fail = [&](const std::string& key, const std::string& got, const std::string& expected) {
+    throw InvalidInput(where + "." + key + " = " + got + ", expected " + expected);
+  };
+  auto num = [](double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.17g", v);
+    return std::string(buf);
+  };
+  if (s.iterations < 0) fail("iterations", std::to_string(s.iterations), "an integer >= 0");
+  if (!(s.residual_tolerance >= 0.0 && s.residual_tolerance < 1.0))
+    fail("residual_tolerance", num(s.residual_tolerance), "a value in [0, 1)");
+  if (s.residual_check_interval < 1)
+    fail("residual_check_interval", std::to_string(s.residual_check_interval), "an integer >= 1");
+  for (int c = 0; c < 3; ++c)
+    if (!std::isfinite(s.gravity[c]))
+      fail("gravity[" + std::to_string(c) + "]", num(s.gravity[c]), "a finite value (m/s^2)");
+  if (s.line_search_max_halvings < 0 || s.line_search_max_halvings > 64)
+    fail("line_search_max_halvings", std::to_string(s.line_search_max_halvings),
+         "an integer in [0, 64]");
+  if (!(s.chebyshev_rho > 0.0 && s.chebyshev_rho < 1.0))
+    fail("chebyshev_rho", num(s.chebyshev_rho), "a spectral radius in (0, 1)");
+  if (!(s.singular_epsilon >= 0.0 && s.singular_epsilon <= 1e-2))
+    fail("singular_epsilon", num(s.singular_epsilon), "a value in [0, 1e-2]");
+  if (!(s.stall_ratio > 0.0 && s.stall_ratio <= 1.0))
+    fail("stall_ratio", num(s.stall_ratio), "a value in (0, 1]");
+}
+
 }  // namespace vbd

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <string>
 
+#include "vbd/core/error.hpp"
 #include "vbd/core/types.hpp"
 
 namespace vbd {
@@ -67,12 +68,37 @@ struct SolverSettings {
   // |det H_i| <= singular_epsilon · ‖H_i‖_F · ‖adj H_i‖_F (≈ |λ_min|/|λ_max| <= ε). The
   // solver never uses less than 10 ulps of its scalar type.
   double singular_epsilon = 1e-12;
+
+  // A step is reported as stalled (StepReport::stalled) when its final relative residual is
+  // above this ratio. In (0, 1].
+  double stall_ratio = 0.9;
 };
+
+// Throws InvalidInput naming the first setting out of its range (and what was expected):
+// iterations >= 0, residual_tolerance in [0, 1), residual_check_interval >= 1, finite gravity,
+// line_search_max_halvings in [0, 64], chebyshev_rho in (0, 1), singular_epsilon in
+// [0, 1e-2], stall_ratio in (0, 1]. Solver::begin_step calls it, so a setting changed
+// between steps is checked too. `where` prefixes the message (e.g. a scene file's key path).
+void validate(const SolverSettings& s, const std::string& where = "SolverSettings");
 
 enum class StepStatus : std::uint8_t {
   ok,
-  non_finite,  // a NaN or Inf appeared; the state was restored to the start of the step
+  non_finite,   // a NaN or Inf appeared; the state was restored to the start of the step
+  no_progress,  // every free vertex update of the step was skipped (H_i numerically
+                // singular everywhere, e.g. overflowing stiffness), or the step's final
+                // residual is not finite: nothing was solved, the state was restored to the
+                // start of the step
 };
+
+// Name of a status for messages ("ok", "non_finite", "no_progress").
+inline const char* to_string(StepStatus s) {
+  switch (s) {
+    case StepStatus::ok: return "ok";
+    case StepStatus::non_finite: return "non_finite";
+    case StepStatus::no_progress: return "no_progress";
+  }
+  return "unknown";
+}
 
 struct StepReport {
   StepStatus status = StepStatus::ok;
@@ -87,7 +113,14 @@ struct StepReport {
   Index contacts = 0;                // vertex–triangle / edge–edge contacts held at the end
   Index torn_elements = 0;           // membrane triangles torn at the end of the step
   Index split_vertices = 0;          // vertices added by splits (the model grew by this)
-  std::string message;               // for non_finite: the vertex and the element
+  // The step ran but its residual did not fall: the final relative residual is above
+  // SolverSettings::stall_ratio while the initial residual was significant (above the
+  // rounding level of the step's forces). The state is kept (a warning, not a failure):
+  // the result is the initial guess plus whatever little the sweeps achieved, so the motion
+  // is not implicit Euler's. Only measured when the residual is (report_residual or a
+  // residual_tolerance).
+  bool stalled = false;
+  std::string message;               // non_finite / no_progress: what failed, where
   bool ok() const { return status == StepStatus::ok; }
 };
 
