@@ -38,6 +38,12 @@ void validate(const SolverSettings& s, const std::string& where) {
     fail("chebyshev_rho", num(s.chebyshev_rho), "a spectral radius in (0, 1)");
   if (!(s.singular_epsilon >= 0.0 && s.singular_epsilon <= 1e-2))
     fail("singular_epsilon", num(s.singular_epsilon), "a value in [0, 1e-2]");
+  if (s.rigid_correction_interval < 0)
+    fail("rigid_correction_interval", std::to_string(s.rigid_correction_interval),
+         "an integer >= 0");
+  if (s.rigid_correction_iterations < 0 || s.rigid_correction_iterations > 100)
+    fail("rigid_correction_iterations", std::to_string(s.rigid_correction_iterations),
+         "an integer in [0, 100]");
   if (!(s.stall_ratio > 0.0 && s.stall_ratio <= 1.0))
     fail("stall_ratio", num(s.stall_ratio), "a value in (0, 1]");
 }

@@ -192,6 +192,9 @@ TEST(ContactScenes, CubeRestsOnColliderGround) {
   ContactParams p;
   p.k_c = 1e5;
   p.mu_c = 0.5;
+  // ε_v = 1e-2: the soft cube's bottom spreads under its weight and, with smoothed friction,
+  // settles within the 5 s waited here; at the default 1e-3 it settles ten times slower.
+  p.eps_v = 1e-2;
   p.d_hat = 0.01;
   p.self_contact = false;
   auto cs = attach_contacts(s, p, {box_collider({{-1, -0.2, -1}}, {{1, 0, 1}})});
@@ -606,6 +609,8 @@ TEST(ContactScenes, DisplacementBoundDoesNotSlowFreeMotion) {
   };
   SolverSettings st;
   st.iterations = 10;
+  // The rigid-mode correction does not run with a ContactSet: compare the bound alone.
+  st.rigid_correction = false;
   Solver<double> free_fall(make(), st);
   Solver<double> bounded(make(), st);
   const std::vector<Vec3d> v0(free_fall.model().num_vertices(), Vec3d{{0.0, -10.0, 0.0}});

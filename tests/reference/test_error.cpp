@@ -70,6 +70,8 @@ TEST(ErrorMeasures, PositionErrorHandValues) {
 // position error are ½ and the energy gap ¼, exactly.
 TEST(ErrorMeasures, HandValuesOnALoneVertex) {
   Solver<double> s = lone_vertex(2.0);
+  // x_init = x^t, the plain guess (the rigid-mode correction would solve this step outright)
+  s.settings().rigid_correction = false;
   const double h = 0.1;
   s.begin_step(h);
   const std::vector<Vec3d> x_init(s.positions().begin(), s.positions().end());

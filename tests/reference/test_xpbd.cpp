@@ -276,8 +276,8 @@ TEST(Xpbd, BadInput) {
   Model<double> m;
   const std::vector<Vec3d> X{{{0, 0, 0}}, {{1, 0, 0}}};
   m.add_vertices(X, std::vector<double>{1.0, 0.0});
-  m.finalize();
-  EXPECT_THROW({ XpbdSolver<double> s(m); }, InvalidInput);  // free vertex of mass 0
+  // a free vertex of mass 0 (and no element): refused by the model already
+  EXPECT_THROW(m.finalize(), InvalidInput);
   EXPECT_THROW({ XpbdSolver<double> s(hanging_chain(2, 0.1, 10.0), XpbdSettings{1, 0}); },
                InvalidInput);
   EXPECT_THROW({ XpbdSolver<double> s(hanging_chain(2, 0.1, 10.0), XpbdSettings{-1, 1}); },

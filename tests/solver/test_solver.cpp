@@ -224,7 +224,9 @@ TEST(SolverContact, CubeRestsOnGroundPlane) {
   Model<double> m;
   m.add_tet_mesh(make_tet_box(3, 3, 3, {{0.3, 0.3, 0.3}}, {{0.0, 0.05, 0.0}}), soft(), "cube");
   const double k_c = 1e5;
-  m.add_plane({{0, 0, 0}}, {{0, 1, 0}}, k_c, 0.5);
+  // ε_v = 1e-2: the soft cube's bottom spreads under its weight and, with smoothed friction,
+  // settles within the 5 s waited here; at the default 1e-3 it settles ten times slower.
+  m.add_plane({{0, 0, 0}}, {{0, 1, 0}}, k_c, 0.5, 1e-2);
   m.finalize();
   double M = 0;
   for (double mi : m.masses()) M += mi;

@@ -165,7 +165,7 @@ namespace vbd {
 struct ContactParams {
   double k_c = 1e5;    // penalty stiffness, N/m (> 0)
   double mu_c = 0.0;   // friction coefficient (>= 0; 0 builds no friction at all)
-  double eps_v = 1e-2; // friction smoothing velocity ε_v, m/s (> 0)
+  double eps_v = 1e-3; // friction smoothing velocity ε_v, m/s (> 0); a sticking contact creeps at about 0.3 ε_v
   double d_hat = 1e-3; // default contact distance of a pair, m (>= 0): every body's and
                        // collider's thickness is d_hat / 2 unless set
   bool self_contact = true;  // pairs within one deformable body

@@ -76,11 +76,16 @@ VBD_HD inline bool solve_symmetric3(const Mat3T<Real>& H, const Vec3T<Real>& f, 
   const Real a12 = H.m[0][2] * H.m[1][0] - H.m[0][0] * H.m[1][2];
   const Real a22 = H.m[0][0] * H.m[1][1] - H.m[0][1] * H.m[1][0];
   const Real det = H.m[0][0] * a00 + H.m[1][0] * a01 + H.m[2][0] * a02;
-  const Real n2 = frobenius_dot(H, H);
-  const Real adj2 = a00 * a00 + a11 * a11 + a22 * a22 + Real(2) * (a01 * a01 + a02 * a02 + a12 * a12);
-  // rank <= 1 (adj ≈ 0, so the first test alone would compare roundoff with roundoff)
-  if (!(adj2 > eps * eps * n2 * n2)) return false;
-  if (!(det * det > eps * eps * n2 * adj2)) return false;  // also false for NaN
+  if (eps > Real(0)) {
+    const Real n2 = frobenius_dot(H, H);
+    const Real adj2 =
+        a00 * a00 + a11 * a11 + a22 * a22 + Real(2) * (a01 * a01 + a02 * a02 + a12 * a12);
+    // rank <= 1 (adj ≈ 0, so the first test alone would compare roundoff with roundoff)
+    if (!(adj2 > eps * eps * n2 * n2)) return false;
+    if (!(det * det > eps * eps * n2 * adj2)) return false;  // also false for NaN
+  } else if (!(det != Real(0)) || !(det - det == Real(0))) {
+    return false;  // eps = 0 (H known to be definite): only a zero or non-finite det
+  }
   const Real s = Real(1) / det;
   // adj(H) is symmetric because H is.
   dx[0] = s * (a00 * f[0] + a01 * f[1] + a02 * f[2]);

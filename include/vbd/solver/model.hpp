@@ -27,6 +27,7 @@
 #include "vbd/math/small_matrix.hpp"
 #include "vbd/mesh/mesh.hpp"
 #include "vbd/solver/coloring.hpp"
+#include "vbd/solver/plane.hpp"
 
 namespace vbd {
 
@@ -96,17 +97,6 @@ enum class VertexConstraint : std::uint8_t {
   fixed,  // pinned or kinematic: never updated, follows set_kinematic_target
   line,   // moves along `axis` only (SPEC §4, bilateral linear subspace)
   plane,  // moves in the plane orthogonal to `axis` only
-};
-
-// A static half space {x : (x − point)·normal >= 0}, as a penalty contact (SPEC §5):
-//   E = ½ k_c d², d = max(0, (point − x)·normal), with optional lagged friction μ_c.
-template <typename Real>
-struct Plane {
-  Vec3T<Real> point;
-  Vec3T<Real> normal;  // unit
-  Real k_c;            // contact stiffness, N/m
-  Real mu_c;           // friction coefficient (0: no friction work at all)
-  Real eps_v;          // friction smoothing velocity, m/s
 };
 
 // Scripted rigid motion of a group of fixed vertices (SPEC §4, animated pins):
@@ -181,10 +171,10 @@ class Model {
 
   // Static half space; see Plane. Returns its index.
   Index add_plane(const Vec3d& point, const Vec3d& normal, double k_c = 1e6, double mu_c = 0.0,
-                  double eps_v = 1e-2);
+                  double eps_v = 1e-3);
   // Axis-aligned world box [lo, hi]: six inward-facing planes.
   void add_world_box(const Vec3d& lo, const Vec3d& hi, double k_c = 1e6, double mu_c = 0.0,
-                     double eps_v = 1e-2);
+                     double eps_v = 1e-3);
 
   // Builds the incidence and the coloring. Must be called after the last add_*.
   void finalize(const ColoringSettings& coloring = {});
@@ -284,6 +274,10 @@ Index Model<Real>::add_vertices(std::span<const Vec3d> X, std::span<const double
     if (!std::isfinite(mass[k]) || mass[k] < 0)
       throw InvalidInput("add_vertices: vertex " + std::to_string(k) + ": mass " +
                          std::to_string(mass[k]) + ", expected a finite value >= 0");
+    if (!all_finite(cast<Real>(X[k])) || !std::isfinite(Real(mass[k])))
+      throw InvalidInput("add_vertices: vertex " + std::to_string(k) +
+                         ": rest position or mass out of the range of the model's scalar type (" +
+                         (sizeof(Real) == 4 ? "float" : "double") + ")");
     m_X.push_back(cast<Real>(X[k]));
     m_mass.push_back(Real(mass[k]));
     m_constraint.push_back(VertexConstraint::free);
@@ -299,6 +293,11 @@ Index Model<Real>::add_tet_mesh(const TetMesh& mesh, const SolidMaterial& materi
   validate(mesh, name);
   validate(material, name + ": material");
   const Lame lame = lame_from_young_poisson(material.youngs_modulus, material.poisson_ratio);
+  if (!std::isfinite(Real(lame.mu)) || !std::isfinite(Real(lame.lambda)))
+    throw InvalidInput(name + ": material: Lame parameters mu = " + std::to_string(lame.mu) +
+                       ", lambda = " + std::to_string(lame.lambda) +
+                       " overflow the model's scalar type (" +
+                       (sizeof(Real) == 4 ? "float" : "double") + ")");
   std::vector<double> mass(mesh.X.size(), 0.0);
   struct Rest {
     Mat3d Dm_inv;
@@ -568,6 +567,14 @@ void Model<Real>::finalize(const ColoringSettings& coloring) {
       },
       m_blocks);
   m_graph = build_vertex_graph();
+  // A free vertex without mass and without elements has H_i = 0: no update could ever move
+  // it (a tet mesh vertex that no tet uses, for instance).
+  for (Index v = 0; v < nv; ++v)
+    if (m_constraint[v] != VertexConstraint::fixed && !(m_mass[v] > Real(0)) &&
+        m_graph.offsets[v + 1] == m_graph.offsets[v])
+      throw InvalidInput("finalize: vertex " + std::to_string(v) +
+                         " has no mass and no element (an unused mesh vertex?): it could never "
+                         "move; remove it or fix it");
   m_coloring = color_graph(m_graph, coloring);
   std::apply([&](auto&... block) { (build_local(block), ...); }, m_blocks);
   m_finalized = true;

@@ -64,6 +64,18 @@ struct SolverSettings {
   // when G rose. Costs one energy evaluation per sweep.
   bool chebyshev_guard = true;
 
+  // Rigid-mode correction of each free body (a connected component without fixed or
+  // constrained vertices; docs/method.md, "Coarse correction of the rigid modes"): the best
+  // rigid translation and rotation of the body, by Gauss–Newton steps on G restricted to them,
+  // after the initial guess, every rigid_correction_interval sweeps and before the step's
+  // velocities are taken. Gauss–Seidel sweeps resolve these modes slowest of all: without it a
+  // stiff cube at 20 sweeps falls about 10 % short in a second and slides several times too
+  // slowly. Each correction is a descent step of G (accepted only when G falls), costs a few
+  // passes over the body's vertices and no element work; a converged step is left as it is.
+  bool rigid_correction = true;
+  int rigid_correction_interval = 5;    // sweeps between corrections (0: only guess and end)
+  int rigid_correction_iterations = 3;  // Gauss–Newton steps per correction, at most
+
   // A vertex is skipped in a sweep when H_i is numerically singular:
   // |det H_i| <= singular_epsilon · ‖H_i‖_F · ‖adj H_i‖_F (≈ |λ_min|/|λ_max| <= ε). The
   // solver never uses less than 10 ulps of its scalar type.
@@ -77,7 +89,8 @@ struct SolverSettings {
 // Throws InvalidInput naming the first setting out of its range (and what was expected):
 // iterations >= 0, residual_tolerance in [0, 1), residual_check_interval >= 1, finite gravity,
 // line_search_max_halvings in [0, 64], chebyshev_rho in (0, 1), singular_epsilon in
-// [0, 1e-2], stall_ratio in (0, 1]. Solver::begin_step calls it, so a setting changed
+// [0, 1e-2], stall_ratio in (0, 1], rigid_correction_interval >= 0,
+// rigid_correction_iterations in [0, 100]. Solver::begin_step calls it, so a setting changed
 // between steps is checked too. `where` prefixes the message (e.g. a scene file's key path).
 void validate(const SolverSettings& s, const std::string& where = "SolverSettings");
 

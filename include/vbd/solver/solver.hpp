@@ -28,9 +28,27 @@
 #include "vbd/contact/contact_set.hpp"
 #include "vbd/core/parallel.hpp"
 #include "vbd/solver/model.hpp"
+#include "vbd/solver/rigid_correction.hpp"
 #include "vbd/solver/settings.hpp"
 
 namespace vbd {
+
+namespace detail {
+// A relaxed atomic that moves with its owner (std::atomic itself neither copies nor moves):
+// the per-step flags and counters of a Solver, which is movable between steps.
+template <typename T>
+struct MovableAtomic : std::atomic<T> {
+  using std::atomic<T>::atomic;
+  using std::atomic<T>::operator=;
+  MovableAtomic() noexcept : std::atomic<T>(T{}) {}
+  MovableAtomic(const MovableAtomic& o) noexcept
+      : std::atomic<T>(o.load(std::memory_order_relaxed)) {}
+  MovableAtomic& operator=(const MovableAtomic& o) noexcept {
+    this->store(o.load(std::memory_order_relaxed), std::memory_order_relaxed);
+    return *this;
+  }
+};
+}  // namespace detail
 
 template <typename RealT>
 class Solver {
@@ -43,6 +61,12 @@ class Solver {
   explicit Solver(std::shared_ptr<const ModelType> model, const SolverSettings& settings = {});
   explicit Solver(ModelType model, const SolverSettings& settings = {})
       : Solver(std::make_shared<const ModelType>(std::move(model)), settings) {}
+  // Movable (solvers can be kept in a std::vector); not copyable, since a ContactSet is
+  // shared by pointer and a copy would step it twice.
+  Solver(Solver&&) noexcept = default;
+  Solver& operator=(Solver&&) noexcept = default;
+  Solver(const Solver&) = delete;
+  Solver& operator=(const Solver&) = delete;
 
   // ---- state --------------------------------------------------------------------------
   const ModelType& model() const { return *m_model; }
@@ -128,6 +152,13 @@ class Solver {
   template <typename F>
   double chunked_sum(std::size_t n, F&& term) const;
 
+  // Rigid-mode correction of the free bodies (SolverSettings::rigid_correction); with
+  // `history` the Chebyshev history moves along. Returns the decrease of G.
+  double correct_rigid_modes(bool history);
+  // Failure checks of end_step: no_progress when every update was skipped or the residual is
+  // not finite, the stalled flag when the residual did not fall.
+  bool check_progress();
+
   void build_groups();
   void tear();
 
@@ -136,7 +167,7 @@ class Solver {
   std::shared_ptr<ContactSet<Real>> m_contacts;
   int m_ccd_interval = 1;
   bool m_bounded = false;  // m_contacts keeps a displacement bound this step
-  std::atomic<bool> m_clamped{false};  // a vertex was clamped to it since its last refresh
+  detail::MovableAtomic<bool> m_clamped{false};  // a vertex was clamped to it since its last refresh
   // Sets m_clamped, reading it first: its cache line is written once per refresh, not by
   // every clamped vertex of every thread.
   void note_clamped() {
@@ -145,6 +176,11 @@ class Solver {
   }
   SolverSettings m_settings;
   std::vector<std::vector<Index>> m_groups;  // free vertices of each color
+  Index m_num_free = 0;                      // free vertices (all colors)
+  BodyPartition m_bodies;                    // free bodies (rigid correction)
+  std::vector<double> m_body_scratch;        // per-body decrease of G
+  int m_rigid_at_sweep = -1;                 // sweep count of the last correction
+  double m_force_scale = 0.0;                // max(‖m a_ext‖, ‖M (x_init − y)‖/h²) (stall test)
 
   std::vector<Vec3> m_x, m_v;
   std::vector<Vec3> m_x_prev, m_v_prev;  // x^t, v^{t-1}
@@ -162,8 +198,8 @@ class Solver {
   int m_cheb_n = 0;
   double m_omega = 1.0;
   double m_prev_objective = 0.0;
-  std::atomic<Index> m_bad_vertex{std::numeric_limits<Index>::max()};
-  std::atomic<long long> m_skipped{0};
+  detail::MovableAtomic<Index> m_bad_vertex{std::numeric_limits<Index>::max()};
+  detail::MovableAtomic<long long> m_skipped{0};
   bool m_in_step = false;
   // Energy guard (guard_initial_guess): the start energy of the last begun step.
   double m_guard_energy = 0.0;
@@ -220,6 +256,11 @@ void Solver<Real>::build_groups() {
       if (cons[v] != VertexConstraint::fixed) g.push_back(v);
     if (!g.empty()) m_groups.push_back(std::move(g));
   }
+  m_num_free = 0;
+  for (const auto& g : m_groups) m_num_free += Index(g.size());
+  m_bodies = free_bodies(
+      m_model->vertex_graph(), [&](Index v) { return cons[v] == VertexConstraint::free; },
+      std::span<const Real>(m_model->masses()));
 }
 
 template <typename Real>
@@ -321,9 +362,14 @@ template <typename Real>
 void Solver<Real>::begin_step(double h) {
   if (!(h > 0) || !std::isfinite(h))
     throw InvalidInput("step: time step h = " + std::to_string(h) + ", expected a finite value > 0");
+  validate(m_settings);
   m_h = Real(h);
   m_inv_h2 = Real(1) / (m_h * m_h);
+  if (!std::isfinite(double(m_inv_h2)) || !(m_inv_h2 > Real(0)))
+    throw InvalidInput("step: time step h = " + std::to_string(h) +
+                       " does not fit the solver's scalar type (1/h^2 overflows)");
   m_report = StepReport{};
+  m_rigid_at_sweep = -1;
   m_sweeps = 0;
   m_bad_vertex.store(std::numeric_limits<Index>::max());
   m_skipped.store(0);
@@ -359,6 +405,10 @@ void Solver<Real>::begin_step(double h) {
       case Initialization::inertia: guess = xt + h_r * m_v[i]; break;
       case Initialization::inertial_target: guess = m_y[i]; break;
       case Initialization::adaptive: {
+        // Without history (the first step, a state set by the caller) v^t − v^{t−1} = 0 and
+        // nothing is extrapolated; a free body's fall then comes from the rigid-mode
+        // correction that follows. (Taking a_ext in full there instead overshoots pinned
+        // bodies: a one-sweep clamped beam at h = 1/30 gains 10 J in its first step.)
         Real s = Real(0);
         if (g_norm > Real(0)) {
           const Real a_t = dot((Real(1) / h_r) * (m_v[i] - m_v_prev[i]), g_dir);
@@ -376,6 +426,7 @@ void Solver<Real>::begin_step(double h) {
     guard_initial_guess();
   else
     m_guard_energy_valid = false;
+  correct_rigid_modes(false);  // the guess's rigid part (before detection, which sees it)
   if (m_contacts) {
     // The displacement bound follows the mean motion T of the initial guess (summed in
     // order; zero when some vertex is fixed), and its radius covers the largest deviation
@@ -421,8 +472,21 @@ void Solver<Real>::begin_step(double h) {
     m_bounded = false;
   }
   m_in_step = true;
-  if (m_settings.report_residual || m_settings.residual_tolerance > 0)
+  if (m_settings.report_residual || m_settings.residual_tolerance > 0) {
     m_report.initial_residual = residual_norm();
+    const auto& mass = m_model->masses();
+    const Vec3 ga = cast<Real>(m_settings.gravity);
+    double fg = 0.0;
+    const double fi = chunked_sum(m_x.size(), [&](std::size_t i) {
+      if (cons[i] == VertexConstraint::fixed) return 0.0;
+      return double(squared_norm((mass[i] * m_inv_h2) * (m_x[i] - m_y[i])));
+    });
+    fg = chunked_sum(m_x.size(), [&](std::size_t i) {
+      if (cons[i] == VertexConstraint::fixed) return 0.0;
+      return double(squared_norm(mass[i] * ga));
+    });
+    m_force_scale = std::sqrt(std::max(fi, fg));
+  }
   if (m_settings.chebyshev) {
     m_cheb_n = 0;
     m_omega = 1.0;
@@ -607,22 +671,25 @@ VBD_FORCE_INLINE void Solver<Real>::accumulate_vertex(Index i, Vec3& f, Mat3& H,
       m_model->blocks());
   for (const auto& p : m_model->planes()) {
     const Real d = dot(p.point - xi, p.normal);
-    if (d <= Real(0)) continue;
-    in_contact = true;
-    f += (p.k_c * d) * p.normal;
-    add_outer(H, p.k_c, p.normal, p.normal);
+    if (d > Real(0)) {
+      in_contact = true;
+      f += (p.k_c * d) * p.normal;
+      add_outer(H, p.k_c, p.normal, p.normal);
+    }
     if (p.mu_c > Real(0)) {
-      // Lagged, smoothed friction (SPEC §5): λ = k_c d, u the tangential motion this step.
-      const Vec3 dx = xi - m_x_prev[i];
-      const Vec3 u = dx - dot(dx, p.normal) * p.normal;
-      const Real s = norm(u);
-      const Real eh = p.eps_v * m_h;
-      // f1(s)/s, finite as s → 0
-      const Real f1_over_s = s < eh ? (Real(2) / eh - s / (eh * eh)) : Real(1) / s;
-      const Real c = p.mu_c * p.k_c * d * f1_over_s;
-      f -= c * u;
-      add_diagonal(H, c);
-      add_outer(H, -c, p.normal, p.normal);
+      // Lagged, smoothed friction (docs/method.md §5): the normal force λ = k_c d is taken at
+      // x^t and held for the step, so friction is the gradient of a potential of the step
+      // (plane_energy) that G, the line search and the guards see; u is the tangential
+      // motion this step.
+      const Real d_t = dot(p.point - m_x_prev[i], p.normal);
+      if (d_t > Real(0)) {
+        const Vec3 dx = xi - m_x_prev[i];
+        const Vec3 u = dx - dot(dx, p.normal) * p.normal;
+        const Real c = p.mu_c * p.k_c * d_t * friction_f1_over_s(norm(u), p.eps_v * m_h);
+        f -= c * u;
+        add_diagonal(H, c);
+        add_outer(H, -c, p.normal, p.normal);
+      }
     }
   }
   if (m_contacts) {
@@ -637,8 +704,14 @@ bool Solver<Real>::solve_block(Index i, const Mat3& H, const Vec3& f, Vec3& dx) 
   using std::abs;
   using std::sqrt;
   // Below ~10 ulps of Real the 3×3 solve is noise anyway.
-  const Real eps = std::max(Real(m_settings.singular_epsilon),
-                            Real(10) * std::numeric_limits<Real>::epsilon());
+  // With every element block PSD-projected (and no mesh contacts) H_i ⪰ m_i/h² I: it is
+  // positive definite whenever the vertex has mass, however badly conditioned, and only a
+  // non-finite or vanishing determinant is a reason to skip.
+  const bool definite = m_settings.psd_projection && !m_contacts &&
+                        m_model->masses()[i] > Real(0);
+  const Real eps = definite ? Real(0)
+                            : std::max(Real(m_settings.singular_epsilon),
+                                       Real(10) * std::numeric_limits<Real>::epsilon());
   const auto c = m_model->constraints()[i];
   if (c == VertexConstraint::free) return solve_symmetric3(H, f, eps, dx);
   const Vec3& a = m_model->constraint_axes()[i];
@@ -767,10 +840,7 @@ typename Solver<Real>::Real Solver<Real>::local_objective(Index i, const Vec3& x
             ...);
       },
       m_model->blocks());
-  for (const auto& p : m_model->planes()) {
-    const Real d = dot(p.point - xi, p.normal);
-    if (d > Real(0)) g += Real(0.5) * p.k_c * d * d;
-  }
+  for (const auto& p : m_model->planes()) g += plane_energy(p, xi, m_x_prev[i], m_h);
   if (m_contacts) g += m_contacts->local_energy(i, xi, m_x_prev);
   return g;
 }
@@ -784,10 +854,7 @@ typename Solver<Real>::Real Solver<Real>::objective() const {
     double g = 0.0;
     if (cons[i] != VertexConstraint::fixed)
       g = double(half_inv_h2 * mass[i] * squared_norm(m_x[i] - m_y[i]));
-    for (const auto& p : m_model->planes()) {
-      const Real d = dot(p.point - m_x[i], p.normal);
-      if (d > Real(0)) g += 0.5 * double(p.k_c) * double(d) * double(d);
-    }
+    for (const auto& p : m_model->planes()) g += double(plane_energy(p, m_x[i], m_x_prev[i], m_h));
     return g;
   });
   std::apply(
@@ -943,6 +1010,77 @@ bool Solver<Real>::sweep() {
     std::swap(m_cheb_prev2, m_cheb_prev1);  // x^{(n-2)} ← x^{(n-1)}
     m_cheb_prev1 = m_x;                     // x^{(n-1)} ← x^{(n)}
   }
+  const int every = m_settings.rigid_correction_interval;
+  if (every > 0 && m_sweeps % every == 0) {
+    const double dec = correct_rigid_modes(m_settings.chebyshev);
+    m_rigid_at_sweep = m_sweeps;
+    if (m_settings.chebyshev && m_settings.chebyshev_guard) m_prev_objective -= dec;
+  }
+  return true;
+}
+
+template <typename Real>
+double Solver<Real>::correct_rigid_modes(bool history) {
+  if (!m_settings.rigid_correction || m_settings.rigid_correction_iterations == 0) return 0.0;
+  const Index nb = m_bodies.num_bodies();
+  if (nb == 0) return 0.0;
+  RigidStepView<Real> view;
+  view.x = m_x.data();
+  view.y = m_y.data();
+  view.x_t = m_x_prev.data();
+  view.mass = m_model->masses().data();
+  view.planes = m_model->planes().data();
+  view.num_planes = int(m_model->planes().size());
+  view.inv_h2 = double(m_inv_h2);
+  view.h = double(m_h);
+  Vec3* hist[2] = {m_cheb_prev1.data(), m_cheb_prev2.data()};
+  const std::span<Vec3* const> extra =
+      history ? std::span<Vec3* const>(hist, 2) : std::span<Vec3* const>();
+  // Not with mesh contacts yet: the correction does not see their terms, and even the
+  // initial guess's correction alone (before DCD) left a light cube resting on a heavy one
+  // jittering by ±2 mm instead of settling. Bodies of a ContactSet scene keep the sweeps'
+  // rigid motion (docs/method.md §13).
+  if (m_contacts) return 0.0;
+  const int iterations = m_settings.rigid_correction_iterations;
+  m_body_scratch.assign(std::size_t(nb), 0.0);
+  double* out = m_body_scratch.data();
+  // Bodies are independent: each one's correction is the same whatever the thread count.
+  parallel_for(std::size_t(nb), 1, [&](std::size_t b, std::size_t e) {
+    for (std::size_t k = b; k < e; ++k) {
+      const auto body = m_bodies.body(Index(k));
+      out[k] = rigid_correct_body(view, body.data(), Index(body.size()), iterations,
+                                  [](Index, const Vec3&) { return true; }, extra);
+    }
+  });
+  double total = 0.0;
+  for (double d : m_body_scratch) total += d;
+  return total;
+}
+
+template <typename Real>
+bool Solver<Real>::check_progress() {
+  const long long attempted = (long long)m_sweeps * (long long)m_num_free;
+  const long long skipped = m_skipped.load();
+  if (attempted > 0 && skipped >= attempted) {
+    m_report.status = StepStatus::no_progress;
+    m_report.message = "every vertex update of the step was skipped (" +
+                       std::to_string(skipped) +
+                       " updates): the 3x3 system H_i is numerically singular at every vertex "
+                       "(stiffness or mass out of the scalar type's range?)";
+    return false;
+  }
+  if (m_settings.report_residual) {
+    const double r0 = m_report.initial_residual, r = m_report.final_residual;
+    if (!std::isfinite(r0) || !std::isfinite(r)) {
+      m_report.status = StepStatus::no_progress;
+      m_report.message = std::string("the step's residual is not finite (") +
+                         (std::isfinite(r0) ? "at the end" : "at the initial guess") +
+                         "): forces overflow the scalar type";
+      return false;
+    }
+    m_report.stalled = m_sweeps > 0 && m_force_scale > 0.0 && r0 > 1e-6 * m_force_scale &&
+                       m_report.relative_residual > m_settings.stall_ratio;
+  }
   return true;
 }
 
@@ -961,6 +1099,18 @@ bool Solver<Real>::check_early_stop() {
 template <typename Real>
 StepReport Solver<Real>::end_step() {
   if (!m_in_step) throw InvalidInput("end_step: call begin_step first");
+  if (m_rigid_at_sweep != m_sweeps) correct_rigid_modes(false);
+  if (m_settings.report_residual) {
+    const double r0 = m_report.initial_residual;
+    m_report.final_residual = residual_norm();
+    m_report.relative_residual = r0 > 0 ? m_report.final_residual / r0 : 0.0;
+  }
+  m_report.iterations = m_sweeps;
+  m_report.skipped_vertex_updates = m_skipped.load();
+  if (!check_progress()) {
+    restore_step_start();
+    return m_report;
+  }
   const Real inv_h = Real(1) / m_h;
   m_v_prev = m_v_start;
   Index contacts = 0;
@@ -974,11 +1124,6 @@ StepReport Solver<Real>::end_step() {
   m_report.contacts = m_contacts ? Index(m_contacts->size()) : 0;
   m_time += double(m_h);
   if (m_model->has_tearing()) tear();
-  if (m_settings.report_residual) {
-    const double r0 = m_report.initial_residual;
-    m_report.final_residual = residual_norm();
-    m_report.relative_residual = r0 > 0 ? m_report.final_residual / r0 : 0.0;
-  }
   m_in_step = false;
   return m_report;
 }

@@ -1,0 +1,53 @@
+// A static half space of the scene (ground, walls, the world box).
+#pragma once
+
+#include <cmath>
+
+#include "vbd/core/types.hpp"
+
+namespace vbd {
+
+// A static half space {x : (x − point)·normal >= 0}, as a penalty contact (SPEC §5):
+//   E = ½ k_c d², d = max(0, (point − x)·normal), with optional lagged friction μ_c.
+template <typename Real>
+struct Plane {
+  Vec3T<Real> point;
+  Vec3T<Real> normal;  // unit
+  Real k_c;            // contact stiffness, N/m
+  Real mu_c;           // friction coefficient (0: no friction work at all)
+  Real eps_v;          // friction smoothing velocity, m/s
+};
+
+// Smoothed friction (Li et al. 2020, "Incremental Potential Contact", eq. 15; docs/method.md
+// §5), with ε = ε_v h: f0(s) = −s³/(3ε²) + s²/ε + ε/3 for s < ε, else s, and its derivative
+// f1 = f0' divided by s (finite as s → 0).
+template <typename Real>
+VBD_HD inline Real friction_f0(Real s, Real eps) {
+  return s < eps ? -s * s * s / (Real(3) * eps * eps) + s * s / eps + eps / Real(3) : s;
+}
+template <typename Real>
+VBD_HD inline Real friction_f1_over_s(Real s, Real eps) {
+  return s < eps ? Real(2) / eps - s / (eps * eps) : Real(1) / s;
+}
+
+// Energy of a half space at x: ½ k_c d² (d = (point − x)·normal, when positive) plus the
+// lagged friction potential μ_c λ f0(‖u‖), with λ = k_c d_t taken at the step's start x_t
+// (when positive) and u the tangential motion x − x_t.
+template <typename Real>
+VBD_HD inline Real plane_energy(const Plane<Real>& p, const Vec3T<Real>& x, const Vec3T<Real>& x_t,
+                                Real h) {
+  using std::sqrt;
+  const Real d = dot(p.point - x, p.normal);
+  Real e = d > Real(0) ? Real(0.5) * p.k_c * d * d : Real(0);
+  if (p.mu_c > Real(0)) {
+    const Real d_t = dot(p.point - x_t, p.normal);
+    if (d_t > Real(0)) {
+      const Vec3T<Real> dx = x - x_t;
+      const Vec3T<Real> u = dx - dot(dx, p.normal) * p.normal;
+      e += p.mu_c * p.k_c * d_t * friction_f0(sqrt(dot(u, u)), p.eps_v * h);
+    }
+  }
+  return e;
+}
+
+}  // namespace vbd

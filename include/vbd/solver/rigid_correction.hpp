@@ -1,0 +1,307 @@
+// Rigid-mode correction of free bodies (docs/method.md, "Coarse correction of the rigid
+// modes").
+//
+// A Gauss–Seidel sweep moves a vertex against its neighbours only, so the modes that move
+// a whole body (translation, rotation) are the slowest it resolves: a stiff cube at 20
+// sweeps falls and slides far too slowly. The correction minimizes G over the rigid motions
+// of each free body B (a connected component of the vertex graph with no fixed or
+// constrained vertex):
+//
+//   x_i ← c + R (x_i − c) + t,   i ∈ B,   c the body's centre of mass,
+//
+// with Gauss–Newton steps on q = (t, θ) ∈ R⁶ (δx_i = J_i q, J_i = [I₃, −[x_i − c]×]):
+//
+//   g_q = Σ_i J_iᵀ ∇_i G,   H_q = Σ_i J_iᵀ ∇²_ii G J_i,   q = −H_q⁻¹ g_q,   R = exp([θ]×).
+//
+// Elastic energies are invariant under rigid motions, so their terms cancel in g_q and
+// contribute nothing to the change of G: only the inertia m_i/(2h²)‖x_i − y_i‖² and the
+// half-space penalties (with their lagged friction) enter. The step is applied as a finite
+// rotation and accepted only when it lowers G (halving otherwise), so it is a descent step of
+// G like every vertex update; the solution of a step (∇G = 0) is left as it is. Free of
+// elastic work, one correction costs a few passes over the body's vertices.
+//
+// The functions work on plain arrays (pointers and sizes) so other backends can call them.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <span>
+#include <vector>
+
+#include "vbd/core/types.hpp"
+#include "vbd/math/small_matrix.hpp"
+#include "vbd/solver/coloring.hpp"
+#include "vbd/solver/plane.hpp"
+
+namespace vbd {
+
+// Free bodies: vertices[offsets[b] .. offsets[b + 1]) are body b's, ascending.
+struct BodyPartition {
+  std::vector<Index> offsets{0};
+  std::vector<Index> vertices;
+  Index num_bodies() const { return Index(offsets.size()) - 1; }
+  std::span<const Index> body(Index b) const {
+    return {vertices.data() + offsets[b], std::size_t(offsets[b + 1] - offsets[b])};
+  }
+};
+
+// The connected components of `graph` in which every vertex is free (free_vertex(v)) and
+// whose total mass is positive.
+template <typename IsFree, typename Real>
+BodyPartition free_bodies(const Graph& graph, IsFree&& free_vertex, std::span<const Real> mass) {
+  BodyPartition out;
+  const Index n = graph.num_vertices();
+  std::vector<Index> comp(std::size_t(n), -1), stack, members;
+  for (Index s = 0; s < n; ++s) {
+    if (comp[s] >= 0) continue;
+    comp[s] = s;
+    stack.assign(1, s);
+    members.clear();
+    bool all_free = true;
+    double m = 0.0;
+    while (!stack.empty()) {
+      const Index v = stack.back();
+      stack.pop_back();
+      members.push_back(v);
+      all_free = all_free && free_vertex(v);
+      m += double(mass[v]);
+      for (Index k = graph.offsets[v]; k < graph.offsets[v + 1]; ++k)
+        if (comp[graph.adj[k]] < 0) {
+          comp[graph.adj[k]] = s;
+          stack.push_back(graph.adj[k]);
+        }
+    }
+    if (!all_free || !(m > 0.0)) continue;
+    std::sort(members.begin(), members.end());
+    out.vertices.insert(out.vertices.end(), members.begin(), members.end());
+    out.offsets.push_back(Index(out.vertices.size()));
+  }
+  return out;
+}
+
+// What the correction reads of a step: x (#V, updated in place), the inertial target y, x^t
+// (friction), the lumped masses, the half spaces, 1/h² and h.
+template <typename Real>
+struct RigidStepView {
+  Vec3T<Real>* x = nullptr;
+  const Vec3T<Real>* y = nullptr;
+  const Vec3T<Real>* x_t = nullptr;
+  const Real* mass = nullptr;
+  const Plane<Real>* planes = nullptr;
+  int num_planes = 0;
+  double inv_h2 = 0.0;
+  double h = 0.0;
+};
+
+namespace detail {
+
+// Solves the symmetric 6×6 system A z = b by an LDLᵀ factorization; a pivot below
+// 1e-13 of the largest diagonal entry marks a direction G does not see (a one-vertex body
+// has no rotational inertia): its component is set to zero.
+inline void solve_sym6(double A[6][6], const double b[6], double z[6]) {
+  double dmax = 0.0;
+  for (int i = 0; i < 6; ++i) dmax = std::max(dmax, std::abs(A[i][i]));
+  double L[6][6] = {}, D[6] = {};
+  bool skip[6] = {};
+  for (int j = 0; j < 6; ++j) {
+    double d = A[j][j];
+    for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k] * D[k];
+    skip[j] = !(d > 1e-13 * dmax);
+    D[j] = skip[j] ? 0.0 : d;
+    L[j][j] = 1.0;
+    for (int i = j + 1; i < 6; ++i) {
+      double s = A[i][j];
+      for (int k = 0; k < j; ++k) s -= L[i][k] * L[j][k] * D[k];
+      L[i][j] = skip[j] ? 0.0 : s / D[j];
+    }
+  }
+  double w[6];
+  for (int i = 0; i < 6; ++i) {
+    double s = b[i];
+    for (int k = 0; k < i; ++k) s -= L[i][k] * w[k];
+    w[i] = s;
+  }
+  for (int i = 0; i < 6; ++i) w[i] = skip[i] ? 0.0 : w[i] / D[i];
+  for (int i = 5; i >= 0; --i) {
+    double s = w[i];
+    for (int k = i + 1; k < 6; ++k) s -= L[k][i] * z[k];
+    z[i] = s;
+  }
+}
+
+// R = exp([θ]×) (Rodrigues), in double.
+inline Mat3d rotation_of(const Vec3d& th) {
+  const double a = norm(th);
+  Mat3d R = Mat3d::identity();
+  if (!(a > 0.0)) return R;
+  const Vec3d k = (1.0 / a) * th;
+  const Mat3d K = cross_matrix(k);
+  const double s = std::sin(a), c1 = 1.0 - std::cos(a);
+  for (int r = 0; r < 3; ++r)
+    for (int q = 0; q < 3; ++q) {
+      double kk = 0.0;
+      for (int m = 0; m < 3; ++m) kk += K(r, m) * K(m, q);
+      R(r, q) += s * K(r, q) + c1 * kk;
+    }
+  return R;
+}
+
+}  // namespace detail
+
+// The part of G that a rigid motion of the vertices verts[0..n) changes, with vertex i at
+// z_i = c + R (x_i − c) + t (x_i the current iterate); friction's normal force λ = k_c d is
+// lagged at x^t, as in the vertex update.
+template <typename Real>
+double rigid_energy(const RigidStepView<Real>& s, const Index* verts, Index n, const Vec3d& c,
+                    const Mat3d& R, const Vec3d& t) {
+  double e = 0.0;
+  for (Index k = 0; k < n; ++k) {
+    const Index i = verts[k];
+    const Vec3d xi = cast<double>(s.x[i]);
+    const Vec3d z = c + R * (xi - c) + t;
+    e += 0.5 * double(s.mass[i]) * s.inv_h2 * squared_norm(z - cast<double>(s.y[i]));
+    for (int p = 0; p < s.num_planes; ++p) {
+      const auto& pl = s.planes[p];
+      const Vec3d nn = cast<double>(pl.normal), pp = cast<double>(pl.point);
+      const double d = dot(pp - z, nn);
+      if (d > 0.0) e += 0.5 * double(pl.k_c) * d * d;
+      if (pl.mu_c > Real(0)) {
+        const double d0 = dot(pp - cast<double>(s.x_t[i]), nn);  // λ lagged at x^t
+        if (d0 > 0.0) {
+          const Vec3d dx = z - cast<double>(s.x_t[i]);
+          const Vec3d u = dx - dot(dx, nn) * nn;
+          e += double(pl.mu_c) * double(pl.k_c) * d0 *
+               friction_f0(norm(u), double(pl.eps_v) * s.h);
+        }
+      }
+    }
+  }
+  return e;
+}
+
+// Up to `iterations` accepted Gauss–Newton steps of the rigid correction of one body
+// (vertices verts[0..n)). `allowed(i, z)` says whether vertex i may move to z (a contact
+// displacement bound; return true when there is none); a step that moves a vertex where it
+// may not is halved like one that raises G. Each accepted motion is applied to x and to the
+// `extra` position arrays (e.g. an acceleration's history, so it sees no jump). Returns the
+// decrease of G (>= 0).
+template <typename Real, typename Allowed>
+double rigid_correct_body(const RigidStepView<Real>& s, const Index* verts, Index n,
+                          int iterations, Allowed&& allowed,
+                          std::span<Vec3T<Real>* const> extra = {}) {
+  if (n <= 0 || iterations <= 0) return 0.0;
+  // centre of mass
+  double M = 0.0;
+  Vec3d c = Vec3d::zero();
+  const Vec3d x0 = cast<double>(s.x[verts[0]]);
+  for (Index k = 0; k < n; ++k) {
+    const Index i = verts[k];
+    M += double(s.mass[i]);
+    c += double(s.mass[i]) * (cast<double>(s.x[i]) - x0);
+  }
+  if (!(M > 0.0)) return 0.0;
+  c = x0 + (1.0 / M) * c;
+  double decrease = 0.0;
+  const Mat3d I3 = Mat3d::identity();
+  for (int it = 0; it < iterations; ++it) {
+    // g_q and H_q at the current iterate
+    double g[6] = {}, A[6][6] = {};
+    for (Index k = 0; k < n; ++k) {
+      const Index i = verts[k];
+      const Vec3d xi = cast<double>(s.x[i]);
+      const double mh = double(s.mass[i]) * s.inv_h2;
+      Vec3d gi = mh * (xi - cast<double>(s.y[i]));
+      Mat3d Hi = mh * I3;
+      for (int p = 0; p < s.num_planes; ++p) {
+        const auto& pl = s.planes[p];
+        const Vec3d nn = cast<double>(pl.normal);
+        const double d = dot(cast<double>(pl.point) - xi, nn);
+        const double kc = double(pl.k_c);
+        if (d > 0.0) {
+          gi -= (kc * d) * nn;
+          for (int r = 0; r < 3; ++r)
+            for (int q = 0; q < 3; ++q) Hi(r, q) += kc * nn[r] * nn[q];
+        }
+        const double d_t = dot(cast<double>(pl.point) - cast<double>(s.x_t[i]), nn);
+        if (pl.mu_c > Real(0) && d_t > 0.0) {
+          // D = μ λ f0(‖u‖), λ = k_c d held fixed: ∇D = μ λ f1(s)/s u and, in the tangent
+          // plane, ∇²D = μ λ (f1'(s) ûûᵀ + f1(s)/s (I − ûûᵀ − nnᵀ)). The exact form matters
+          // here: along the sliding direction û a sliding contact's force is constant
+          // (f1' = 0), and the vertex update's isotropic f1(s)/s there would shrink the
+          // body's sliding step to almost nothing at low speed.
+          const Vec3d dx = xi - cast<double>(s.x_t[i]);
+          const Vec3d u = dx - dot(dx, nn) * nn;
+          const double sn = norm(u), eh = double(pl.eps_v) * s.h;
+          const double ml = double(pl.mu_c) * kc * d_t;
+          const double f1s = friction_f1_over_s(sn, eh);
+          const double df1 = sn < eh ? 2.0 / eh - 2.0 * sn / (eh * eh) : 0.0;
+          gi += (ml * f1s) * u;
+          const Vec3d uh = sn > 0.0 ? (1.0 / sn) * u : Vec3d::zero();
+          const double par = sn > 0.0 ? ml * df1 : ml * f1s;  // at s = 0: isotropic, 2/ε
+          for (int r = 0; r < 3; ++r)
+            for (int q = 0; q < 3; ++q) {
+              const double tan = (r == q ? 1.0 : 0.0) - nn[r] * nn[q];
+              Hi(r, q) += ml * f1s * (tan - uh[r] * uh[q]) + par * uh[r] * uh[q];
+            }
+        }
+      }
+      const Vec3d r = xi - c;
+      const Mat3d X = cross_matrix(r);
+      const Vec3d tq = cross(r, gi);
+      // J = [I, −X]: JᵀHJ = [[H, −HX], [XH, −XHX]]
+      const Mat3d HX = Hi * X, XH = X * Hi, XHX = X * HX;
+      for (int a = 0; a < 3; ++a) {
+        g[a] += gi[a];
+        g[3 + a] += tq[a];
+        for (int b = 0; b < 3; ++b) {
+          A[a][b] += Hi(a, b);
+          A[a][3 + b] -= HX(a, b);
+          A[3 + a][b] += XH(a, b);
+          A[3 + a][3 + b] -= XHX(a, b);
+        }
+      }
+    }
+    double nb[6], q[6];
+    for (int a = 0; a < 6; ++a) nb[a] = -g[a];
+    detail::solve_sym6(A, nb, q);
+    bool finite = true;
+    for (double v : q) finite = finite && std::isfinite(v);
+    if (!finite) break;
+    const Vec3d t0{{q[0], q[1], q[2]}}, th0{{q[3], q[4], q[5]}};
+    const double e0 = rigid_energy(s, verts, n, c, I3, Vec3d::zero());
+    // predicted decrease −½ gᵀq; stop once it is at the rounding level of G's part
+    double pred = 0.0;
+    for (int a = 0; a < 6; ++a) pred -= 0.5 * g[a] * q[a];
+    if (!(pred > 1e-14 * std::abs(e0))) break;
+    bool accepted = false;
+    for (double alpha = 1.0; alpha > 1.0 / 64.0; alpha *= 0.5) {
+      const Mat3d R = detail::rotation_of(alpha * th0);
+      const Vec3d t = alpha * t0;
+      const double e1 = rigid_energy(s, verts, n, c, R, t);
+      if (!(e1 < e0)) continue;
+      bool ok = true;
+      for (Index k = 0; k < n && ok; ++k) {
+        const Index i = verts[k];
+        const Vec3d z = c + R * (cast<double>(s.x[i]) - c) + t;
+        ok = allowed(i, cast<Real>(z));
+      }
+      if (!ok) continue;
+      auto move = [&](Vec3T<Real>* arr) {
+        for (Index k = 0; k < n; ++k) {
+          const Index i = verts[k];
+          arr[i] = cast<Real>(c + R * (cast<double>(arr[i]) - c) + t);
+        }
+      };
+      move(s.x);
+      for (Vec3T<Real>* arr : extra) move(arr);
+      c = c + t;  // the centre of mass moves with the body
+      decrease += e0 - e1;
+      accepted = true;
+      break;
+    }
+    if (!accepted) break;
+  }
+  return decrease;
+}
+
+}  // namespace vbd
