@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <iterator>
+#include <map>
 #include <system_error>
 
 #include "vbd/core/error.hpp"
@@ -99,6 +101,10 @@ class Parser {
   JsonValue value(int depth) {
     if (at_end()) fail(here(), "unexpected end of file, expected a value");
     const JsonLocation at = here();
+    if (++m_values > m_limits.max_values)
+      fail(at, "more than " + std::to_string(m_limits.max_values) +
+                   " values in the document, the limit (a scene file holds settings; mesh data "
+                   "belongs in mesh files)");
     const char c = peek();
     switch (c) {
       case '{': return object(depth + 1);
@@ -124,15 +130,18 @@ class Parser {
     const JsonLocation at = here();
     check_depth(depth, at);
     advance();  // [
-    JsonValue::Array items;
     skip_ws();
     if (!at_end() && peek() == ']') {
       advance();
-      return JsonValue::make(at, std::move(items));
+      return JsonValue::make(at, JsonValue::Array{});
     }
+    // The items go on a stack shared by all arrays of the document and are moved into an
+    // array of their exact size at the ']' (no growth slack kept per array).
+    const std::size_t base = m_stack.size();
     for (;;) {
       skip_ws();
-      items.push_back(value(depth));
+      JsonValue item = value(depth);
+      m_stack.push_back(std::move(item));
       skip_ws();
       if (at_end()) fail(here(), "unexpected end of file in the array opened at line " +
                                      std::to_string(at.line) + ", expected ',' or ']'");
@@ -144,6 +153,9 @@ class Parser {
       }
       if (peek() == ']') {
         advance();
+        JsonValue::Array items(std::make_move_iterator(m_stack.begin() + std::ptrdiff_t(base)),
+                               std::make_move_iterator(m_stack.end()));
+        m_stack.resize(base);
         return JsonValue::make(at, std::move(items));
       }
       fail(here(), "unexpected " + describe_here() + " in an array, expected ',' or ']'");
@@ -155,6 +167,7 @@ class Parser {
     check_depth(depth, at);
     advance();  // {
     JsonValue::Object members;
+    std::map<std::string, std::size_t> index;  // key -> member, once the object is large
     skip_ws();
     if (!at_end() && peek() == '}') {
       advance();
@@ -167,10 +180,21 @@ class Parser {
       if (peek() != '"') fail(here(), "unexpected " + describe_here() + ", expected a key (a string)");
       const JsonLocation key_at = here();
       std::string key = string();
-      for (const auto& m : members)
-        if (m.key == key)
-          fail(key_at, "duplicate key \"" + key + "\" (first at line " +
-                           std::to_string(m.key_location.line) + ")");
+      // Duplicate keys: a scan while the object is small, a sorted index beyond (O(n log n)).
+      constexpr std::size_t SCAN = 16;
+      const JsonMember* first = nullptr;
+      if (members.size() < SCAN) {
+        for (const auto& m : members)
+          if (m.key == key) first = &m;
+      } else {
+        if (index.empty())
+          for (std::size_t k = 0; k < members.size(); ++k) index.emplace(members[k].key, k);
+        const auto [it, inserted] = index.emplace(key, members.size());
+        if (!inserted) first = &members[it->second];
+      }
+      if (first)
+        fail(key_at, "duplicate key \"" + key + "\" (first at line " +
+                         std::to_string(first->key_location.line) + ")");
       skip_ws();
       if (at_end() || peek() != ':')
         fail(here(), "unexpected " + describe_here() + " after the key \"" + key + "\", expected ':'");
@@ -189,6 +213,7 @@ class Parser {
       }
       if (peek() == '}') {
         advance();
+        members.shrink_to_fit();
         return JsonValue::make(at, std::move(members));
       }
       fail(here(), "unexpected " + describe_here() + " in an object, expected ',' or '}'");
@@ -377,6 +402,8 @@ class Parser {
   std::string_view m_name;
   JsonLimits m_limits;
   std::size_t m_pos = 0;
+  std::size_t m_values = 0;
+  std::vector<JsonValue> m_stack;  // items of the arrays being read
   int m_line = 1;
   std::size_t m_line_start = 0;
 };

@@ -5,13 +5,15 @@
 // object, nothing but whitespace after the top-level value, strings must be valid UTF-8
 // without raw control characters. Numbers are read as doubles; one that overflows a double is
 // an error (never an Inf). Nesting is limited (JsonLimits) so hostile input cannot exhaust
-// the stack. Errors are vbd::InvalidInput("NAME:LINE:COL: what was expected, what was found").
+// the stack, and so are the number of values kept (JsonLimits::max_values); duplicate keys are
+// found in O(n log n). Errors are vbd::InvalidInput("NAME:LINE:COL: what was expected, what was found").
 #pragma once
 
 #include <cstddef>
 #include <string>
 #include <string_view>
 #include <utility>
+#include <type_traits>
 #include <variant>
 #include <vector>
 
@@ -30,13 +32,36 @@ const char* json_type_name(JsonType t);
 
 struct JsonMember;
 
+// 24 bytes: the location, a tag and one word (a bool, a double or a pointer to the string,
+// array or object on the heap), so a document of many small values costs little more than
+// its text (a std::variant of the five would take 48).
 class JsonValue {
  public:
   using Array = std::vector<JsonValue>;
   using Object = std::vector<JsonMember>;  // in file order, keys unique
 
   JsonValue() = default;
-  JsonType type() const { return JsonType(m_data.index()); }
+  JsonValue(const JsonValue& o);
+  JsonValue(JsonValue&& o) noexcept : m_location(o.m_location), m_type(o.m_type), m_u(o.m_u) {
+    o.m_type = JsonType::null;
+  }
+  JsonValue& operator=(const JsonValue& o) {
+    if (this != &o) *this = JsonValue(o);
+    return *this;
+  }
+  JsonValue& operator=(JsonValue&& o) noexcept {
+    if (this != &o) {
+      release();
+      m_location = o.m_location;
+      m_type = o.m_type;
+      m_u = o.m_u;
+      o.m_type = JsonType::null;
+    }
+    return *this;
+  }
+  ~JsonValue() { release(); }
+
+  JsonType type() const { return m_type; }
   JsonLocation location() const { return m_location; }
 
   bool is_null() const { return type() == JsonType::null; }
@@ -47,23 +72,35 @@ class JsonValue {
   bool is_object() const { return type() == JsonType::object; }
 
   // Accessors; the caller checks the type first (a wrong type throws std::bad_variant_access).
-  bool as_bool() const { return std::get<bool>(m_data); }
-  double as_number() const { return std::get<double>(m_data); }
-  const std::string& as_string() const { return std::get<std::string>(m_data); }
-  const Array& as_array() const { return std::get<Array>(m_data); }
-  const Object& as_object() const { return std::get<Object>(m_data); }
+  bool as_bool() const { return check(JsonType::boolean).m_u.b; }
+  double as_number() const { return check(JsonType::number).m_u.d; }
+  const std::string& as_string() const { return *check(JsonType::string).m_u.s; }
+  const Array& as_array() const { return *check(JsonType::array).m_u.a; }
+  const Object& as_object() const { return *check(JsonType::object).m_u.o; }
   // The member with this key, or nullptr (objects only; nullptr for other types).
   const JsonValue* find(std::string_view key) const;
 
-  // Construction (used by the parser and by tests).
-  // (Defined below JsonMember: the variant needs it complete.)
+  // Construction (used by the parser and by tests): T is std::monostate (null), bool,
+  // double, std::string, Array or Object.
   template <typename T>
   static JsonValue make(JsonLocation at, T value);
 
  private:
-  using Data = std::variant<std::monostate, bool, double, std::string, Array, Object>;
-  Data m_data;
+  const JsonValue& check(JsonType t) const {
+    if (m_type != t) throw std::bad_variant_access();
+    return *this;
+  }
+  void release() noexcept;
+
   JsonLocation m_location;
+  JsonType m_type = JsonType::null;
+  union {
+    bool b;
+    double d;
+    std::string* s;
+    Array* a;
+    Object* o;
+  } m_u{};
 };
 
 struct JsonMember {
@@ -72,17 +109,58 @@ struct JsonMember {
   JsonValue value;
 };
 
+inline void JsonValue::release() noexcept {
+  switch (m_type) {
+    case JsonType::string: delete m_u.s; break;
+    case JsonType::array: delete m_u.a; break;
+    case JsonType::object: delete m_u.o; break;
+    default: break;
+  }
+  m_type = JsonType::null;
+}
+
+inline JsonValue::JsonValue(const JsonValue& o) : m_location(o.m_location), m_type(o.m_type) {
+  switch (o.m_type) {
+    case JsonType::string: m_u.s = new std::string(*o.m_u.s); break;
+    case JsonType::array: m_u.a = new Array(*o.m_u.a); break;
+    case JsonType::object: m_u.o = new Object(*o.m_u.o); break;
+    default: m_u = o.m_u; break;
+  }
+}
+
 template <typename T>
 JsonValue JsonValue::make(JsonLocation at, T value) {
   JsonValue v;
-  v.m_data.template emplace<T>(std::move(value));
   v.m_location = at;
+  if constexpr (std::is_same_v<T, std::monostate>) {
+    v.m_type = JsonType::null;
+  } else if constexpr (std::is_same_v<T, bool>) {
+    v.m_type = JsonType::boolean;
+    v.m_u.b = value;
+  } else if constexpr (std::is_same_v<T, double>) {
+    v.m_type = JsonType::number;
+    v.m_u.d = value;
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    v.m_u.s = new std::string(std::move(value));
+    v.m_type = JsonType::string;
+  } else if constexpr (std::is_same_v<T, Array>) {
+    v.m_u.a = new Array(std::move(value));
+    v.m_type = JsonType::array;
+  } else {
+    static_assert(std::is_same_v<T, Object>, "JsonValue::make: not a JSON type");
+    v.m_u.o = new Object(std::move(value));
+    v.m_type = JsonType::object;
+  }
   return v;
 }
 
 struct JsonLimits {
   int max_depth = 128;                      // nested arrays/objects
   std::size_t max_size = 64u << 20;         // bytes of input
+  // Values in the whole document (numbers, strings, ... and the arrays and objects holding
+  // them). A scene file holds settings, not mesh data, so this stays far below what
+  // max_size bytes could spell (about 24 bytes are kept per value).
+  std::size_t max_values = 1u << 20;
 };
 
 // Parses a whole document. `name` prefixes every error message (a file name).
