@@ -11,6 +11,7 @@
 #include <string_view>
 
 #include "vbd/core/error.hpp"
+#include "vbd/io/input_file.hpp"
 
 namespace vbd::io {
 
@@ -626,11 +627,9 @@ RgbImage decode_png(std::span<const std::uint8_t> bytes, const std::string& name
 }
 
 RgbImage read_png(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InvalidInput(path + ": cannot open for reading");
-  const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
-                                        std::istreambuf_iterator<char>());
-  if (in.bad()) throw InvalidInput(path + ": read failed");
+  // Regular files only, at most 256 MiB (read_input_file checks before reading).
+  const std::string text = read_input_file(path, std::uintmax_t(256) << 20, "a PNG file");
+  const std::vector<std::uint8_t> bytes(text.begin(), text.end());
   return decode_png(bytes, path);
 }
 

@@ -377,18 +377,27 @@ TriMesh load_surface_mesh(const std::filesystem::path& path, const SurfaceReadOp
   SurfaceReadInfo local;
   SurfaceReadInfo& out = info ? *info : local;
   out = {};
+  // OBJ always goes through the built-in reader (exact doubles, line numbers in errors,
+  // fuzzed), also when assimp is there for the other formats.
+  const std::string ext = lower(path.extension().string());
+  if (ext == ".obj") return read_obj(path, options, &out);
 #if VBD_WITH_ASSIMP
   {
-    // assimp reports a missing file as an unknown format; say what is wrong instead.
+    // assimp opens the file itself: check first what it is and its size, like read_file
+    // (no FIFO, no device, nothing above the mesh cap), and say what is wrong.
+    const std::string name = path.string();
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(path, ec))
-      fail(path.string(), std::filesystem::exists(path, ec) ? "not a regular file"
-                                                            : "cannot open file (no such file)");
+    const auto st = std::filesystem::status(path, ec);
+    if (ec || !std::filesystem::exists(st)) fail(name, "cannot open file (no such file)");
+    if (!std::filesystem::is_regular_file(st))
+      fail(name, "is " + file_kind(st) + ", expected a regular file");
+    const std::uintmax_t size = std::filesystem::file_size(path, ec);
+    if (ec || size > MAX_MESH_FILE_BYTES)
+      fail(name, std::to_string(size) + " bytes, more than the limit of " +
+                     std::to_string(MAX_MESH_FILE_BYTES) + " bytes for a mesh file");
   }
   return load_with_assimp(path, options, out);
 #else
-  const std::string ext = lower(path.extension().string());
-  if (ext == ".obj") return read_obj(path, options, &out);
   fail(path.string(), "cannot read '" + path.extension().string() +
                           "' surface meshes: vbd was built without assimp (VBD_WITH_ASSIMP=OFF), "
                           "which leaves only .obj");

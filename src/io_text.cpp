@@ -14,6 +14,13 @@
 #include <system_error>
 
 #include "vbd/core/error.hpp"
+#include "vbd/core/printable.hpp"
+
+#if !defined(_WIN32)
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#endif
 
 namespace vbd::detail::io {
 
@@ -34,42 +41,93 @@ std::string quote(std::string_view token) {
   const std::size_t n = std::min(token.size(), MAX);
   for (std::size_t i = 0; i < n; ++i) {
     const auto c = static_cast<unsigned char>(token[i]);
-    if (c >= 0x20 && c < 0x7f && c != '\\') {
-      out += static_cast<char>(c);
-    } else {
-      static constexpr char HEX[] = "0123456789abcdef";
-      out += "\\x";
-      out += HEX[c >> 4];
-      out += HEX[c & 15];
-    }
+    if (c >= 0x20 && c < 0x7f && c != '\\') out += static_cast<char>(c);
+    else append_escaped_byte(out, c);  // the terminal-safe escape of vbd::printable
   }
   if (token.size() > MAX) out += "...";
   out += '\'';
   return out;
 }
 
-std::string read_file(const std::filesystem::path& path) {
+std::string read_file(const std::filesystem::path& path, std::uintmax_t max_bytes,
+                      const char* kind) {
   const std::string name = path.string();
+  // What the path is, before anything opens it: a FIFO is never opened (it would block), a
+  // device or a directory is refused, and the size is checked against the cap before a byte
+  // is read.
   std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) fail(name, "is a directory, expected a file");
+  const auto st = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(st)) {
+    std::error_code link_ec;
+    if (std::filesystem::is_symlink(std::filesystem::symlink_status(path, link_ec)))
+      fail(name, "cannot open file (a symbolic link to nothing)");
+    fail(name, "cannot open file (no such file)");
+  }
+  if (!std::filesystem::is_regular_file(st)) fail(name, "is " + file_kind(st) + ", expected a regular file");
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) fail(name, "cannot read the file size (" + ec.message() + ")");
+  if (size > max_bytes)
+    fail(name, std::to_string(size) + " bytes, more than the limit of " +
+                   std::to_string(max_bytes) + " bytes for " + kind);
+#if defined(_WIN32)
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(name, std::string("cannot open file (") + std::strerror(errno) + ")");
-  std::string content;
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  in.seekg(0, std::ios::beg);
-  if (size > 0) {
-    content.resize(static_cast<std::size_t>(size));
-    in.read(content.data(), size);
-    content.resize(static_cast<std::size_t>(in.gcount()));
-  } else {
-    // Not seekable (a pipe): read in chunks.
-    char buf[1 << 16];
-    while (in.read(buf, sizeof buf) || in.gcount() > 0)
-      content.append(buf, static_cast<std::size_t>(in.gcount()));
-  }
+  std::string content(static_cast<std::size_t>(size), '\0');
+  in.read(content.data(), static_cast<std::streamsize>(size));
+  content.resize(static_cast<std::size_t>(in.gcount()));
   if (in.bad()) fail(name, "read error");
+#else
+  // O_NONBLOCK: should the path have become a FIFO since the check, opening does not wait
+  // for a writer; fstat then refuses it.
+  const int fd = ::open(name.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) fail(name, std::string("cannot open file (") + std::strerror(errno) + ")");
+  struct FdCloser {
+    int fd;
+    ~FdCloser() { ::close(fd); }
+  } closer{fd};
+  struct ::stat sb {};
+  if (::fstat(fd, &sb) != 0 || !S_ISREG(sb.st_mode))
+    fail(name, "is no longer a regular file, expected a regular file");
+  if (static_cast<std::uintmax_t>(sb.st_size) > max_bytes)
+    fail(name, std::to_string(sb.st_size) + " bytes, more than the limit of " +
+                   std::to_string(max_bytes) + " bytes for " + kind);
+  std::string content(static_cast<std::size_t>(sb.st_size), '\0');
+  std::size_t got = 0;
+  while (got < content.size()) {
+    const ::ssize_t n = ::read(fd, content.data() + got, content.size() - got);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) fail(name, std::string("read error (") + std::strerror(errno) + ")");
+    if (n == 0) break;  // the file shrank meanwhile
+    got += static_cast<std::size_t>(n);
+  }
+  content.resize(got);
+#endif
   return content;
+}
+
+}  // namespace vbd::detail::io
+
+namespace vbd {
+std::string read_input_file(const std::filesystem::path& path, std::uintmax_t max_bytes,
+                            const char* kind) {
+  return detail::io::read_file(path, max_bytes, kind);
+}
+}  // namespace vbd
+
+namespace vbd::detail::io {
+
+std::string file_kind(const std::filesystem::file_status& st) {
+  using std::filesystem::file_type;
+  switch (st.type()) {
+    case file_type::regular: return "a regular file";
+    case file_type::directory: return "a directory";
+    case file_type::fifo: return "a FIFO (named pipe)";
+    case file_type::socket: return "a socket";
+    case file_type::character: return "a character device";
+    case file_type::block: return "a block device";
+    case file_type::symlink: return "a symbolic link";
+    default: return "not a regular file";
+  }
 }
 
 void write_file(const std::filesystem::path& path, std::string_view content) {

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "vbd/core/types.hpp"
+#include "vbd/io/input_file.hpp"
 #include "vbd/io/surface_io.hpp"
 #include "vbd/io/tet_io.hpp"
 #include "vbd/mesh/mesh.hpp"
@@ -30,8 +31,20 @@ namespace vbd::detail::io {
 // printable ASCII escaped as \xHH (binary garbage must not garble a terminal).
 std::string quote(std::string_view token);
 
-// The whole file, read in binary mode. InvalidInput naming the path when it cannot be read.
-std::string read_file(const std::filesystem::path& path);
+// Largest mesh file the readers take (bytes); a text mesh of this size holds millions of
+// elements, more than a scene may hold (see the scene caps).
+inline constexpr std::uintmax_t MAX_MESH_FILE_BYTES = max_mesh_file_bytes;
+
+// The whole file, read in binary mode. Only a regular file is read (a symbolic link to one is
+// followed): a FIFO, a device or a directory is refused without being opened (a FIFO would
+// block, /dev/zero never ends), and a file of more than `max_bytes` is refused before it is
+// read. InvalidInput naming the path and what was expected.
+std::string read_file(const std::filesystem::path& path,
+                      std::uintmax_t max_bytes = MAX_MESH_FILE_BYTES,
+                      const char* kind = "a mesh file");
+
+// "a directory", "a FIFO (named pipe)", "a character device", ... for messages.
+std::string file_kind(const std::filesystem::file_status& st);
 
 // Writes `content` to `path` (binary mode, replacing the file). InvalidInput when the file
 // cannot be opened, std::runtime_error when writing fails.
