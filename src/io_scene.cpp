@@ -18,6 +18,7 @@
 #include "vbd/io/tet_io.hpp"
 #include "vbd/mesh/builders.hpp"
 #include "vbd/solver/solver.hpp"
+#include "io_text.hpp"
 
 namespace vbd {
 
@@ -38,6 +39,32 @@ constexpr int MAX_BALL_CELLS = 160;            // tet_ball cells across
 constexpr int MAX_SPRINGS = 2'000'000;         // chain
 constexpr int MAX_SUBDIVISIONS = 7;            // icosphere levels (327 680 triangles)
 constexpr int MAX_FRAMES = 10'000'000;
+
+// Physical ranges. Every value of a scene file lies where the solver's float and double
+// arithmetic stays far from overflow and the physics stays meaningful; beyond them a step
+// either overflows (E = 1e200: a NaN residual) or a body freezes or explodes silently.
+constexpr double MAX_COORD = 1e9;          // m: any coordinate, translation, collider geometry
+constexpr double MIN_LENGTH = 1e-9;        // m: sizes, radii, segments
+constexpr double MAX_SCALE = 1e9, MIN_SCALE = 1e-9;
+constexpr double MAX_MODULUS = 1e13;       // Pa: Young's modulus (diamond: 1.2e12)
+constexpr double MAX_LAME = 1e15;          // Pa: λ = Eν / ((1+ν)(1−2ν)) as ν → 0.5
+constexpr double MIN_DENSITY = 1e-6, MAX_DENSITY = 1e6;                // kg/m³
+constexpr double MIN_AREAL_DENSITY = 1e-9, MAX_AREAL_DENSITY = 1e4;    // kg/m²
+constexpr double MAX_THICKNESS = 1.0;      // m, cloth
+constexpr double MAX_DAMPING = 1e3;        // s (stiffness-proportional damping)
+constexpr double MAX_STIFFNESS = 1e13;     // N/m: springs, contact k_c
+constexpr double MIN_VERTEX_MASS = 1e-12, MAX_VERTEX_MASS = 1e9;       // kg
+constexpr double MAX_FRICTION = 10.0;      // Coulomb μ (rubber on rubber is about 1-2)
+constexpr double MAX_EPS_V = 1e3;          // m/s
+constexpr double MAX_SPEED = 1e6;          // m/s (initial and animated)
+constexpr double MAX_ANGULAR_SPEED = 1e6;  // rad/s
+constexpr double MAX_DEGREES = 1e6;
+constexpr double MAX_GRAVITY = 1e6;        // m/s², per component
+constexpr double MIN_FPS = 0.1, MAX_FPS = 1e6;
+constexpr double MAX_STEP = 10.0;          // s: h = 1 / (fps · substeps)
+// contact.d_hat at most this fraction of the scene's extent (the diagonal of the bounding box
+// of every body and collider): a contact distance as large as the scene is no contact model.
+constexpr double MAX_D_HAT_FRACTION = 0.25;
 
 struct Ctx {
   std::string name;  // the file, for messages
@@ -94,6 +121,7 @@ class ObjectReader {
     return json_where(m_ctx.name, m_v.location()) + (m_path.empty() ? "(top level)" : m_path);
   }
   const Ctx& ctx() const { return m_ctx; }
+  JsonLocation location() const { return m_v.location(); }
 
   const JsonValue& require(std::string_view key) const {
     const JsonValue* v = get(key);
@@ -182,20 +210,22 @@ class ObjectReader {
     fail(v->location(), path_of(key), "unknown value \"" + v->as_string() + "\"; expected one of " + list);
   }
 
-  Vec3d vec3_value(const JsonValue& v, const std::string& path) const {
+  Vec3d vec3_value(const JsonValue& v, const std::string& path, double bound = MAX_COORD,
+                   const char* expected = "a number in [-1e9, 1e9] (m)") const {
     if (!v.is_array() || v.as_array().size() != 3)
       fail(v.location(), path,
            std::string("expected an array of 3 numbers, got ") +
                (v.is_array() ? "an array of " + std::to_string(v.as_array().size()) : json_type_name(v.type())));
     Vec3d out{};
     for (int k = 0; k < 3; ++k)
-      out[k] = number_value(v.as_array()[k], path + "[" + std::to_string(k) + "]", -HUGE_VAL,
-                            HUGE_VAL, false, false, "a finite number");
+      out[k] = number_value(v.as_array()[k], path + "[" + std::to_string(k) + "]", -bound,
+                            bound, false, false, expected);
     return out;
   }
-  Vec3d vec3(std::string_view key, const Vec3d& def) const {
+  Vec3d vec3(std::string_view key, const Vec3d& def, double bound = MAX_COORD,
+             const char* expected = "a number in [-1e9, 1e9] (m)") const {
     const JsonValue* v = get(key);
-    return v ? vec3_value(*v, path_of(key)) : def;
+    return v ? vec3_value(*v, path_of(key), bound, expected) : def;
   }
   // A non-zero vector, normalized.
   Vec3d direction(std::string_view key, const Vec3d& def) const {
@@ -228,6 +258,34 @@ std::filesystem::path resolve(const Ctx& ctx, const ObjectReader& r, std::string
   return path;
 }
 
+// λ = Eν / ((1+ν)(1−2ν)) (the first Lamé parameter) grows without bound as ν → 0.5.
+void check_lame(const ObjectReader& mr, double E, double nu) {
+  const double lambda = E * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
+  if (!(lambda <= MAX_LAME))
+    mr.fail_key(mr.has("poisson_ratio") ? "poisson_ratio" : "youngs_modulus",
+                "the Lame parameter lambda = E nu / ((1 + nu)(1 - 2 nu)) = " + fmt_number(lambda) +
+                    " Pa, expected at most " + fmt_number(MAX_LAME) +
+                    " Pa (a smaller Young's modulus or a Poisson ratio further from 0.5)");
+}
+
+// The solver's own check of its settings (vbd::validate), its message pointed at the key.
+void validate_settings(const ObjectReader& sr, const SolverSettings& st) {
+  try {
+    validate(st, "solver");
+  } catch (const InvalidInput& e) {
+    // "solver.<field> = ...": the field's JSON key where the names differ.
+    std::string msg = e.what();
+    std::string field = msg.substr(0, msg.find(' '));
+    if (field.starts_with("solver.")) field = field.substr(7);
+    const std::size_t bracket = field.find('[');
+    if (bracket != std::string::npos) field = field.substr(0, bracket);
+    std::string key = field == "residual_tolerance" ? "tolerance" : field;
+    if (key != field) msg.replace(msg.find(field), field.size(), key);
+    const JsonValue* v = sr.get(key);
+    throw InvalidInput(json_where(sr.ctx().name, v ? v->location() : sr.location()) + msg);
+  }
+}
+
 SceneTransform read_transform(const ObjectReader& parent, std::string_view key) {
   SceneTransform t;
   const JsonValue* v = parent.get(key);
@@ -235,12 +293,12 @@ SceneTransform read_transform(const ObjectReader& parent, std::string_view key) 
   ObjectReader r(parent.ctx(), *v, parent.path_of(key), {"scale", "rotations", "translation"});
   if (const JsonValue* s = r.get("scale")) {
     if (s->is_number()) {
-      const double k = r.number("scale", 1.0, 0.0, HUGE_VAL, true);
+      const double k = r.number("scale", 1.0, MIN_SCALE, MAX_SCALE);
       t.scale = {{k, k, k}};
     } else {
-      t.scale = r.vec3("scale", t.scale);
+      t.scale = r.vec3("scale", t.scale, MAX_SCALE, "a scale factor in [1e-9, 1e9]");
       for (int d = 0; d < 3; ++d)
-        if (!(t.scale[d] > 0))
+        if (!(t.scale[d] >= MIN_SCALE))
           r.fail_key("scale", "expected positive scale factors (a mirror would invert the elements), got " +
                                   fmt_number(t.scale[d]));
     }
@@ -251,7 +309,7 @@ SceneTransform read_transform(const ObjectReader& parent, std::string_view key) 
                     {"axis", "degrees"});
     rr.require("axis");
     rr.require("degrees");
-    t.rotations.push_back({rr.direction("axis", {}), rr.number("degrees", 0, -HUGE_VAL, HUGE_VAL)});
+    t.rotations.push_back({rr.direction("axis", {}), rr.number("degrees", 0, -MAX_DEGREES, MAX_DEGREES)});
   }
   t.translation = r.vec3("translation", t.translation);
   return t;
@@ -317,14 +375,14 @@ SceneShape read_shape(const ObjectReader& parent, SceneObjectKind& kind) {
       cells(r, 3, 1000);
       s.size = r.vec3("size", s.size);
       for (int k = 0; k < 3; ++k)
-        if (!(s.size[k] > 0)) r.fail_key("size", "expected positive lengths, got " + fmt_number(s.size[k]));
+        if (!(s.size[k] >= MIN_LENGTH)) r.fail_key("size", "expected positive lengths, got " + fmt_number(s.size[k]));
       break;
     }
     case SceneShapeType::tet_ball: {
       kind = SceneObjectKind::solid;
       ObjectReader r(parent.ctx(), v, path, {"type", "cells", "radius"});
       s.cells[0] = int(r.integer("cells", 8, 1, MAX_BALL_CELLS));
-      s.radius = r.number("radius", 0.5, 0.0, HUGE_VAL, true);
+      s.radius = r.number("radius", 0.5, MIN_LENGTH, MAX_COORD);
       break;
     }
     case SceneShapeType::cloth_grid: {
@@ -337,7 +395,7 @@ SceneShape read_shape(const ObjectReader& parent, SceneObjectKind& kind) {
           r.fail_key("size", "expected an array of 2 lengths [u, v]");
         for (int k = 0; k < 2; ++k)
           s.size[k] = r.number_value(sz->as_array()[k], r.path_of("size") + "[" + std::to_string(k) + "]",
-                                     0.0, HUGE_VAL, true, false, "a length > 0");
+                                     MIN_LENGTH, MAX_COORD, false, false, "a length in [1e-9, 1e9] (m)");
       }
       break;
     }
@@ -345,7 +403,7 @@ SceneShape read_shape(const ObjectReader& parent, SceneObjectKind& kind) {
       kind = SceneObjectKind::springs;
       ObjectReader r(parent.ctx(), v, path, {"type", "springs", "segment", "direction"});
       s.springs = int(r.integer("springs", 10, 1, MAX_SPRINGS));
-      s.segment = r.number("segment", 0.1, 0.0, HUGE_VAL, true);
+      s.segment = r.number("segment", 0.1, MIN_LENGTH, MAX_COORD);
       s.direction = r.direction("direction", s.direction);
       break;
     }
@@ -376,29 +434,33 @@ SceneObject read_object(const Ctx& ctx, const JsonValue& v, const std::string& p
       ObjectReader mr(ctx, *m, mp, {"model", "youngs_modulus", "poisson_ratio", "density", "damping"});
       o.solid.model = mr.choice("model", 0, {"neo_hookean", "stvk"}) == 0 ? SolidModel::stable_neo_hookean
                                                                            : SolidModel::stvk;
-      o.solid.youngs_modulus = mr.number("youngs_modulus", o.solid.youngs_modulus, 0, HUGE_VAL, true);
+      o.solid.youngs_modulus = mr.number("youngs_modulus", o.solid.youngs_modulus, 0, MAX_MODULUS, true);
       o.solid.poisson_ratio = mr.number("poisson_ratio", o.solid.poisson_ratio, 0, 0.5, false, true);
-      o.solid.density = mr.number("density", o.solid.density, 0, HUGE_VAL, true);
-      o.solid.damping = mr.number("damping", o.solid.damping, 0, HUGE_VAL);
+      check_lame(mr, o.solid.youngs_modulus, o.solid.poisson_ratio);
+      o.solid.density = mr.number("density", o.solid.density, MIN_DENSITY, MAX_DENSITY);
+      o.solid.damping = mr.number("damping", o.solid.damping, 0, MAX_DAMPING);
     } else if (o.kind == SceneObjectKind::cloth) {
       ObjectReader mr(ctx, *m, mp,
                       {"model", "youngs_modulus", "poisson_ratio", "thickness", "areal_density",
                        "damping", "bending_stiffness", "flat_rest", "tear_stretch"});
       o.cloth.model = mr.choice("model", 0, {"stvk", "neo_hookean"}) == 0 ? MembraneModel::stvk
                                                                            : MembraneModel::neo_hookean;
-      o.cloth.youngs_modulus = mr.number("youngs_modulus", o.cloth.youngs_modulus, 0, HUGE_VAL, true);
+      o.cloth.youngs_modulus = mr.number("youngs_modulus", o.cloth.youngs_modulus, 0, MAX_MODULUS, true);
       o.cloth.poisson_ratio = mr.number("poisson_ratio", o.cloth.poisson_ratio, 0, 0.5, false, true);
-      o.cloth.thickness = mr.number("thickness", o.cloth.thickness, 0, HUGE_VAL, true);
-      o.cloth.areal_density = mr.number("areal_density", o.cloth.areal_density, 0, HUGE_VAL, true);
-      o.cloth.damping = mr.number("damping", o.cloth.damping, 0, HUGE_VAL);
-      o.cloth.bending_stiffness = mr.number("bending_stiffness", -1.0, 0, HUGE_VAL);
+      check_lame(mr, o.cloth.youngs_modulus, o.cloth.poisson_ratio);
+      o.cloth.thickness = mr.number("thickness", o.cloth.thickness, 0, MAX_THICKNESS, true);
+      o.cloth.areal_density = mr.number("areal_density", o.cloth.areal_density, MIN_AREAL_DENSITY,
+                                        MAX_AREAL_DENSITY);
+      o.cloth.damping = mr.number("damping", o.cloth.damping, 0, MAX_DAMPING);
+      o.cloth.bending_stiffness = mr.number("bending_stiffness", -1.0, 0, MAX_MODULUS);
       o.cloth.flat_rest = mr.boolean("flat_rest", false);
-      o.cloth.tear_stretch = mr.number("tear_stretch", 0.0, 1.0, HUGE_VAL, true, false, "a stretch > 1");
+      o.cloth.tear_stretch = mr.number("tear_stretch", 0.0, 1.0, 1e6, true, false, "a stretch in (1, 1e6]");
     } else {
       ObjectReader mr(ctx, *m, mp, {"stiffness", "damping", "vertex_mass"});
-      o.springs.k = mr.number("stiffness", o.springs.k, 0, HUGE_VAL, true);
-      o.springs.k_d = mr.number("damping", o.springs.k_d, 0, HUGE_VAL);
-      o.springs.vertex_mass = mr.number("vertex_mass", o.springs.vertex_mass, 0, HUGE_VAL, true);
+      o.springs.k = mr.number("stiffness", o.springs.k, 0, MAX_STIFFNESS, true);
+      o.springs.k_d = mr.number("damping", o.springs.k_d, 0, MAX_DAMPING);
+      o.springs.vertex_mass =
+          mr.number("vertex_mass", o.springs.vertex_mass, MIN_VERTEX_MASS, MAX_VERTEX_MASS);
     }
   }
   const auto& pins = r.array("pins");
@@ -409,15 +471,16 @@ SceneObject read_object(const Ctx& ctx, const JsonValue& v, const std::string& p
     SceneAnimation a;
     a.select = read_selection(r, anim[k], r.path_of("animated") + "[" + std::to_string(k) + "]",
                               true, [&](const ObjectReader& ar) {
-                                a.motion.linear_velocity = ar.vec3("linear_velocity", {});
-                                a.motion.angular_velocity =
-                                    ar.number("angular_velocity", 0.0, -HUGE_VAL, HUGE_VAL);
+                                a.motion.linear_velocity =
+                                    ar.vec3("linear_velocity", {}, MAX_SPEED, "a speed in [-1e6, 1e6] (m/s)");
+                                a.motion.angular_velocity = ar.number(
+                                    "angular_velocity", 0.0, -MAX_ANGULAR_SPEED, MAX_ANGULAR_SPEED);
                                 a.motion.axis = ar.direction("axis", a.motion.axis);
                                 a.motion.pivot = ar.vec3("pivot", {});
                               });
     o.animations.push_back(std::move(a));
   }
-  o.velocity = r.vec3("velocity", {});
+  o.velocity = r.vec3("velocity", {}, MAX_SPEED, "a speed in [-1e6, 1e6] (m/s)");
   if (const JsonValue* is = r.get("initial_state")) {
     ObjectReader ir(ctx, *is, r.path_of("initial_state"), {"type", "seed", "axis", "scale"});
     ir.require("type");
@@ -425,9 +488,9 @@ SceneObject read_object(const Ctx& ctx, const JsonValue& v, const std::string& p
     o.initial_state.seed = std::uint64_t(ir.integer("seed", 1, 0, 9'007'199'254'740'991LL));
     o.initial_state.axis = ir.choice("axis", 1, {"x", "y", "z"});
     if (ir.has("scale")) {
-      o.initial_state.scale = ir.vec3("scale", {});
+      o.initial_state.scale = ir.vec3("scale", {}, MAX_SCALE, "a scale factor in [1e-9, 1e9]");
       for (int d = 0; d < 3; ++d)
-        if (!(o.initial_state.scale[d] > 0))
+        if (!(o.initial_state.scale[d] >= MIN_SCALE))
           ir.fail_key("scale", "expected positive factors, got " + fmt_number(o.initial_state.scale[d]));
     }
     const auto t = o.initial_state.type;
@@ -450,8 +513,8 @@ SceneCollider read_collider(const Ctx& ctx, const JsonValue& v, const std::strin
   c.where = peek.where();
   c.type = SceneColliderType(peek.choice("type", 0, {"plane", "world_box", "sphere", "box", "mesh"}));
   auto penalty = [&](const ObjectReader& r) {
-    if (r.has("k_c")) c.k_c = r.number("k_c", 0, 0, HUGE_VAL, true);
-    if (r.has("mu_c")) c.mu_c = r.number("mu_c", 0, 0, HUGE_VAL);
+    if (r.has("k_c")) c.k_c = r.number("k_c", 0, 0, MAX_STIFFNESS, true);
+    if (r.has("mu_c")) c.mu_c = r.number("mu_c", 0, 0, MAX_FRICTION);
   };
   auto box = [&](const ObjectReader& r) {
     r.require("min");
@@ -483,7 +546,7 @@ SceneCollider read_collider(const Ctx& ctx, const JsonValue& v, const std::strin
     case SceneColliderType::sphere: {
       ObjectReader r(ctx, v, path, {"type", "center", "radius", "subdivisions"});
       c.center = r.vec3("center", {});
-      c.radius = r.number("radius", 0.5, 0, HUGE_VAL, true);
+      c.radius = r.number("radius", 0.5, MIN_LENGTH, MAX_COORD);
       c.subdivisions = int(r.integer("subdivisions", 3, 0, MAX_SUBDIVISIONS));
       break;
     }
@@ -512,9 +575,13 @@ SceneDescription parse_scene(std::string_view json_text, std::string_view name,
   d.name = r.string("name", std::filesystem::path(std::string(name)).stem().string());
   d.description = r.string("description", "");
   d.frames = int(r.integer("frames", d.frames, 1, MAX_FRAMES));
-  d.fps = r.number("fps", d.fps, 0, 1e6, true);
+  d.fps = r.number("fps", d.fps, MIN_FPS, MAX_FPS, false, false, "a frame rate in [0.1, 1e6] (1/s)");
   d.substeps = int(r.integer("substeps", d.substeps, 1, 10'000));
-  d.solver.gravity = r.vec3("gravity", d.solver.gravity);
+  if (!(1.0 / (d.fps * d.substeps) <= MAX_STEP))
+    r.fail_key(r.has("substeps") ? "substeps" : "fps",
+               "the time step h = 1 / (fps * substeps) = " + fmt_number(1.0 / (d.fps * d.substeps)) +
+                   " s, expected at most " + fmt_number(MAX_STEP) + " s");
+  d.solver.gravity = r.vec3("gravity", d.solver.gravity, MAX_GRAVITY, "a number in [-1e6, 1e6] (m/s^2)");
 
   if (const JsonValue* s = r.get("solver")) {
     ObjectReader sr(ctx, *s, "solver",
@@ -539,6 +606,7 @@ SceneDescription parse_scene(std::string_view json_text, std::string_view name,
     st.chebyshev_rho = sr.number("chebyshev_rho", st.chebyshev_rho, 0, 1, true, true);
     st.chebyshev_guard = sr.boolean("chebyshev_guard", st.chebyshev_guard);
     st.singular_epsilon = sr.number("singular_epsilon", st.singular_epsilon, 0, 1, false, true);
+    validate_settings(sr, st);
   }
 
   // Scene files turn self contact off unless asked (ContactParams defaults it on), and body
@@ -550,10 +618,12 @@ SceneDescription parse_scene(std::string_view json_text, std::string_view name,
     ObjectReader cr(ctx, *c, "contact",
                     {"k_c", "mu_c", "eps_v", "d_hat", "self_contact", "body_contact", "ccd_interval"});
     auto& p = d.contact.params;
-    p.k_c = cr.number("k_c", p.k_c, 0, HUGE_VAL, true);
-    p.mu_c = cr.number("mu_c", p.mu_c, 0, HUGE_VAL);
-    p.eps_v = cr.number("eps_v", p.eps_v, 0, HUGE_VAL, true);
-    p.d_hat = cr.number("d_hat", p.d_hat, 0, HUGE_VAL);
+    p.k_c = cr.number("k_c", p.k_c, 0, MAX_STIFFNESS, true);
+    p.mu_c = cr.number("mu_c", p.mu_c, 0, MAX_FRICTION);
+    p.eps_v = cr.number("eps_v", p.eps_v, 0, MAX_EPS_V, true);
+    // Also at most a fraction of the scene's extent, checked by build_scene.
+    p.d_hat = cr.number("d_hat", p.d_hat, 0, MAX_COORD, true);
+    d.contact.d_hat_where = cr.where("d_hat");
     p.self_contact = cr.boolean("self_contact", false);
     p.body_contact = cr.boolean("body_contact", true);
     d.contact.ccd_interval = int(cr.integer("ccd_interval", d.contact.ccd_interval, 0, 1'000'000));
@@ -579,15 +649,9 @@ SceneDescription parse_scene(std::string_view json_text, std::string_view name,
 }
 
 SceneDescription read_scene(const std::filesystem::path& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec))
-    throw InvalidInput(path.string() + ": " +
-                       (std::filesystem::exists(path, ec) ? "not a regular file" : "cannot open scene file (no such file)"));
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InvalidInput(path.string() + ": cannot open scene file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_scene(ss.str(), path.string(), path.parent_path());
+  // Regular files only, the size checked before reading (JsonLimits::max_size).
+  const std::string text = detail::io::read_file(path, JsonLimits{}.max_size, "a scene file");
+  return parse_scene(text, path.string(), path.parent_path());
 }
 
 // ---- building -----------------------------------------------------------------------------
@@ -679,8 +743,96 @@ std::vector<Index> select(const SceneSelection& s, const std::vector<Vec3d>& X, 
   return out;
 }
 
+// "<where>: <message>", without repeating the key path when the message already starts with
+// it (a model error names the object, whose default name is its key path "objects[0]").
 std::string prefixed(const std::string& where, const InvalidInput& e) {
-  return where + ": " + e.what();
+  std::string_view msg = e.what();
+  const std::size_t sep = where.rfind(": ");
+  const std::string_view path =
+      sep == std::string::npos ? std::string_view(where) : std::string_view(where).substr(sep + 2);
+  for (int k = 0; k < 2 && !path.empty(); ++k)  // also "objects[0].shape: objects[0]: ..."
+    if (msg.starts_with(path) && msg.substr(path.size()).starts_with(": "))
+      msg.remove_prefix(path.size() + 2);
+    else if (const std::size_t dot = path.rfind('.');
+             dot != std::string_view::npos && msg.starts_with(path.substr(0, dot)) &&
+             msg.substr(dot).starts_with(": "))
+      msg.remove_prefix(dot + 2);
+  return where + ": " + std::string(msg);
+}
+
+std::string fmt_count(std::uint64_t n) { return std::to_string(n); }
+
+[[noreturn]] void over_cap(const std::string& where, const char* what, std::uint64_t n,
+                           std::uint64_t cap, std::uint64_t bytes) {
+  throw InvalidInput(where + ": the scene would have " + fmt_count(n) + " " + what +
+                     ", more than the limit of " + fmt_count(cap) + " " + what +
+                     " per scene (max_scene_" + what + "); about " +
+                     fmt_count(bytes >> 20) + " MiB of model and solver memory");
+}
+
+// Counts of a built-in shape (elements: an upper bound); files: a rough count from the size.
+void shape_size(const SceneObject& o, SceneSize& z) {
+  const SceneShape& s = o.shape;
+  const auto c = [&](int k) { return std::uint64_t(s.cells[k]); };
+  switch (s.type) {
+    case SceneShapeType::tet_box:
+      z.vertices += (c(0) + 1) * (c(1) + 1) * (c(2) + 1);
+      z.elements += 6 * c(0) * c(1) * c(2);
+      break;
+    case SceneShapeType::tet_ball:
+      z.vertices += (c(0) + 1) * (c(0) + 1) * (c(0) + 1);
+      z.elements += 6 * c(0) * c(0) * c(0);
+      break;
+    case SceneShapeType::cloth_grid:
+      z.vertices += (c(0) + 1) * (c(1) + 1);
+      z.elements += 5 * c(0) * c(1);  // 2 membranes and about 3 hinges per quad
+      break;
+    case SceneShapeType::chain:
+      z.vertices += std::uint64_t(s.springs) + 1;
+      z.elements += std::uint64_t(s.springs);
+      break;
+    case SceneShapeType::tet_file:
+    case SceneShapeType::surface_file: {
+      std::error_code ec;
+      const std::uintmax_t bytes = std::filesystem::file_size(s.path, ec);
+      if (!ec) {
+        z.vertices += bytes / 64;
+        z.elements += bytes / 16;
+      }
+      z.exact = false;
+      break;
+    }
+  }
+}
+
+}  // namespace
+
+std::uint64_t estimate_model_bytes(std::uint64_t vertices, std::uint64_t elements) {
+  // Measured on tet boxes and cloth grids (Model + Solver<double>, coloring and adjacency
+  // included): about BYTES_PER_VERTEX per vertex and BYTES_PER_ELEMENT per element.
+  constexpr std::uint64_t BYTES_PER_VERTEX = 400, BYTES_PER_ELEMENT = 250;
+  return vertices * BYTES_PER_VERTEX + elements * BYTES_PER_ELEMENT;
+}
+
+SceneSize estimate_scene_size(const SceneDescription& d) {
+  SceneSize z;
+  for (const SceneObject& o : d.objects) shape_size(o, z);
+  z.bytes = estimate_model_bytes(z.vertices, z.elements);
+  return z;
+}
+
+namespace {
+
+// Every coordinate of a placed object within ±MAX_COORD (a translation of 1e308 is out of
+// range, not a "degenerate shape" later).
+void check_coordinates(const std::vector<Vec3d>& X, const SceneObject& o) {
+  for (std::size_t v = 0; v < X.size(); ++v)
+    for (int k = 0; k < 3; ++k)
+      if (!(std::abs(X[v][k]) <= MAX_COORD))
+        throw InvalidInput(o.where + ".transform: vertex " + std::to_string(v) +
+                           " is placed at coordinate " + fmt_number(X[v][k]) +
+                           ", out of range: expected every coordinate within [-1e9, 1e9] m "
+                           "(check the scale and translation)");
 }
 
 }  // namespace
@@ -696,6 +848,29 @@ BuiltScene<Real> build_scene(const SceneDescription& d) {
   out.ccd_interval = d.contact.ccd_interval;
   const ContactParams& cp = d.contact.params;
   std::vector<char> is_free;  // per model vertex, for the initial state
+
+  // Total caps, before anything is allocated: the built-in shapes are counted exactly, mesh
+  // files when read (below, before they go into the model).
+  SceneSize exact;
+  for (const SceneObject& o : d.objects)
+    if (o.shape.type != SceneShapeType::tet_file && o.shape.type != SceneShapeType::surface_file)
+      shape_size(o, exact);
+  const std::string scene_where = d.file.string();
+  if (exact.vertices > max_scene_vertices)
+    over_cap(scene_where, "vertices", exact.vertices, max_scene_vertices,
+             estimate_model_bytes(exact.vertices, exact.elements));
+  if (exact.elements > max_scene_elements)
+    over_cap(scene_where, "elements", exact.elements, max_scene_elements,
+             estimate_model_bytes(exact.vertices, exact.elements));
+  std::uint64_t total_vertices = 0, total_elements = 0;
+  // The scene's extent: the bounding box of the placed bodies and the finite colliders.
+  Vec3d ext_lo{{HUGE_VAL, HUGE_VAL, HUGE_VAL}}, ext_hi{{-HUGE_VAL, -HUGE_VAL, -HUGE_VAL}};
+  auto extend = [&](const Vec3d& x) {
+    for (int k = 0; k < 3; ++k) {
+      ext_lo[k] = std::min(ext_lo[k], x[k]);
+      ext_hi[k] = std::max(ext_hi[k], x[k]);
+    }
+  };
 
   for (const SceneObject& o : d.objects) {
     BuiltObject b;
@@ -724,6 +899,18 @@ BuiltScene<Real> build_scene(const SceneDescription& d) {
     }
     X = o.kind == SceneObjectKind::solid ? &b.tets.X : o.kind == SceneObjectKind::cloth ? &b.cloth.X : &b.springs.X;
     for (auto& x : *X) x = o.transform.apply(x);
+    check_coordinates(*X, o);
+    for (const auto& x : *X) extend(x);
+    total_vertices += X->size();
+    total_elements += o.kind == SceneObjectKind::solid   ? b.tets.tets.size()
+                      : o.kind == SceneObjectKind::cloth ? 3 * b.cloth.tris.size()
+                                                         : b.springs.edges.size();
+    if (total_vertices > max_scene_vertices)
+      over_cap(o.where, "vertices", total_vertices, max_scene_vertices,
+               estimate_model_bytes(total_vertices, total_elements));
+    if (total_elements > max_scene_elements)
+      over_cap(o.where, "elements", total_elements, max_scene_elements,
+               estimate_model_bytes(total_vertices, total_elements));
 
     Index first = 0;
     try {
@@ -802,14 +989,48 @@ BuiltScene<Real> build_scene(const SceneDescription& d) {
         case SceneColliderType::box: out.collider_meshes.push_back(box_mesh(c.min, c.max)); break;
         case SceneColliderType::mesh: {
           TriMesh m = load_surface_mesh(c.path);
-          for (auto& x : m.X) x = c.transform.apply(x);
+          for (auto& x : m.X) {
+            x = c.transform.apply(x);
+            for (int k = 0; k < 3; ++k)
+              if (!(std::abs(x[k]) <= MAX_COORD))
+                throw InvalidInput("transform: a vertex is placed at coordinate " + fmt_number(x[k]) +
+                                   ", out of range: expected every coordinate within [-1e9, 1e9] m");
+          }
+          total_vertices += m.X.size();
+          total_elements += m.tris.size();
+          if (total_vertices > max_scene_vertices)
+            over_cap(c.where, "vertices", total_vertices, max_scene_vertices,
+                     estimate_model_bytes(total_vertices, total_elements));
+          if (total_elements > max_scene_elements)
+            over_cap(c.where, "elements", total_elements, max_scene_elements,
+                     estimate_model_bytes(total_vertices, total_elements));
           out.collider_meshes.push_back(std::move(m));
           break;
         }
       }
+      if (c.type == SceneColliderType::world_box || c.type == SceneColliderType::box) {
+        extend(c.min);
+        extend(c.max);
+      } else if (c.type == SceneColliderType::sphere) {
+        extend(c.center - Vec3d{{c.radius, c.radius, c.radius}});
+        extend(c.center + Vec3d{{c.radius, c.radius, c.radius}});
+      } else if (c.type == SceneColliderType::mesh) {
+        for (const auto& x : out.collider_meshes.back().X) extend(x);
+      }
     } catch (const InvalidInput& e) {
       throw InvalidInput(prefixed(c.where, e));
     }
+  }
+  // contact.d_hat small against the scene: at most MAX_D_HAT_FRACTION of its extent.
+  if (d.contact_given) {
+    const double extent = norm(ext_hi - ext_lo);
+    if (!(cp.d_hat <= MAX_D_HAT_FRACTION * extent))
+      throw InvalidInput((d.contact.d_hat_where.empty() ? d.file.string() + ": contact.d_hat"
+                                                         : d.contact.d_hat_where) +
+                         ": " + fmt_number(cp.d_hat) + " m, expected at most " +
+                         fmt_number(MAX_D_HAT_FRACTION) + " of the scene's extent (" +
+                         fmt_number(extent) + " m, the diagonal of the bodies' and colliders' "
+                         "bounding box), i.e. <= " + fmt_number(MAX_D_HAT_FRACTION * extent) + " m");
   }
   out.model.finalize();
 

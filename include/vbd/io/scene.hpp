@@ -133,6 +133,7 @@ struct SceneCollider {
 struct SceneContact {
   ContactParams params;      // k_c, mu_c, eps_v, d_hat, self_contact, body_contact
   int ccd_interval = 1;      // CCD every n sweeps, 0: DCD only
+  std::string d_hat_where;   // "file:line:col: contact.d_hat" when given, for build errors
 };
 
 struct SceneOutput {
@@ -161,6 +162,28 @@ SceneDescription parse_scene(std::string_view json_text, std::string_view name,
                              const std::filesystem::path& base = {});
 // Reads the file and parses it (relative mesh paths against the file's directory).
 SceneDescription read_scene(const std::filesystem::path& path);
+
+// ---- size -------------------------------------------------------------------------------------
+
+// Caps on a whole scene (every object and collider together), so that many objects each
+// within its own cap cannot together exhaust memory. build_scene refuses a scene above them
+// before allocating its model, naming the cap.
+inline constexpr std::uint64_t max_scene_vertices = 4'000'000;
+inline constexpr std::uint64_t max_scene_elements = 16'000'000;  // tets, triangles, hinges, springs
+
+// Vertices and elements a scene will have, and a rough estimate of the memory its model and
+// solver take (bytes). Built-in shapes are counted exactly (elements: an upper bound); a mesh
+// file is counted from its size (at most one vertex per 8 bytes and one element per 8 bytes
+// of text), so `exact` is false when there is one.
+struct SceneSize {
+  std::uint64_t vertices = 0;
+  std::uint64_t elements = 0;
+  std::uint64_t bytes = 0;
+  bool exact = true;
+};
+SceneSize estimate_scene_size(const SceneDescription& description);
+// The rough bytes estimate for a model of this size.
+std::uint64_t estimate_model_bytes(std::uint64_t vertices, std::uint64_t elements);
 
 // ---- the built scene ------------------------------------------------------------------------
 
