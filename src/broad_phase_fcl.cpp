@@ -6,10 +6,19 @@
 // unchanged, set_boxes() rewrites the leaves' boxes and calls manager.update(), which refits
 // the tree bottom up and rebalances it incrementally, instead of building a new one.
 //
+// Hostile boxes: FCL's tree adds and multiplies box extents (volumes, merge costs), so a
+// non-finite box or one with coordinates near the double range makes it compute NaN costs and
+// corrupt the tree (a crash in HierarchyTree::bottomup). Non-finite boxes are left out of the
+// tree (they overlap nothing, as in the other broad phases), and finite coordinates are
+// clamped to +-MAX_COORD: clamping is monotone, so every overlapping pair still overlaps
+// (a pair beyond the clamp may be reported too, which a broad phase may do).
+//
 // FCL types stay in this file (pimpl behind vbd::BroadPhase): no public header includes FCL.
 #include <fcl/broadphase/broadphase_dynamic_AABB_tree.h>
 #include <fcl/geometry/shape/sphere.h>
 
+#include <algorithm>
+#include <cmath>
 #include <memory>
 #include <span>
 #include <vector>
@@ -38,6 +47,23 @@ class BoxObject final : public fcl::CollisionObject<double> {
   Index m_index;
 };
 
+constexpr double MAX_COORD = 1e30;  // (2e30)^3 and sums of such volumes stay finite
+
+bool finite_box(const Aabb& b) {
+  for (int k = 0; k < 3; ++k)
+    if (!std::isfinite(b.lo[k]) || !std::isfinite(b.hi[k])) return false;
+  return true;
+}
+
+Aabb clamped_box(const Aabb& b) {
+  Aabb c;
+  for (int k = 0; k < 3; ++k) {
+    c.lo[k] = std::clamp(b.lo[k], -MAX_COORD, MAX_COORD);
+    c.hi[k] = std::clamp(b.hi[k], -MAX_COORD, MAX_COORD);
+  }
+  return c;
+}
+
 struct PairSink {
   std::vector<IndexPair>* out;
   bool self;  // self query: order each pair as (min, max)
@@ -59,12 +85,16 @@ class FclBroadPhase final : public BroadPhase {
         m_manager(std::make_unique<fcl::DynamicAABBTreeCollisionManager<double>>()) {}
 
   BroadPhaseKind kind() const override { return BroadPhaseKind::fcl; }
-  std::size_t size() const override { return m_objects.size(); }
+  std::size_t size() const override { return m_size; }
 
   void set_boxes(std::span<const Aabb> boxes) override {
-    if (boxes.size() == m_objects.size()) {
-      // Refit in place.
-      for (std::size_t i = 0; i < boxes.size(); ++i) m_objects[i]->set_box(sanitized_box(boxes[i]));
+    bool same = boxes.size() == m_size;
+    for (std::size_t i = 0; same && i < boxes.size(); ++i)
+      same = finite_box(boxes[i]) == (m_slot[i] >= 0);
+    if (same) {
+      // Refit in place (the same boxes are in the tree).
+      for (std::size_t i = 0; i < boxes.size(); ++i)
+        if (m_slot[i] >= 0) m_objects[std::size_t(m_slot[i])]->set_box(clamped_box(boxes[i]));
       if (!m_objects.empty()) m_manager->update();
       return;
     }
@@ -72,11 +102,15 @@ class FclBroadPhase final : public BroadPhase {
     m_manager = std::make_unique<fcl::DynamicAABBTreeCollisionManager<double>>();
     m_objects.clear();
     m_objects.reserve(boxes.size());
+    m_size = boxes.size();
+    m_slot.assign(boxes.size(), -1);
     std::vector<fcl::CollisionObject<double>*> raw;
     raw.reserve(boxes.size());
     for (std::size_t i = 0; i < boxes.size(); ++i) {
+      if (!finite_box(boxes[i])) continue;  // overlaps nothing
+      m_slot[i] = Index(m_objects.size());
       auto obj = std::make_unique<BoxObject>(m_geometry, Index(i));
-      obj->set_box(sanitized_box(boxes[i]));
+      obj->set_box(clamped_box(boxes[i]));
       raw.push_back(obj.get());
       m_objects.push_back(std::move(obj));
     }
@@ -101,7 +135,9 @@ class FclBroadPhase final : public BroadPhase {
 
  private:
   std::shared_ptr<fcl::CollisionGeometry<double>> m_geometry;  // placeholder, never evaluated
-  std::vector<std::unique_ptr<BoxObject>> m_objects;           // object i is box i
+  std::vector<std::unique_ptr<BoxObject>> m_objects;           // the finite boxes, in order
+  std::vector<Index> m_slot;  // box i -> its object in m_objects, -1 when left out
+  std::size_t m_size = 0;     // boxes given, left-out ones included
   std::unique_ptr<fcl::DynamicAABBTreeCollisionManager<double>> m_manager;
 };
 
