@@ -808,9 +808,11 @@ void shape_size(const SceneObject& o, SceneSize& z) {
 }  // namespace
 
 std::uint64_t estimate_model_bytes(std::uint64_t vertices, std::uint64_t elements) {
-  // Measured on tet boxes and cloth grids (Model + Solver<double>, coloring and adjacency
-  // included): about BYTES_PER_VERTEX per vertex and BYTES_PER_ELEMENT per element.
-  constexpr std::uint64_t BYTES_PER_VERTEX = 400, BYTES_PER_ELEMENT = 250;
+  // Peak RSS of `vbd run` (Model + Solver<double>, one step), measured 2024-12-16: a tet box
+  // of 60^3 cells (227K vertices, 1.08M tets) 730 MB; a 400^2 cloth grid (161K vertices,
+  // 800K membranes and hinges) 286 MB. These figures match the tets and overestimate cloth
+  // about twice.
+  constexpr std::uint64_t BYTES_PER_VERTEX = 400, BYTES_PER_ELEMENT = 600;
   return vertices * BYTES_PER_VERTEX + elements * BYTES_PER_ELEMENT;
 }
 
