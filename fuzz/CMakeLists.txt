@@ -1,5 +1,6 @@
-# libFuzzer targets for the mesh readers and the scene-file parser (VBD_BUILD_FUZZERS=ON, clang
-# only). Each parses its input from memory and checks the invariants of what it read; the mesh
+# libFuzzer targets for the mesh readers, the OBJ file path the app uses (fuzz_obj_file), the
+# scene-file parser and a scene stepped by the solver (fuzz_scene_step) (VBD_BUILD_FUZZERS=ON,
+# clang only). Each parses its input from memory and checks the invariants of what it read; the mesh
 # targets also check that write → read reproduces it bit for bit. fuzz/run_fuzzers.sh configures
 # a sanitized clang build in build-fuzz/ and runs them; the whole library should be compiled with
 # -fsanitize=fuzzer-no-link for coverage.
@@ -9,7 +10,7 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   return()
 endif()
 
-foreach(target fuzz_msh fuzz_tetgen fuzz_vtk fuzz_obj fuzz_scene)
+foreach(target fuzz_msh fuzz_tetgen fuzz_vtk fuzz_obj fuzz_obj_file fuzz_scene fuzz_scene_step)
   add_executable(${target} ${target}.cpp)
   target_link_libraries(${target} PRIVATE vbd::vbd vbd_warnings)
   target_compile_options(${target} PRIVATE -fsanitize=fuzzer)
