@@ -4,8 +4,9 @@
 //   vbd run FILE.json [options]   simulate a JSON scene file (docs/scene_format.md)
 //   vbd render FRAME|DIR [options] PNG pictures of frame files (see render.hpp)
 //
-// Exit codes: 0 success, 1 the run failed (non-finite step, I/O or library error),
-// 2 bad command line.
+// Exit codes: 0 success, 1 the run failed (a failed step, I/O or library error),
+// 2 bad command line, 130 / 143 stopped by SIGINT / SIGTERM (after the current step; the
+// frames written are complete, the summary says "interrupted").
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -26,6 +27,7 @@
 #include "scenes.hpp"
 #include "vbd/config.hpp"
 #include "vbd/core/error.hpp"
+#include "vbd/core/printable.hpp"
 
 namespace vbd::app {
 namespace {
@@ -44,7 +46,7 @@ struct OptionInfo {
 
 constexpr OptionInfo OPTIONS[] = {
     {"--frames", "N", "frames to simulate (default 120)"},
-    {"--fps", "F", "frames per second (default 60)"},
+    {"--fps", "F", "frames per second in [0.1, 1e6] (default 60)"},
     {"--substeps", "S", "solver steps per frame, h = 1/(fps*substeps) (default 1)"},
     {"--iterations", "N", "VBD sweeps per step (default 20)"},
     {"--tolerance", "T", "stop a step early at relative residual T, 0 = off (default 0)"},
@@ -54,7 +56,8 @@ constexpr OptionInfo OPTIONS[] = {
     {"--no-psd", "", "do not project element Hessians onto the PSD cone (default: project)"},
     {"--float", "", "single precision, Solver<float> (default double)"},
     {"--threads", "N", "worker threads (default: OpenMP's default)"},
-    {"--out", "DIR", "write DIR/frame_0000.EXT, ... one per frame (default: no output)"},
+    {"--out", "DIR", "write DIR/frame_0000.EXT, ... one per frame (default: no output); a DIR holding an earlier run's frames is refused"},
+    {"--overwrite", "", "with --out: remove an earlier run's frame_*, collider_* and frames.pvd from DIR first"},
     {"--format", "FMT", "frame file format: obj or ply (ASCII), or vtu (VTK XML: all cells, velocity) (default obj)"},
     {"--render-every", "N", "also write DIR/frame_*.png for every N-th frame (needs --out)"},
     {"--quiet", "", "no progress output, only the final summary"},
@@ -95,7 +98,15 @@ void print_usage(std::FILE* f) {
                "the point data 'velocity' and the frame time, for ParaView (colliders as OBJ).\n"
                "--render-every N pictures use one camera framed on the first frame; 'vbd render\n"
                "DIR' frames all of them (see 'vbd render --help').\n\n"
-               "Exit status: 0 success, 1 the simulation or output failed, 2 bad arguments.\n");
+               "Every output file (frames, pictures, summary) is written to a temporary name in\n"
+               "its folder and then renamed, so none is ever partial. SIGINT (Ctrl-C) or SIGTERM\n"
+               "stops the run after the current step: the frame in progress is discarded, the\n"
+               "summary JSON is written with status \"interrupted\" (a second signal terminates\n"
+               "at once). A step that fails (status non_finite or no_progress, or a residual\n"
+               "that is not finite) ends the run; stalled steps (the residual did not fall) are\n"
+               "a warning on stderr and counted in the summary.\n\n"
+               "Exit status: 0 success, 1 the simulation or output failed, 2 bad arguments,\n"
+               "130 interrupted by SIGINT, 143 interrupted by SIGTERM.\n");
 }
 
 // Levenshtein distance, for "did you mean" hints.
@@ -128,7 +139,7 @@ std::string suggestion(std::string_view given, const Names& names) {
   return best.empty() ? "" : " (did you mean '" + best + "'?)";
 }
 
-std::string quote(std::string_view s) { return "'" + std::string(s) + "'"; }
+std::string quote(std::string_view s) { return "'" + printable(s) + "'"; }
 
 int parse_int(std::string_view option, std::string_view text, int lo, int hi) {
   const std::string expected =
@@ -212,7 +223,7 @@ RunOptions parse_run(std::span<char*> args, RunOptions o = {}) {
     if (name == "--help") continue;
     if (name == "--frames") o.frames = parse_int(name, value, 1, 10'000'000);
     else if (name == "--fps")
-      o.fps = parse_real(name, value, 0, true, 1e6, false, "a number in (0, 1e6]");
+      o.fps = parse_real(name, value, 0.1, false, 1e6, false, "a number in [0.1, 1e6]");
     else if (name == "--substeps") o.substeps = parse_int(name, value, 1, 10'000);
     else if (name == "--iterations") o.iterations = parse_int(name, value, 1, 1'000'000);
     else if (name == "--tolerance")
@@ -227,6 +238,8 @@ RunOptions parse_run(std::span<char*> args, RunOptions o = {}) {
     else if (name == "--out") {
       if (value.empty()) throw UsageError("--out expects a directory name, got ''");
       o.out_dir = std::string(value);
+    } else if (name == "--overwrite") {
+      o.overwrite = true;
     } else if (name == "--format") {
       const auto f = parse_mesh_format(value);
       if (!f) throw UsageError("--format expects 'obj', 'ply' or 'vtu', got " + quote(value));
@@ -240,12 +253,15 @@ RunOptions parse_run(std::span<char*> args, RunOptions o = {}) {
   }
   if (o.rho && !o.chebyshev) throw UsageError("--rho needs --chebyshev");
   if (o.render_every > 0 && o.out_dir.empty()) throw UsageError("--render-every needs --out DIR");
+  if (o.overwrite && o.out_dir.empty()) throw UsageError("--overwrite needs --out DIR");
+  if (!(1.0 / (o.fps * o.substeps) <= 10.0))
+    throw UsageError("the time step h = 1 / (fps * substeps) is more than 10 s: raise --fps or --substeps");
   return o;
 }
 
 int usage_error(const std::string& message) {
   std::fprintf(stderr, "vbd: error: %s\nRun 'vbd --help' for the scenes and options.\n",
-               message.c_str());
+               vbd::printable(message).c_str());
   return EXIT_USAGE;
 }
 
@@ -291,13 +307,13 @@ int main(int argc, char** argv) {
   try {
     return vbd::app::main_impl(argc, argv);
   } catch (const vbd::app::OutputError& e) {
-    std::fprintf(stderr, "vbd: error: %s\n", e.what());
+    std::fprintf(stderr, "vbd: error: %s\n", vbd::printable(e.what()).c_str());
   } catch (const vbd::InvalidInput& e) {
-    std::fprintf(stderr, "vbd: error: invalid input: %s\n", e.what());
+    std::fprintf(stderr, "vbd: error: invalid input: %s\n", vbd::printable(e.what()).c_str());
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "vbd: error: out of memory\n");
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "vbd: error: %s\n", e.what());
+    std::fprintf(stderr, "vbd: error: %s\n", vbd::printable(e.what()).c_str());
   }
   return vbd::app::EXIT_FAILURE_RUN;
 }

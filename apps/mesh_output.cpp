@@ -12,6 +12,13 @@
 #include <type_traits>
 #include <utility>
 
+#if defined(_WIN32)
+#include <process.h>
+#define getpid _getpid
+#else
+#include <unistd.h>
+#endif
+
 namespace vbd::app {
 namespace {
 
@@ -119,19 +126,73 @@ std::string ply_text(const OutputTopology& t, std::span<const Vec3T<Real>> x, in
   return s;
 }
 
-void write_file(const std::filesystem::path& path, const std::string& text) {
-  std::FILE* f = std::fopen(path.string().c_str(), "wb");
-  if (!f)
-    throw OutputError("cannot open '" + path.string() + "' for writing: " + std::strerror(errno));
-  const bool wrote = std::fwrite(text.data(), 1, text.size(), f) == text.size();
-  const int saved_errno = errno;
-  const bool closed = std::fclose(f) == 0;
-  if (!wrote || !closed)
-    throw OutputError("cannot write '" + path.string() +
-                      "': " + std::strerror(wrote ? errno : saved_errno));
+// An earlier run's output in a frame directory: frame_*.{obj,ply,vtu,png}, collider_*.*,
+// frames.pvd.
+bool is_run_output(const std::filesystem::path& p) {
+  const std::string name = p.filename().string();
+  const std::string ext = p.extension().string();
+  if (name == "frames.pvd") return true;
+  const bool known = ext == ".obj" || ext == ".ply" || ext == ".vtu" || ext == ".png";
+  return known && (name.starts_with("frame_") || name.starts_with("collider_"));
 }
 
 }  // namespace
+
+void write_atomically(const std::filesystem::path& path,
+                      const std::function<void(const std::filesystem::path& tmp)>& write) {
+  const std::filesystem::path tmp =
+      path.parent_path() / ("." + path.filename().string() + "." + std::to_string(::getpid()) + ".tmp");
+  std::error_code ec;
+  try {
+    write(tmp);
+  } catch (const OutputError&) {
+    std::filesystem::remove(tmp, ec);
+    throw;
+  } catch (const std::exception& e) {
+    std::filesystem::remove(tmp, ec);
+    throw OutputError(e.what());
+  }
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
+    throw OutputError("cannot write '" + path.string() + "': " + ec.message());
+  }
+}
+
+void write_text_atomically(const std::filesystem::path& path, std::string_view text) {
+  write_atomically(path, [&](const std::filesystem::path& tmp) {
+    std::FILE* f = std::fopen(tmp.string().c_str(), "wb");
+    if (!f)
+      throw OutputError("cannot open '" + path.string() + "' for writing: " + std::strerror(errno));
+    const bool wrote = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+    const int saved_errno = errno;
+    const bool flushed = std::fflush(f) == 0;
+    const bool closed = std::fclose(f) == 0;
+    if (!wrote || !flushed || !closed)
+      throw OutputError("cannot write '" + path.string() +
+                        "': " + std::strerror(wrote ? errno : saved_errno));
+  });
+}
+
+void check_writable(const std::filesystem::path& path, const char* what) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw OutputError(std::string(what) + " '" + path.string() + "' is a directory, expected a file name");
+  const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : ".";
+  if (!std::filesystem::is_directory(dir, ec))
+    throw OutputError(std::string(what) + " '" + path.string() + "': the folder '" + dir.string() +
+                      "' does not exist");
+  // The file is written as a temporary file in that folder, then renamed: try one now.
+  const std::filesystem::path probe =
+      dir / ("." + path.filename().string() + "." + std::to_string(::getpid()) + ".check");
+  std::FILE* f = std::fopen(probe.string().c_str(), "wb");
+  if (!f)
+    throw OutputError(std::string(what) + " '" + path.string() + "' cannot be written: " +
+                      std::strerror(errno));
+  std::fclose(f);
+  std::filesystem::remove(probe, ec);
+}
 
 std::string_view extension(MeshFormat f) {
   switch (f) {
@@ -172,7 +233,7 @@ OutputTopology line_topology(const SpringMesh& mesh, Index first) {
 }
 
 FrameWriter::FrameWriter(std::filesystem::path dir, MeshFormat format, OutputTopology topology,
-                         int frame_count)
+                         int frame_count, bool overwrite)
     : m_dir(std::move(dir)),
       m_format(format),
       m_topology(std::move(topology)),
@@ -184,6 +245,19 @@ FrameWriter::FrameWriter(std::filesystem::path dir, MeshFormat format, OutputTop
   if (ec) throw OutputError("cannot create directory '" + m_dir.string() + "': " + ec.message());
   if (!std::filesystem::is_directory(m_dir, ec))
     throw OutputError("'" + m_dir.string() + "' exists and is not a directory");
+  // An earlier run's frames would be partly overwritten and partly left stale.
+  std::vector<std::filesystem::path> earlier;
+  for (const auto& e : std::filesystem::directory_iterator(m_dir, ec))
+    if (is_run_output(e.path())) earlier.push_back(e.path());
+  if (ec) throw OutputError("cannot list directory '" + m_dir.string() + "': " + ec.message());
+  if (!earlier.empty() && !overwrite)
+    throw OutputError("'" + m_dir.string() + "' holds " + std::to_string(earlier.size()) +
+                      " files of an earlier run (e.g. " + earlier.front().filename().string() +
+                      "); use another --out directory, or --overwrite to remove them first");
+  for (const auto& p : earlier) {
+    std::filesystem::remove(p, ec);
+    if (ec) throw OutputError("--overwrite: cannot remove '" + p.string() + "': " + ec.message());
+  }
 }
 
 std::filesystem::path FrameWriter::frame_path(int frame) const {
@@ -211,15 +285,18 @@ void FrameWriter::write(int frame, std::span<const Vec3T<Real>> x, double time,
     if (!v.empty())
       for (Index i : topology.vertices) vo.push_back(cast<double>(v[i]));
     io::VtuCells cells{xo, topology.tets, topology.triangles, topology.lines, vo, time};
-    try {
-      io::write_vtu_cells(frame_path(frame).string(), cells);
-    } catch (const InvalidInput& e) {
-      throw OutputError(e.what());
-    }
+    write_atomically(frame_path(frame), [&](const std::filesystem::path& tmp) {
+      try {
+        io::write_vtu_cells(tmp.string(), cells);
+      } catch (const InvalidInput& e) {
+        throw OutputError(e.what());
+      }
+    });
     return;
   }
-  write_file(frame_path(frame), m_format == MeshFormat::obj ? obj_text(topology, x, frame, time)
-                                                            : ply_text(topology, x, frame, time));
+  write_text_atomically(frame_path(frame), m_format == MeshFormat::obj
+                                               ? obj_text(topology, x, frame, time)
+                                               : ply_text(topology, x, frame, time));
 }
 
 template void FrameWriter::write<float>(int, std::span<const Vec3f>, double,

@@ -3,6 +3,7 @@
 
 #include <array>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <span>
 #include <stdexcept>
@@ -20,6 +21,17 @@ class OutputError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+
+// Writes `path` without ever leaving a partial file there: `write` writes a temporary file
+// in the same folder (".NAME.PID.tmp", the name it is given), which is then renamed over
+// `path`. On any failure the temporary file is removed and OutputError names `path`.
+void write_atomically(const std::filesystem::path& path,
+                      const std::function<void(const std::filesystem::path& tmp)>& write);
+// The same for text.
+void write_text_atomically(const std::filesystem::path& path, std::string_view text);
+// Checks now that `path` can be written later (its folder exists and takes a new file; it is
+// not a directory): OutputError naming the path otherwise. Leaves no file behind.
+void check_writable(const std::filesystem::path& path, const char* what);
 
 // vtu: all cells (tets, triangles, lines) with point data "velocity" (vbd/io/vtu.hpp).
 enum class MeshFormat { obj, ply, vtu };
@@ -47,9 +59,11 @@ OutputTopology line_topology(const SpringMesh& mesh, Index first);
 // them, so names sort in frame order). Creating the writer creates DIR.
 class FrameWriter {
  public:
-  // Throws OutputError when DIR cannot be created (or exists and is not a directory).
+  // Throws OutputError when DIR cannot be created (or exists and is not a directory), and
+  // when DIR holds files of an earlier run (frame_*, collider_*, frames.pvd): unless
+  // `overwrite`, which removes them first (only those).
   FrameWriter(std::filesystem::path dir, MeshFormat format, OutputTopology topology,
-              int frame_count);
+              int frame_count, bool overwrite = false);
 
   std::filesystem::path frame_path(int frame) const;
   const std::filesystem::path& directory() const { return m_dir; }

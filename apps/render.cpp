@@ -12,10 +12,19 @@
 #include <system_error>
 
 #include "vbd/core/error.hpp"
+#include "vbd/core/printable.hpp"
+#include "vbd/io/input_file.hpp"
 #include "vbd/io/surface_io.hpp"
 
 namespace vbd::app {
 namespace {
+
+// A PNG through a temporary file and a rename: never a partial picture.
+void write_png_atomically(const std::filesystem::path& path, const io::RgbImage& img) {
+  write_atomically(path, [&](const std::filesystem::path& tmp) {
+    io::write_png(tmp.string(), img.width, img.height, img.rgb);
+  });
+}
 
 constexpr double INF = std::numeric_limits<double>::infinity();
 
@@ -53,11 +62,7 @@ std::vector<std::string_view> split(std::string_view line) {
 }
 
 std::string read_text(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InvalidInput(path.string() + ": cannot open for reading");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  return read_input_file(path);  // regular files only, size checked before reading
 }
 
 // Index checks are done once at the end (OBJ may refer forward).
@@ -681,14 +686,14 @@ int render_command(std::span<char*> args) {
     }
     if (input.empty()) throw RenderUsage("render needs a frame file or a run directory");
   } catch (const RenderUsage& e) {
-    std::fprintf(stderr, "vbd: error: %s\nRun 'vbd render --help' for the options.\n", e.what());
+    std::fprintf(stderr, "vbd: error: %s\nRun 'vbd render --help' for the options.\n", printable(e.what()).c_str());
     return 2;
   }
 
   const std::filesystem::path in(input);
   std::error_code ec;
   if (!std::filesystem::exists(in, ec)) {
-    std::fprintf(stderr, "vbd: error: %s: no such file or directory\n", input.c_str());
+    std::fprintf(stderr, "vbd: error: %s: no such file or directory\n", printable(input).c_str());
     return 1;
   }
   // Static colliders of a run directory, drawn with every frame.
@@ -714,15 +719,15 @@ int render_command(std::span<char*> args) {
     std::filesystem::path target = out.empty() ? std::filesystem::path(in).replace_extension(".png")
                                                : std::filesystem::path(out);
     const io::RgbImage img = render_image(list, cam, o);
-    io::write_png(target.string(), img.width, img.height, img.rgb);
-    std::printf("rendered %s -> %s (%dx%d, %zu triangles, %zu lines)\n", input.c_str(),
-                target.string().c_str(), img.width, img.height, m.triangles.size(), m.lines.size());
+    write_png_atomically(target, img);
+    std::printf("rendered %s -> %s (%dx%d, %zu triangles, %zu lines)\n", printable(input).c_str(),
+                printable(target.string()).c_str(), img.width, img.height, m.triangles.size(), m.lines.size());
     return 0;
   }
 
   const auto all = files_with_prefix(in, "frame_");
   if (all.empty()) {
-    std::fprintf(stderr, "vbd: error: %s: no frame_*.obj or frame_*.ply files\n", input.c_str());
+    std::fprintf(stderr, "vbd: error: %s: no frame_*.obj or frame_*.ply files\n", printable(input).c_str());
     return 1;
   }
   const std::vector<RenderMesh> colliders = load_colliders(in);
@@ -739,7 +744,7 @@ int render_command(std::span<char*> args) {
   const std::filesystem::path out_dir = out.empty() ? in : std::filesystem::path(out);
   std::filesystem::create_directories(out_dir, ec);
   if (ec) {
-    std::fprintf(stderr, "vbd: error: cannot create directory %s: %s\n", out_dir.string().c_str(),
+    std::fprintf(stderr, "vbd: error: cannot create directory %s: %s\n", printable(out_dir.string()).c_str(),
                  ec.message().c_str());
     return 1;
   }
@@ -749,10 +754,10 @@ int render_command(std::span<char*> args) {
     list.push_back(&frames[k]);
     const io::RgbImage img = render_image(list, cam, o);
     const auto target = out_dir / std::filesystem::path(names[k].filename()).replace_extension(".png");
-    io::write_png(target.string(), img.width, img.height, img.rgb);
+    write_png_atomically(target, img);
   }
   std::printf("rendered %zu of %zu frames (every %d) to %s (%dx%d)\n", frames.size(), all.size(),
-              every, out_dir.string().c_str(), o.width, o.height);
+              every, printable(out_dir.string()).c_str(), o.width, o.height);
   return 0;
 }
 
@@ -787,7 +792,7 @@ void RunRenderer::render(int frame, std::span<const Vec3T<Real>> x, const Output
   char name[64];
   std::snprintf(name, sizeof name, "frame_%0*d.png", m_digits, frame);
   try {
-    io::write_png((m_dir / name).string(), img.width, img.height, img.rgb);
+    write_png_atomically(m_dir / name, img);
   } catch (const InvalidInput& e) {
     throw OutputError(e.what());
   }

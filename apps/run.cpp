@@ -4,6 +4,7 @@
 #include <array>
 #include <chrono>
 #include <concepts>
+#include <csignal>
 #include <cstdint>
 #include <cmath>
 #include <cstdio>
@@ -20,6 +21,8 @@
 #include "scenes.hpp"
 #include "vbd/config.hpp"
 #include "vbd/core/parallel.hpp"
+#include "vbd/core/printable.hpp"
+#include "vbd/io/scene.hpp"
 #include "vbd/io/tet_io.hpp"
 #include "vbd/solver/solver.hpp"
 
@@ -37,6 +40,28 @@ namespace vbd::app {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// SIGINT / SIGTERM: the run stops after the current step (see run_scene). The handler only
+// records the signal; SA_RESETHAND makes a second one act as usual (terminate at once).
+volatile std::sig_atomic_t g_signal = 0;
+extern "C" void on_stop_signal(int sig) { g_signal = sig; }
+
+void install_stop_handlers() {
+  g_signal = 0;
+#if defined(_WIN32)
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+#else
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESETHAND;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+#endif
+}
+
+const char* signal_name(int sig) { return sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "a signal"; }
 
 // Progress on stderr. On a terminal: one bar rewritten with '\r' (at most ~10 times a second,
 // and for the last frame); otherwise a line every 10 frames (and for the last one) so logs
@@ -125,7 +150,7 @@ std::string json_string(const std::string& s) {
     if (c == '"' || c == '\\') {
       out += '\\';
       out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
+    } else if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
       char buf[8];
       std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(c));
       out += buf;
@@ -253,15 +278,30 @@ int run_scene(const RunOptions& o) {
     set_num_threads(o.threads);
   }
 
+  // A scene file: what it will take, before anything is allocated.
+  if (is_scene_file(o.scene) && !o.quiet) {
+    const SceneDescription d = read_scene(o.scene);
+    const SceneSize z = estimate_scene_size(d);
+    std::fprintf(stderr, "vbd: scene %s: %zu object%s, %s%llu vertices, %s%llu elements, about %s%.1f MiB\n",
+                 printable(o.scene).c_str(), d.objects.size(), d.objects.size() == 1 ? "" : "s",
+                 z.exact ? "" : "~", static_cast<unsigned long long>(z.vertices), z.exact ? "" : "~",
+                 static_cast<unsigned long long>(z.elements), z.exact ? "" : "~",
+                 double(z.bytes) / double(1 << 20));
+  }
   SceneFileState file_state;  // initial state and settings of a .json scene file
   Scene<Real> scene = is_scene_file(o.scene) ? load_scene_file<Real>(o.scene, file_state)
                                              : build_scene<Real>(o.scene);
   // Create the output directory before simulating, so a bad --out fails at once.
   std::optional<FrameWriter> writer;
-  if (!o.out_dir.empty()) writer.emplace(o.out_dir, o.format, std::move(scene.output), o.frames);
+  if (!o.out_dir.empty())
+    writer.emplace(o.out_dir, o.format, std::move(scene.output), o.frames, o.overwrite);
+  // An unwritable --summary-json fails now, not after the run (after --out, which may be
+  // the folder it goes into).
+  if (!o.summary_json.empty()) check_writable(o.summary_json, "--summary-json");
 
   SolverSettings settings = make_settings(o);
   settings.gravity = scene.gravity;
+  validate(settings, "settings");
   Solver<Real> solver(std::move(scene.model), settings);
   if (is_scene_file(o.scene)) apply_scene_file_state(solver, file_state);
   const bool with_contacts = scene.contacts != nullptr;
@@ -286,6 +326,10 @@ int run_scene(const RunOptions& o) {
   const std::int64_t total_steps = std::int64_t(o.frames) * o.substeps;
   Progress progress(!o.quiet, o.frames);
 
+  std::int64_t stalled_steps = 0, non_finite_steps = 0;
+  std::string failed_status;  // the status of the failed step, empty when none failed
+  int interrupted = 0;        // the signal that stopped the run, 0 when none
+  install_stop_handlers();
   double sum_ms = 0.0, max_ms = 0.0, sum_res = 0.0, sum_iters = 0.0, max_res = -1.0;
   int max_iters = 0, frames_done = 0;
   const auto run_start = Clock::now();
@@ -325,7 +369,10 @@ int run_scene(const RunOptions& o) {
     field("relative_residual_final", json_number(last.relative_residual, true));
     field("relative_residual_mean", res_count > 0 ? json_number(sum_res / double(res_count)) : "null");
     field("relative_residual_max", json_number(max_res, true));
-    field("non_finite_steps", std::to_string(last.status == StepStatus::non_finite ? 1 : 0));
+    field("non_finite_steps", std::to_string(non_finite_steps));
+    field("stalled_steps", std::to_string(stalled_steps));
+    field("failed_status", failed_status.empty() ? "null" : json_string(failed_status));
+    if (interrupted) field("interrupted_by", json_string(signal_name(interrupted)));
     field("contacts_max", with_contacts ? std::to_string(max_contacts) : "null");
     field("contacts_final", with_contacts ? std::to_string(last.contacts) : "null");
     field("torn_elements", torn_reported ? std::to_string(torn) : "null");
@@ -335,26 +382,46 @@ int run_scene(const RunOptions& o) {
     field("frame_format", writer ? json_string(std::string(extension(o.format))) : "null");
     field("pngs_written", std::to_string(renderer ? renderer->written() : 0));
     j += "\n}\n";
-    std::FILE* f = std::fopen(o.summary_json.c_str(), "wb");
-    const bool ok = f && std::fwrite(j.data(), 1, j.size(), f) == j.size();
-    if (f && std::fclose(f) != 0) throw OutputError("cannot write '" + o.summary_json + "'");
-    if (!ok) throw OutputError("cannot write '" + o.summary_json + "'");
+    write_text_atomically(o.summary_json, j);
   };
   for (int frame = 1; frame <= o.frames; ++frame) {
+    if (g_signal) {
+      interrupted = g_signal;
+      break;
+    }
     double frame_ms = 0.0, frame_iters = 0.0, frame_res = 0.0;
     int frame_res_count = 0;
-    for (int sub = 0; sub < o.substeps; ++sub) {
+    for (int sub = 0; sub < o.substeps && !g_signal; ++sub) {
       const auto t0 = Clock::now();
       last = solver.step(h);
       const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
       ++steps;
-      if (!last.ok()) {
+      if (last.status == StepStatus::non_finite) ++non_finite_steps;
+      // A failed step: any status but ok, and a residual that is NaN or Inf (never "ok").
+      const bool bad_residual = std::isnan(last.relative_residual) || std::isinf(last.relative_residual);
+      if (!last.ok() || bad_residual) {
         progress.finish();
-        std::fprintf(stderr, "vbd: error: step %lld (frame %d) failed: %s\n",
-                     static_cast<long long>(steps), frame, last.message.c_str());
-        write_json("failed", "step " + std::to_string(steps) + " (frame " +
-                                 std::to_string(frame) + "): " + last.message);
+        failed_status = last.ok() ? "non_finite_residual" : to_string(last.status);
+        const std::string what = !last.ok() ? last.message
+                                            : "the relative residual is not finite (" +
+                                                  std::string(std::isnan(last.relative_residual) ? "NaN" : "Inf") +
+                                                  "): the state overflowed";
+        std::fprintf(stderr, "vbd: error: step %lld (frame %d) failed (%s): %s\n",
+                     static_cast<long long>(steps), frame, failed_status.c_str(),
+                     printable(what).c_str());
+        write_json("failed", "step " + std::to_string(steps) + " (frame " + std::to_string(frame) +
+                                 ") failed (" + failed_status + "): " + what);
         return EXIT_FAILURE_RUN;
+      }
+      if (last.stalled) {
+        if (stalled_steps == 0) {
+          progress.finish();
+          std::fprintf(stderr,
+                       "vbd: warning: step %lld (frame %d) stalled: the relative residual %.3g did "
+                       "not fall (further stalled steps are counted and reported at the end)\n",
+                       static_cast<long long>(steps), frame, last.relative_residual);
+        }
+        ++stalled_steps;
       }
       if (const long long t = torn_in_step(last); t >= 0) {
         torn += t;
@@ -379,6 +446,12 @@ int run_scene(const RunOptions& o) {
     progress.frame(frame, frame_ms / o.substeps, frame_iters / o.substeps,
                    frame_res_count > 0 ? frame_res / frame_res_count : -1.0,
                    with_contacts ? (long long)last.contacts : -1);
+    if (g_signal) {
+      // Stopped inside this frame: it is discarded (not written), the earlier ones are
+      // complete (every file is written to a temporary name, then renamed).
+      interrupted = g_signal;
+      break;
+    }
     frames_done = frame;
     if (writer) {
       try {
@@ -400,12 +473,25 @@ int run_scene(const RunOptions& o) {
     }
   }
   progress.finish();
+  if (!interrupted && g_signal) interrupted = g_signal;  // after the last frame was written
   // .vtu frames: a ParaView collection listing them with their times.
   if (writer && o.format == MeshFormat::vtu) {
     std::vector<PvdEntry> entries;
-    for (int k = 0; k < o.frames; ++k)
+    for (int k = 0; k < frames_done; ++k)
       entries.push_back({(k + 1) / o.fps, writer->frame_path(k).filename()});
-    write_pvd(writer->directory() / "frames.pvd", entries);
+    const std::filesystem::path pvd = writer->directory() / "frames.pvd";
+    write_atomically(pvd, [&](const std::filesystem::path& tmp) { write_pvd(tmp, entries); });
+  }
+  if (interrupted) {
+    std::fprintf(stderr,
+                 "vbd: interrupted by %s after step %lld: %d of %d frames complete%s; the frame "
+                 "in progress was discarded\n",
+                 signal_name(interrupted), static_cast<long long>(steps), frames_done, o.frames,
+                 writer ? " and written" : "");
+    write_json("interrupted", std::string("interrupted by ") + signal_name(interrupted));
+    if (!o.summary_json.empty())
+      std::fprintf(stderr, "vbd: summary JSON: %s\n", printable(o.summary_json).c_str());
+    return 128 + interrupted;
   }
 
   const Model<Real>& model = solver.model();
@@ -420,7 +506,8 @@ int run_scene(const RunOptions& o) {
       hi[k] = std::max(hi[k], double(p[k]));
     }
 
-  std::printf("scene:          %s (%s)\n", scene.name.c_str(), scene.description.c_str());
+  std::printf("scene:          %s (%s)\n", printable(scene.name).c_str(),
+              printable(scene.description).c_str());
   std::printf("solver:         %s, %d thread%s\n", solver_flags(o, settings).c_str(),
               max_threads(), max_threads() == 1 ? "" : "s");
   std::printf("vertices:       %d (%d fixed)\n", model.num_vertices(), fixed);
@@ -436,6 +523,12 @@ int run_scene(const RunOptions& o) {
   std::printf("ms per step:    avg %.3f, max %.3f (total %.1f ms)\n", sum_ms / double(steps),
               max_ms, sum_ms);
   std::printf("iterations:     avg %.2f, max %d per step\n", sum_iters / double(steps), max_iters);
+  if (stalled_steps > 0) {
+    std::printf("stalled steps:  %lld of %lld (the residual did not fall)\n",
+                static_cast<long long>(stalled_steps), static_cast<long long>(steps));
+    std::fprintf(stderr, "vbd: warning: %lld of %lld steps stalled (the residual did not fall)\n",
+                 static_cast<long long>(stalled_steps), static_cast<long long>(steps));
+  }
   if (res_count > 0)
     std::printf("rel. residual:  avg %.3e, last %.3e\n", sum_res / double(res_count),
                 last.relative_residual);
@@ -462,20 +555,21 @@ int run_scene(const RunOptions& o) {
               hi[0], hi[1], hi[2]);
   if (writer)
     std::printf("frames written: %d to %s (%s .. %s)\n", o.frames,
-                writer->directory().string().c_str(),
+                printable(writer->directory().string()).c_str(),
                 writer->frame_path(0).filename().string().c_str(),
                 writer->frame_path(o.frames - 1).filename().string().c_str());
   if (writer && o.format == MeshFormat::vtu)
     std::printf("collection:     %s (open in ParaView)\n",
-                (writer->directory() / "frames.pvd").string().c_str());
+                printable((writer->directory() / "frames.pvd").string()).c_str());
   if (!writer) std::printf("frames written: none (use --out DIR)\n");
   if (renderer)
     std::printf("pictures:       %d PNG (every %d frames) to %s\n", renderer->written(),
-                o.render_every, writer->directory().string().c_str());
+                o.render_every, printable(writer->directory().string()).c_str());
   const double wall = wall_s();
   std::printf("wall time:      %.3f s (%.1f frames/s)\n", wall, wall > 0 ? o.frames / wall : 0.0);
   write_json("ok", "");
-  if (!o.summary_json.empty()) std::printf("summary JSON:   %s\n", o.summary_json.c_str());
+  if (!o.summary_json.empty())
+    std::printf("summary JSON:   %s\n", printable(o.summary_json).c_str());
   return EXIT_OK;
 }
 

@@ -22,6 +22,7 @@ struct RunOptions {
   bool use_float = false;
   int threads = 0;            // 0: the library's default
   std::string out_dir;        // empty: no frame files
+  bool overwrite = false;     // remove an earlier run's files from out_dir first
   MeshFormat format = MeshFormat::obj;
   bool quiet = false;
   int render_every = 0;       // > 0: also DIR/frame_*.png every N-th frame (render.hpp)
@@ -32,6 +33,9 @@ struct RunOptions {
 inline constexpr int EXIT_OK = 0;
 inline constexpr int EXIT_FAILURE_RUN = 1;  // non-finite step, I/O error, library error
 inline constexpr int EXIT_USAGE = 2;        // bad command line
+// Stopped by SIGINT / SIGTERM after the current step: 128 + the signal (130, 143).
+inline constexpr int EXIT_INTERRUPTED_SIGINT = 130;
+inline constexpr int EXIT_INTERRUPTED_SIGTERM = 143;
 
 // Runs the simulation with Solver<Real>; returns the exit code. Throws on library errors
 // (vbd::InvalidInput) and output errors (OutputError); the caller reports them.

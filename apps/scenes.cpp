@@ -485,7 +485,8 @@ void write_colliders(std::span<const TriMesh> colliders, const std::filesystem::
     char name[32];
     std::snprintf(name, sizeof name, "collider_%04zu.", c);
     const std::filesystem::path path = dir / (name + std::string(extension(format)));
-    std::FILE* f = std::fopen(path.string().c_str(), "w");
+    write_atomically(path, [&](const std::filesystem::path& tmp) {
+    std::FILE* f = std::fopen(tmp.string().c_str(), "w");
     if (!f) throw OutputError("cannot write " + path.string());
     if (format == MeshFormat::obj) {
       std::fprintf(f, "# vbd collider %zu (static)\n", c);
@@ -517,8 +518,9 @@ void write_colliders(std::span<const TriMesh> colliders, const std::filesystem::
       for (const auto& x : m.X) std::fprintf(f, "%.9g %.9g %.9g\n", x[0], x[1], x[2]);
       for (const auto& t : m.tris) std::fprintf(f, "3 %d %d %d\n", t[0], t[1], t[2]);
     }
-    const bool ok = std::ferror(f) == 0;
+    const bool ok = std::ferror(f) == 0 && std::fflush(f) == 0;
     if (std::fclose(f) != 0 || !ok) throw OutputError("cannot write " + path.string());
+    });
   }
 }
 
