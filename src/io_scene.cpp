@@ -808,7 +808,7 @@ void shape_size(const SceneObject& o, SceneSize& z) {
 }  // namespace
 
 std::uint64_t estimate_model_bytes(std::uint64_t vertices, std::uint64_t elements) {
-  // Peak RSS of `vbd run` (Model + Solver<double>, one step), measured 2024-12-16: a tet box
+  // Peak RSS of `vbd run` (Model + Solver<double>, one step), measured 2026-12-16: a tet box
   // of 60^3 cells (227K vertices, 1.08M tets) 730 MB; a 400^2 cloth grid (161K vertices,
   // 800K membranes and hinges) 286 MB. These figures match the tets and overestimate cloth
   // about twice.
@@ -969,9 +969,11 @@ BuiltScene<Real> build_scene(const SceneDescription& d) {
             break;
         }
       }
-      if (!all_finite(x))
+      if (!(std::abs(x[0]) <= MAX_COORD && std::abs(x[1]) <= MAX_COORD && std::abs(x[2]) <= MAX_COORD))
         throw InvalidInput(o.where + ".initial_state: vertex " + std::to_string(v) +
-                           " starts at a non-finite position (overflow); use smaller values");
+                           " starts at a position out of range (" + fmt_number(x[0]) + ", " +
+                           fmt_number(x[1]) + ", " + fmt_number(x[2]) +
+                           "): expected every coordinate within [-1e9, 1e9] m; use smaller values");
       out.initial_positions.push_back(x);
       out.initial_velocities.push_back(free_vertex ? o.velocity : Vec3d::zero());
     }

@@ -65,9 +65,9 @@ TEST(SceneFile, WrongTypesAndRangesNameTheKey) {
   EXPECT_ERROR(one_object("", ", \"frames\": \"ten\""),
                "frames: expected an integer in [1, 10000000], got a string");
   EXPECT_ERROR(one_object("", ", \"frames\": 2.5"), "frames: expected an integer in [1, 10000000], got 2.5");
-  EXPECT_ERROR(one_object("", ", \"fps\": 0"), "fps: expected a number in (0, 1000000], got 0");
+  EXPECT_ERROR(one_object("", ", \"fps\": 0"), "fps: expected a frame rate in [0.1, 1e6] (1/s), got 0");
   EXPECT_ERROR(one_object("", ", \"gravity\": [0, -9.81]"), "gravity: expected an array of 3 numbers, got an array of 2");
-  EXPECT_ERROR(one_object("", ", \"gravity\": [0, \"a\", 0]"), "gravity[1]: expected a finite number, got a string");
+  EXPECT_ERROR(one_object("", ", \"gravity\": [0, \"a\", 0]"), "gravity[1]: expected a number in [-1e6, 1e6] (m/s^2), got a string");
   EXPECT_ERROR(one_object("", ", \"gravity\": [0, 1e999, 0]"), "out of the range of a double");
   EXPECT_ERROR(one_object(", \"material\": {\"poisson_ratio\": 0.5}"),
                "objects[0].material.poisson_ratio: expected a number in [0, 0.5), got 0.5");
@@ -100,9 +100,11 @@ TEST(SceneFile, HugeCountsAndBadIndicesAreCleanErrors) {
                "objects[0].pins[0]: selects no vertex");
   EXPECT_ERROR(one_object(", \"pins\": [{}]"), "objects[0].pins[0]: expected \"vertices\"");
   EXPECT_ERROR(one_object(", \"transform\": {\"scale\": [1, -1, 1]}"), "objects[0].transform.scale: expected positive");
-  EXPECT_ERROR("{\"objects\": [{\"shape\": {\"type\": \"tet_box\", \"cells\": [1, 1, 1], \"size\": [1e100, 1e100, 1e100]},"
-               " \"initial_state\": {\"type\": \"scaled\", \"scale\": [1e300, 1, 1]}}]}",
-               "objects[0].initial_state: vertex 0 starts at a non-finite position");
+  EXPECT_ERROR("{\"objects\": [{\"shape\": {\"type\": \"tet_box\", \"cells\": [1, 1, 1], \"size\": [1e100, 1e100, 1e100]}}]}",
+               "objects[0].shape.size[0]: expected a number in [-1e9, 1e9] (m), got 1e+100");
+  EXPECT_ERROR("{\"objects\": [{\"shape\": {\"type\": \"tet_box\", \"cells\": [1, 1, 1], \"size\": [1e8, 1e8, 1e8]},"
+               " \"initial_state\": {\"type\": \"scaled\", \"scale\": [1e9, 1, 1]}}]}",
+               "objects[0].initial_state: vertex 0 starts at a position out of range");
   EXPECT_ERROR(one_object(", \"transform\": {\"rotations\": [{\"axis\": [0, 0, 0], \"degrees\": 9}]}"),
                "objects[0].transform.rotations[0].axis: expected a non-zero direction");
 }
