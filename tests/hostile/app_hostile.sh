@@ -1,0 +1,80 @@
+#!/usr/bin/env bash
+# `vbd run` under hostile conditions: SIGINT / SIGTERM mid-run, an --out folder with an
+# earlier run, an unwritable --summary-json, control characters in a scene, out-of-range
+# values. Usage: app_hostile.sh VBD_EXE WORK_DIR
+set -u
+VBD=$1
+WORK=$2
+rm -rf "$WORK"
+mkdir -p "$WORK"
+fails=0
+fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+
+# No frame file is partial, and no temporary file is left.
+check_frames() {
+  local dir=$1
+  if ls -a "$dir" | grep -q '\.tmp$'; then fail "$dir: temporary files left: $(ls -a "$dir")"; fi
+  for f in "$dir"/frame_*.obj; do
+    [ -e "$f" ] || continue
+    [ "$(tail -c 1 "$f" | od -An -c | tr -d ' ')" = '\n' ] || fail "$f does not end with a newline"
+    # Every face of a frame refers to vertices that exist (a cut file has too few).
+    awk '/^v /{n++} /^f /{for(i=2;i<=NF;i++){split($i,a,"/"); if(a[1]>n){bad=1}}} END{exit bad}' "$f" ||
+      fail "$f: a face refers to a missing vertex"
+  done
+}
+
+# 1. Signals: stop after the current step, exit 128 + signal, summary "interrupted".
+for sig in INT TERM; do
+  out="$WORK/sig_$sig"
+  "$VBD" run cloth_hang --frames 100000 --quiet --out "$out" --summary-json "$WORK/sig_$sig.json" \
+    >"$WORK/sig_$sig.log" 2>&1 &
+  pid=$!
+  for _ in $(seq 1 200); do
+    [ -e "$out/frame_0002.obj" ] && break
+    sleep 0.05
+  done
+  kill -"$sig" "$pid"
+  wait "$pid"
+  rc=$?
+  want=$([ "$sig" = INT ] && echo 130 || echo 143)
+  [ "$rc" = "$want" ] || fail "SIG$sig: exit $rc, expected $want ($(cat "$WORK/sig_$sig.log"))"
+  grep -q "interrupted by SIG$sig" "$WORK/sig_$sig.log" || fail "SIG$sig: no message"
+  grep -q '"status": "interrupted"' "$WORK/sig_$sig.json" || fail "SIG$sig: summary not interrupted"
+  check_frames "$out"
+done
+
+# 2. --out into a folder with an earlier run: refused; --overwrite removes the old frames.
+out="$WORK/again"
+"$VBD" run chain --frames 5 --quiet --out "$out" >/dev/null 2>&1 || fail "first run failed"
+"$VBD" run chain --frames 2 --quiet --out "$out" >"$WORK/again.log" 2>&1
+rc=$?
+[ "$rc" = 1 ] || fail "--out with an earlier run: exit $rc"
+grep -q "earlier run.*--overwrite" "$WORK/again.log" || fail "--out: no clear message: $(cat "$WORK/again.log")"
+"$VBD" run chain --frames 2 --quiet --out "$out" --overwrite >/dev/null 2>&1 || fail "--overwrite failed"
+[ -e "$out/frame_0001.obj" ] || fail "--overwrite: no frame_0001"
+[ -e "$out/frame_0004.obj" ] && fail "--overwrite left a stale frame_0004"
+check_frames "$out"
+
+# 3. An unwritable --summary-json fails before the run.
+"$VBD" run beam --frames 100000 --quiet --summary-json "$WORK/no/such/dir/s.json" >"$WORK/sum.log" 2>&1
+rc=$?
+[ "$rc" = 1 ] || fail "--summary-json into a missing folder: exit $rc"
+grep -q "summary-json.*does not exist" "$WORK/sum.log" || fail "--summary-json: $(cat "$WORK/sum.log")"
+grep -q "^steps:" "$WORK/sum.log" && fail "--summary-json: the run went ahead"
+
+# 4. Control characters in a scene are echoed escaped.
+printf '{"name": "\\u001b[2Jx", "objects": [{"shape": {"type": "tet_box", "cells": [1, 1, 1]}, "bad\\u001bkey": 1}]}' \
+  >"$WORK/esc.json"
+"$VBD" run "$WORK/esc.json" --frames 1 >"$WORK/esc.log" 2>&1
+grep -q $'\x1b' "$WORK/esc.log" && fail "a raw ESC byte reached the terminal"
+grep -q 'bad\\x1bkey' "$WORK/esc.log" || fail "escaped key missing: $(cat -v "$WORK/esc.log")"
+
+# 5. Out-of-range values name the key or option.
+printf '{"fps": 1e-300, "objects": [{"shape": {"type": "tet_box", "cells": [1, 1, 1]}}]}' >"$WORK/fps.json"
+"$VBD" run "$WORK/fps.json" >"$WORK/fps.log" 2>&1
+[ $? = 1 ] && grep -q "fps.json:1:9: fps: expected" "$WORK/fps.log" || fail "fps 1e-300: $(cat "$WORK/fps.log")"
+"$VBD" run beam --fps 1e-300 >"$WORK/cli.log" 2>&1
+[ $? = 2 ] && grep -q -- "--fps expects" "$WORK/cli.log" || fail "--fps 1e-300: $(cat "$WORK/cli.log")"
+
+[ "$fails" = 0 ] && echo "all app checks passed"
+exit "$fails"
