@@ -10,7 +10,10 @@
 //
 //   bench_vertex_update [--sizes 10000,100000] [--reals float,double] [--threads 1,2]
 //                       [--reps 7] [--sweeps 10] [--warmup 3] [--E 1e5] [--clock wall|cpu]
-//                       [--csv PATH]
+//                       [--csv PATH] [--scene box|cloth] [--damping K_D]
+//
+// --damping sets the material's Rayleigh k_d (seconds; default 0): the box's tets, or the
+// cloth's membranes and hinges.
 //
 // --clock cpu times the sweeps in process CPU time (all threads summed): on a loaded machine
 // it is steadier than wall time for 1 thread; for several threads it is the total CPU cost
@@ -47,12 +50,14 @@ struct Options {
   bool cpu_clock = false;  // --clock cpu: process CPU time instead of wall time
   std::string csv = "bench/results/vertex_update.csv";
   std::string scene = "box";  // box: SNH tet box (sizes = vertices); cloth: sizes = quads per side
+  double damping = 0.0;       // Rayleigh k_d of every element, seconds
 };
 
 constexpr const char* USAGE =
     "usage: bench_vertex_update [--sizes 10000,100000] [--reals float,double]\n"
     "         [--threads 1,2] [--reps 7] [--sweeps 10] [--warmup 3] [--E 1e5]\n"
-    "         [--clock wall|cpu] [--csv PATH] [--scene box|cloth]\n"
+    "         [--clock wall|cpu] [--csv PATH] [--scene box|cloth] [--damping K_D]\n"
+    "  --damping: Rayleigh k_d in seconds (default 0) of every element\n"
     "  --scene cloth: --sizes are quads per side (e.g. 64,256) of a 1 m StVK cloth\n"
     "  with dihedral bending, pinned at two corners\n";
 
@@ -69,6 +74,7 @@ Options parse(bench::Args& a) {
     else if (a.is("--clock")) o.cpu_clock = a.choice({"wall", "cpu"}) == "cpu";
     else if (a.is("--csv")) o.csv = a.value();
     else if (a.is("--scene")) o.scene = a.choice({"box", "cloth"});
+    else if (a.is("--damping")) o.damping = a.number(false);
     else a.unknown();
   }
   return o;
@@ -114,8 +120,9 @@ Measurement measure(const std::shared_ptr<const Model<Real>>& model, const Optio
 }
 
 template <typename Real>
-std::shared_ptr<const Model<Real>> build(const TetMesh& mesh, double youngs) {
+std::shared_ptr<const Model<Real>> build(const TetMesh& mesh, double youngs, double damping) {
   SolidMaterial mat;
+  mat.damping = damping;
   mat.model = SolidModel::stable_neo_hookean;
   mat.youngs_modulus = youngs;
   mat.poisson_ratio = 0.3;
@@ -151,8 +158,9 @@ std::string coloring_summary(const Model<Real>& m) {
 }
 
 template <typename Real>
-std::shared_ptr<const Model<Real>> build_cloth(const TriMesh& mesh) {
+std::shared_ptr<const Model<Real>> build_cloth(const TriMesh& mesh, double damping) {
   ClothMaterial mat;  // E t = 1e3 N/m, 0.2 kg/m², bending k = D/2
+  mat.damping = damping;
   mat.youngs_modulus = 1e6;
   mat.thickness = 1e-3;
   mat.areal_density = 0.2;
@@ -169,7 +177,7 @@ template <typename Real>
 void run_real(const TetMesh& mesh, const TriMesh& cloth, const std::string& real,
               const Options& o, bench::CsvWriter& out) {
   const bool is_cloth = o.scene == "cloth";
-  const auto model = is_cloth ? build_cloth<Real>(cloth) : build<Real>(mesh, o.youngs);
+  const auto model = is_cloth ? build_cloth<Real>(cloth, o.damping) : build<Real>(mesh, o.youngs, o.damping);
   const std::string scene = is_cloth ? "stvk_cloth_bending_pinned" : "snh_box_clamped";
   const std::size_t nverts = is_cloth ? cloth.X.size() : mesh.X.size();
   const std::size_t nelems = model->num_elements();
@@ -201,8 +209,9 @@ int main(int argc, char** argv) {
   std::snprintf(head, sizeof head,
                 "bench_vertex_update: us per vertex update = sweep %s time / (sweeps x free "
                 "vertices); median and min over %d repetitions of %d sweeps after %d warm-up "
-                "steps (h = 1/60, E = %g Pa, nu = 0.3)",
-                o.cpu_clock ? "process CPU" : "wall", o.reps, o.sweeps, o.warmup, o.youngs);
+                                "steps (h = 1/60, E = %g Pa, nu = 0.3, k_d = %g s)",
+                o.cpu_clock ? "process CPU" : "wall", o.reps, o.sweeps, o.warmup, o.youngs,
+                o.damping);
   out.header(head, bench::command_line(argc, argv));
   out.comment("hardware threads: " + std::to_string(bench::hardware_threads()) +
               ", load average at start: " + bench::load_average());
