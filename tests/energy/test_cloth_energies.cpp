@@ -698,6 +698,24 @@ TYPED_TEST(ClothDegenerateTest, CollapsedAndDegenerateStatesAreFinite) {
     for (const auto& [name, xd] : states) {
       const Positions<E> x = vbd::test::cloth::cast_positions<R>(xd);
       expect_all_finite<E>(s.e, x, at + " " + name);
+      if constexpr (requires { typename E::Local; }) {
+        // The damped records (x^t the rest shape) stay finite too, projected and not.
+        const Positions<E> xt = vbd::test::cloth::cast_positions<R>(s.X);
+        const R k_d = s.e.k_d;
+        for (int i = 0; i < N; ++i) {
+          const typename E::Local l = E::make_local(s.e, i);
+          const RecordDamping<R> damp{xt.data(), &k_d, x[size_t(i)] - xt[size_t(i)], R(60)};
+          Vec3T<R> f = Vec3T<R>::zero(), fu = Vec3T<R>::zero();
+          SymMat3T<R> H = SymMat3T<R>::zero(), Hu = SymMat3T<R>::zero();
+          E::template accumulate_local<true, true>(l, x[size_t(i)], x.data(), f, H, damp);
+          E::template accumulate_local<false, true>(l, x[size_t(i)], x.data(), fu, Hu, damp);
+          Mat3T<R> A = Mat3T<R>::zero(), B = Mat3T<R>::zero();
+          add_to(A, H);
+          add_to(B, Hu);
+          EXPECT_TRUE(all_finite(f) && all_finite(A) && all_finite(fu) && all_finite(B))
+              << at << " " << name << " damped record of vertex " << i;
+        }
+      }
     }
     // The hinge switches off (exactly zero) when a wing has zero area or the edge zero length.
     if constexpr (N == 4) {

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <memory>
 #include <cstdio>
+#include <cstring>
 #include <random>
 #include <string>
 #include <type_traits>
@@ -327,9 +328,14 @@ TEST(VertexLocal, ModelStoresOneRecordPerIncidenceInSweepOrder) {
     }
   EXPECT_EQ(next, Index(b.local.size()));
 
-  // Damped elements need the whole element (damping path): no records.
+  EXPECT_TRUE(b.local_k_d.empty());  // undamped: the undamped record loops
+
+  // Damped elements keep their records; local_k_d holds each record's k_d.
   const auto damped = clamped_box(1e-3);
-  EXPECT_TRUE(damped->block<E>().local.empty());
+  const auto& bd = damped->block<E>();
+  ASSERT_EQ(bd.local.size(), bd.entries.size());
+  ASSERT_EQ(bd.local_k_d.size(), bd.local.size());
+  for (double k_d : bd.local_k_d) EXPECT_EQ(k_d, 1e-3);
 }
 
 // A step through the records against the same step through the elements (records removed
@@ -342,12 +348,13 @@ TEST(VertexLocal, ModelStoresOneRecordPerIncidenceInSweepOrder) {
 // rounding-level differences in a contractive iteration stay within a few hundred of those,
 // i.e. about 1e-5 m against a sag of more than 1 cm).
 template <typename Real>
-void cloth_sweep_matches_element_path() {
+void cloth_sweep_matches_element_path(double damping = 0.0) {
   const TriMesh mesh = make_cloth_grid(12, 12, 1.0, 1.0);
   ClothMaterial mat;
   mat.youngs_modulus = 1e6;
   mat.thickness = 1e-3;
   mat.areal_density = 0.2;
+  mat.damping = damping;
   auto fast = std::make_shared<Model<Real>>();
   fast->add_cloth(mesh, mat, "cloth");
   fast->fix_vertex(0);
@@ -371,16 +378,44 @@ void cloth_sweep_matches_element_path() {
   }
   EXPECT_GT(sag, 1e-2);  // it moved
   EXPECT_LT(diff, (sizeof(Real) == 4 ? 1e-3 : 1e-9) * sag);
-  std::printf("cloth records vs elements (%s): sag %.3e m, largest difference %.3e m\n",
-              sizeof(Real) == 4 ? "float" : "double", sag, diff);
+  if (damping > 0) {
+    // The damping acted: the same records with the damping removed end elsewhere.
+    auto undamped = std::make_shared<Model<Real>>(*fast);
+    auto& mb = std::get<ElementBlock<StVKMembrane<Real>>>(undamped->blocks());
+    auto& hb = std::get<ElementBlock<DihedralBending<Real>>>(undamped->blocks());
+    ASSERT_FALSE(mb.local_k_d.empty());
+    ASSERT_FALSE(hb.local_k_d.empty());
+    mb.local_k_d.clear();
+    hb.local_k_d.clear();
+    for (auto& e : mb.elements) e.k_d = Real(0);
+    for (auto& e : hb.elements) e.k_d = Real(0);
+    Solver<Real> u(undamped);
+    u.settings().iterations = 10;
+    for (int step = 0; step < 5; ++step) ASSERT_TRUE(u.step(1.0 / 60.0).ok());
+    double moved = 0.0;
+    for (Index i = 0; i < fast->num_vertices(); ++i)
+      moved = std::max(moved, max_abs_diff(a.positions()[i], u.positions()[i]));
+    EXPECT_GT(moved, 1e-2 * sag) << "damping changed nothing";
+    std::printf("  damped vs undamped: largest difference %.3e m\n", moved);
+  }
+  std::printf("cloth records vs elements (%s, k_d = %g s): sag %.3e m, largest difference %.3e m\n",
+              sizeof(Real) == 4 ? "float" : "double", damping, sag, diff);
 }
 
 TEST(VertexLocal, ClothSweepMatchesElementPathDouble) { cloth_sweep_matches_element_path<double>(); }
 TEST(VertexLocal, ClothSweepMatchesElementPathFloat) { cloth_sweep_matches_element_path<float>(); }
+// Damped: the damped record loops (vectorized in the library's sweep) against the element
+// path's E::damping.
+TEST(VertexLocal, DampedClothSweepMatchesElementPathDouble) {
+  cloth_sweep_matches_element_path<double>(0.01);
+}
+TEST(VertexLocal, DampedClothSweepMatchesElementPathFloat) {
+  cloth_sweep_matches_element_path<float>(0.01);
+}
 
-TEST(VertexLocal, SweepMatchesElementPath) {
+void tet_sweep_matches_element_path(double damping) {
   using E = StableNeoHookeanTet<double>;
-  const auto fast = clamped_box(0.0);
+  const auto fast = clamped_box(damping);
   auto plain = std::make_shared<Model<double>>(*fast);
   std::get<ElementBlock<E>>(plain->blocks()).local.clear();
   ASSERT_FALSE(fast->block<E>().local.empty());
@@ -397,7 +432,357 @@ TEST(VertexLocal, SweepMatchesElementPath) {
   }
   EXPECT_GT(sag, 1e-3);  // it moved
   EXPECT_LT(diff, 1e-9 * sag);
-  RecordProperty("max_position_difference", sci(diff));
+  ::testing::Test::RecordProperty("max_position_difference", sci(diff));
+  if (damping > 0) {
+    // The damping acted: the same records with the damping removed end elsewhere.
+    auto undamped = std::make_shared<Model<double>>(*fast);
+    auto& tb = std::get<ElementBlock<E>>(undamped->blocks());
+    ASSERT_FALSE(tb.local_k_d.empty());
+    tb.local_k_d.clear();
+    for (auto& e : tb.elements) e.k_d = 0.0;
+    Solver<double> u(undamped);
+    u.settings().iterations = 10;
+    for (int step = 0; step < 5; ++step) ASSERT_TRUE(u.step(1.0 / 60.0).ok());
+    double moved = 0.0;
+    for (Index i = 0; i < fast->num_vertices(); ++i)
+      moved = std::max(moved, max_abs_diff(a.positions()[i], u.positions()[i]));
+    EXPECT_GT(moved, 1e-2 * sag) << "damping changed nothing";
+  }
+}
+
+TEST(VertexLocal, SweepMatchesElementPath) { tet_sweep_matches_element_path(0.0); }
+TEST(VertexLocal, DampedSweepMatchesElementPath) { tet_sweep_matches_element_path(0.01); }
+
+// ---- damped records ----------------------------------------------------------------------
+// A damped record (accumulate_local<PROJECT, true>) against the element path: accumulate()
+// plus (k_d/h) times damping()'s row and diagonal block, at random x and x^t.
+
+constexpr double kDampingKd = 0.01, kDampingH = 1.0 / 60.0;
+
+// x^t: x moved back by up to a tenth of the element's size per vertex (a step's motion).
+template <std::size_t N>
+std::array<Vec3d, N> step_start(const std::array<Vec3d, N>& x, double size, std::mt19937& rng) {
+  std::array<Vec3d, N> xt = x;
+  for (auto& p : xt) p -= (0.1 * size) * vbd::test::random_vec(rng);
+  return xt;
+}
+
+template <typename E, bool PROJECT>
+void element_damped(const typename E::Element& e, const Vec3T<typename E::Real>* x,
+                    const Vec3T<typename E::Real>* xt, int i, Vec3T<typename E::Real>& f,
+                    Mat3T<typename E::Real>& H) {
+  using Real = typename E::Real;
+  constexpr int N = E::VERTICES;
+  f = Vec3T<Real>::zero();
+  H = Mat3T<Real>::zero();
+  E::template accumulate<PROJECT>(e, x, i, f, H);
+  Vec3T<Real> d[N];
+  for (int q = 0; q < N; ++q) d[q] = x[q] - xt[q];
+  Vec3T<Real> Kd;
+  Mat3T<Real> Kii;
+  E::damping(e, x, i, d, Kd, Kii);
+  const Real c = e.k_d / Real(kDampingH);
+  f -= c * Kd;
+  H += c * Kii;
+  H = Real(0.5) * (H + transpose(H));  // the records accumulate a symmetric block
+}
+
+template <typename E, bool PROJECT>
+void record_damped(const typename E::Element& e, const Vec3T<typename E::Real>* x,
+                   const Vec3T<typename E::Real>* xt, int i, Vec3T<typename E::Real>& f,
+                   Mat3T<typename E::Real>& H) {
+  using Real = typename E::Real;
+  const typename E::Local l = E::make_local(e, i);
+  const Real k_d = e.k_d;
+  const RecordDamping<Real> damp{xt, &k_d, x[i] - xt[i], Real(1) / Real(kDampingH)};
+  SymMat3T<Real> Hs = SymMat3T<Real>::zero();
+  f = Vec3T<Real>::zero();
+  E::template accumulate_local<PROJECT, true>(l, x[i], x, f, Hs, damp);
+  H = Mat3T<Real>::zero();
+  add_to(H, Hs);
+}
+
+// The float copy of a double element.
+StableNeoHookeanTet<float>::Element to_float(const StableNeoHookeanTet<double>::Element& d) {
+  StableNeoHookeanTet<float>::Element e{};
+  for (int k = 0; k < 4; ++k) e.v[k] = d.v[k];
+  e.Dm_inv = cast<float>(d.Dm_inv);
+  e.volume = float(d.volume);
+  e.mu = float(d.mu);
+  e.lambda = float(d.lambda);
+  e.alpha = float(d.alpha);
+  e.k_d = float(d.k_d);
+  return e;
+}
+StVKMembrane<float>::Element to_float(const StVKMembrane<double>::Element& d) {
+  StVKMembrane<float>::Element e{};
+  for (int k = 0; k < 3; ++k) e.v[k] = d.v[k];
+  e.Dm_inv = cast<float>(d.Dm_inv);
+  e.area = float(d.area);
+  e.mu = float(d.mu);
+  e.lambda = float(d.lambda);
+  e.k_d = float(d.k_d);
+  return e;
+}
+DihedralBending<float>::Element to_float(const DihedralBending<double>::Element& d) {
+  DihedralBending<float>::Element e{};
+  for (int k = 0; k < 4; ++k) e.v[k] = d.v[k];
+  e.rest_angle = float(d.rest_angle);
+  e.stiffness = float(d.stiffness);
+  e.k_d = float(d.k_d);
+  return e;
+}
+
+// Samples (element, x, x^t, scales) of the tet fixtures or the cloth fixtures.
+template <typename E>
+struct DampedSample {
+  typename E::Element e;
+  std::vector<Vec3d> x, xt;
+  double force_scale, stiffness_scale;
+  std::string what;
+};
+
+template <typename E>
+std::vector<DampedSample<E>> damped_samples(unsigned seed, bool smooth_only) {
+  std::mt19937 rng(seed);
+  std::vector<DampedSample<E>> out;
+  auto add = [&](auto& s, const auto& x, const std::string& what) {
+    s.e.k_d = kDampingKd;
+    const auto xt = step_start(x, s.size, rng);
+    // Centred at the origin: float resolution far from it is the coordinates' business.
+    Vec3d c = Vec3d::zero();
+    for (const auto& p : s.X) c += (1.0 / double(E::VERTICES)) * p;
+    DampedSample<E> d{s.e, {}, {}, s.force_scale, s.stiffness_scale, what};
+    for (std::size_t q = 0; q < x.size(); ++q) {
+      d.x.push_back(x[q] - c);
+      d.xt.push_back(xt[q] - c);
+    }
+    out.push_back(d);
+  };
+  if constexpr (std::is_same_v<E, StableNeoHookeanTet<double>>) {
+    for (Deformation mode : vbd::test::kAllDeformations)
+      for (int n = 0; n < kSamples; ++n) {
+        auto s = vbd::test::make_sample<E>(rng);
+        const auto x = vbd::test::deform(s, mode, rng);
+        add(s, x, std::string(vbd::test::to_string(mode)) + " sample " + std::to_string(n));
+      }
+  } else {
+    namespace cl = vbd::test::cloth;
+    std::vector<cl::Mode> modes(std::begin(cl::kSmoothModes), std::end(cl::kSmoothModes));
+    if (!smooth_only) modes.push_back(cl::Mode::near_collapse);
+    for (cl::Mode mode : modes)
+      for (int n = 0; n < kSamples; ++n) {
+        auto s = cl::make_sample<E>(rng);
+        const auto x = cl::deform(s, mode, rng);
+        add(s, x, std::string(cl::to_string(mode)) + " sample " + std::to_string(n));
+      }
+  }
+  return out;
+}
+
+// Double records against double elements: rounding (tol 1e-11 of the block's scale; 1e-10
+// for nearly collapsed cloth triangles, whose 1/height conditioning the damping row's four
+// angle gradients amplify in either vertex order).
+template <typename E, bool PROJECT>
+double compare_damped_double(unsigned seed) {
+  double worst = 0.0;
+  for (const auto& s : damped_samples<E>(seed, false))
+    for (int i = 0; i < E::VERTICES; ++i) {
+      const double tol = s.what.rfind("near_collapse", 0) == 0 ? 1e-10 : 1e-11;
+      Vec3d f_ref, f;
+      Mat3d H_ref, H;
+      element_damped<E, PROJECT>(s.e, s.x.data(), s.xt.data(), i, f_ref, H_ref);
+      record_damped<E, PROJECT>(s.e, s.x.data(), s.xt.data(), i, f, H);
+      const double ef = max_abs_diff(f, f_ref) / (max_abs(f_ref) + s.force_scale);
+      const double eH = max_abs_diff(H, H_ref) / (max_abs(H_ref) + s.stiffness_scale);
+      worst = std::max({worst, ef, eH});
+      EXPECT_LT(ef, tol) << E::NAME << " " << s.what << " vertex " << i << " project " << PROJECT;
+      EXPECT_LT(eH, tol) << E::NAME << " " << s.what << " vertex " << i << " project " << PROJECT;
+    }
+  return worst;
+}
+
+// Float records (rest data cast from the double element) against double elements: float
+// rounding (tol 1e-4 of the block's scale; smooth states only for the cloth, as a nearly
+// collapsed triangle's float rounding is not the records' business).
+template <typename E>
+struct Rebind;
+template <template <typename> class T, typename R>
+struct Rebind<T<R>> {
+  template <typename S>
+  using as = T<S>;
+};
+
+template <typename Ed, bool PROJECT>
+double compare_damped_float(unsigned seed) {
+  using Ef = typename Rebind<Ed>::template as<float>;
+  double worst = 0.0;
+  for (const auto& s : damped_samples<Ed>(seed, true)) {
+    const typename Ef::Element ef = to_float(s.e);
+    std::vector<Vec3f> xf, xtf;
+    for (std::size_t q = 0; q < s.x.size(); ++q) {
+      xf.push_back(cast<float>(s.x[q]));
+      xtf.push_back(cast<float>(s.xt[q]));
+    }
+    for (int i = 0; i < Ed::VERTICES; ++i) {
+      Vec3d f_ref;
+      Mat3d H_ref;
+      element_damped<Ed, PROJECT>(s.e, s.x.data(), s.xt.data(), i, f_ref, H_ref);
+      Vec3f f;
+      Mat3f H;
+      record_damped<Ef, PROJECT>(ef, xf.data(), xtf.data(), i, f, H);
+      EXPECT_TRUE(all_finite(f) && all_finite(H)) << Ed::NAME << " " << s.what;
+      const double e1 = max_abs_diff(f, f_ref) / (max_abs(f_ref) + s.force_scale);
+      const double e2 = max_abs_diff(H, H_ref) / (max_abs(H_ref) + s.stiffness_scale);
+      worst = std::max({worst, e1, e2});
+      EXPECT_LT(e1, 1e-4) << Ed::NAME << " " << s.what << " vertex " << i << " project " << PROJECT;
+      EXPECT_LT(e2, 1e-4) << Ed::NAME << " " << s.what << " vertex " << i << " project " << PROJECT;
+    }
+  }
+  return worst;
+}
+
+template <typename E>
+class VertexLocalDamped : public ::testing::Test {};
+using DampedRecordElements = ::testing::Types<StableNeoHookeanTet<double>, StVKMembrane<double>,
+                                              DihedralBending<double>>;
+TYPED_TEST_SUITE(VertexLocalDamped, DampedRecordElements);
+
+TYPED_TEST(VertexLocalDamped, DoubleRecordMatchesElementDamping) {
+  const double worst = std::max(compare_damped_double<TypeParam, true>(kSeed + 10),
+                                compare_damped_double<TypeParam, false>(kSeed + 11));
+  this->RecordProperty("worst_relative", sci(worst));
+}
+
+TYPED_TEST(VertexLocalDamped, FloatRecordMatchesDoubleElementDamping) {
+  const double worst = std::max(compare_damped_float<TypeParam, true>(kSeed + 12),
+                                compare_damped_float<TypeParam, false>(kSeed + 13));
+  this->RecordProperty("worst_relative", sci(worst));
+}
+
+// Undamped records are what they were: a damped call with k_d = 0 adds nothing but rounding
+// of zero terms, so it matches the undamped call to the last bits of the sum.
+TYPED_TEST(VertexLocalDamped, ZeroDampingMatchesUndampedRecord) {
+  using E = TypeParam;
+  for (const auto& s : damped_samples<E>(kSeed + 14, false))
+    for (int i = 0; i < E::VERTICES; ++i) {
+      const typename E::Local l = E::make_local(s.e, i);
+      const double zero = 0.0;
+      const RecordDamping<double> damp{s.xt.data(), &zero, s.x[i] - s.xt[i], 1.0 / kDampingH};
+      Vec3d f0 = Vec3d::zero(), f1 = Vec3d::zero();
+      SymMat3T<double> H0 = SymMat3T<double>::zero(), H1 = SymMat3T<double>::zero();
+      E::template accumulate_local<true>(l, s.x[i], s.x.data(), f0, H0);
+      E::template accumulate_local<true, true>(l, s.x[i], s.x.data(), f1, H1, damp);
+      Mat3d A = Mat3d::zero(), B = Mat3d::zero();
+      add_to(A, H0);
+      add_to(B, H1);
+      EXPECT_LE(max_abs_diff(f0, f1), 1e-14 * (max_abs(f0) + s.force_scale)) << s.what;
+      EXPECT_LE(max_abs_diff(A, B), 1e-14 * (max_abs(A) + s.stiffness_scale)) << s.what;
+    }
+}
+
+// The damped accumulate_local_all loops (membrane, hinge) against the sum of single damped
+// records, k_d varying per record (zeros included), projected and not.
+template <typename E, bool PROJECT>
+void compare_damped_batch(unsigned seed) {
+  namespace cl = vbd::test::cloth;
+  constexpr int N = E::VERTICES;
+  constexpr int K = 37;  // not a multiple of any vector width
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> kd_dist(0.0, 0.02);
+  std::vector<cl::Mode> modes(std::begin(cl::kSmoothModes), std::end(cl::kSmoothModes));
+  modes.push_back(cl::Mode::near_collapse);
+  for (int i = 0; i < N; ++i)
+    for (cl::Mode mode : modes) {
+      std::vector<Vec3d> x(std::size_t(K) * N), xt(std::size_t(K) * N);
+      std::vector<typename E::Local> recs;
+      std::vector<double> kd;
+      double fscale = 0.0, hscale = 0.0;
+      for (int k = 0; k < K; ++k) {
+        const auto s = cl::make_sample<E>(rng);
+        auto xs = cl::deform(s, mode, rng);
+        auto xts = step_start(xs, s.size, rng);
+        // the membrane reads x_i and x_i − x_i^t from the call: give every sample the same
+        // ones by translating x and x^t (a translation changes nothing in the element)
+        if (k > 0 && !std::is_same_v<E, DihedralBending<double>>) {
+          const Vec3d dx = x[std::size_t(i)] - xs[std::size_t(i)];
+          const Vec3d dt = xt[std::size_t(i)] - xts[std::size_t(i)];
+          for (int q = 0; q < N; ++q) {
+            xs[std::size_t(q)] += dx;
+            xts[std::size_t(q)] += dt;
+          }
+        }
+        auto e = s.e;
+        for (int q = 0; q < N; ++q) {
+          e.v[q] = Index(k * N + q);
+          x[std::size_t(k * N + q)] = xs[std::size_t(q)];
+          xt[std::size_t(k * N + q)] = xts[std::size_t(q)];
+        }
+        recs.push_back(E::make_local(e, i));
+        kd.push_back(k % 5 == 3 ? 0.0 : kd_dist(rng));
+        fscale += s.force_scale;
+        hscale += s.stiffness_scale;
+      }
+      const Vec3d xi = x[std::size_t(i)], dxi = xi - xt[std::size_t(i)];
+      Vec3d f_single = Vec3d::zero(), f_batch = Vec3d::zero();
+      SymMat3T<double> H_single = SymMat3T<double>::zero(), H_batch = SymMat3T<double>::zero();
+      for (int k = 0; k < K; ++k) {
+        const RecordDamping<double> one{xt.data(), &kd[std::size_t(k)], dxi, 1.0 / kDampingH};
+        E::template accumulate_local<PROJECT, true>(recs[std::size_t(k)], xi, x.data(),
+                                                    f_single, H_single, one);
+      }
+      const RecordDamping<double> all{xt.data(), kd.data(), dxi, 1.0 / kDampingH};
+      E::template accumulate_local_all<PROJECT, true>(recs.data(), Index(K), xi, x.data(),
+                                                      f_batch, H_batch, all);
+      ASSERT_TRUE(all_finite(f_batch)) << E::NAME << " " << cl::to_string(mode);
+      const double ef = max_abs_diff(f_batch, f_single) / fscale;
+      Mat3d Hs = Mat3d::zero(), Hb = Mat3d::zero();
+      add_to(Hs, H_single);
+      add_to(Hb, H_batch);
+      const double eH = max_abs_diff(Hb, Hs) / hscale;
+      EXPECT_LT(ef, 1e-10) << E::NAME << " " << cl::to_string(mode) << " vertex " << i
+                           << " project " << PROJECT;
+      EXPECT_LT(eH, 1e-10) << E::NAME << " " << cl::to_string(mode) << " vertex " << i
+                           << " project " << PROJECT;
+    }
+}
+
+TYPED_TEST(VertexLocalCloth, DampedBatchOfRecordsEqualsSumOfSingleRecords) {
+  compare_damped_batch<TypeParam, true>(kSeed + 15);
+  compare_damped_batch<TypeParam, false>(kSeed + 16);
+}
+
+// Damped scenes through the records: the same bits with 1 and 2 threads.
+TEST(VertexLocal, DampedSweepSameBitsWithOneAndTwoThreads) {
+  auto run = [](int threads) {
+    set_num_threads(threads);
+    const TriMesh cloth = make_cloth_grid(16, 16, 1.0, 1.0);
+    ClothMaterial mat;
+    mat.youngs_modulus = 1e6;
+    mat.thickness = 1e-3;
+    mat.areal_density = 0.2;
+    mat.damping = 0.01;
+    auto m = std::make_shared<Model<double>>();
+    m->add_cloth(cloth, mat, "cloth");
+    m->fix_vertex(0);
+    m->fix_vertex(16);
+    const TetMesh box = make_tet_box(6, 3, 3, {{1.0, 0.5, 0.5}}, {{0.0, -1.0, 0.0}});
+    const Index first = m->add_tet_mesh(box, snh(0.01), "box");
+    for (Index k = 0; k < Index(box.X.size()); ++k)
+      if (box.X[std::size_t(k)][0] <= 1e-12) m->fix_vertex(first + k);
+    m->finalize();
+    Solver<double> s(m);
+    s.settings().iterations = 10;
+    for (int k = 0; k < 5; ++k) EXPECT_TRUE(s.step(1.0 / 60.0).ok());
+    return std::vector<Vec3d>(s.positions().begin(), s.positions().end());
+  };
+  const int saved = max_threads();
+  const auto a = run(1), b = run(2);
+  set_num_threads(saved);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i)
+    for (int c = 0; c < 3; ++c)
+      ASSERT_EQ(std::memcmp(&a[i][c], &b[i][c], sizeof(double)), 0) << "vertex " << i;
 }
 
 }  // namespace

@@ -24,7 +24,8 @@
 // E::Local per (vertex, incident element) with the rest data that vertex needs, built once by
 // E::make_local(e, i), and E::accumulate_local<PROJECT>(local, x_i, x, f, H) adding the same
 // block as accumulate() (H a SymMat3T) from the global positions x. The model stores the
-// records contiguously in sweep order; damped blocks keep the element path.
+// records contiguously in sweep order. Its DAMPED form, accumulate_local<PROJECT, true>(...,
+// damp), adds the damping terms too (records.hpp: RecordDamping, accumulate_records).
 //
 // Nothing here is virtual or allocates; all of it is VBD_HD so the CUDA backend can share it.
 #pragma once

@@ -56,6 +56,7 @@
 
 #include "vbd/core/prefetch.hpp"
 #include "vbd/core/types.hpp"
+#include "vbd/energy/records.hpp"
 #include "vbd/math/atan2.hpp"
 #include "vbd/math/small_matrix.hpp"
 
@@ -272,6 +273,13 @@ struct DihedralBending {
   // the role, the angle wrap and the degenerate hinges; atan2_poly for θ), which the compiler
   // vectorizes across records. The unprojected block (δ ∂²θ_ii) goes through accumulate().
   //
+  // Damped (DAMPED, k_d/h = c): damping()'s row is k2 (Σ_j ∇_jθ·d_j) ∇_iθ with d_j = x_j − x_j^t,
+  // and Σ_j ∇_jθ·d_j (θ's derivative along d, the same in the record's vertex order) is, with
+  // e = x₁ − x₀, p = x₂ − x₀, q = x₃ − x₁ as in the loop,
+  //   [N₁·((‖e‖² − p·e) d₀ + (p·e) d₁ − ‖e‖² d₂)] / (‖e‖ ‖N₁‖²)
+  //   + [N₂·(−(q·e) d₀ + (q·e + ‖e‖²) d₁ − ‖e‖² d₃)] / (‖e‖ ‖N₂‖²);
+  // K⁺_ii = k2 ∇_iθ ∇_iθᵀ is the projected block.
+  //
   // Layout: 32 bytes in float and double (a power of two, so the vectorizer loads the fields
   // of consecutive records as strided groups); the role is the sign of the last index: v3 holds
   // x₃'s index for a v[0] record and its complement ~index (negative) for a v[2] record.
@@ -310,18 +318,32 @@ struct DihedralBending {
   }
 
   // All of one vertex's records: f −= Σ k2 δ ∇_iθ, H += Σ k2 ∇_iθ ∇_iθᵀ (PROJECT), or the
-  // exact blocks through accumulate() (!PROJECT).
-  template <bool PROJECT>
+  // exact blocks through accumulate() (!PROJECT); DAMPED adds the damping terms (k_d of
+  // record k: damp.k_d[k]).
+  template <bool PROJECT, bool DAMPED = false>
   VBD_HD VBD_FORCE_INLINE static void accumulate_local_all(const Local* rec, Index n,
                                                            const Vec3& xi, const Vec3* x,
-                                                           Vec3& f, SymMat3T<Real>& H) {
+                                                           Vec3& f, SymMat3T<Real>& H,
+                                                           const RecordDamping<Real>& damp = {}) {
     (void)xi;  // x[v[0]] or x[v[2]] is xi
     if constexpr (!PROJECT) {
       for (Index k = 0; k < n; ++k) {
         const Local& l = rec[k];
-        const Vec3 xs[4] = {x[l.v[0]], x[l.v[1]], x[l.v[2]], x[l.vertex3()]};
+        const Index vs[4] = {l.v[0], l.v[1], l.v[2], l.vertex3()};
+        const Vec3 xs[4] = {x[vs[0]], x[vs[1]], x[vs[2]], x[vs[3]]};
+        const int role = l.opposite() ? 2 : 0;
         Mat3 Hi = Mat3::zero();
-        accumulate<false>(element_of(l), xs, l.opposite() ? 2 : 0, f, Hi);
+        accumulate<false>(element_of(l), xs, role, f, Hi);
+        if constexpr (DAMPED) {
+          Vec3 ds[4];
+          for (int q = 0; q < 4; ++q) ds[q] = xs[q] - damp.x_t[vs[q]];
+          Vec3 Kd;
+          Mat3 Kii;
+          damping(element_of(l), xs, role, ds, Kd, Kii);
+          const Real c = damp.k_d[k] * damp.inv_h;
+          f -= c * Kd;
+          Hi += c * Kii;
+        }
         H.xx += Hi.m[0][0];
         H.yy += Hi.m[1][1];
         H.zz += Hi.m[2][2];
@@ -335,6 +357,7 @@ struct DihedralBending {
       Real hxx = Real(0), hyy = Real(0), hzz = Real(0), hxy = Real(0), hxz = Real(0),
            hyz = Real(0);
       const Real* xr = x[0].v;  // Vec3T is exactly three Reals (types.hpp)
+      const Real* tr = DAMPED ? damp.x_t[0].v : nullptr;
       // the next vertex's records (the sweep reads them in storage order; see prefetch.hpp)
       detail::prefetch_following(rec, std::size_t(n) * sizeof(Local));
       VBD_PRAGMA_SIMD("omp simd reduction(+ : fx, fy, fz, hxx, hyy, hzz, hxy, hxz, hyz)")
@@ -372,11 +395,29 @@ struct DihedralBending {
         const Real a1 = ok ? (opp ? Real(0) : a1e) : Real(0);
         const Real gx = a0 * ax + a1 * bx, gy = a0 * ay + a1 * by, gz = a0 * az + a1 * bz;
         const Real k2d = l.k2 * d;
-        const Real c = ok ? k2d : Real(0);
+        Real c = ok ? k2d : Real(0);
+        Real k2 = l.k2;
+        if constexpr (DAMPED) {
+          // d_j = x_j − x_j^t, then θ's derivative along d (see above)
+          const Real d0x = xr[i0] - tr[i0], d0y = xr[i0 + 1] - tr[i0 + 1], d0z = xr[i0 + 2] - tr[i0 + 2];
+          const Real d1x = xr[i1] - tr[i1], d1y = xr[i1 + 1] - tr[i1 + 1], d1z = xr[i1 + 2] - tr[i1 + 2];
+          const Real d2x = xr[i2] - tr[i2], d2y = xr[i2 + 1] - tr[i2 + 1], d2z = xr[i2 + 2] - tr[i2 + 2];
+          const Real d3x = xr[i3] - tr[i3], d3y = xr[i3 + 1] - tr[i3 + 1], d3z = xr[i3 + 2] - tr[i3 + 2];
+          const Real u0 = le2 - pe, u2 = -le2;
+          const Real w0 = -qe, w1 = qe + le2;
+          const Real ux = u0 * d0x + pe * d1x + u2 * d2x, uy = u0 * d0y + pe * d1y + u2 * d2y,
+                     uz = u0 * d0z + pe * d1z + u2 * d2z;
+          const Real wx = w0 * d0x + w1 * d1x + u2 * d3x, wy = w0 * d0y + w1 * d1y + u2 * d3y,
+                     wz = w0 * d0z + w1 * d1z + u2 * d3z;
+          const Real sd = r0 * (ax * ux + ay * uy + az * uz) + r1 * (bx * wx + by * wy + bz * wz);
+          const Real ch = damp.k_d[k] * damp.inv_h;
+          const Real cd = ch * l.k2 * sd;
+          c = ok ? k2d + cd : Real(0);
+          k2 = (Real(1) + ch) * l.k2;
+        }
         fx -= c * gx;
         fy -= c * gy;
         fz -= c * gz;
-        const Real k2 = l.k2;
         hxx += k2 * gx * gx;
         hyy += k2 * gy * gy;
         hzz += k2 * gz * gz;
@@ -389,11 +430,12 @@ struct DihedralBending {
   }
 
   // One record (tests; the sweep uses accumulate_local_all).
-  template <bool PROJECT>
+  template <bool PROJECT, bool DAMPED = false>
   VBD_HD VBD_FORCE_INLINE static void accumulate_local(const Local& l, const Vec3& xi,
                                                        const Vec3* x, Vec3& f,
-                                                       SymMat3T<Real>& H) {
-    accumulate_local_all<PROJECT>(&l, 1, xi, x, f, H);
+                                                       SymMat3T<Real>& H,
+                                                       const RecordDamping<Real>& damp = {}) {
+    accumulate_local_all<PROJECT, DAMPED>(&l, 1, xi, x, f, H, damp);
   }
 
   template <bool PROJECT>

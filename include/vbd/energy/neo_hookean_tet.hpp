@@ -20,6 +20,7 @@
 
 #include <cmath>
 
+#include "vbd/energy/records.hpp"
 #include "vbd/energy/tet_common.hpp"
 #include "vbd/math/small_matrix.hpp"
 
@@ -121,7 +122,14 @@ struct StableNeoHookeanTet {
   //   f −= V (μ(1 − r) F g_i + λ(J − α) C g_i),   r = 1/(I_C + 1)
   //   H += V μ(1 − r)‖g_i‖² I + 2Vμ r² (F g_i)(F g_i)ᵀ + Vλκ² n nᵀ,
   // the same as accumulate() in fewer operations (no F, no cofactor matrix) and from data
-  // read contiguously. Only elements without damping use this form.
+  // read contiguously.
+  //
+  // Damped (DAMPED, k_d/h = c): with d_k = x_k − x_k^t and δ_p = d_{o_p} − d_i, δF = Σ_p δ_p g_pᵀ,
+  //   δF g_i = Σ_p w_p δ_p,   F:δF = Σ_pq M_pq (e_p·δ_q),
+  //   C:δF = κ (δ₀·(e₁×e₂) + δ₁·(e₂×e₀) + δ₂·(e₀×e₁))   (the derivative of J = κ det[e₀ e₁ e₂]),
+  // so damping()'s row K⁺_i· d = V ∂P⁺[δF] g_i is
+  //   V μ(1 − r) δF g_i + 2Vμ r² (F:δF) F g_i − Vλκ² (C:δF / κ) n,
+  // and K⁺_ii is the block above: H gets it (1 + c) times.
   struct Local {
     Index v[3];    // the other vertices o₀, o₁, o₂
     Real M[6];     // M₀₀, M₁₁, M₂₂, M₀₁, M₀₂, M₁₂
@@ -161,11 +169,13 @@ struct StableNeoHookeanTet {
   }
 
   // Adds vertex xi's block of the record's element; x holds the other vertices' positions.
-  // PSD as it stands (see the header comment), so PROJECT changes nothing.
-  template <bool PROJECT>
+  // PSD as it stands (see the header comment), so PROJECT changes nothing. DAMPED adds the
+  // damping terms with k_d = damp.k_d[0] (see RecordDamping).
+  template <bool PROJECT, bool DAMPED = false>
   VBD_HD VBD_FORCE_INLINE static void accumulate_local(const Local& l, const Vec3& xi,
                                                        const Vec3* x, Vec3& f,
-                                                       SymMat3T<Real>& H) {
+                                                       SymMat3T<Real>& H,
+                                                       const RecordDamping<Real>& damp = {}) {
     // See PREFETCH_RECORDS: the records are read in storage order.
     detail::prefetch_ahead<PREFETCH_RECORDS * sizeof(Local)>(&l);
     const Vec3 e0 = x[l.v[0]] - xi, e1 = x[l.v[1]] - xi, e2 = x[l.v[2]] - xi;
@@ -181,9 +191,29 @@ struct StableNeoHookeanTet {
     const Real r = Real(1) / (Ic + Real(1));
     const Real Va = l.Vmu * (Real(1) - r);
     f += (l.beta * (detE - l.alpha_k)) * n - Va * Fg;
-    add_diagonal(H, Va * gg);
-    add_outer(H, Real(2) * l.Vmu * r * r, Fg);
-    add_outer(H, l.beta, n);
+    if constexpr (DAMPED) {
+      const Real c = damp.k_d[0] * damp.inv_h;
+      const Vec3* xt = damp.x_t;
+      const Vec3 d0 = (x[l.v[0]] - xt[l.v[0]]) - damp.dxi;
+      const Vec3 d1 = (x[l.v[1]] - xt[l.v[1]]) - damp.dxi;
+      const Vec3 d2 = (x[l.v[2]] - xt[l.v[2]]) - damp.dxi;
+      const Vec3 dFg = w0 * d0 + w1 * d1 + w2 * d2;
+      const Real FdF = l.M[0] * dot(e0, d0) + l.M[1] * dot(e1, d1) + l.M[2] * dot(e2, d2) +
+                       l.M[3] * (dot(e0, d1) + dot(e1, d0)) +
+                       l.M[4] * (dot(e0, d2) + dot(e2, d0)) +
+                       l.M[5] * (dot(e1, d2) + dot(e2, d1));
+      const Real dJ = dot(d0, cross(e1, e2)) + dot(d1, cross(e2, e0)) + dot(d2, cross(e0, e1));
+      const Real b = Real(2) * l.Vmu * r * r;
+      f -= c * (Va * dFg + (b * FdF) * Fg - (l.beta * dJ) * n);
+      const Real s = Real(1) + c;
+      add_diagonal(H, s * (Va * gg));
+      add_outer(H, s * b, Fg);
+      add_outer(H, s * l.beta, n);
+    } else {
+      add_diagonal(H, Va * gg);
+      add_outer(H, Real(2) * l.Vmu * r * r, Fg);
+      add_outer(H, l.beta, n);
+    }
   }
 
   template <bool PROJECT>

@@ -34,6 +34,7 @@
 
 #include "vbd/core/prefetch.hpp"
 #include "vbd/core/types.hpp"
+#include "vbd/energy/records.hpp"
 #include "vbd/math/small_matrix.hpp"
 
 namespace vbd {
@@ -211,6 +212,11 @@ struct StVKMembrane {
   // f_c = Σ_p g_p[c] e_p and F Fᵀ = f₀f₀ᵀ + f₁f₁ᵀ; g_i = −(g₀ + g₁). The block is accumulate()'s
   // with the area folded into the Lamé parameters (A S is the stress of (Aμ, Aλ), and
   // (A S)⁺ = A S⁺ for A >= 0).
+  //
+  // Damped (DAMPED, k_d/h = c): with δ_p = d_{o_p} − d_i, d_k = x_k − x_k^t, the columns of δF
+  // are δf_c = Σ_p g_p[c] δ_p; δE = ½(δFᵀF + FᵀδF), and damping()'s row is
+  //   K⁺_i· d = δF (A S⁺ g_i) + F (A δS g_i),   A δS = 2Aμ δE + Aλ tr(δE) I,
+  // while K⁺_ii is the projected block: H gets the block plus c times the projected block.
   // Padded to 8 Reals (32 bytes in float, 64 in double: a power of two, so the vectorizer loads
   // the fields of consecutive records as strided groups).
   struct alignas(8 * sizeof(Real)) Local {
@@ -236,10 +242,11 @@ struct StVKMembrane {
     return l;
   }
 
-  template <bool PROJECT>
+  template <bool PROJECT, bool DAMPED = false>
   VBD_HD VBD_FORCE_INLINE static void accumulate_local(const Local& l, const Vec3& xi,
                                                        const Vec3* x, Vec3& f,
-                                                       SymMat3T<Real>& H) {
+                                                       SymMat3T<Real>& H,
+                                                       const RecordDamping<Real>& damp = {}) {
     const Vec3 e0 = x[l.v[0]] - xi, e1 = x[l.v[1]] - xi;
     const Vec3 f0 = l.G[0][0] * e0 + l.G[1][0] * e1;
     const Vec3 f1 = l.G[0][1] * e0 + l.G[1][1] * e1;
@@ -261,7 +268,30 @@ struct StVKMembrane {
     add_outer(H, mgg, f0);
     add_outer(H, mgg, f1);
     add_outer(H, l.Amu + l.Alambda, Fg);
-    if constexpr (PROJECT) {
+    if constexpr (DAMPED) {
+      const Real c = damp.k_d[0] * damp.inv_h;
+      const Vec3 d0 = (x[l.v[0]] - damp.x_t[l.v[0]]) - damp.dxi;
+      const Vec3 d1 = (x[l.v[1]] - damp.x_t[l.v[1]]) - damp.dxi;
+      const Vec3 df0 = l.G[0][0] * d0 + l.G[1][0] * d1;
+      const Vec3 df1 = l.G[0][1] * d0 + l.G[1][1] * d1;
+      const Mat2 Sp = detail::membrane_project_psd2(S);
+      const Real Spg0 = Sp.m[0][0] * gi0 + Sp.m[0][1] * gi1;
+      const Real Spg1 = Sp.m[1][0] * gi0 + Sp.m[1][1] * gi1;
+      const Real dE00 = dot(df0, f0), dE11 = dot(df1, f1);
+      const Real dE01 = Real(0.5) * (dot(df0, f1) + dot(f0, df1));
+      const Real dlt = l.Alambda * (dE00 + dE11);
+      const Real dS00 = Real(2) * l.Amu * dE00 + dlt, dS11 = Real(2) * l.Amu * dE11 + dlt;
+      const Real dS01 = Real(2) * l.Amu * dE01;
+      const Real dSg0 = dS00 * gi0 + dS01 * gi1, dSg1 = dS01 * gi0 + dS11 * gi1;
+      f -= c * (Spg0 * df0 + Spg1 * df1 + dSg0 * f0 + dSg1 * f1);
+      const Real gSpg = gi0 * Spg0 + gi1 * Spg1;
+      // K⁺_ii = the projected block
+      add_outer(H, c * mgg, f0);
+      add_outer(H, c * mgg, f1);
+      add_outer(H, c * (l.Amu + l.Alambda), Fg);
+      add_diagonal(H, (PROJECT ? Real(1) + c : c) * gSpg);
+      if constexpr (!PROJECT) add_diagonal(H, gi0 * Sg0 + gi1 * Sg1);
+    } else if constexpr (PROJECT) {
       // See accumulate(): S⁺ in the geometric term.
       const Mat2 Sp = detail::membrane_project_psd2(S);
       add_diagonal(H, gi0 * (Sp.m[0][0] * gi0 + Sp.m[0][1] * gi1) +
@@ -276,10 +306,17 @@ struct StVKMembrane {
   // another order. gᵀS⁺g in closed form: with the eigenvalues l₁ ≥ l₂ of S, S⁺ = S (l₂ ≥ 0),
   // 0 (l₁ ≤ 0), else l₁/(l₁ − l₂) (S − l₂ I) (membrane_project_psd2), so
   // gᵀS⁺g = l₁ (gᵀSg − l₂ gᵀg)/(l₁ − l₂).
-  template <bool PROJECT>
+  // DAMPED: S⁺g_i = t (S g_i − s g_i) with (t, s) = (1, 0) for l₂ >= 0, (0, 0) for l₁ <= 0,
+  // else (l₁/(l₁ − l₂), l₂): the damping row above, by selects as well.
+  template <bool PROJECT, bool DAMPED = false>
   VBD_HD VBD_FORCE_INLINE static void accumulate_local_all(const Local* rec, Index n,
                                                            const Vec3& xi, const Vec3* x,
-                                                           Vec3& f, SymMat3T<Real>& H) {
+                                                           Vec3& f, SymMat3T<Real>& H,
+                                                           const RecordDamping<Real>& damp = {}) {
+    if constexpr (DAMPED) {
+      accumulate_local_all_damped<PROJECT>(rec, n, xi, x, f, H, damp);
+      return;
+    }
     using std::sqrt;
     Real fx = Real(0), fy = Real(0), fz = Real(0);
     Real hxx = Real(0), hyy = Real(0), hzz = Real(0), hxy = Real(0), hxz = Real(0),
@@ -327,6 +364,94 @@ struct StVKMembrane {
         const Real mixed = l1 * (gSg - l2 * gg) / (l1 - l2);
         q = l2 >= Real(0) ? gSg : (l1 <= Real(0) ? Real(0) : mixed);
       }
+      hxx += mgg * (f0x * f0x + f1x * f1x) + ml * Fgx * Fgx + q;
+      hyy += mgg * (f0y * f0y + f1y * f1y) + ml * Fgy * Fgy + q;
+      hzz += mgg * (f0z * f0z + f1z * f1z) + ml * Fgz * Fgz + q;
+      hxy += mgg * (f0x * f0y + f1x * f1y) + ml * Fgx * Fgy;
+      hxz += mgg * (f0x * f0z + f1x * f1z) + ml * Fgx * Fgz;
+      hyz += mgg * (f0y * f0z + f1y * f1z) + ml * Fgy * Fgz;
+    }
+    add_sums(f, H, fx, fy, fz, hxx, hyy, hzz, hxy, hxz, hyz);
+  }
+
+  // The damped loop of accumulate_local_all (a separate loop so that the undamped one stays
+  // as it is).
+  template <bool PROJECT>
+  VBD_HD VBD_FORCE_INLINE static void accumulate_local_all_damped(
+      const Local* rec, Index n, const Vec3& xi, const Vec3* x, Vec3& f, SymMat3T<Real>& H,
+      const RecordDamping<Real>& damp) {
+    using std::sqrt;
+    Real fx = Real(0), fy = Real(0), fz = Real(0);
+    Real hxx = Real(0), hyy = Real(0), hzz = Real(0), hxy = Real(0), hxz = Real(0),
+         hyz = Real(0);
+    const Real xx = xi[0], xy = xi[1], xz = xi[2];
+    const Real dx = damp.dxi[0], dy = damp.dxi[1], dz = damp.dxi[2];
+    const Real* xr = x[0].v;  // Vec3T is exactly three Reals (types.hpp)
+    const Real* tr = damp.x_t[0].v;
+    const Real* kd = damp.k_d;
+    const Real inv_h = damp.inv_h;
+    detail::prefetch_following(rec, std::size_t(n) * sizeof(Local));
+    VBD_PRAGMA_SIMD("omp simd reduction(+ : fx, fy, fz, hxx, hyy, hzz, hxy, hxz, hyz)")
+    for (Index k = 0; k < n; ++k) {
+      const Local& l = rec[k];
+      const Index i0 = 3 * l.v[0], i1 = 3 * l.v[1];
+      const Real ax = xr[i0] - xx, ay = xr[i0 + 1] - xy, az = xr[i0 + 2] - xz;
+      const Real bx = xr[i1] - xx, by = xr[i1 + 1] - xy, bz = xr[i1 + 2] - xz;
+      // δ_p = (x_{o_p} − x_{o_p}^t) − (x_i − x_i^t)
+      const Real pax = (xr[i0] - tr[i0]) - dx, pay = (xr[i0 + 1] - tr[i0 + 1]) - dy,
+                 paz = (xr[i0 + 2] - tr[i0 + 2]) - dz;
+      const Real pbx = (xr[i1] - tr[i1]) - dx, pby = (xr[i1 + 1] - tr[i1 + 1]) - dy,
+                 pbz = (xr[i1 + 2] - tr[i1 + 2]) - dz;
+      const Real g00 = l.G[0][0], g01 = l.G[0][1], g10 = l.G[1][0], g11 = l.G[1][1];
+      const Real f0x = g00 * ax + g10 * bx, f0y = g00 * ay + g10 * by, f0z = g00 * az + g10 * bz;
+      const Real f1x = g01 * ax + g11 * bx, f1y = g01 * ay + g11 * by, f1z = g01 * az + g11 * bz;
+      const Real q0x = g00 * pax + g10 * pbx, q0y = g00 * pay + g10 * pby,
+                 q0z = g00 * paz + g10 * pbz;
+      const Real q1x = g01 * pax + g11 * pbx, q1y = g01 * pay + g11 * pby,
+                 q1z = g01 * paz + g11 * pbz;
+      const Real gi0 = -(g00 + g10), gi1 = -(g01 + g11);
+      const Real E00 = Real(0.5) * (f0x * f0x + f0y * f0y + f0z * f0z - Real(1));
+      const Real E11 = Real(0.5) * (f1x * f1x + f1y * f1y + f1z * f1z - Real(1));
+      const Real E01 = Real(0.5) * (f0x * f1x + f0y * f1y + f0z * f1z);
+      const Real lt = l.Alambda * (E00 + E11);
+      const Real S00 = Real(2) * l.Amu * E00 + lt;
+      const Real S11 = Real(2) * l.Amu * E11 + lt;
+      const Real S01 = Real(2) * l.Amu * E01;
+      const Real Sg0 = S00 * gi0 + S01 * gi1;
+      const Real Sg1 = S01 * gi0 + S11 * gi1;
+      const Real gg = gi0 * gi0 + gi1 * gi1;
+      const Real gSg = gi0 * Sg0 + gi1 * Sg1;
+      // S⁺ g_i by selects
+      const Real m = Real(0.5) * (S00 + S11), hd = Real(0.5) * (S00 - S11);
+      const Real r = sqrt(hd * hd + S01 * S01);
+      const Real l1 = m + r, l2 = m - r;
+      const Real tm = l1 / (l1 - l2);  // used only when l₁ > 0 > l₂
+      const Real t = l2 >= Real(0) ? Real(1) : (l1 <= Real(0) ? Real(0) : tm);
+      const Real sh = l2 >= Real(0) ? Real(0) : l2;
+      const Real Spg0 = t * (Sg0 - sh * gi0), Spg1 = t * (Sg1 - sh * gi1);
+      const Real gSpg = t * (gSg - sh * gg);
+      // A δS g_i
+      const Real dE00 = q0x * f0x + q0y * f0y + q0z * f0z;
+      const Real dE11 = q1x * f1x + q1y * f1y + q1z * f1z;
+      const Real dE01 = Real(0.5) * (q0x * f1x + q0y * f1y + q0z * f1z + f0x * q1x +
+                                     f0y * q1y + f0z * q1z);
+      const Real dlt = l.Alambda * (dE00 + dE11);
+      const Real dS00 = Real(2) * l.Amu * dE00 + dlt, dS11 = Real(2) * l.Amu * dE11 + dlt;
+      const Real dS01 = Real(2) * l.Amu * dE01;
+      const Real dSg0 = dS00 * gi0 + dS01 * gi1, dSg1 = dS01 * gi0 + dS11 * gi1;
+      const Real c = kd[k] * inv_h;
+      // f −= A S g_i's row + c K⁺_i· d
+      const Real u0 = Sg0 + c * dSg0, u1 = Sg1 + c * dSg1;
+      const Real v0 = c * Spg0, v1 = c * Spg1;
+      fx -= u0 * f0x + u1 * f1x + v0 * q0x + v1 * q1x;
+      fy -= u0 * f0y + u1 * f1y + v0 * q0y + v1 * q1y;
+      fz -= u0 * f0z + u1 * f1z + v0 * q0z + v1 * q1z;
+      const Real Fgx = gi0 * f0x + gi1 * f1x, Fgy = gi0 * f0y + gi1 * f1y,
+                 Fgz = gi0 * f0z + gi1 * f1z;
+      const Real s = Real(1) + c;
+      const Real mgg = s * (l.Amu * gg);
+      const Real ml = s * (l.Amu + l.Alambda);
+      const Real q = PROJECT ? s * gSpg : gSg + c * gSpg;
       hxx += mgg * (f0x * f0x + f1x * f1x) + ml * Fgx * Fgx + q;
       hyy += mgg * (f0y * f0y + f1y * f1y) + ml * Fgy * Fgy + q;
       hzz += mgg * (f0z * f0z + f1z * f1z) + ml * Fgz * Fgz + q;

@@ -71,11 +71,13 @@ struct ElementBlock {
   // Vertex-centric copies of the rest data (finalize), one record per incidence, stored in
   // the order the sweep visits the vertices (color by color, ascending within a color):
   // vertex v's records are local[local_range[v][0] .. local_range[v][1]). Empty when the type
-  // has no such form or when some element of the block is damped (the damping path needs
-  // the whole element): the sweep then reads `elements`. Built by finalize() (edit elements
+  // has no such form: the sweep then reads `elements`. Built by finalize() (edit elements
   // before it) and rebuilt after tearing.
   std::vector<typename detail::LocalRecordOf<E>::type> local;
   std::vector<std::array<Index, 2>> local_range;
+  // k_d of each record's element, aligned with `local`; empty when no element of the block is
+  // damped, so that the sweep runs the undamped record loops (records/RecordDamping).
+  std::vector<typename E::Real> local_k_d;
   bool empty() const { return elements.empty(); }
   std::span<const Incidence> incident(Index v) const {
     return {entries.data() + first[v], std::size_t(last[v] - first[v])};
@@ -579,17 +581,22 @@ void Model<Real>::build_local(B& b) const {
   using E = typename B::Type;
   b.local.clear();
   b.local_range.clear();
+  b.local_k_d.clear();
   if constexpr (HasVertexLocal<E>) {
     if (b.elements.empty()) return;
-    for (const auto& e : b.elements)
-      if (e.k_d != Real(0)) return;
+    bool damped = false;
+    for (const auto& e : b.elements) damped = damped || e.k_d != Real(0);
     b.local.reserve(b.entries.size());
+    if (damped) b.local_k_d.reserve(b.entries.size());
     b.local_range.assign(std::size_t(num_vertices()), {0, 0});
     for (int c = 0; c < m_coloring.num_colors(); ++c)
       for (const Index v : m_coloring.group(c)) {
         const Index begin = Index(b.local.size());
-        for (const Incidence inc : b.incident(v))
-          b.local.push_back(E::make_local(b.elements[inc.element], int(inc.local)));
+        for (const Incidence inc : b.incident(v)) {
+          const auto& e = b.elements[inc.element];
+          b.local.push_back(E::make_local(e, int(inc.local)));
+          if (damped) b.local_k_d.push_back(e.k_d);
+        }
         b.local_range[v] = {begin, Index(b.local.size())};
       }
   }

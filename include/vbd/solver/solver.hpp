@@ -562,20 +562,19 @@ VBD_FORCE_INLINE void Solver<Real>::accumulate_vertex(Index i, Vec3& f, Mat3& H,
               using E = typename std::remove_cvref_t<decltype(b)>::Type;
               if constexpr (HasVertexLocal<E>) {
                 if (!b.local.empty()) {
-                  // Vertex-centric records: contiguous, in sweep order (see ElementBlock).
+                  // Vertex-centric records: contiguous, in sweep order (see ElementBlock);
+                  // the damped loops when some element of the block is damped.
                   const auto range = b.local_range[i];
-                  const auto* rec = b.local.data();
+                  const auto* rec = b.local.data() + range[0];
+                  const Index n = range[1] - range[0];
                   SymMat3T<Real> Hs = SymMat3T<Real>::zero();
-                  if constexpr (requires { E::template accumulate_local_all<PROJECT>(
-                                               rec, Index(0), xi, x, f, Hs); }) {
-                    // all the vertex's records in one (vectorized) loop
-                    E::template accumulate_local_all<PROJECT>(
-                        rec + range[0], range[1] - range[0], xi, x, f, Hs);
-                    add_to(H, Hs);
-                    return;
+                  if (b.local_k_d.empty()) {
+                    accumulate_records<E, PROJECT, false>(rec, n, xi, x, f, Hs, {});
+                  } else {
+                    const RecordDamping<Real> damp{m_x_prev.data(), b.local_k_d.data() + range[0],
+                                                   xi - m_x_prev[i], inv_h};
+                    accumulate_records<E, PROJECT, true>(rec, n, xi, x, f, Hs, damp);
                   }
-                  for (Index k = range[0]; k < range[1]; ++k)
-                    E::template accumulate_local<PROJECT>(rec[k], xi, x, f, Hs);
                   add_to(H, Hs);
                   return;
                 }
