@@ -702,9 +702,10 @@ void compare_damped_batch(unsigned seed) {
         const auto s = cl::make_sample<E>(rng);
         auto xs = cl::deform(s, mode, rng);
         auto xts = step_start(xs, s.size, rng);
-        // the membrane reads x_i and x_i − x_i^t from the call: give every sample the same
-        // ones by translating x and x^t (a translation changes nothing in the element)
-        if (k > 0 && !std::is_same_v<E, DihedralBending<double>>) {
+        // the records read x_i (membrane) and x_i − x_i^t (both) from the call: give every
+        // sample the same ones by translating x and x^t (a translation changes nothing in
+        // the element)
+        if (k > 0) {
           const Vec3d dx = x[std::size_t(i)] - xs[std::size_t(i)];
           const Vec3d dt = xt[std::size_t(i)] - xts[std::size_t(i)];
           for (int q = 0; q < N; ++q) {

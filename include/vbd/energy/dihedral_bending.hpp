@@ -277,7 +277,8 @@ struct DihedralBending {
   // and Σ_j ∇_jθ·d_j (θ's derivative along d, the same in the record's vertex order) is, with
   // e = x₁ − x₀, p = x₂ − x₀, q = x₃ − x₁ as in the loop,
   //   [N₁·((‖e‖² − p·e) d₀ + (p·e) d₁ − ‖e‖² d₂)] / (‖e‖ ‖N₁‖²)
-  //   + [N₂·(−(q·e) d₀ + (q·e + ‖e‖²) d₁ − ‖e‖² d₃)] / (‖e‖ ‖N₂‖²);
+  //   + [N₂·(−(q·e) d₀ + (q·e + ‖e‖²) d₁ − ‖e‖² d₃)] / (‖e‖ ‖N₂‖²)
+  // (the loop subtracts d₀ from every d_j first, which changes nothing as Σ_j ∇_jθ = 0);
   // K⁺_ii = k2 ∇_iθ ∇_iθᵀ is the projected block.
   //
   // Layout: 32 bytes in float and double (a power of two, so the vectorizer loads the fields
@@ -358,6 +359,7 @@ struct DihedralBending {
            hyz = Real(0);
       const Real* xr = x[0].v;  // Vec3T is exactly three Reals (types.hpp)
       const Real* tr = DAMPED ? damp.x_t[0].v : nullptr;
+      const Real dix = damp.dxi[0], diy = damp.dxi[1], diz = damp.dxi[2];
       // the next vertex's records (the sweep reads them in storage order; see prefetch.hpp)
       detail::prefetch_following(rec, std::size_t(n) * sizeof(Local));
       VBD_PRAGMA_SIMD("omp simd reduction(+ : fx, fy, fz, hxx, hyy, hzz, hxy, hxz, hyz)")
@@ -398,18 +400,23 @@ struct DihedralBending {
         Real c = ok ? k2d : Real(0);
         Real k2 = l.k2;
         if constexpr (DAMPED) {
-          // d_j = x_j − x_j^t, then θ's derivative along d (see above)
-          const Real d0x = xr[i0] - tr[i0], d0y = xr[i0 + 1] - tr[i0 + 1], d0z = xr[i0 + 2] - tr[i0 + 2];
-          const Real d1x = xr[i1] - tr[i1], d1y = xr[i1 + 1] - tr[i1 + 1], d1z = xr[i1 + 2] - tr[i1 + 2];
-          const Real d2x = xr[i2] - tr[i2], d2y = xr[i2 + 1] - tr[i2 + 1], d2z = xr[i2 + 2] - tr[i2 + 2];
-          const Real d3x = xr[i3] - tr[i3], d3y = xr[i3 + 1] - tr[i3 + 1], d3z = xr[i3 + 2] - tr[i3 + 2];
-          const Real u0 = le2 - pe, u2 = -le2;
-          const Real w0 = -qe, w1 = qe + le2;
-          const Real ux = u0 * d0x + pe * d1x + u2 * d2x, uy = u0 * d0y + pe * d1y + u2 * d2y,
-                     uz = u0 * d0z + pe * d1z + u2 * d2z;
-          const Real wx = w0 * d0x + w1 * d1x + u2 * d3x, wy = w0 * d0y + w1 * d1y + u2 * d3y,
-                     wz = w0 * d0z + w1 * d1z + u2 * d3z;
-          const Real sd = r0 * (ax * ux + ay * uy + az * uz) + r1 * (bx * wx + by * wy + bz * wz);
+          // θ's derivative along d (see above) with d₀ subtracted from every d_j (Σ_j ∇_jθ = 0):
+          // D_j = d_j − d₀, then [N₁·((p·e) D₁ − ‖e‖² D₂)]/(‖e‖‖N₁‖²) + [N₂·((q·e + ‖e‖²) D₁
+          // − ‖e‖² D₃)]/(‖e‖‖N₂‖²). The record's own vertex (v[0] or v[2]) has d = damp.dxi,
+          // so x^t is read at the three others only.
+          const Index io = opp ? i0 : i2;  // the one of v[0], v[2] that is not the vertex
+          const Real dox = xr[io] - tr[io], doy = xr[io + 1] - tr[io + 1],
+                     doz = xr[io + 2] - tr[io + 2];
+          const Real d0x = opp ? dox : dix, d0y = opp ? doy : diy, d0z = opp ? doz : diz;
+          const Real d2x = opp ? dix : dox, d2y = opp ? diy : doy, d2z = opp ? diz : doz;
+          const Real D1x = (xr[i1] - tr[i1]) - d0x, D1y = (xr[i1 + 1] - tr[i1 + 1]) - d0y,
+                     D1z = (xr[i1 + 2] - tr[i1 + 2]) - d0z;
+          const Real D2x = d2x - d0x, D2y = d2y - d0y, D2z = d2z - d0z;
+          const Real D3x = (xr[i3] - tr[i3]) - d0x, D3y = (xr[i3 + 1] - tr[i3 + 1]) - d0y,
+                     D3z = (xr[i3 + 2] - tr[i3 + 2]) - d0z;
+          const Real aD1 = ax * D1x + ay * D1y + az * D1z, aD2 = ax * D2x + ay * D2y + az * D2z;
+          const Real bD1 = bx * D1x + by * D1y + bz * D1z, bD3 = bx * D3x + by * D3y + bz * D3z;
+          const Real sd = r0 * (pe * aD1 - le2 * aD2) + r1 * ((qe + le2) * bD1 - le2 * bD3);
           const Real ch = damp.k_d[k] * damp.inv_h;
           const Real cd = ch * l.k2 * sd;
           c = ok ? k2d + cd : Real(0);

@@ -178,42 +178,67 @@ struct StableNeoHookeanTet {
                                                        const RecordDamping<Real>& damp = {}) {
     // See PREFETCH_RECORDS: the records are read in storage order.
     detail::prefetch_ahead<PREFETCH_RECORDS * sizeof(Local)>(&l);
-    const Vec3 e0 = x[l.v[0]] - xi, e1 = x[l.v[1]] - xi, e2 = x[l.v[2]] - xi;
-    const Vec3 n = cross(e1 - e0, e2 - e0);
-    const Real detE = dot(e0, n);
-    const Real Ic = l.M[0] * dot(e0, e0) + l.M[1] * dot(e1, e1) + l.M[2] * dot(e2, e2) +
-                    Real(2) * (l.M[3] * dot(e0, e1) + l.M[4] * dot(e0, e2) + l.M[5] * dot(e1, e2));
-    const Real w0 = -(l.M[0] + l.M[3] + l.M[4]);
-    const Real w1 = -(l.M[3] + l.M[1] + l.M[5]);
-    const Real w2 = -(l.M[4] + l.M[5] + l.M[2]);
-    const Real gg = -(w0 + w1 + w2);
-    const Vec3 Fg = w0 * e0 + w1 * e1 + w2 * e2;
-    const Real r = Real(1) / (Ic + Real(1));
-    const Real Va = l.Vmu * (Real(1) - r);
-    f += (l.beta * (detE - l.alpha_k)) * n - Va * Fg;
     if constexpr (DAMPED) {
-      const Real c = damp.k_d[0] * damp.inv_h;
-      const Vec3* xt = damp.x_t;
-      const Vec3 d0 = (x[l.v[0]] - xt[l.v[0]]) - damp.dxi;
-      const Vec3 d1 = (x[l.v[1]] - xt[l.v[1]]) - damp.dxi;
-      const Vec3 d2 = (x[l.v[2]] - xt[l.v[2]]) - damp.dxi;
-      const Vec3 dFg = w0 * d0 + w1 * d1 + w2 * d2;
-      const Real FdF = l.M[0] * dot(e0, d0) + l.M[1] * dot(e1, d1) + l.M[2] * dot(e2, d2) +
-                       l.M[3] * (dot(e0, d1) + dot(e1, d0)) +
-                       l.M[4] * (dot(e0, d2) + dot(e2, d0)) +
-                       l.M[5] * (dot(e1, d2) + dot(e2, d1));
-      const Real dJ = dot(d0, cross(e1, e2)) + dot(d1, cross(e2, e0)) + dot(d2, cross(e0, e1));
-      const Real b = Real(2) * l.Vmu * r * r;
-      f -= c * (Va * dFg + (b * FdF) * Fg - (l.beta * dJ) * n);
-      const Real s = Real(1) + c;
-      add_diagonal(H, s * (Va * gg));
-      add_outer(H, s * b, Fg);
-      add_outer(H, s * l.beta, n);
+      accumulate_local_damped(l, xi, x, f, H, damp);
     } else {
+      const Vec3 e0 = x[l.v[0]] - xi, e1 = x[l.v[1]] - xi, e2 = x[l.v[2]] - xi;
+      const Vec3 n = cross(e1 - e0, e2 - e0);
+      const Real detE = dot(e0, n);
+      const Real Ic = l.M[0] * dot(e0, e0) + l.M[1] * dot(e1, e1) + l.M[2] * dot(e2, e2) +
+                      Real(2) * (l.M[3] * dot(e0, e1) + l.M[4] * dot(e0, e2) + l.M[5] * dot(e1, e2));
+      const Real w0 = -(l.M[0] + l.M[3] + l.M[4]);
+      const Real w1 = -(l.M[3] + l.M[1] + l.M[5]);
+      const Real w2 = -(l.M[4] + l.M[5] + l.M[2]);
+      const Real gg = -(w0 + w1 + w2);
+      const Vec3 Fg = w0 * e0 + w1 * e1 + w2 * e2;
+      const Real r = Real(1) / (Ic + Real(1));
+      const Real Va = l.Vmu * (Real(1) - r);
+      f += (l.beta * (detE - l.alpha_k)) * n - Va * Fg;
       add_diagonal(H, Va * gg);
       add_outer(H, Real(2) * l.Vmu * r * r, Fg);
       add_outer(H, l.beta, n);
     }
+  }
+
+  // The damped record (see "Damped" above). The same block as the undamped one, arranged to
+  // share work with the damping row: u_q = F g_q = Σ_p M_pq e_p gives I_C = Σ_q e_q·u_q,
+  // F g_i = −Σ_q u_q and F:δF = Σ_q δ_q·u_q; the face products c₀ = e₁×e₂, c₁ = e₂×e₀,
+  // c₂ = e₀×e₁ give n = c₀ + c₁ + c₂, det E = e₀·c₀ and C:δF/κ = Σ_p δ_p·c_p.
+  VBD_HD VBD_FORCE_INLINE static void accumulate_local_damped(const Local& l, const Vec3& xi,
+                                                              const Vec3* x, Vec3& f,
+                                                              SymMat3T<Real>& H,
+                                                              const RecordDamping<Real>& damp) {
+    const Vec3 x0 = x[l.v[0]], x1 = x[l.v[1]], x2 = x[l.v[2]];
+    const Vec3 e0 = x0 - xi, e1 = x1 - xi, e2 = x2 - xi;
+    const Vec3* xt = damp.x_t;
+    const Vec3 d0 = (x0 - xt[l.v[0]]) - damp.dxi;
+    const Vec3 d1 = (x1 - xt[l.v[1]]) - damp.dxi;
+    const Vec3 d2 = (x2 - xt[l.v[2]]) - damp.dxi;
+    const Vec3 u0 = l.M[0] * e0 + l.M[3] * e1 + l.M[4] * e2;
+    const Vec3 u1 = l.M[3] * e0 + l.M[1] * e1 + l.M[5] * e2;
+    const Vec3 u2 = l.M[4] * e0 + l.M[5] * e1 + l.M[2] * e2;
+    const Real Ic = dot(e0, u0) + dot(e1, u1) + dot(e2, u2);
+    const Real FdF = dot(d0, u0) + dot(d1, u1) + dot(d2, u2);
+    const Vec3 Fg = -(u0 + u1 + u2);
+    const Vec3 c0 = cross(e1, e2), c1 = cross(e2, e0), c2 = cross(e0, e1);
+    const Vec3 n = c0 + c1 + c2;
+    const Real detE = dot(e0, c0);
+    const Real dJ = dot(d0, c0) + dot(d1, c1) + dot(d2, c2);
+    const Real w0 = -(l.M[0] + l.M[3] + l.M[4]);
+    const Real w1 = -(l.M[3] + l.M[1] + l.M[5]);
+    const Real w2 = -(l.M[4] + l.M[5] + l.M[2]);
+    const Real gg = -(w0 + w1 + w2);
+    const Vec3 dFg = w0 * d0 + w1 * d1 + w2 * d2;
+    const Real r = Real(1) / (Ic + Real(1));
+    const Real Va = l.Vmu * (Real(1) - r);
+    const Real b = Real(2) * l.Vmu * r * r;
+    const Real c = damp.k_d[0] * damp.inv_h;
+    // −V P g_i − c K⁺_i· d
+    f += (l.beta * (detE - l.alpha_k + c * dJ)) * n - (Va + c * b * FdF) * Fg - (c * Va) * dFg;
+    const Real s = Real(1) + c;
+    add_diagonal(H, s * (Va * gg));
+    add_outer(H, s * b, Fg);
+    add_outer(H, s * l.beta, n);
   }
 
   template <bool PROJECT>
