@@ -46,6 +46,10 @@ endif()
   vbd_bench_test(vertex_update_tiny bench_vertex_update 0 "snh_box_clamped,125,320,4,double,1,1,"
                  FILE ${out}/vu.csv ARGS --sizes 125 --reals double --reps 1 --sweeps 1
                  --warmup 0 --threads 1 --csv ${out}/vu.csv)
+  vbd_bench_test(vertex_update_damped_cloth bench_vertex_update 0
+                 "k_d = 0.01 s.*stvk_cloth_bending_pinned,25,"
+                 FILE ${out}/vu_damped.csv ARGS --scene cloth --sizes 4 --reals float --reps 1
+                 --sweeps 1 --warmup 1 --threads 1 --damping 0.01 --csv ${out}/vu_damped.csv)
   vbd_bench_test(vertex_update_help bench_vertex_update 0 "^usage: bench_vertex_update" ARGS --help)
   vbd_bench_test(vertex_update_bad_sizes bench_vertex_update 2
                  "error: --sizes: expected a comma-separated list of positive integers, got '10,x'"
