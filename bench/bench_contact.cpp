@@ -1,6 +1,6 @@
 // Where the time of a step with mesh contacts goes: broad phase, narrow phase, contact
 // response and the rest of the solver, per step, for cloth with self-contact and a stack of
-// soft cubes (SPEC §5, §8, §9; Chen et al. 2024, Algorithm 1).
+// soft cubes (docs/method.md §5, §8, §9; Chen et al. 2024, Algorithm 1).
 //
 // Cases (all double precision, h = 1/60, `--iterations` sweeps per step, CCD every
 // `--ccd-interval` sweeps and DCD at every step start, as Solver::set_contacts does):

@@ -15,7 +15,7 @@
 //     minimum. Iterative methods are timed piecewise in one cap-iteration step per repetition
 //     (the clock stopped while the error at a grid point is read), which is the same as
 //     timing a separate k-iteration step; XPBD with substeps and Newton run a separate step
-//     per k. The state after k iterations is compared with x* by the SPEC §11 measures
+//     per k. The state after k iterations is compared with x* by the docs/method.md §11 measures
 //     (vbd::measure_step_error on a double solver holding the same begun step): relative
 //     position error ‖x − x*‖/‖x* − x_init‖, relative residual ‖∇G(x)‖/‖∇G(x_init)‖ and
 //     relative energy gap (G(x) − G*)/(G(x_init) − G*).
@@ -703,7 +703,7 @@ int main(int argc, char** argv) {
                fmt("%.2e", ref.newton.gradient / ref.newton.initial_gradient) +
                "): rel_position = |x - x*|/|x* - x_init|, rel_residual = "
                "|grad G(x)|/|grad G(x_init)|, rel_energy_gap = (G(x) - G*)/(G(x_init) - G*) "
-               "(SPEC 11); G and grad G in double");
+               "(docs/method.md §11); G and grad G in double");
       out.comment("iterations: VBD sweeps or Newton iterations; chebyshev_restarts: times the "
                "Chebyshev guard undid an extrapolation in the step");
       out.line("scene,config,real,iterations,time_ms_median,time_ms_min,reps,rel_position,"

@@ -1,4 +1,4 @@
-// Vertex graph coloring (SPEC §8): CSR graph construction, greedy coloring in three orders,
+// Vertex graph coloring (docs/method.md §8): CSR graph construction, greedy coloring in three orders,
 // and a balancing pass that evens out color sizes without adding colors.
 #include "vbd/solver/coloring.hpp"
 

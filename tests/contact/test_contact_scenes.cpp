@@ -232,7 +232,7 @@ namespace {
 // The step is small and the block soft for a reason of the solver, not of the contacts: a
 // uniform tangential error of the block (its rigid mode) shrinks per sweep only by about
 // (m_i/h²) / (m_i/h² + K_ii) (K_ii a vertex's elastic stiffness), and the adaptive initial
-// guess carries only the part of last step's acceleration along gravity (SPEC §6). Measured
+// guess carries only the part of last step's acceleration along gravity (docs/method.md §6). Measured
 // with this 2×2×2 block, μ_c = 0.1, θ = 0.3: E = 1e6 at h = 1/60, 20 sweeps gives a = 0.19
 // m/s² (expected 1.96), E = 1e5 at h = 1/240, 10 sweeps a = 1.957.
 std::vector<double> slide(double theta, double mu_c, double eps_v, int steps, double h) {
@@ -261,7 +261,7 @@ std::vector<double> slide(double theta, double mu_c, double eps_v, int steps, do
 
 }  // namespace
 
-// With μ_c > tan θ the block sticks. The smoothed friction (SPEC §5) resists with less than
+// With μ_c > tan θ the block sticks. The smoothed friction (docs/method.md §5) resists with less than
 // its full μ_c λ only while the tangential motion per step is below ε_v h, i.e. a sticking
 // contact creeps slower than ε_v: over 2 s the block moves less than ε_v · 2 s.
 TEST(ContactScenes, BlockSticksOnAnInclineAboveTheFrictionAngle) {

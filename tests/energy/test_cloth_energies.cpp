@@ -1,4 +1,4 @@
-// Cloth force elements (SPEC §10): StVK and Neo-Hookean membrane triangles and dihedral
+// Cloth force elements (docs/method.md §10): StVK and Neo-Hookean membrane triangles and dihedral
 // bending hinges. Analytic derivatives against finite differences, accumulate() against the
 // full derivatives, PSD projection against an independent Eigen projection, the damping
 // matrix K⁺ (PSD, translation free), rest-shape and rigid-motion invariants, degenerate and

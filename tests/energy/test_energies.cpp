@@ -1,4 +1,4 @@
-// Force elements (SPEC §10): analytic derivatives against finite differences, the per-vertex
+// Force elements (docs/method.md §10): analytic derivatives against finite differences, the per-vertex
 // accumulate() against the full Hessian, PSD projection against an independent Eigen
 // projection, rest-shape and rigid-motion invariants, and the Stable Neo-Hookean re-fit
 // against linear elasticity.

@@ -1,4 +1,4 @@
-// The error measures of SPEC §11 (reference/error.hpp): hand values, the fixed points
+// The error measures of docs/method.md §11 (reference/error.hpp): hand values, the fixed points
 // (0 at x*, 1 at x_init) and the zero-denominator rule.
 #include <gtest/gtest.h>
 

@@ -36,7 +36,7 @@ double relative_error(const Solver<double>& s, const NewtonResult<double>& ref,
 
 }  // namespace
 
-// SPEC §11 / issue: enough sweeps reach the Newton minimizer of G to 1e-6 (double).
+// docs/method.md §11 / issue: enough sweeps reach the Newton minimizer of G to 1e-6 (double).
 TEST(SolverConvergence, ReachesNewtonMinimizerOfTheStep) {
   for (SolidModel model : {SolidModel::stable_neo_hookean, SolidModel::stvk}) {
     SolidMaterial mat = soft();

@@ -62,7 +62,7 @@ inline double max_speed(const Solver<double>& s) {
 }
 
 // Mechanical energy of the current state: elastic + kinetic + gravitational (zero at the
-// rest positions) + the plane penalties. Implicit Euler only dissipates it (SPEC §1), so a
+// rest positions) + the plane penalties. Implicit Euler only dissipates it (docs/method.md §1), so a
 // stress scene's energy must stay below its start value (plus the work a scripted pin does).
 inline double mechanical_energy(const Solver<double>& s) {
   const auto& m = s.model();

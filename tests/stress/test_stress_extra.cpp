@@ -1,7 +1,7 @@
 // More stress scenes (label `stress`): extreme stretch, mass and stiffness ratios, near
 // incompressibility, one sweep per large step, and a long soak. Each asserts a finite state
 // every step, energy that never rises above its start value (implicit Euler dissipates,
-// SPEC §1; a small relative slack covers an unconverged iterate) and recovery to rest where
+// docs/method.md §1; a small relative slack covers an unconverged iterate) and recovery to rest where
 // physics says so, and prints its figure.
 #include <gtest/gtest.h>
 
@@ -106,7 +106,7 @@ TEST(Stress, MassRatio1To2000AlternatingChain) {
 }
 
 // A clamped beam whose far half is 10,000× stiffer than its near half (1e4 Pa vs 1e8 Pa).
-// Report only: Gauss–Seidel converges slowly across such a contrast (SPEC §2), so the test
+// Report only: Gauss–Seidel converges slowly across such a contrast (docs/method.md §2), so the test
 // prints the residual reduction and asserts only a finite, bounded state.
 TEST(Stress, StiffnessRatio1To10000ReportOnly) {
   Model<double> m;
@@ -252,7 +252,7 @@ TEST(Stress, LargeStepOneIteration) {
   EXPECT_GT(r.lowest, -1.0);  // bounded (the beam is 1 m long)
 }
 
-// The same with the other initial guesses (SPEC §6): finite every step (asserted in
+// The same with the other initial guesses (docs/method.md §6): finite every step (asserted in
 // one_sweep_beam); the energy is only reported. y starts a step above G(x^t), and one sweep
 // does not get back below it; the adaptive guess is bounded by its energy guard (next test).
 TEST(Stress, LargeStepOneIterationOtherInitializations) {

@@ -1,6 +1,6 @@
 // Contacts between the deformable surfaces and with static or kinematic collider meshes:
 // detection (DCD on x^t, CCD over x^t → x), the penalty and friction response per vertex, and
-// the per-vertex incidence the VBD solver reads (SPEC §5, §8, §9).
+// the per-vertex incidence the VBD solver reads (docs/method.md §5, §8, §9).
 //
 // ---- what a contact is ------------------------------------------------------------------
 // A vertex–triangle (VT) or edge–edge (EE) pair of primitives whose distance is, or may come,
@@ -22,7 +22,7 @@
 //   f_i = −∂E_c/∂x_i = k_c d w_i n̂,   H_i = ∂²E_c/∂x_i² = k_c w_i² n̂ n̂ᵀ   (exact for the
 //   fixed frame, and PSD: the Gauss–Newton Hessian of the nonlinear contact)
 //
-// Friction, IPC-style lagged and smoothed (SPEC §5), when μ_c > 0 (at μ_c = 0 nothing of it is
+// Friction, IPC-style lagged and smoothed (docs/method.md §5), when μ_c > 0 (at μ_c = 0 nothing of it is
 // built or evaluated): with the tangent basis T = [t₁ t₂] ⊥ n̂ and λ = k_c min(d, τ) taken at
 // detection (DCD: at x^t; CCD: at the current iterate x) and held fixed until the next one,
 //
@@ -72,7 +72,7 @@
 // collider sets are left untouched, and when no deformable pair can form either (no self
 // or body contact) detection stops there, with the same empty result as the full one.
 //
-// ---- the per-vertex query and the same-color coupling (SPEC §8) ------------------------------
+// ---- the per-vertex query and the same-color coupling (docs/method.md §8) ------------------------------
 // Contacts are not in the coloring: two vertices of one color can share a contact. Reading
 // each other's position while both are updated in parallel would be a data race (and make
 // the result depend on the thread schedule). So accumulate() reads the vertex being updated
@@ -120,7 +120,7 @@
 // fraction of the pairs on a surface whose nearest neighbours are much closer than r. The distances are computed in fixed
 // chunks and reduced by min (order-independent).
 //
-// ---- how a solver calls it (SPEC §9) -------------------------------------------------------
+// ---- how a solver calls it (docs/method.md §9) -------------------------------------------------------
 //   once        set_surface, set_params, set_thickness, add_collider; skip it all if empty()
 //   each step   set_collider_pose(id, X(t), X(t + h)) for the moving colliders
 //               detect_dcd(x^t, h)
@@ -133,7 +133,7 @@
 //                 snapshot(x, vertices of c)
 //   G(x)        + energy(x) + friction_energy(x, x^t); residuals (nothing moving):
 //               accumulate(i, x[i], x, x^t, ...)
-//   Chebyshev   skipped for in_contact(i) (SPEC §7)
+//   Chebyshev   skipped for in_contact(i) (docs/method.md §7)
 //
 // Everything is deterministic and independent of the thread count: boxes and narrow phase run
 // in fixed chunks (vbd::parallel_for), the candidate pairs are sorted before the narrow phase

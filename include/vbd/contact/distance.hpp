@@ -1,5 +1,5 @@
 // Exact closest points between the primitives of a contact: point–plane, point–segment,
-// point–triangle and segment–segment (SPEC §5: the contact points x_a, x_b and the normal n̂).
+// point–triangle and segment–segment (docs/method.md §5: the contact points x_a, x_b and the normal n̂).
 //
 // Every query is VBD_HD, allocation free and templated on the scalar (float or double). Each
 // handles its degenerate inputs (zero-length segments, zero-area or collinear triangles,

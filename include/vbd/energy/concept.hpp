@@ -16,7 +16,7 @@
 //   E::hessian_block(e, x, i, j, Hij)       Hij = ∂²E/∂x_i∂x_j (3×3)
 //   E::damping(e, x, i, d, Kd, Kii)         Kd = Σ_j K⁺_ij d_j and Kii = K⁺_ii, where K⁺ is
 //                                           a PSD part of the element Hessian that vanishes on
-//                                           rigid translations (Rayleigh damping, SPEC §3:
+//                                           rigid translations (Rayleigh damping, docs/method.md §3:
 //                                           PSD so damping never injects energy, translation
 //                                           free so a rigid fall is not slowed)
 //

@@ -40,7 +40,7 @@
 // accumulate<true> returns the eigenvalue-clamped block (project_psd), skipping the eigen
 // solve when the block passes a positive-definiteness test (Sylvester's leading minors).
 //
-// Damping K⁺ (SPEC §3): the same second variation with S → S⁺ (2×2 PSD projection) and
+// Damping K⁺ (docs/method.md §3): the same second variation with S → S⁺ (2×2 PSD projection) and
 // M → M⁺ (3×3 eigenvalue clamp, applied in factored form Σ m_k⁺ (W u_k)(W u_k)ᵀ so the result
 // is PSD to rounding), K⁺_ij = A [ (g_iᵀ S⁺ g_j) I₃ + W_{g_i} M⁺ W_{g_j}ᵀ ]. Both
 // terms are PSD quadratic forms of δF, so K⁺ is PSD and vanishes for δF = 0 (translations).

@@ -5,9 +5,9 @@
 //   (the constant Ψ(I) = λ/2 (1 − α)² − μ/2 log 4 makes the rest energy zero)
 //   P    = μ (1 − 1/(I_C+1)) F + λ (J − α) C,                 C = ∂J/∂F (cofactor)
 //
-// α = 1 + 3μ/(4λ) makes the rest shape stress free with the log term (SPEC §10 writes
-// α = 1 + μ/λ, the value for the energy without the log term, which leaves a residual
-// pressure −μ/4 at rest). The Lamé parameters are re-fitted as in Smith et al. §3.4,
+// α = 1 + 3μ/(4λ) makes the rest shape stress free with the log term (α = 1 + μ/λ is
+// the value for the energy without the log term, and leaves a residual pressure −μ/4 at
+// rest; docs/method.md §10). The Lamé parameters are re-fitted as in Smith et al. §3.4,
 // μ = 4/3 μ_L, λ = λ_L + 5/6 μ_L, so that small strains match linear elasticity with the
 // user's (E, ν); tests check both facts.
 //

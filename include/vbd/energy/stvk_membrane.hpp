@@ -24,7 +24,7 @@
 // direction at rest (a flat membrane has no out-of-plane stiffness: bending is a separate
 // element); VBD's inertia term keeps the per-vertex system regular.
 //
-// Damping K⁺ (SPEC §3): the Hessian with S replaced by its PSD projection S⁺ (2×2) in the
+// Damping K⁺ (docs/method.md §3): the Hessian with S replaced by its PSD projection S⁺ (2×2) in the
 // geometric term, ∂P⁺ = δF S⁺ + F (2μ δE + λ tr(δE) I), δE = ½(δFᵀF + FᵀδF): PSD, zero for
 // δF = 0 (translations), equal to the Hessian where S is PSD (in particular at rest, where it
 // also vanishes on infinitesimal rotations).

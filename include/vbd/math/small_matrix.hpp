@@ -63,7 +63,7 @@ VBD_HD constexpr Mat2T<Real> inverse(const Mat2T<Real>& a) {
 // Solves H dx = f with the adjugate of a symmetric 3×3 H. Returns false (dx untouched) when
 // H is numerically singular: ‖adj H‖_F <= eps ‖H‖_F² (rank <= 1) or
 // |det H| <= eps · ‖H‖_F · ‖adj H‖_F, i.e. (up to a factor of order one) when
-// |λ_min| / |λ_max| <= eps. This is the scale-free form of SPEC §2's
+// |λ_min| / |λ_max| <= eps. This is the scale-free form of docs/method.md §2's
 // |det H| <= ε test; unlike |det H| <= eps ‖H‖³ it accepts well-posed but anisotropic blocks
 // (a stiff spring or contact on a light vertex: λ_max/λ_min ~ 1e6).
 template <typename Real>

@@ -9,7 +9,7 @@
 //   run_jacobi_vbd(solver, n, settings), run_gradient_descent(solver, n, settings)
 // Typical loop:  solver.begin_step(h); for (...) j.iterate(solver); solver.end_step();
 //
-// Jacobi VBD. From the same iterate x, every free vertex's block step of SPEC §2,
+// Jacobi VBD. From the same iterate x, every free vertex's block step of docs/method.md §2,
 //   Δx_i = H_i⁻¹ f_i      (restricted to the vertex's line / plane as in the solver),
 // then all together x ← x + ω Δx. Near x* this is damped block Jacobi on ∇²G = A with D its
 // 3×3 diagonal blocks, which converges iff ω λ_max(D⁻¹A) < 2. λ_max(D⁻¹A) <= 2 when A is block

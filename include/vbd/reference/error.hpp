@@ -1,4 +1,4 @@
-// The three per-step error measures of SPEC §11: how far an iterate x is from x*, the exact
+// The three per-step error measures of docs/method.md §11: how far an iterate x is from x*, the exact
 // minimizer of G for the same step (from NewtonReference / newton_minimize).
 //
 // API

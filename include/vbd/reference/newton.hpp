@@ -1,4 +1,4 @@
-// Reference solver for one implicit Euler step: Newton's method on G (SPEC §1, §11) with a
+// Reference solver for one implicit Euler step: Newton's method on G (docs/method.md §1, §11) with a
 // sparse direct solve (Eigen SimplicialLDLT) and a backtracking (Armijo) line search.
 //
 // It gives x*, the exact minimizer of G for the step that a Solver has begun, so the VBD

@@ -1,4 +1,4 @@
-// Vertex graph coloring (SPEC §8): two vertices are adjacent when they share a force
+// Vertex graph coloring (docs/method.md §8): two vertices are adjacent when they share a force
 // element; vertices of one color have disjoint element sets and update in parallel.
 #pragma once
 

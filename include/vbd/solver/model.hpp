@@ -97,11 +97,11 @@ struct BlocksOf<std::tuple<E...>> {
 enum class VertexConstraint : std::uint8_t {
   free,   // updated by the solver
   fixed,  // pinned or kinematic: never updated, follows set_kinematic_target
-  line,   // moves along `axis` only (SPEC §4, bilateral linear subspace)
+  line,   // moves along `axis` only (docs/method.md §4, bilateral linear subspace)
   plane,  // moves in the plane orthogonal to `axis` only
 };
 
-// Scripted rigid motion of a group of fixed vertices (SPEC §4, animated pins):
+// Scripted rigid motion of a group of fixed vertices (docs/method.md §4, animated pins):
 //   x(t) = pivot + t·linear_velocity + R(axis, t·angular_velocity) (X − pivot)
 // with X the vertex's rest position and R the rotation about the unit `axis` (Rodrigues).
 struct RigidMotion {
@@ -204,7 +204,7 @@ class Model {
   // Elastic energy of all elements at positions x (#V).
   Real elastic_energy(std::span<const Vec3> x) const;
 
-  // ---- topology changes (tearing, SPEC §8) ---------------------------------------------
+  // ---- topology changes (tearing, docs/method.md §8) ---------------------------------------------
   // True when some membrane element has a tear threshold.
   bool has_tearing() const;
   struct TearResult {

@@ -7,7 +7,7 @@
 
 namespace vbd {
 
-// A static half space {x : (x − point)·normal >= 0}, as a penalty contact (SPEC §5):
+// A static half space {x : (x − point)·normal >= 0}, as a penalty contact (docs/method.md §5):
 //   E = ½ k_c d², d = max(0, (point − x)·normal), with optional lagged friction μ_c.
 template <typename Real>
 struct Plane {

@@ -10,7 +10,7 @@
 
 namespace vbd {
 
-// Initial guess of x^{t+1} (SPEC §6).
+// Initial guess of x^{t+1} (docs/method.md §6).
 enum class Initialization : std::uint8_t {
   previous_position,  // (a) x = x^t
   inertia,            // (b) x = x^t + h v^t
@@ -35,7 +35,7 @@ struct SolverSettings {
   // Energy guard on the adaptive guess: a step begins at x^t instead when the last step
   // ended with more mechanical energy (kinetic + elastic + gravity + planes; work of moving
   // fixed vertices excluded) than it started with. The exact implicit Euler
-  // step (SPEC §1) dissipates for convex energies, so it is an unconverged step that gains
+  // step (docs/method.md §1) dissipates for convex energies, so it is an unconverged step that gains
   // energy, and its velocity change is then no acceleration to extrapolate: measured, a
   // clamped beam at h = 1/30 with 1 sweep per step gains 8e3 J from rest without the guard,
   // none with it; runs to a residual tolerance fired it on 0–6 % of the steps and needed no
@@ -46,7 +46,7 @@ struct SolverSettings {
 
   // Project each element's 3×3 contribution to H_i onto the PSD cone (analytic where the
   // element allows it, an eigenvalue clamp otherwise, skipped for blocks already PSD). On by
-  // default: VBD only needs H_i invertible (SPEC §2), but an indefinite block turns the local
+  // default: VBD only needs H_i invertible (docs/method.md §2), but an indefinite block turns the local
   // Newton step uphill, and StVK membranes in compression and bent hinges make cloth blow up
   // without it (measured: a draped 8×8 cloth at h = 1/20 reaches 15 m/s and a residual of
   // 3e9 N unprojected, and settles unprojected never). Stable Neo-Hookean diagonal blocks are
@@ -57,7 +57,7 @@ struct SolverSettings {
   bool line_search = false;
   int line_search_max_halvings = 8;
 
-  // Chebyshev semi-iterative acceleration across sweeps (SPEC §7).
+  // Chebyshev semi-iterative acceleration across sweeps (docs/method.md §7).
   bool chebyshev = false;
   double chebyshev_rho = 0.95;  // estimated spectral radius, in (0, 1)
   // Evaluate G after each extrapolated sweep and undo the extrapolation (restarting ω)

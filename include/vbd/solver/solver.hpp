@@ -1,4 +1,4 @@
-// The colored Vertex Block Descent solver (SPEC §2–§9), top to bottom:
+// The colored Vertex Block Descent solver (docs/method.md §2–§9), top to bottom:
 //
 //   step(h):
 //     begin_step  y ← x^t + h v^t + h² a_ext; kinematic vertices to their targets;
@@ -85,7 +85,7 @@ class Solver {
   double time() const { return m_time; }
 
   // ---- contacts -----------------------------------------------------------------------
-  // Vertex–triangle and edge–edge contacts (SPEC §5) through a ContactSet over this model's
+  // Vertex–triangle and edge–edge contacts (docs/method.md §5) through a ContactSet over this model's
   // vertices, configured by the caller (set_surface — see collision_surface() —, params,
   // colliders). Each step runs DCD on x^t; with ccd_interval = n > 0, CCD on the iterate
   // every n sweeps (Algorithm 1, line 5). When the set keeps a displacement bound
@@ -113,7 +113,7 @@ class Solver {
   // Returns whether the vertex moved.
   bool update_vertex(Index i);
 
-  // G(x) of the current step (SPEC §1), its local part for vertex i with x_i replaced by xi,
+  // G(x) of the current step (docs/method.md §1), its local part for vertex i with x_i replaced by xi,
   // and ‖∇G(x)‖ over the free directions.
   Real objective() const;
   Real local_objective(Index i, const Vec3& xi) const;
@@ -125,7 +125,7 @@ class Solver {
   // x^t of the current step.
   std::span<const Vec3> step_start_positions() const { return m_x_prev; }
 
-  // Vertex i's local system at the current iterate (SPEC §2): f = f_i (−∂G_i/∂x_i, plus
+  // Vertex i's local system at the current iterate (docs/method.md §2): f = f_i (−∂G_i/∂x_i, plus
   // damping, friction and contacts as in a sweep) and H = H_i (element blocks PSD-projected
   // when settings().psd_projection). Contacts read the other vertices from the iterate
   // itself, not a sweep snapshot. For reference iterations (Jacobi, gradient descent).
@@ -456,7 +456,7 @@ void Solver<Real>::begin_step(double h) {
       using std::sqrt;
       m_contacts->set_motion_hint(double(sqrt(dev2)));
     }
-    m_contacts->detect_dcd(m_x_prev, m_h);  // DCD on x^t (SPEC §5); bound at x^t
+    m_contacts->detect_dcd(m_x_prev, m_h);  // DCD on x^t (docs/method.md §5); bound at x^t
     if (n_free > 0) m_contacts->shift_bound_anchor(T);
     m_bounded = m_contacts->bounds_active();
     m_clamped.store(false);
@@ -498,7 +498,7 @@ void Solver<Real>::begin_step(double h) {
 
 // Energy guard on the adaptive initial guess (SolverSettings::initial_guess_energy_guard).
 //
-// The adaptive guess x^t + h v^t + h² ã (SPEC §6; Chen et al. 2024, "initialization")
+// The adaptive guess x^t + h v^t + h² ã (docs/method.md §6; Chen et al. 2024, "initialization")
 // extrapolates the last step: its momentum h v^t and its acceleration, ã from
 // (v^t − v^{t−1})/h along a_ext. Both are read off the iterate the last step stopped at.
 // After few sweeps that iterate is far from the step's minimizer x*: one sweep undoes only a
@@ -511,7 +511,7 @@ void Solver<Real>::begin_step(double h) {
 // a one-mode model x ← x_init + κ (x* − x_init) shows the same for any κ ≤ 0.5, while the
 // guesses x^t and x^t + h v^t stay bounded.
 //
-// The rule: implicit Euler (SPEC §1) dissipates (for convex potentials its exact step ends
+// The rule: implicit Euler (docs/method.md §1) dissipates (for convex potentials its exact step ends
 // with at most the mechanical energy it starts with), so a step that ended with more
 // energy than it started with did not converge far enough for its velocity change to be read
 // as an acceleration, nor its velocity as momentum to extrapolate. The next step then starts
@@ -650,7 +650,7 @@ VBD_FORCE_INLINE void Solver<Real>::accumulate_vertex(Index i, Vec3& f, Mat3& H,
                 if (e.k_d == Real(0)) {
                   E::template accumulate<PROJECT>(e, xs, int(inc.local), f, H);
                 } else {
-                  // Rayleigh damping (SPEC §3) with the element's PSD, translation-free
+                  // Rayleigh damping (docs/method.md §3) with the element's PSD, translation-free
                   // damping matrix K⁺: f −= (k_d/h) Σ_j K⁺_ij (x_j − x_j^t) (the whole row,
                   // so a rigid translation is not damped), H += (k_d/h) K⁺_ii.
                   E::template accumulate<PROJECT>(e, xs, int(inc.local), f, H);
@@ -970,7 +970,7 @@ bool Solver<Real>::sweep() {
   ++m_sweeps;
 
   if (m_settings.chebyshev) {
-    // x^{(n)} = ω_n (x̄^{(n)} − x^{(n−2)}) + x^{(n−2)} (SPEC §7)
+    // x^{(n)} = ω_n (x̄^{(n)} − x^{(n−2)}) + x^{(n−2)} (docs/method.md §7)
     ++m_cheb_n;
     const double rho2 = m_settings.chebyshev_rho * m_settings.chebyshev_rho;
     if (m_cheb_n == 1) m_omega = 1.0;
