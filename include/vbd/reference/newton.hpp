@@ -11,6 +11,8 @@
 // gradients of G.
 #pragma once
 
+#include <algorithm>
+
 #include <Eigen/Dense>
 #include <Eigen/Sparse>
 #include <cmath>
@@ -280,6 +282,12 @@ class NewtonReference {
 // guess.
 template <typename Real>
 NewtonResult<Real> newton_minimize(const Solver<Real>& solver, const NewtonSettings& s = {}) {
+  const auto rc = solver.constraints();
+  const auto& mc = solver.model().constraints();
+  if (!std::equal(rc.begin(), rc.end(), mc.begin(), mc.end()))
+    throw InvalidInput(
+        "newton_minimize: the solver's run-time constraints differ from the model's; the "
+        "reference solves with the model's constraints only");
   NewtonReference<Real> ref(solver.model(), solver.inertial_target(), solver.step_size());
   return ref.solve(solver.positions(), s);
 }

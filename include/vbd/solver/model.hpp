@@ -459,6 +459,7 @@ void Model<Real>::add_bending_hinges(std::span<const std::array<Index, 4>> hinge
 
 template <typename Real>
 void Model<Real>::fix_vertex(Index v) {
+  require_not_finalized("fix_vertex (at run time use Solver::fix_vertex)");
   check_vertex(v, "fix_vertex");
   m_constraint[v] = VertexConstraint::fixed;
 }
@@ -482,6 +483,7 @@ Index Model<Real>::add_kinematic_group(std::span<const Index> vertices, const Ri
 
 template <typename Real>
 void Model<Real>::constrain_to_line(Index v, const Vec3d& direction) {
+  require_not_finalized("constrain_to_line (at run time use Solver::constrain_to_line)");
   check_vertex(v, "constrain_to_line");
   const double n = norm(direction);
   if (!(n > 0) || !std::isfinite(n))
@@ -493,6 +495,7 @@ void Model<Real>::constrain_to_line(Index v, const Vec3d& direction) {
 
 template <typename Real>
 void Model<Real>::constrain_to_plane(Index v, const Vec3d& normal) {
+  require_not_finalized("constrain_to_plane (at run time use Solver::constrain_to_plane)");
   check_vertex(v, "constrain_to_plane");
   const double n = norm(normal);
   if (!(n > 0) || !std::isfinite(n))

@@ -84,6 +84,36 @@ class Solver {
   // Simulated time: the sum of the steps taken (kinematic groups are evaluated at it).
   double time() const { return m_time; }
 
+  // ---- run-time constraints (docs/method.md §4) -----------------------------------------
+  // The constraints are state: they start as the Model's and change between steps. A fixed
+  // vertex is never updated and reaches its target at the end of each step (set by
+  // set_kinematic_target, or by its Model kinematic group while it is fixed); a released one
+  // resumes dynamics with the velocity of its last motion. Free bodies (the rigid-mode
+  // correction) and the color groups follow at the next step. Calling these during a step
+  // (between begin_step and end_step) throws.
+  void fix_vertex(Index v);                     // pinned where it is now
+  void fix_vertex(Index v, const Vec3& target); // pinned, moving to `target` in the next step
+  void release_vertex(Index v);                 // free again
+  void constrain_to_line(Index v, const Vec3d& direction);
+  void constrain_to_plane(Index v, const Vec3d& normal);
+  std::span<const VertexConstraint> constraints() const { return m_cons; }
+
+  // ---- save / restore ---------------------------------------------------------------------
+  // Everything a step reads besides the Model, settings and contacts: stepping from a restored
+  // state gives the same bits as stepping from the state when it was saved. A state is tied to
+  // the vertex count it was saved with (tearing grows it).
+  struct State {
+    std::vector<Vec3> x, v, v_prev, target, axis;
+    std::vector<VertexConstraint> constraints;
+    double time = 0.0;
+    double guard_energy = 0.0;
+    bool guard_energy_valid = false;
+    Vec3d guard_gravity = Vec3d::zero();
+    std::size_t guard_vertices = 0;
+  };
+  State save_state() const;
+  void restore_state(const State& s);
+
   // ---- contacts -----------------------------------------------------------------------
   // Vertex–triangle and edge–edge contacts (docs/method.md §5) through a ContactSet over this model's
   // vertices, configured by the caller (set_surface — see collision_surface() —, params,
@@ -187,6 +217,9 @@ class Solver {
   std::vector<Vec3> m_v_start;           // v^t (restored on failure)
   std::vector<Vec3> m_y;
   std::vector<Vec3> m_target;            // fixed vertices' targets
+  std::vector<VertexConstraint> m_cons;  // run-time constraints (from the Model at the start)
+  std::vector<Vec3> m_axis;              // their axes (line direction / plane normal)
+  bool m_groups_dirty = false;           // constraints changed: rebuild groups and bodies
   std::vector<unsigned char> m_in_contact;
   // Chebyshev history: x^{(n-1)}, x^{(n-2)} and the un-extrapolated sweep result.
   std::vector<Vec3> m_cheb_prev1, m_cheb_prev2, m_cheb_xbar;
@@ -218,6 +251,8 @@ Solver<Real>::Solver(std::shared_ptr<const ModelType> model, const SolverSetting
   if (!m_model) throw InvalidInput("Solver: null model");
   if (!m_model->finalized()) throw InvalidInput("Solver: call Model::finalize() first");
   const Index n = m_model->num_vertices();
+  m_cons = m_model->constraints();
+  m_axis = m_model->constraint_axes();
   build_groups();
   m_x = m_model->rest_positions();
   m_v.assign(n, Vec3::zero());
@@ -249,7 +284,7 @@ template <typename Real>
 void Solver<Real>::build_groups() {
   m_groups.clear();
   const auto& col = m_model->coloring();
-  const auto& cons = m_model->constraints();
+  const auto& cons = m_cons;
   for (int c = 0; c < col.num_colors(); ++c) {
     std::vector<Index> g;
     for (Index v : col.group(c))
@@ -281,6 +316,8 @@ void Solver<Real>::tear() {
     m_y.push_back(m_y[v]);
     m_target.push_back(m_target[v]);
     m_in_contact.push_back(m_in_contact[v]);
+    m_cons.push_back(m_cons[v]);
+    m_axis.push_back(m_axis[v]);
   });
   m_report.torn_elements = r.torn_elements;
   m_report.split_vertices = r.new_vertices;
@@ -297,7 +334,7 @@ void Solver<Real>::set_positions(std::span<const Vec3> x) {
       throw InvalidInput("set_positions: vertex " + std::to_string(i) + ": non-finite position");
   m_x.assign(x.begin(), x.end());
   m_guard_energy_valid = false;  // a new state: no energy history for the guess guard
-  const auto& cons = m_model->constraints();
+  const auto& cons = m_cons;
   for (std::size_t i = 0; i < x.size(); ++i)
     if (cons[i] == VertexConstraint::fixed) m_target[i] = x[i];
 }
@@ -320,12 +357,111 @@ void Solver<Real>::set_kinematic_target(Index v, const Vec3& x) {
   if (v < 0 || v >= m_model->num_vertices())
     throw InvalidInput("set_kinematic_target: vertex index " + std::to_string(v) +
                        " out of range [0, " + std::to_string(m_model->num_vertices()) + ")");
-  if (m_model->constraints()[v] != VertexConstraint::fixed)
+  if (m_cons[v] != VertexConstraint::fixed)
     throw InvalidInput("set_kinematic_target: vertex " + std::to_string(v) +
-                       " is not fixed (call Model::fix_vertex first)");
+                       " is not fixed (call fix_vertex first)");
   if (!all_finite(x))
     throw InvalidInput("set_kinematic_target: vertex " + std::to_string(v) + ": non-finite target");
   m_target[v] = x;
+}
+
+template <typename Real>
+void Solver<Real>::fix_vertex(Index v) {
+  if (v >= 0 && v < m_model->num_vertices()) fix_vertex(v, m_x[std::size_t(v)]);
+  else fix_vertex(v, Vec3::zero());  // throws with the range
+}
+
+template <typename Real>
+void Solver<Real>::fix_vertex(Index v, const Vec3& target) {
+  if (m_in_step) throw InvalidInput("fix_vertex: not during a step (call it between steps)");
+  if (v < 0 || v >= m_model->num_vertices())
+    throw InvalidInput("fix_vertex: vertex index " + std::to_string(v) + " out of range [0, " +
+                       std::to_string(m_model->num_vertices()) + ")");
+  if (!all_finite(target))
+    throw InvalidInput("fix_vertex: vertex " + std::to_string(v) + ": non-finite target");
+  if (m_cons[v] != VertexConstraint::fixed) m_groups_dirty = true;
+  m_cons[v] = VertexConstraint::fixed;
+  m_target[v] = target;
+}
+
+template <typename Real>
+void Solver<Real>::release_vertex(Index v) {
+  if (m_in_step) throw InvalidInput("release_vertex: not during a step (call it between steps)");
+  if (v < 0 || v >= m_model->num_vertices())
+    throw InvalidInput("release_vertex: vertex index " + std::to_string(v) + " out of range [0, " +
+                       std::to_string(m_model->num_vertices()) + ")");
+  if (m_cons[v] != VertexConstraint::free) m_groups_dirty = true;
+  m_cons[v] = VertexConstraint::free;
+}
+
+template <typename Real>
+void Solver<Real>::constrain_to_line(Index v, const Vec3d& direction) {
+  if (m_in_step) throw InvalidInput("constrain_to_line: not during a step (call it between steps)");
+  if (v < 0 || v >= m_model->num_vertices())
+    throw InvalidInput("constrain_to_line: vertex index " + std::to_string(v) + " out of range");
+  const double n = norm(direction);
+  if (!(n > 0) || !std::isfinite(n))
+    throw InvalidInput("constrain_to_line: vertex " + std::to_string(v) +
+                       ": direction must be finite and non-zero");
+  m_cons[v] = VertexConstraint::line;
+  m_axis[v] = cast<Real>((1.0 / n) * direction);
+  m_groups_dirty = true;
+}
+
+template <typename Real>
+void Solver<Real>::constrain_to_plane(Index v, const Vec3d& normal) {
+  if (m_in_step) throw InvalidInput("constrain_to_plane: not during a step (call it between steps)");
+  if (v < 0 || v >= m_model->num_vertices())
+    throw InvalidInput("constrain_to_plane: vertex index " + std::to_string(v) + " out of range");
+  const double n = norm(normal);
+  if (!(n > 0) || !std::isfinite(n))
+    throw InvalidInput("constrain_to_plane: vertex " + std::to_string(v) +
+                       ": normal must be finite and non-zero");
+  m_cons[v] = VertexConstraint::plane;
+  m_axis[v] = cast<Real>((1.0 / n) * normal);
+  m_groups_dirty = true;
+}
+
+template <typename Real>
+typename Solver<Real>::State Solver<Real>::save_state() const {
+  if (m_in_step) throw InvalidInput("save_state: not during a step (call it between steps)");
+  State s;
+  s.x = m_x;
+  s.v = m_v;
+  s.v_prev = m_v_prev;
+  s.target = m_target;
+  s.axis = m_axis;
+  s.constraints = m_cons;
+  s.time = m_time;
+  s.guard_energy = m_guard_energy;
+  s.guard_energy_valid = m_guard_energy_valid;
+  s.guard_gravity = m_guard_gravity;
+  s.guard_vertices = m_guard_vertices;
+  return s;
+}
+
+template <typename Real>
+void Solver<Real>::restore_state(const State& s) {
+  if (m_in_step) throw InvalidInput("restore_state: not during a step (call it between steps)");
+  const std::size_t n = m_x.size();
+  if (s.x.size() != n || s.v.size() != n || s.v_prev.size() != n || s.target.size() != n ||
+      s.axis.size() != n || s.constraints.size() != n)
+    throw InvalidInput("restore_state: the state has " + std::to_string(s.x.size()) +
+                       " vertices, the solver " + std::to_string(n));
+  m_x = s.x;
+  m_v = s.v;
+  m_v_prev = s.v_prev;
+  m_target = s.target;
+  m_axis = s.axis;
+  if (m_cons != s.constraints) {
+    m_cons = s.constraints;
+    m_groups_dirty = true;
+  }
+  m_time = s.time;
+  m_guard_energy = s.guard_energy;
+  m_guard_energy_valid = s.guard_energy_valid;
+  m_guard_gravity = s.guard_gravity;
+  m_guard_vertices = s.guard_vertices;
 }
 
 template <typename Real>
@@ -348,8 +484,8 @@ double Solver<Real>::chunked_sum(std::size_t n, F&& term) const {
 
 template <typename Real>
 typename Solver<Real>::Vec3 Solver<Real>::project_to_subspace(Index i, const Vec3& d) const {
-  const auto c = m_model->constraints()[i];
-  const Vec3& a = m_model->constraint_axes()[i];
+  const auto c = m_cons[i];
+  const Vec3& a = m_axis[i];
   switch (c) {
     case VertexConstraint::line: return dot(a, d) * a;
     case VertexConstraint::plane: return d - dot(a, d) * a;
@@ -363,6 +499,11 @@ void Solver<Real>::begin_step(double h) {
   if (!(h > 0) || !std::isfinite(h))
     throw InvalidInput("step: time step h = " + std::to_string(h) + ", expected a finite value > 0");
   validate(m_settings);
+  if (m_groups_dirty) {
+    build_groups();
+    m_guard_energy_valid = false;  // the energy's terms changed
+    m_groups_dirty = false;
+  }
   m_h = Real(h);
   m_inv_h2 = Real(1) / (m_h * m_h);
   if (!std::isfinite(double(m_inv_h2)) || !(m_inv_h2 > Real(0)))
@@ -377,12 +518,13 @@ void Solver<Real>::begin_step(double h) {
   m_v_start = m_v;
 
   const Index n = m_model->num_vertices();
-  const auto& cons = m_model->constraints();
+  const auto& cons = m_cons;
   if (!m_model->kinematic_groups().empty()) {
     const auto& X = m_model->rest_positions();
     for (const auto& group : m_model->kinematic_groups())
       for (Index v : group.vertices)
-        m_target[v] = cast<Real>(group.motion.at(cast<double>(X[v]), m_time + h));
+        if (m_cons[v] == VertexConstraint::fixed)
+          m_target[v] = cast<Real>(group.motion.at(cast<double>(X[v]), m_time + h));
   }
   const Vec3 g = cast<Real>(m_settings.gravity);
   const Real g_norm = norm(g);
@@ -530,7 +672,7 @@ void Solver<Real>::begin_step(double h) {
 // pass of element energies (elements with a moved fixed vertex twice), O(#V) besides.
 template <typename Real>
 void Solver<Real>::guard_initial_guess() {
-  const auto& cons = m_model->constraints();
+  const auto& cons = m_cons;
   const auto& mass = m_model->masses();
   const auto& X = m_model->rest_positions();
   const Vec3 g = cast<Real>(m_settings.gravity);
@@ -711,9 +853,9 @@ bool Solver<Real>::solve_block(Index i, const Mat3& H, const Vec3& f, Vec3& dx) 
   const Real eps = definite ? Real(0)
                             : std::max(Real(m_settings.singular_epsilon),
                                        Real(10) * std::numeric_limits<Real>::epsilon());
-  const auto c = m_model->constraints()[i];
+  const auto c = m_cons[i];
   if (c == VertexConstraint::free) return solve_symmetric3(H, f, eps, dx);
-  const Vec3& a = m_model->constraint_axes()[i];
+  const Vec3& a = m_axis[i];
   const Real hn = sqrt(frobenius_dot(H, H));
   if (c == VertexConstraint::line) {
     // Δx = a (aᵀH a)⁻¹ aᵀ f
@@ -789,7 +931,7 @@ template <typename Real>
 bool Solver<Real>::update_vertex(Index i) {
   if (i < 0 || i >= m_model->num_vertices())
     throw InvalidInput("update_vertex: vertex index " + std::to_string(i) + " out of range");
-  if (m_model->constraints()[i] == VertexConstraint::fixed) return false;
+  if (m_cons[i] == VertexConstraint::fixed) return false;
   return m_settings.psd_projection ? update_vertex_impl<true>(i) : update_vertex_impl<false>(i);
 }
 
@@ -808,7 +950,7 @@ void Solver<Real>::set_iterate(std::span<const Vec3> x) {
   if (x.size() != m_x.size())
     throw InvalidInput("set_iterate: " + std::to_string(x.size()) + " positions for " +
                        std::to_string(m_x.size()) + " vertices");
-  const auto& cons = m_model->constraints();
+  const auto& cons = m_cons;
   for (std::size_t i = 0; i < x.size(); ++i) {
     if (cons[i] == VertexConstraint::fixed) continue;
     if (!all_finite(x[i]))
@@ -847,7 +989,7 @@ typename Solver<Real>::Real Solver<Real>::local_objective(Index i, const Vec3& x
 template <typename Real>
 typename Solver<Real>::Real Solver<Real>::objective() const {
   const auto& mass = m_model->masses();
-  const auto& cons = m_model->constraints();
+  const auto& cons = m_cons;
   const Real half_inv_h2 = Real(0.5) * m_inv_h2;
   double total = chunked_sum(m_x.size(), [&](std::size_t i) {
     double g = 0.0;
@@ -879,7 +1021,7 @@ typename Solver<Real>::Real Solver<Real>::objective() const {
 
 template <typename Real>
 double Solver<Real>::residual_norm() const {
-  const auto& cons = m_model->constraints();
+  const auto& cons = m_cons;
   const double s = chunked_sum(m_x.size(), [&](std::size_t i) {
     if (cons[i] == VertexConstraint::fixed) return 0.0;
     Vec3 f;
@@ -979,7 +1121,7 @@ bool Solver<Real>::sweep() {
     if (m_cheb_n >= 2) {
       if (m_settings.chebyshev_guard) m_cheb_xbar = m_x;
       const Real w = Real(m_omega);
-      const auto& cons = m_model->constraints();
+      const auto& cons = m_cons;
       parallel_for(m_x.size(), 1024, [&](std::size_t b, std::size_t e) {
         for (std::size_t i = b; i < e; ++i) {
           if (cons[i] == VertexConstraint::fixed || m_in_contact[i]) continue;
