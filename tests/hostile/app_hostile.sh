@@ -76,5 +76,20 @@ printf '{"fps": 1e-300, "objects": [{"shape": {"type": "tet_box", "cells": [1, 1
 "$VBD" run beam --fps 1e-300 >"$WORK/cli.log" 2>&1
 [ $? = 2 ] && grep -q -- "--fps expects" "$WORK/cli.log" || fail "--fps 1e-300: $(cat "$WORK/cli.log")"
 
+# 6. A step whose residual does not fall is reported (a warning, a count, the summary field),
+#    and the run still succeeds: a stiff clamped beam at 2 sweeps per step.
+cat >"$WORK/stall.json" <<'JSON'
+{"frames": 3, "fps": 60, "solver": {"iterations": 2},
+ "objects": [{"shape": {"type": "tet_box", "cells": [8, 2, 2], "size": [0.8, 0.1, 0.1]},
+              "material": {"youngs_modulus": 1e12, "poisson_ratio": 0.3, "density": 1000},
+              "transform": {"translation": [0.4, 1.0, 0.0]},
+              "pins": [{"box": {"min": [-0.001, -10, -10], "max": [0.001, 10, 10]}}]}]}
+JSON
+"$VBD" run "$WORK/stall.json" --quiet --summary-json "$WORK/stall_summary.json" >"$WORK/stall.log" 2>&1
+rc=$?
+[ "$rc" = 0 ] || fail "stalled run: exit $rc ($(cat "$WORK/stall.log"))"
+grep -q "warning: step 1 (frame 1) stalled" "$WORK/stall.log" || fail "no stall warning: $(cat "$WORK/stall.log")"
+grep -Eq '"stalled_steps": [1-9]' "$WORK/stall_summary.json" || fail "stalled_steps: $(cat "$WORK/stall_summary.json")"
+
 [ "$fails" = 0 ] && echo "all app checks passed"
 exit "$fails"
