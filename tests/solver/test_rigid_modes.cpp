@@ -355,3 +355,45 @@ TEST(SolverObject, SolversLiveInAVector) {
   for (std::size_t k = 1; k < solvers.size(); ++k)
     EXPECT_EQ(solvers[k].positions()[7][1], solvers[0].positions()[7][1]);
 }
+
+// A near-incompressible cube (ν = 0.4995, 2,197 vertices) dropped 0.3 m on a friction
+// plane at the defaults: it falls as implicit Euler until it touches, lands, comes to rest on
+// the ground and never inverts a tet (with the energy guard on, the default, and off).
+TEST(DefaultSettings, NearIncompressibleCubeLandsUninverted) {
+  for (bool guard : {true, false}) {
+    Model<double> m;
+    m.add_tet_mesh(make_tet_box(12, 12, 12, {{0.3, 0.3, 0.3}}, {{-0.15, 0.3, -0.15}}),
+                   solid(1e6, 0.0, 0.4995));
+    m.add_plane({{0, 0, 0}}, {{0, 1, 0}}, 1e6, 0.3);
+    m.finalize();
+    Solver<double> s(std::move(m));
+    s.settings().initial_guess_energy_guard = guard;
+    const auto& tets = s.model().block<StableNeoHookeanTet<double>>();
+    const double h = 1.0 / 60.0, c0 = centre_of_mass(s)[1];
+    double min_J = 1e300;
+    for (int k = 1; k <= 90; ++k) {
+      const auto r = s.step(h);
+      ASSERT_TRUE(r.ok()) << r.message;
+      for (const auto& e : tets.elements) {
+        Mat3d Ds;
+        for (int c = 0; c < 3; ++c) Ds.set_col(c, s.positions()[e.v[c + 1]] - s.positions()[e.v[0]]);
+        min_J = std::min(min_J, determinant(Ds) * determinant(e.Dm_inv));
+      }
+      if (k == 14) {  // still in the air (0.286 m of 0.3 m fallen)
+        const double exact = h * h * kG * 14 * 15 / 2.0;
+        EXPECT_NEAR(c0 - centre_of_mass(s)[1], exact, 0.01 * exact);
+      }
+    }
+    double lowest = 1e300, vmax = 0;
+    for (Index i = 0; i < s.model().num_vertices(); ++i) {
+      lowest = std::min(lowest, s.positions()[i][1]);
+      vmax = std::max(vmax, norm(s.velocities()[i]));
+    }
+    std::printf("nu = 0.4995 drop (guard %d): lowest %.3g m, centre %.4f m, max speed %.3g m/s, "
+                "min det F %.4f\n", int(guard), lowest, centre_of_mass(s)[1], vmax, min_J);
+    EXPECT_GT(min_J, 0.5);
+    EXPECT_NEAR(lowest, 0.0, 1e-3);  // on the ground (penalty: sunk by at most M g / k_c)
+    EXPECT_NEAR(centre_of_mass(s)[1], 0.15, 2e-3);
+    EXPECT_LT(vmax, 0.05);
+  }
+}
