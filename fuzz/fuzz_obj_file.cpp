@@ -36,5 +36,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     fuzz::check(std::string(e.what()).find(path.string()) != std::string::npos,
                 "error without the file name");
   }
+  std::error_code ec;
+  std::filesystem::remove(path, ec);  // no file left behind
   return 0;
 }

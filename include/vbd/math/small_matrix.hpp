@@ -83,8 +83,10 @@ VBD_HD inline bool solve_symmetric3(const Mat3T<Real>& H, const Vec3T<Real>& f, 
     // rank <= 1 (adj ≈ 0, so the first test alone would compare roundoff with roundoff)
     if (!(adj2 > eps * eps * n2 * n2)) return false;
     if (!(det * det > eps * eps * n2 * adj2)) return false;  // also false for NaN
-  } else if (!(det != Real(0)) || !(det - det == Real(0))) {
-    return false;  // eps = 0 (H known to be definite): only a zero or non-finite det
+  } else if (!(det > Real(0)) || !(Real(1) / det - Real(1) / det == Real(0))) {
+    // eps = 0 (H known to be positive definite): a det that is not positive is rounding
+    // garbage, one whose inverse overflows is too small to use
+    return false;
   }
   const Real s = Real(1) / det;
   // adj(H) is symmetric because H is.

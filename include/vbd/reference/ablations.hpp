@@ -204,8 +204,8 @@ bool JacobiVbd<Real>::iterate(Solver<Real>& solver) {
   const std::size_t n = x.size();
   m_x.resize(n);
   m_flag.resize(n);
-  const auto& cons = model.constraints();
-  const auto& axes = model.constraint_axes();
+  const auto cons = solver.constraints();  // the solver's run-time constraints
+  const auto axes = solver.constraint_axes();
   const Real eps = std::max(Real(solver.settings().singular_epsilon),
                             Real(10) * std::numeric_limits<Real>::epsilon());
   const Real w = Real(m_settings.omega);
@@ -285,8 +285,8 @@ bool GradientDescent<Real>::iterate(Solver<Real>& solver) {
   m_x.assign(x.begin(), x.end());
   m_d.resize(n);
   m_trial.resize(n);
-  const auto& cons = model.constraints();
-  const auto& axes = model.constraint_axes();
+  const auto cons = solver.constraints();  // the solver's run-time constraints
+  const auto axes = solver.constraint_axes();
   parallel_for(n, 256, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       if (cons[i] == VertexConstraint::fixed) {

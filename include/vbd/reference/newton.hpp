@@ -284,7 +284,12 @@ template <typename Real>
 NewtonResult<Real> newton_minimize(const Solver<Real>& solver, const NewtonSettings& s = {}) {
   const auto rc = solver.constraints();
   const auto& mc = solver.model().constraints();
-  if (!std::equal(rc.begin(), rc.end(), mc.begin(), mc.end()))
+  const auto ra = solver.constraint_axes();
+  const auto& ma = solver.model().constraint_axes();
+  bool same = std::equal(rc.begin(), rc.end(), mc.begin(), mc.end()) && ra.size() == ma.size();
+  for (std::size_t i = 0; same && i < ra.size(); ++i)
+    for (int c = 0; c < 3; ++c) same = same && ra[i][c] == ma[i][c];
+  if (!same)
     throw InvalidInput(
         "newton_minimize: the solver's run-time constraints differ from the model's; the "
         "reference solves with the model's constraints only");

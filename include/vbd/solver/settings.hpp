@@ -82,8 +82,9 @@ struct SolverSettings {
   double singular_epsilon = 1e-12;
 
   // A step is reported as stalled (StepReport::stalled) when its final relative residual is
-  // above this ratio. In (0, 1].
-  double stall_ratio = 0.9;
+  // above this ratio (the sweeps removed almost nothing: a stiff free body that does not
+  // move ends at about 1). In (0, 1].
+  double stall_ratio = 0.99;
 };
 
 // Throws InvalidInput naming the first setting out of its range (and what was expected):

@@ -88,7 +88,9 @@ class Solver {
   // The constraints are state: they start as the Model's and change between steps. A fixed
   // vertex is never updated and reaches its target at the end of each step (set by
   // set_kinematic_target, or by its Model kinematic group while it is fixed); a released one
-  // resumes dynamics with the velocity of its last motion. Free bodies (the rigid-mode
+  // resumes dynamics with the velocity of its last motion. A vertex of a Model kinematic
+  // group follows the group's motion while fixed (a target given here is overwritten at the
+  // next step). Free bodies (the rigid-mode
   // correction) and the color groups follow at the next step. Calling these during a step
   // (between begin_step and end_step) throws.
   void fix_vertex(Index v);                     // pinned where it is now
@@ -97,6 +99,7 @@ class Solver {
   void constrain_to_line(Index v, const Vec3d& direction);
   void constrain_to_plane(Index v, const Vec3d& normal);
   std::span<const VertexConstraint> constraints() const { return m_cons; }
+  std::span<const Vec3> constraint_axes() const { return m_axis; }  // unit line/plane axes
 
   // ---- save / restore ---------------------------------------------------------------------
   // Everything a step reads besides the Model, settings and contacts: stepping from a restored
@@ -188,6 +191,8 @@ class Solver {
   // Failure checks of end_step: no_progress when every update was skipped or the residual is
   // not finite, the stalled flag when the residual did not fall.
   bool check_progress();
+  // ‖∇G(x_init)‖ and the force scale of the stall test (when residuals are measured).
+  void measure_initial_residual();
 
   void build_groups();
   void tear();
@@ -382,6 +387,7 @@ void Solver<Real>::fix_vertex(Index v, const Vec3& target) {
   if (m_cons[v] != VertexConstraint::fixed) m_groups_dirty = true;
   m_cons[v] = VertexConstraint::fixed;
   m_target[v] = target;
+  m_in_contact[v] = 0;  // a fixed vertex is never updated, so never flagged again
 }
 
 template <typename Real>
@@ -448,6 +454,10 @@ void Solver<Real>::restore_state(const State& s) {
       s.axis.size() != n || s.constraints.size() != n)
     throw InvalidInput("restore_state: the state has " + std::to_string(s.x.size()) +
                        " vertices, the solver " + std::to_string(n));
+  for (std::size_t i = 0; i < n; ++i)
+    if (!all_finite(s.x[i]) || !all_finite(s.v[i]) || !all_finite(s.v_prev[i]) ||
+        !all_finite(s.target[i]) || !all_finite(s.axis[i]))
+      throw InvalidInput("restore_state: vertex " + std::to_string(i) + ": non-finite value");
   m_x = s.x;
   m_v = s.v;
   m_v_prev = s.v_prev;
@@ -568,6 +578,9 @@ void Solver<Real>::begin_step(double h) {
     guard_initial_guess();
   else
     m_guard_energy_valid = false;
+  // ‖∇G(x_init)‖ at the guess itself, before its rigid-mode correction (which is part of
+  // the solve); with mesh contacts once they are detected (the correction is off there)
+  if (!m_contacts) measure_initial_residual();
   correct_rigid_modes(false);  // the guess's rigid part (before detection, which sees it)
   if (m_contacts) {
     // The displacement bound follows the mean motion T of the initial guess (summed in
@@ -614,21 +627,7 @@ void Solver<Real>::begin_step(double h) {
     m_bounded = false;
   }
   m_in_step = true;
-  if (m_settings.report_residual || m_settings.residual_tolerance > 0) {
-    m_report.initial_residual = residual_norm();
-    const auto& mass = m_model->masses();
-    const Vec3 ga = cast<Real>(m_settings.gravity);
-    double fg = 0.0;
-    const double fi = chunked_sum(m_x.size(), [&](std::size_t i) {
-      if (cons[i] == VertexConstraint::fixed) return 0.0;
-      return double(squared_norm((mass[i] * m_inv_h2) * (m_x[i] - m_y[i])));
-    });
-    fg = chunked_sum(m_x.size(), [&](std::size_t i) {
-      if (cons[i] == VertexConstraint::fixed) return 0.0;
-      return double(squared_norm(mass[i] * ga));
-    });
-    m_force_scale = std::sqrt(std::max(fi, fg));
-  }
+  if (m_contacts) measure_initial_residual();  // with the step's contacts detected
   if (m_settings.chebyshev) {
     m_cheb_n = 0;
     m_omega = 1.0;
@@ -1199,6 +1198,25 @@ double Solver<Real>::correct_rigid_modes(bool history) {
 }
 
 template <typename Real>
+void Solver<Real>::measure_initial_residual() {
+  const auto& cons = m_cons;
+  if (!(m_settings.report_residual || m_settings.residual_tolerance > 0)) return;
+  m_report.initial_residual = residual_norm();
+  const auto& mass = m_model->masses();
+  const Vec3 ga = cast<Real>(m_settings.gravity);
+  double fg = 0.0;
+  const double fi = chunked_sum(m_x.size(), [&](std::size_t i) {
+    if (cons[i] == VertexConstraint::fixed) return 0.0;
+    return double(squared_norm((mass[i] * m_inv_h2) * (m_x[i] - m_y[i])));
+  });
+  fg = chunked_sum(m_x.size(), [&](std::size_t i) {
+    if (cons[i] == VertexConstraint::fixed) return 0.0;
+    return double(squared_norm(mass[i] * ga));
+  });
+  m_force_scale = std::sqrt(std::max(fi, fg));
+}
+
+template <typename Real>
 bool Solver<Real>::check_progress() {
   const long long attempted = (long long)m_sweeps * (long long)m_num_free;
   const long long skipped = m_skipped.load();
@@ -1210,9 +1228,11 @@ bool Solver<Real>::check_progress() {
                        "(stiffness or mass out of the scalar type's range?)";
     return false;
   }
-  if (m_settings.report_residual) {
+  const bool measured = m_settings.report_residual || m_settings.residual_tolerance > 0;
+  if (measured) {
     const double r0 = m_report.initial_residual, r = m_report.final_residual;
-    if (!std::isfinite(r0) || !std::isfinite(r)) {
+    // final_residual stays −1 when no check ran (a tolerance, no report, too few sweeps)
+    if (!std::isfinite(r0) || !std::isfinite(r) || !std::isfinite(m_report.relative_residual)) {
       m_report.status = StepStatus::no_progress;
       m_report.message = std::string("the step's residual is not finite (") +
                          (std::isfinite(r0) ? "at the end" : "at the initial guess") +
