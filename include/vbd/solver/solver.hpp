@@ -191,6 +191,9 @@ class Solver {
   // Failure checks of end_step: no_progress when every update was skipped or the residual is
   // not finite, the stalled flag when the residual did not fall.
   bool check_progress();
+  // Line / plane constraint of vertex v between steps (constrain_to_line / _plane).
+  void constrain(Index v, const Vec3d& axis, VertexConstraint kind, const char* what,
+                 const char* axis_name);
   // ‖∇G(x_init)‖ and the force scale of the stall test (when residuals are measured).
   void measure_initial_residual();
 
@@ -401,31 +404,29 @@ void Solver<Real>::release_vertex(Index v) {
 }
 
 template <typename Real>
-void Solver<Real>::constrain_to_line(Index v, const Vec3d& direction) {
-  if (m_in_step) throw InvalidInput("constrain_to_line: not during a step (call it between steps)");
+void Solver<Real>::constrain(Index v, const Vec3d& axis, VertexConstraint kind, const char* what,
+                             const char* axis_name) {
+  if (m_in_step)
+    throw InvalidInput(std::string(what) + ": not during a step (call it between steps)");
   if (v < 0 || v >= m_model->num_vertices())
-    throw InvalidInput("constrain_to_line: vertex index " + std::to_string(v) + " out of range");
-  const double n = norm(direction);
+    throw InvalidInput(std::string(what) + ": vertex index " + std::to_string(v) + " out of range");
+  const double n = norm(axis);
   if (!(n > 0) || !std::isfinite(n))
-    throw InvalidInput("constrain_to_line: vertex " + std::to_string(v) +
-                       ": direction must be finite and non-zero");
-  m_cons[v] = VertexConstraint::line;
-  m_axis[v] = cast<Real>((1.0 / n) * direction);
+    throw InvalidInput(std::string(what) + ": vertex " + std::to_string(v) + ": " + axis_name +
+                       " must be finite and non-zero");
+  m_cons[v] = kind;
+  m_axis[v] = cast<Real>((1.0 / n) * axis);
   m_groups_dirty = true;
 }
 
 template <typename Real>
+void Solver<Real>::constrain_to_line(Index v, const Vec3d& direction) {
+  constrain(v, direction, VertexConstraint::line, "constrain_to_line", "direction");
+}
+
+template <typename Real>
 void Solver<Real>::constrain_to_plane(Index v, const Vec3d& normal) {
-  if (m_in_step) throw InvalidInput("constrain_to_plane: not during a step (call it between steps)");
-  if (v < 0 || v >= m_model->num_vertices())
-    throw InvalidInput("constrain_to_plane: vertex index " + std::to_string(v) + " out of range");
-  const double n = norm(normal);
-  if (!(n > 0) || !std::isfinite(n))
-    throw InvalidInput("constrain_to_plane: vertex " + std::to_string(v) +
-                       ": normal must be finite and non-zero");
-  m_cons[v] = VertexConstraint::plane;
-  m_axis[v] = cast<Real>((1.0 / n) * normal);
-  m_groups_dirty = true;
+  constrain(v, normal, VertexConstraint::plane, "constrain_to_plane", "normal");
 }
 
 template <typename Real>
