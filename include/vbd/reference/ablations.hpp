@@ -199,7 +199,6 @@ int run_gradient_descent(Solver<Real>& solver, int iterations,
 
 template <typename Real>
 bool JacobiVbd<Real>::iterate(Solver<Real>& solver) {
-  const Model<Real>& model = solver.model();
   const auto x = solver.positions();
   const std::size_t n = x.size();
   m_x.resize(n);
