@@ -770,6 +770,16 @@ std::string fmt_count(std::uint64_t n) { return std::to_string(n); }
                      fmt_count(bytes >> 20) + " MiB of model and solver memory");
 }
 
+// Refuses `vertices` / `elements` above the scene caps, naming `where`.
+void check_scene_caps(const std::string& where, std::uint64_t vertices, std::uint64_t elements) {
+  if (vertices > max_scene_vertices)
+    over_cap(where, "vertices", vertices, max_scene_vertices,
+             estimate_model_bytes(vertices, elements));
+  if (elements > max_scene_elements)
+    over_cap(where, "elements", elements, max_scene_elements,
+             estimate_model_bytes(vertices, elements));
+}
+
 // Counts of a built-in shape (elements: an upper bound); files: a rough count from the size.
 void shape_size(const SceneObject& o, SceneSize& z) {
   const SceneShape& s = o.shape;
@@ -857,13 +867,7 @@ BuiltScene<Real> build_scene(const SceneDescription& d) {
   for (const SceneObject& o : d.objects)
     if (o.shape.type != SceneShapeType::tet_file && o.shape.type != SceneShapeType::surface_file)
       shape_size(o, exact);
-  const std::string scene_where = d.file.string();
-  if (exact.vertices > max_scene_vertices)
-    over_cap(scene_where, "vertices", exact.vertices, max_scene_vertices,
-             estimate_model_bytes(exact.vertices, exact.elements));
-  if (exact.elements > max_scene_elements)
-    over_cap(scene_where, "elements", exact.elements, max_scene_elements,
-             estimate_model_bytes(exact.vertices, exact.elements));
+  check_scene_caps(d.file.string(), exact.vertices, exact.elements);
   std::uint64_t total_vertices = 0, total_elements = 0;
   // The scene's extent: the bounding box of the placed bodies and the finite colliders.
   Vec3d ext_lo{{HUGE_VAL, HUGE_VAL, HUGE_VAL}}, ext_hi{{-HUGE_VAL, -HUGE_VAL, -HUGE_VAL}};
@@ -907,12 +911,7 @@ BuiltScene<Real> build_scene(const SceneDescription& d) {
     total_elements += o.kind == SceneObjectKind::solid   ? b.tets.tets.size()
                       : o.kind == SceneObjectKind::cloth ? 3 * b.cloth.tris.size()
                                                          : b.springs.edges.size();
-    if (total_vertices > max_scene_vertices)
-      over_cap(o.where, "vertices", total_vertices, max_scene_vertices,
-               estimate_model_bytes(total_vertices, total_elements));
-    if (total_elements > max_scene_elements)
-      over_cap(o.where, "elements", total_elements, max_scene_elements,
-               estimate_model_bytes(total_vertices, total_elements));
+    check_scene_caps(o.where, total_vertices, total_elements);
 
     Index first = 0;
     try {
@@ -1002,12 +1001,7 @@ BuiltScene<Real> build_scene(const SceneDescription& d) {
           }
           total_vertices += m.X.size();
           total_elements += m.tris.size();
-          if (total_vertices > max_scene_vertices)
-            over_cap(c.where, "vertices", total_vertices, max_scene_vertices,
-                     estimate_model_bytes(total_vertices, total_elements));
-          if (total_elements > max_scene_elements)
-            over_cap(c.where, "elements", total_elements, max_scene_elements,
-                     estimate_model_bytes(total_vertices, total_elements));
+          check_scene_caps(c.where, total_vertices, total_elements);
           out.collider_meshes.push_back(std::move(m));
           break;
         }
