@@ -104,7 +104,8 @@ void print_usage(std::FILE* f) {
                "summary JSON is written with status \"interrupted\" (a second signal terminates\n"
                "at once). A step that fails (status non_finite or no_progress, or a residual\n"
                "that is not finite) ends the run; stalled steps (the residual did not fall) are\n"
-               "a warning on stderr and counted in the summary.\n\n"
+               "a warning on stderr and counted in the summary, and so are steps of a material\n"
+               "more nearly incompressible than the sweeps resolve (lambda/mu > 10 x sweeps).\n\n"
                "Exit status: 0 success, 1 the simulation or output failed, 2 bad arguments,\n"
                "130 interrupted by SIGINT, 143 interrupted by SIGTERM.\n");
 }

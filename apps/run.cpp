@@ -326,7 +326,7 @@ int run_scene(const RunOptions& o) {
   const std::int64_t total_steps = std::int64_t(o.frames) * o.substeps;
   Progress progress(!o.quiet, o.frames);
 
-  std::int64_t stalled_steps = 0, non_finite_steps = 0;
+  std::int64_t stalled_steps = 0, non_finite_steps = 0, incompressible_steps = 0;
   std::string failed_status;  // the status of the failed step, empty when none failed
   int interrupted = 0;        // the signal that stopped the run, 0 when none
   install_stop_handlers();
@@ -371,6 +371,7 @@ int run_scene(const RunOptions& o) {
     field("relative_residual_max", json_number(max_res, true));
     field("non_finite_steps", std::to_string(non_finite_steps));
     field("stalled_steps", std::to_string(stalled_steps));
+    field("near_incompressible_steps", std::to_string(incompressible_steps));
     field("failed_status", failed_status.empty() ? "null" : json_string(failed_status));
     if (interrupted) field("interrupted_by", json_string(signal_name(interrupted)));
     field("contacts_max", with_contacts ? std::to_string(max_contacts) : "null");
@@ -422,6 +423,20 @@ int run_scene(const RunOptions& o) {
                        static_cast<long long>(steps), frame, last.relative_residual);
         }
         ++stalled_steps;
+      }
+      if (last.near_incompressible) {
+        if (incompressible_steps == 0) {
+          progress.finish();
+          std::fprintf(stderr,
+                       "vbd: warning: step %lld (frame %d): the material is more nearly "
+                       "incompressible (lambda/mu = %.3g) than %d sweeps per step resolve "
+                       "(lambda/mu <= 10 x sweeps): bending and other volume-preserving motion "
+                       "is frozen, the body is stiffer than its material; lower the Poisson "
+                       "ratio or raise the sweeps (further such steps are counted)\n",
+                       static_cast<long long>(steps), frame, solver.max_lame_ratio(),
+                       last.iterations);
+        }
+        ++incompressible_steps;
       }
       if (const long long t = torn_in_step(last); t >= 0) {
         torn += t;
@@ -528,6 +543,11 @@ int run_scene(const RunOptions& o) {
                 static_cast<long long>(stalled_steps), static_cast<long long>(steps));
     std::fprintf(stderr, "vbd: warning: %lld of %lld steps stalled (the residual did not fall)\n",
                  static_cast<long long>(stalled_steps), static_cast<long long>(steps));
+  }
+  if (incompressible_steps > 0) {
+    std::printf("unresolved:     %lld of %lld steps too few sweeps for lambda/mu = %.3g\n",
+                static_cast<long long>(incompressible_steps), static_cast<long long>(steps),
+                solver.max_lame_ratio());
   }
   if (res_count > 0)
     std::printf("rel. residual:  avg %.3e, last %.3e\n", sum_res / double(res_count),

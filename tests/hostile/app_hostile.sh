@@ -91,5 +91,26 @@ rc=$?
 grep -q "warning: step 1 (frame 1) stalled" "$WORK/stall.log" || fail "no stall warning: $(cat "$WORK/stall.log")"
 grep -Eq '"stalled_steps": [1-9]' "$WORK/stall_summary.json" || fail "stalled_steps: $(cat "$WORK/stall_summary.json")"
 
+# 7. A material more nearly incompressible than the sweeps resolve freezes while its residual
+#    looks converged: each step is flagged (a warning, a count, the summary field); with enough
+#    sweeps for its lambda/mu (10 x sweeps) it is not.
+cat >"$WORK/incompressible.json" <<'JSON'
+{"frames": 3, "fps": 60,
+ "objects": [{"shape": {"type": "tet_box", "cells": [10, 2, 2], "size": [1.0, 0.1, 0.1]},
+              "material": {"youngs_modulus": 1e7, "poisson_ratio": 0.4999999, "density": 1000},
+              "transform": {"translation": [0.5, 1.0, 0.0]},
+              "pins": [{"box": {"min": [-0.001, -10, -10], "max": [0.001, 10, 10]}}]}]}
+JSON
+"$VBD" run "$WORK/incompressible.json" --quiet --summary-json "$WORK/inc_summary.json" >"$WORK/inc.log" 2>&1
+rc=$?
+[ "$rc" = 0 ] || fail "incompressible run: exit $rc ($(cat "$WORK/inc.log"))"
+grep -q "warning: step 1 (frame 1): the material is more nearly incompressible (lambda/mu = 5e+06) than 20 sweeps" "$WORK/inc.log" ||
+  fail "no incompressibility warning: $(cat "$WORK/inc.log")"
+grep -q '"near_incompressible_steps": 3' "$WORK/inc_summary.json" || fail "near_incompressible_steps: $(cat "$WORK/inc_summary.json")"
+sed 's/0.4999999/0.49/' "$WORK/incompressible.json" >"$WORK/compressible.json"
+"$VBD" run "$WORK/compressible.json" --quiet --summary-json "$WORK/comp_summary.json" >"$WORK/comp.log" 2>&1
+grep -q "incompressible" "$WORK/comp.log" && fail "nu = 0.49 at 20 sweeps flagged: $(cat "$WORK/comp.log")"
+grep -q '"near_incompressible_steps": 0' "$WORK/comp_summary.json" || fail "nu = 0.49: $(cat "$WORK/comp_summary.json")"
+
 [ "$fails" = 0 ] && echo "all app checks passed"
 exit "$fails"

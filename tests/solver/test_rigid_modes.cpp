@@ -316,6 +316,95 @@ TEST(StepReport, StiffPinnedBeamAtFewSweepsIsFlaggedStalled) {
   EXPECT_FALSE(r2.stalled);
 }
 
+// A nearly incompressible body: the sweeps resolve its bending about λ/μ / 10 times slower
+// than a compressible body's, and the residual does not show it (docs/method.md §15). A
+// 1 x 0.1 x 0.1 m beam clamped at x = 0, damped, settles for 10 s at the defaults and is
+// compared with its converged static sag (Newton, steps of 10 s from rest).
+namespace {
+
+Model<double> incompressible_beam(double nu, double damping = 0.01) {
+  SolidMaterial mat = solid(1e7, damping, nu);
+  return fixtures::clamped_beam<double>(10, 2, 2, {{1.0, 0.1, 0.1}}, mat);
+}
+
+double lowest_y(std::span<const Vec3d> x) {
+  double y = 0;
+  for (const auto& p : x) y = std::min(y, p[1]);
+  return y;
+}
+
+double static_sag(double nu) {
+  Solver<double> ref(incompressible_beam(nu, 0.0));  // the same equilibrium, no damping
+  NewtonSettings ns;
+  ns.max_iterations = 500;
+  ns.tolerance = 1e-9;
+  for (int k = 0; k < 3; ++k) {
+    ref.begin_step(10.0);
+    const auto nr = newton_minimize(ref, ns);
+    ref.set_iterate(nr.x);
+    ref.end_step();
+    ref.set_velocities(std::vector<Vec3d>(ref.model().num_vertices(), Vec3d::zero()));
+  }
+  return -lowest_y(ref.positions());
+}
+
+struct Settled {
+  double sag = 0;
+  int flagged = 0, steps = 0;
+};
+
+Settled settle(double nu, int sweeps) {
+  Solver<double> s(incompressible_beam(nu));
+  s.settings().iterations = sweeps;
+  Settled out;
+  for (int k = 0; k < 600; ++k) {
+    const auto r = s.step(1.0 / 60.0);
+    EXPECT_TRUE(r.ok());
+    out.flagged += r.near_incompressible;
+    ++out.steps;
+  }
+  out.sag = -lowest_y(s.positions());
+  return out;
+}
+
+}  // namespace
+
+TEST(StepReport, NearIncompressibleBeyondTheSweepsIsFlagged) {
+  // within the bound (λ/μ = 99 at 20 sweeps): settles to the converged sag, not flagged
+  const double sag_495 = static_sag(0.495);
+  const Settled a = settle(0.495, 20);
+  std::printf("nu 0.495, 20 sweeps: sag %.5f of %.5f, flagged %d/%d\n", a.sag, sag_495, a.flagged,
+              a.steps);
+  EXPECT_NEAR(a.sag, sag_495, 0.03 * sag_495);
+  EXPECT_EQ(a.flagged, 0);
+  // beyond it (λ/μ = 499 at 20 sweeps): stiffer than the material, flagged on every step
+  const double sag_499 = static_sag(0.499);
+  const Settled b = settle(0.499, 20);
+  std::printf("nu 0.499, 20 sweeps: sag %.5f of %.5f, flagged %d/%d\n", b.sag, sag_499, b.flagged,
+              b.steps);
+  EXPECT_LT(b.sag, 0.6 * sag_499);
+  EXPECT_EQ(b.flagged, b.steps);
+  // the same material within the bound of 100 sweeps
+  const Settled c = settle(0.499, 100);
+  std::printf("nu 0.499, 100 sweeps: sag %.5f of %.5f, flagged %d/%d\n", c.sag, sag_499, c.flagged,
+              c.steps);
+  EXPECT_NEAR(c.sag, sag_499, 0.03 * sag_499);
+  EXPECT_EQ(c.flagged, 0);
+  // the hostile case: ν = 0.4999999 hardly sags, its residual looks converged, it is flagged
+  Solver<double> s(incompressible_beam(0.4999999));
+  StepReport r;
+  for (int k = 0; k < 30; ++k) r = s.step(1.0 / 60.0);
+  ASSERT_TRUE(r.ok());
+  EXPECT_LT(-lowest_y(s.positions()), 0.05 * static_sag(0.4999999));
+  EXPECT_LT(r.relative_residual, 0.1);
+  EXPECT_FALSE(r.stalled);
+  EXPECT_TRUE(r.near_incompressible);
+  EXPECT_NEAR(s.max_lame_ratio(), 2 * 0.4999999 / (1 - 2 * 0.4999999), 1.0);  // 5e6
+  // compressible and element-less models are not flagged
+  Solver<double> soft(incompressible_beam(0.3));
+  EXPECT_FALSE(soft.step(1.0 / 60.0).near_incompressible);
+}
+
 TEST(StepReport, RestingBodyIsNotStalled) {
   Solver<double> s(cube<double>(solid(1e6)));
   s.settings().gravity = Vec3d::zero();

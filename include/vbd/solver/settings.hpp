@@ -134,6 +134,15 @@ struct StepReport {
   // is not implicit Euler's. Only measured when the residual is (report_residual or a
   // residual_tolerance).
   bool stalled = false;
+  // The model holds tetrahedra more nearly incompressible than the step's sweeps resolve:
+  // λ/μ (Solver::max_lame_ratio) above 10 × the sweeps done. A vertex update cannot move a
+  // vertex without changing the volume of its tets, so the sweeps resolve a volume-preserving
+  // deformation (bending of a ν ≈ 0.5 body) about λ/μ / 10 times slower than a compressible
+  // one: the body ends stiffer than its material while the residual looks converged (measured
+  // on a clamped beam, docs/method.md §15: it settles to 97–100 % of the converged sag up to
+  // this bound and to 57 % at twice it, 1.6 % at ν = 0.4999999 and 20 sweeps). A warning:
+  // the state is kept.
+  bool near_incompressible = false;
   std::string message;               // non_finite / no_progress: what failed, where
   bool ok() const { return status == StepStatus::ok; }
 };

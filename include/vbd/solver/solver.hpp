@@ -70,6 +70,8 @@ class Solver {
 
   // ---- state --------------------------------------------------------------------------
   const ModelType& model() const { return *m_model; }
+  // Largest λ/μ (Lamé) of the model's tetrahedra, 0 without tets (StepReport::near_incompressible).
+  double max_lame_ratio() const { return m_max_lame_ratio; }
   SolverSettings& settings() { return m_settings; }
   const SolverSettings& settings() const { return m_settings; }
   std::span<const Vec3> positions() const { return m_x; }
@@ -219,6 +221,7 @@ class Solver {
   std::vector<double> m_body_scratch;        // per-body decrease of G
   int m_rigid_at_sweep = -1;                 // sweep count of the last correction
   double m_force_scale = 0.0;                // max(‖m a_ext‖, ‖M (x_init − y)‖/h²) (stall test)
+  double m_max_lame_ratio = 0.0;             // largest λ/μ of the tets (max_lame_ratio)
 
   std::vector<Vec3> m_x, m_v;
   std::vector<Vec3> m_x_prev, m_v_prev;  // x^t, v^{t-1}
@@ -270,6 +273,14 @@ Solver<Real>::Solver(std::shared_ptr<const ModelType> model, const SolverSetting
   m_y = m_x;
   m_target = m_x;
   m_in_contact.assign(n, 0);
+  // Stable Neo-Hookean elements keep Smith et al.'s μ' = 4/3 μ, λ' = λ + 5/6 μ
+  // (energy/neo_hookean_tet.hpp): λ/μ = λ'/(3/4 μ') − 5/6.
+  for (const auto& e : m_model->template block<StableNeoHookeanTet<Real>>().elements)
+    if (e.mu > Real(0))
+      m_max_lame_ratio =
+          std::max(m_max_lame_ratio, double(e.lambda) / (0.75 * double(e.mu)) - 5.0 / 6.0);
+  for (const auto& e : m_model->template block<StVKTet<Real>>().elements)
+    if (e.mu > Real(0)) m_max_lame_ratio = std::max(m_max_lame_ratio, double(e.lambda) / double(e.mu));
 }
 
 template <typename Real>
@@ -1269,6 +1280,7 @@ StepReport Solver<Real>::end_step() {
   }
   m_report.iterations = m_sweeps;
   m_report.skipped_vertex_updates = m_skipped.load();
+  m_report.near_incompressible = m_max_lame_ratio > 10.0 * double(std::max(1, m_sweeps));
   if (!check_progress()) {
     restore_step_start();
     return m_report;
