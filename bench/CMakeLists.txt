@@ -89,8 +89,8 @@ endif()
                  "error: --reps: expected a positive integer, got '0'" ARGS --reps 0)
   vbd_bench_test(coloring_bad_limit bench_coloring 2
                  "error: max_vertices: expected a positive integer, got '1e6'" ARGS 1e6)
-  vbd_bench_test(incompressible_tiny bench_incompressible 0 "0.4999999,5e\\+06,20,.*,6,6"
-                 ARGS --sweeps 20 --nu 0.4999999 --seconds 0.1)
+  vbd_bench_test(incompressible_tiny bench_incompressible 0 "0.4999999,5e\\+06,0,20,.*,6,6"
+                 ARGS --sweeps 20 --nu 0.4999999 --coarse 0 --seconds 0.1)
   vbd_bench_test(incompressible_bad_nu bench_incompressible 2
                  "error: --nu: expected Poisson ratios in" ARGS --nu 0.5)
 endif()

@@ -3,7 +3,9 @@
 // x = 0 settles under gravity for --seconds at h = 1/60; its lowest point against the
 // converged static sag (Newton, undamped, steps of 10 s from rest), and how many steps the
 // report flagged. Not a timing: the figures are deterministic.
-//   bench_incompressible [--sweeps 20,100,500] [--nu 0.3,0.495,...] [--seconds 10] [--csv PATH]
+// Each case runs with the coarse correction off and on (--coarse 0,1).
+//   bench_incompressible [--sweeps 20,100,500] [--nu 0.3,0.495,...] [--coarse 0,1]
+//                        [--seconds 10] [--csv PATH]
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -21,11 +23,12 @@ namespace {
 
 const char* kUsage =
     "usage: bench_incompressible [--sweeps 20,100,500] [--nu 0.3,0.495,0.499,0.4995,0.4999,"
-    "0.49995,0.49999,0.4999999] [--seconds 10] [--csv PATH]\n";
+    "0.49995,0.49999,0.4999999] [--coarse 0,1] [--seconds 10] [--csv PATH]\n";
 
 struct Options {
   std::vector<int> sweeps{20, 100, 500};
   std::vector<double> nu{0.3, 0.495, 0.499, 0.4995, 0.4999, 0.49995, 0.49999, 0.4999999};
+  std::vector<int> coarse{0, 1};
   double seconds = 10.0;
   std::string csv;
 };
@@ -57,6 +60,10 @@ int main(int argc, char** argv) {
         o.nu = a.numbers();
         for (double v : o.nu)
           if (!(v >= 0.0 && v < 0.5)) a.fail("expected Poisson ratios in [0, 0.5)");
+      } else if (a.is("--coarse")) {
+        o.coarse = a.integers(0);
+        for (int v : o.coarse)
+          if (v > 1) a.fail("expected 0 (off) or 1 (on)");
       } else if (a.is("--seconds")) {
         o.seconds = a.number(true);
       } else if (a.is("--csv")) {
@@ -70,7 +77,7 @@ int main(int argc, char** argv) {
   CsvWriter csv = open_csv_or_exit(o.csv);
   csv.header("clamped beam settling at fixed sweeps against its converged static sag",
              command_line(argc, argv));
-  csv.line("nu,lambda_over_mu,sweeps,static_sag_m,settled_sag_m,percent_of_static,flagged_steps,steps");
+  csv.line("nu,lambda_over_mu,coarse_correction,sweeps,static_sag_m,settled_sag_m,percent_of_static,flagged_steps,steps");
   const double h = 1.0 / 60.0;
   const int steps = std::max(1, int(std::lround(o.seconds / h)));
   for (double nu : o.nu) {
@@ -85,9 +92,11 @@ int main(int argc, char** argv) {
       ref.set_velocities(std::vector<Vec3d>(ref.model().num_vertices(), Vec3d::zero()));
     }
     const double s_static = sag(ref.positions());
+    for (int coarse : o.coarse)
     for (int sweeps : o.sweeps) {
       Solver<double> s(beam(nu, 0.01));
       s.settings().iterations = sweeps;
+      s.settings().coarse_correction = coarse == 1;
       int flagged = 0;
       for (int k = 0; k < steps; ++k) {
         const StepReport r = s.step(h);
@@ -99,8 +108,8 @@ int main(int argc, char** argv) {
       }
       const double s_vbd = sag(s.positions());
       char buf[256];
-      std::snprintf(buf, sizeof buf, "%.9g,%.6g,%d,%.6g,%.6g,%.1f,%d,%d", nu, s.max_lame_ratio(),
-                    sweeps, s_static, s_vbd, 100.0 * s_vbd / s_static, flagged, steps);
+      std::snprintf(buf, sizeof buf, "%.9g,%.6g,%d,%d,%.6g,%.6g,%.1f,%d,%d", nu, s.max_lame_ratio(),
+                    coarse, sweeps, s_static, s_vbd, 100.0 * s_vbd / s_static, flagged, steps);
       csv.line(buf);
     }
   }

@@ -44,6 +44,11 @@ void validate(const SolverSettings& s, const std::string& where) {
   if (s.rigid_correction_iterations < 0 || s.rigid_correction_iterations > 100)
     fail("rigid_correction_iterations", std::to_string(s.rigid_correction_iterations),
          "an integer in [0, 100]");
+  if (s.coarse_cells < 1 || s.coarse_cells > 16)
+    fail("coarse_cells", std::to_string(s.coarse_cells), "an integer in [1, 16]");
+  if (s.coarse_correction_interval < 0)
+    fail("coarse_correction_interval", std::to_string(s.coarse_correction_interval),
+         "an integer >= 0");
   if (!(s.stall_ratio > 0.0 && s.stall_ratio <= 1.0))
     fail("stall_ratio", num(s.stall_ratio), "a value in (0, 1]");
 }

@@ -609,8 +609,10 @@ TEST(ContactScenes, DisplacementBoundDoesNotSlowFreeMotion) {
   };
   SolverSettings st;
   st.iterations = 10;
-  // The rigid-mode correction does not run with a ContactSet: compare the bound alone.
+  // The rigid-mode and coarse corrections do not run with a ContactSet: compare the bound
+  // alone.
   st.rigid_correction = false;
+  st.coarse_correction = false;
   Solver<double> free_fall(make(), st);
   Solver<double> bounded(make(), st);
   const std::vector<Vec3d> v0(free_fall.model().num_vertices(), Vec3d{{0.0, -10.0, 0.0}});

@@ -4,6 +4,8 @@
 // caller and the work of moving fixed vertices do not trigger it.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include <algorithm>
 #include <cstdint>
 #include <vector>
@@ -66,23 +68,34 @@ std::uint64_t hash_positions(std::span<const Vec3d> x) {
 }  // namespace
 
 // The failure the guard exists for: without it the one-sweep beam gains energy from rest.
+// The guard's tests run without the coarse correction (SolverSettings::coarse_correction),
+// which resolves the beam's bending and so removes the gain itself (checked below); the guard
+// stays for the scenes the correction skips (contacts, tearing) and for users who turn it off.
 TEST(InitialGuessGuard, WithoutItOneSweepStepsGainEnergy) {
-  Solver<double> s(beam());
-  s.settings().iterations = 1;
-  s.settings().report_residual = false;
-  s.settings().initial_guess_energy_guard = false;
-  double e_max = 0;
-  for (int k = 0; k < 100; ++k) {
-    ASSERT_TRUE(s.step(1.0 / 30.0).ok());
-    e_max = std::max(e_max, energy(s));
+  for (const bool coarse : {false, true}) {
+    Solver<double> s(beam());
+    s.settings().iterations = 1;
+    s.settings().report_residual = false;
+    s.settings().initial_guess_energy_guard = false;
+    s.settings().coarse_correction = coarse;
+    double e_max = 0;
+    for (int k = 0; k < 100; ++k) {
+      ASSERT_TRUE(s.step(1.0 / 30.0).ok());
+      e_max = std::max(e_max, energy(s));
+    }
+    std::printf("coarse correction %d: max energy %.3g J\n", int(coarse), e_max);
+    if (coarse)
+      EXPECT_LE(e_max, 1e-9);  // measured: never above its start (0 J at rest)
+    else
+      EXPECT_GT(e_max, 1.0);  // measured: 0 J at rest -> above 5 J by step 30
   }
-  EXPECT_GT(e_max, 1.0);  // measured: 0 J at rest -> above 5 J by step 30
 }
 
 // With it: a step starts from x^t exactly when the previous step ended with more energy than
 // it started with, and the energy never rises above its start (0 J at rest).
 TEST(InitialGuessGuard, StartsFromPreviousPositionExactlyAfterAnEnergyGain) {
   Solver<double> s(beam());
+  s.settings().coarse_correction = false;
   s.settings().iterations = 1;
   s.settings().report_residual = false;
   ASSERT_TRUE(s.settings().initial_guess_energy_guard);  // the default
@@ -192,6 +205,7 @@ TEST(InitialGuessGuard, SameBitsWithOneAndTwoThreads) {
   auto run = [](int threads) {
     set_num_threads(threads);
     Solver<double> s(beam());
+    s.settings().coarse_correction = false;
     s.settings().iterations = 1;
     s.settings().report_residual = false;
     int resets = 0;

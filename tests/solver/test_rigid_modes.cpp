@@ -249,6 +249,7 @@ TEST(RigidCorrection, LowersTheObjective) {
       Solver<double> s(cube<double>(solid(1e8)));
       s.settings().iterations = sweeps;
       s.settings().rigid_correction = on == 1;
+      s.settings().coarse_correction = false;  // the rigid correction alone
       s.settings().initialization = Initialization::previous_position;
       s.begin_step(1.0 / 60.0);
       for (int k = 0; k < sweeps; ++k) ASSERT_TRUE(s.sweep());
@@ -353,9 +354,10 @@ struct Settled {
   int flagged = 0, steps = 0;
 };
 
-Settled settle(double nu, int sweeps) {
+Settled settle(double nu, int sweeps, bool coarse) {
   Solver<double> s(incompressible_beam(nu));
   s.settings().iterations = sweeps;
+  s.settings().coarse_correction = coarse;
   Settled out;
   for (int k = 0; k < 600; ++k) {
     const auto r = s.step(1.0 / 60.0);
@@ -370,27 +372,30 @@ Settled settle(double nu, int sweeps) {
 }  // namespace
 
 TEST(StepReport, NearIncompressibleBeyondTheSweepsIsFlagged) {
-  // within the bound (λ/μ = 99 at 20 sweeps): settles to the converged sag, not flagged
-  const double sag_495 = static_sag(0.495);
-  const Settled a = settle(0.495, 20);
-  std::printf("nu 0.495, 20 sweeps: sag %.5f of %.5f, flagged %d/%d\n", a.sag, sag_495, a.flagged,
-              a.steps);
-  EXPECT_NEAR(a.sag, sag_495, 0.03 * sag_495);
-  EXPECT_EQ(a.flagged, 0);
-  // beyond it (λ/μ = 499 at 20 sweeps): stiffer than the material, flagged on every step
-  const double sag_499 = static_sag(0.499);
-  const Settled b = settle(0.499, 20);
-  std::printf("nu 0.499, 20 sweeps: sag %.5f of %.5f, flagged %d/%d\n", b.sag, sag_499, b.flagged,
-              b.steps);
-  EXPECT_LT(b.sag, 0.6 * sag_499);
-  EXPECT_EQ(b.flagged, b.steps);
-  // the same material within the bound of 100 sweeps
-  const Settled c = settle(0.499, 100);
-  std::printf("nu 0.499, 100 sweeps: sag %.5f of %.5f, flagged %d/%d\n", c.sag, sag_499, c.flagged,
-              c.steps);
-  EXPECT_NEAR(c.sag, sag_499, 0.03 * sag_499);
-  EXPECT_EQ(c.flagged, 0);
-  // the hostile case: ν = 0.4999999 hardly sags, its residual looks converged, it is flagged
+  struct Case {
+    double nu;
+    int sweeps;
+    bool coarse;
+    bool flagged;
+  };
+  // the sweeps alone: bound λ/μ <= 10 x sweeps; with the coarse correction: 250 x sweeps
+  for (const Case c : {Case{0.495, 20, false, false}, Case{0.499, 20, false, true},
+                       Case{0.499, 100, false, false}, Case{0.4999, 20, true, false},
+                       Case{0.4999999, 20, true, true}}) {
+    const double converged = static_sag(c.nu);
+    const Settled r = settle(c.nu, c.sweeps, c.coarse);
+    std::printf("nu %g, %d sweeps, coarse correction %d: sag %.5f of %.5f, flagged %d/%d\n",
+                c.nu, c.sweeps, int(c.coarse), r.sag, converged, r.flagged, r.steps);
+    if (c.flagged) {
+      EXPECT_LT(r.sag, 0.6 * converged);  // stiffer than the material ...
+      EXPECT_EQ(r.flagged, r.steps);      // ... and said so on every step
+    } else {
+      EXPECT_NEAR(r.sag, converged, 0.03 * converged);
+      EXPECT_EQ(r.flagged, 0);
+    }
+  }
+  // the hostile case at the defaults: ν = 0.4999999 hardly sags while its residual looks
+  // converged, and it is flagged
   Solver<double> s(incompressible_beam(0.4999999));
   StepReport r;
   for (int k = 0; k < 30; ++k) r = s.step(1.0 / 60.0);
@@ -400,7 +405,7 @@ TEST(StepReport, NearIncompressibleBeyondTheSweepsIsFlagged) {
   EXPECT_FALSE(r.stalled);
   EXPECT_TRUE(r.near_incompressible);
   EXPECT_NEAR(s.max_lame_ratio(), 2 * 0.4999999 / (1 - 2 * 0.4999999), 1.0);  // 5e6
-  // compressible and element-less models are not flagged
+  // a compressible model is not flagged
   Solver<double> soft(incompressible_beam(0.3));
   EXPECT_FALSE(soft.step(1.0 / 60.0).near_incompressible);
 }

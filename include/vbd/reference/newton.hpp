@@ -159,14 +159,18 @@ class NewtonReference {
   }
 
   // Minimizes G from x_init.
-  NewtonResult<Real> solve(std::span<const Vec3> x_init, const NewtonSettings& s = {}) const {
+  // The tolerance is relative to max(‖∇G(x_init)‖, scale): a start that is already close
+  // (a solver's corrected initial guess) does not make it unreachable in double.
+  NewtonResult<Real> solve(std::span<const Vec3> x_init, const NewtonSettings& s = {},
+                           double scale = 0.0) const {
     NewtonResult<Real> out;
     std::vector<Vec3> x(x_init.begin(), x_init.end());
     Eigen::VectorXd g = gradient(x);
     out.initial_gradient = g.norm();
+    const double ref = std::max(out.initial_gradient, scale);
     double G = objective(x);
     for (int it = 0; it < s.max_iterations; ++it) {
-      if (g.norm() <= s.tolerance * out.initial_gradient || g.norm() == 0.0) {
+      if (g.norm() <= s.tolerance * ref || g.norm() == 0.0) {
         out.converged = true;
         break;
       }
@@ -214,7 +218,7 @@ class NewtonReference {
       g = gradient(x);
     }
     out.gradient = g.norm();
-    out.converged = out.converged || out.gradient <= s.tolerance * out.initial_gradient;
+    out.converged = out.converged || out.gradient <= s.tolerance * ref;
     out.objective = G;
     out.x = std::move(x);
     return out;
@@ -278,8 +282,9 @@ class NewtonReference {
   detail::DofMap<Real> m_dofs;
 };
 
-// The minimizer of G for the step `solver` has begun (after begin_step), from its initial
-// guess.
+// The minimizer of G for the step `solver` has begun (after begin_step), from its iterate
+// (the initial guess and its corrections), converged relative to ‖∇G‖ at the larger of the
+// iterate's and the inertial target y's.
 template <typename Real>
 NewtonResult<Real> newton_minimize(const Solver<Real>& solver, const NewtonSettings& s = {}) {
   const auto rc = solver.constraints();
@@ -294,7 +299,7 @@ NewtonResult<Real> newton_minimize(const Solver<Real>& solver, const NewtonSetti
         "newton_minimize: the solver's run-time constraints differ from the model's; the "
         "reference solves with the model's constraints only");
   NewtonReference<Real> ref(solver.model(), solver.inertial_target(), solver.step_size());
-  return ref.solve(solver.positions(), s);
+  return ref.solve(solver.positions(), s, ref.gradient(solver.inertial_target()).norm());
 }
 
 }  // namespace vbd

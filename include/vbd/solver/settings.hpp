@@ -76,6 +76,20 @@ struct SolverSettings {
   int rigid_correction_interval = 5;    // sweeps between corrections (0: only guess and end)
   int rigid_correction_iterations = 3;  // Gauss–Newton steps per correction, at most
 
+  // Two-level (coarse) correction of the long-wavelength deformation (docs/method.md §16): a
+  // Newton step on G restricted to the trilinear displacement fields of a coarse grid laid
+  // over the rest shape (coarse_cells cells along its longest side), after the initial
+  // guess, every coarse_correction_interval sweeps and before the step's velocities are
+  // taken. The coarse matrix is assembled once per step from the element Hessians at the
+  // guess. Gauss–Seidel sweeps move a pinned body's bending slowly: without it a clamped
+  // soft beam at 20 sweeps falls at a fifth of implicit Euler's speed at first and its tip
+  // is 0.37 m off after a second, with it 0.1 mm. Skipped with contacts (a ContactSet or a
+  // half-space) and tearing. Off by default for now: its assembly costs 1.8–2.8× the step on
+  // the built-in pinned scenes (beam, cloth_hang, cloth_twist; docs/method.md §16).
+  bool coarse_correction = false;
+  int coarse_cells = 4;                 // in [1, 16]
+  int coarse_correction_interval = 10;  // sweeps between corrections (0: only guess and end)
+
   // A vertex is skipped in a sweep when H_i is numerically singular:
   // |det H_i| <= singular_epsilon · ‖H_i‖_F · ‖adj H_i‖_F (≈ |λ_min|/|λ_max| <= ε). The
   // solver never uses less than 10 ulps of its scalar type.
@@ -91,7 +105,8 @@ struct SolverSettings {
 // iterations >= 0, residual_tolerance in [0, 1), residual_check_interval >= 1, finite gravity,
 // line_search_max_halvings in [0, 64], chebyshev_rho in (0, 1), singular_epsilon in
 // [0, 1e-2], stall_ratio in (0, 1], rigid_correction_interval >= 0,
-// rigid_correction_iterations in [0, 100]. Solver::begin_step calls it, so a setting changed
+// rigid_correction_iterations in [0, 100], coarse_cells in [1, 16],
+// coarse_correction_interval >= 0. Solver::begin_step calls it, so a setting changed
 // between steps is checked too. `where` prefixes the message (e.g. a scene file's key path).
 void validate(const SolverSettings& s, const std::string& where = "SolverSettings");
 
@@ -135,13 +150,13 @@ struct StepReport {
   // residual_tolerance).
   bool stalled = false;
   // The model holds tetrahedra more nearly incompressible than the step's sweeps resolve:
-  // λ/μ (Solver::max_lame_ratio) above 10 × the sweeps done. A vertex update cannot move a
-  // vertex without changing the volume of its tets, so the sweeps resolve a volume-preserving
-  // deformation (bending of a ν ≈ 0.5 body) about λ/μ / 10 times slower than a compressible
-  // one: the body ends stiffer than its material while the residual looks converged (measured
-  // on a clamped beam, docs/method.md §15: it settles to 97–100 % of the converged sag up to
-  // this bound and to 57 % at twice it, 1.6 % at ν = 0.4999999 and 20 sweeps). A warning:
-  // the state is kept.
+  // λ/μ (Solver::max_lame_ratio) above 250 × the sweeps done when the coarse correction ran
+  // in the step, 10 × without it. A vertex update cannot move a vertex without changing the
+  // volume of its tets, so the sweeps resolve a volume-preserving deformation (bending of a
+  // ν ≈ 0.5 body) far slower than a compressible one: the body ends stiffer than its material
+  // while the residual looks converged (measured on a clamped beam, docs/method.md §15: it
+  // settles to 97–100 % of the converged sag up to the bound, 12 % at ν = 0.4999999 and 20
+  // sweeps). A warning: the state is kept.
   bool near_incompressible = false;
   std::string message;               // non_finite / no_progress: what failed, where
   bool ok() const { return status == StepStatus::ok; }

@@ -27,6 +27,7 @@
 
 #include "vbd/contact/contact_set.hpp"
 #include "vbd/core/parallel.hpp"
+#include "vbd/solver/coarse_space.hpp"
 #include "vbd/solver/model.hpp"
 #include "vbd/solver/rigid_correction.hpp"
 #include "vbd/solver/settings.hpp"
@@ -190,6 +191,13 @@ class Solver {
   // Rigid-mode correction of the free bodies (SolverSettings::rigid_correction); with
   // `history` the Chebyshev history moves along. Returns the decrease of G.
   double correct_rigid_modes(bool history);
+  // Two-level correction (SolverSettings::coarse_correction, docs/method.md §16): whether it
+  // runs this step, the coarse matrix at the current iterate (once per step) and one
+  // correction (a Newton step on the coarse fields with a secant line search along it).
+  bool coarse_active() const;
+  void assemble_coarse();
+  void correct_coarse(bool history);  // history: move the Chebyshev history along
+  void forces_into(std::vector<Vec3>& f) const;  // −∇G per vertex, 0 outside the coarse space
   // Failure checks of end_step: no_progress when every update was skipped or the residual is
   // not finite, the stalled flag when the residual did not fall.
   bool check_progress();
@@ -222,6 +230,14 @@ class Solver {
   int m_rigid_at_sweep = -1;                 // sweep count of the last correction
   double m_force_scale = 0.0;                // max(‖m a_ext‖, ‖M (x_init − y)‖/h²) (stall test)
   double m_max_lame_ratio = 0.0;             // largest λ/μ of the tets (max_lame_ratio)
+  CoarseSpace m_coarse;                      // coarse grid (built when first needed)
+  int m_coarse_built_cells = 0;              // coarse_cells it was built with (0: not built)
+  std::vector<double> m_coarse_l;            // Cholesky factor of this step's coarse matrix
+  std::vector<double> m_coarse_a;            // the matrix itself (for a shifted retry)
+  bool m_coarse_ok = false;                  // factorized for this step
+  int m_coarse_at_sweep = -1;                // sweep count of the last coarse correction
+  std::vector<Vec3> m_coarse_f, m_coarse_d;  // forces, correction (per vertex)
+  std::vector<double> m_coarse_b;            // coarse right-hand side / solution
 
   std::vector<Vec3> m_x, m_v;
   std::vector<Vec3> m_x_prev, m_v_prev;  // x^t, v^{t-1}
@@ -525,6 +541,7 @@ void Solver<Real>::begin_step(double h) {
     build_groups();
     m_guard_energy_valid = false;  // the energy's terms changed
     m_groups_dirty = false;
+    m_coarse_built_cells = 0;      // the coarse space follows the constraints
   }
   m_h = Real(h);
   m_inv_h2 = Real(1) / (m_h * m_h);
@@ -533,6 +550,8 @@ void Solver<Real>::begin_step(double h) {
                        " does not fit the solver's scalar type (1/h^2 overflows)");
   m_report = StepReport{};
   m_rigid_at_sweep = -1;
+  m_coarse_at_sweep = -1;
+  m_coarse_ok = false;
   m_sweeps = 0;
   m_bad_vertex.store(std::numeric_limits<Index>::max());
   m_skipped.store(0);
@@ -594,6 +613,10 @@ void Solver<Real>::begin_step(double h) {
   // the solve); with mesh contacts once they are detected (the correction is off there)
   if (!m_contacts) measure_initial_residual();
   correct_rigid_modes(false);  // the guess's rigid part (before detection, which sees it)
+  if (coarse_active()) {
+    assemble_coarse();
+    correct_coarse(false);
+  }
   if (m_contacts) {
     // The displacement bound follows the mean motion T of the initial guess (summed in
     // order; zero when some vertex is fixed), and its radius covers the largest deviation
@@ -1168,6 +1191,11 @@ bool Solver<Real>::sweep() {
     m_rigid_at_sweep = m_sweeps;
     if (m_settings.chebyshev && m_settings.chebyshev_guard) m_prev_objective -= dec;
   }
+  const int every_coarse = m_settings.coarse_correction_interval;
+  if (m_coarse_ok && every_coarse > 0 && m_sweeps % every_coarse == 0) {
+    correct_coarse(m_settings.chebyshev);
+    if (m_settings.chebyshev && m_settings.chebyshev_guard) m_prev_objective = double(objective());
+  }
   return true;
 }
 
@@ -1207,6 +1235,192 @@ double Solver<Real>::correct_rigid_modes(bool history) {
   double total = 0.0;
   for (double d : m_body_scratch) total += d;
   return total;
+}
+
+template <typename Real>
+bool Solver<Real>::coarse_active() const {
+  // Not with contacts yet, half-spaces included: measured, a ν = 0.4995 cube dropped on a
+  // plane kept bouncing at 1.4 m/s with it (the coarse matrix holds the contacts of the guess
+  // only), see docs/method.md §16.
+  return m_settings.coarse_correction && !m_contacts && m_model->planes().empty() &&
+         !m_model->has_tearing() && m_model->num_elements() > 0;
+}
+
+template <typename Real>
+void Solver<Real>::forces_into(std::vector<Vec3>& f) const {
+  f.resize(m_x.size());
+  const auto& cell = m_coarse.cell;
+  parallel_for(m_x.size(), 512, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      if (cell[i] < 0) {
+        f[i] = Vec3::zero();
+        continue;
+      }
+      Mat3 H;
+      bool contact = false;
+      accumulate_vertex<false>(Index(i), f[i], H, contact, false);
+    }
+  });
+}
+
+// The coarse matrix Pᵀ H P at the current iterate: inertia M/h², every element's exact
+// Hessian blocks (times 1 + k_d/h for a damped element, the damping force being (k_d/h) times
+// a PSD part of it) and penetrated planes' k_c n nᵀ, restricted to the coarse fields. Serial
+// and in element order, so it is the same for every thread count.
+template <typename Real>
+void Solver<Real>::assemble_coarse() {
+  if (m_coarse_built_cells != m_settings.coarse_cells ||
+      m_coarse.cell.size() != m_x.size()) {
+    std::vector<unsigned char> in_space(m_x.size(), 0);
+    for (std::size_t v = 0; v < m_x.size(); ++v)
+      in_space[v] = m_cons[v] == VertexConstraint::free && m_model->masses()[v] > Real(0);
+    m_coarse = make_coarse_space(*m_model, in_space, m_settings.coarse_cells);
+    m_coarse_built_cells = m_settings.coarse_cells;
+  }
+  m_coarse_ok = false;
+  if (m_coarse.empty()) return;
+  const int nc = 3 * m_coarse.num_nodes;
+  std::vector<double>& A = m_coarse_l;
+  A.assign(std::size_t(nc) * std::size_t(nc), 0.0);
+  auto add = [&](int a, int b, double w, const Mat3& B) {  // A[a-block, b-block] += w B
+    double* row = A.data() + std::size_t(3 * a) * std::size_t(nc) + std::size_t(3 * b);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) row[std::size_t(r) * std::size_t(nc) + std::size_t(c)] += w * double(B(r, c));
+  };
+  const auto& mass = m_model->masses();
+  int node[8];
+  double phi[8];
+  for (std::size_t v = 0; v < m_x.size(); ++v) {
+    if (m_coarse.cell[v] < 0) continue;
+    Mat3 B = Mat3::zero();
+    add_diagonal(B, mass[v] * m_inv_h2);
+    for (const auto& p : m_model->planes())
+      if (dot(p.point - m_x[v], p.normal) > Real(0)) add_outer(B, p.k_c, p.normal, p.normal);
+    m_coarse.corners(Index(v), node, phi);
+    for (int a = 0; a < 8; ++a)
+      for (int b = 0; b < 8; ++b)
+        if (node[a] >= 0 && node[b] >= 0) add(node[a], node[b], phi[a] * phi[b], B);
+  }
+  const Real inv_h = Real(1) / m_h;
+  std::apply(
+      [&](const auto&... block) {
+        (
+            [&](const auto& blk) {
+              if (blk.empty()) return;
+              using E = typename std::remove_cvref_t<decltype(blk)>::Type;
+              constexpr int N = E::VERTICES;
+              int nn[N][8];
+              double ph[N][8];
+              Vec3 xs[N];
+              for (const auto& e : blk.elements) {
+                bool any = false;
+                for (int q = 0; q < N; ++q) {
+                  xs[q] = m_x[e.v[q]];
+                  const bool in = m_coarse.cell[std::size_t(e.v[q])] >= 0;
+                  if (in) m_coarse.corners(e.v[q], nn[q], ph[q]);
+                  else
+                    for (int a = 0; a < 8; ++a) nn[q][a] = -1;
+                  any = any || in;
+                }
+                if (!any) continue;
+                const double scale = 1.0 + double(e.k_d * inv_h);
+                for (int p = 0; p < N; ++p) {
+                  if (m_coarse.cell[std::size_t(e.v[p])] < 0) continue;
+                  for (int q = 0; q < N; ++q) {
+                    if (m_coarse.cell[std::size_t(e.v[q])] < 0) continue;
+                    Mat3 Hpq;
+                    E::hessian_block(e, xs, p, q, Hpq);
+                    for (int a = 0; a < 8; ++a) {
+                      if (nn[p][a] < 0) continue;
+                      for (int b = 0; b < 8; ++b)
+                        if (nn[q][b] >= 0) add(nn[p][a], nn[q][b], scale * ph[p][a] * ph[q][b], Hpq);
+                    }
+                  }
+                }
+              }
+            }(block),
+            ...);
+      },
+      m_model->blocks());
+  // symmetrize (element blocks are symmetric up to rounding) and factorize
+  for (int i = 0; i < nc; ++i)
+    for (int j = 0; j < i; ++j) {
+      const double v = 0.5 * (A[std::size_t(i) * nc + j] + A[std::size_t(j) * nc + i]);
+      A[std::size_t(i) * nc + j] = v;
+      A[std::size_t(j) * nc + i] = v;
+    }
+  // An indefinite element Hessian (compression, near incompressibility) can make the sum
+  // indefinite: shift the diagonal by a growing fraction of its largest entry until it
+  // factorizes (a shifted matrix still gives a descent direction; the line search sizes it).
+  m_coarse_a = A;
+  double dmax = 0.0;
+  for (int i = 0; i < nc; ++i) dmax = std::max(dmax, A[std::size_t(i) * nc + i]);
+  for (double shift : {0.0, 1e-8, 1e-6, 1e-4, 1e-2, 1.0}) {
+    if (shift > 0.0) {
+      A = m_coarse_a;
+      for (int i = 0; i < nc; ++i) A[std::size_t(i) * nc + i] += shift * dmax;
+    }
+    m_coarse_ok = cholesky_factor(A, nc);
+    if (m_coarse_ok) break;
+  }
+}
+
+// One coarse correction: d = P c with (Pᵀ H P) c = Pᵀ f, f = −∇G at x (all of the step's
+// forces, damping and lagged friction included), then x += α d with α = 1 when G still falls
+// at the end of d (f(x + d)·d ≥ 0), else the secant minimizer of G along d
+// α = f(x)·d / (f(x)·d − f(x + d)·d). Sums run in vertex order.
+template <typename Real>
+void Solver<Real>::correct_coarse(bool history) {
+  m_coarse_at_sweep = m_sweeps;
+  if (!m_coarse_ok) return;
+  const int nc = 3 * m_coarse.num_nodes;
+  forces_into(m_coarse_f);
+  m_coarse_b.assign(std::size_t(nc), 0.0);
+  int node[8];
+  double phi[8];
+  const std::size_t n = m_x.size();
+  for (std::size_t v = 0; v < n; ++v) {
+    if (m_coarse.cell[v] < 0) continue;
+    m_coarse.corners(Index(v), node, phi);
+    for (int a = 0; a < 8; ++a)
+      if (node[a] >= 0)
+        for (int r = 0; r < 3; ++r) m_coarse_b[std::size_t(3 * node[a] + r)] += phi[a] * double(m_coarse_f[v][r]);
+  }
+  cholesky_solve(m_coarse_l, nc, m_coarse_b);
+  m_coarse_d.assign(n, Vec3::zero());
+  double slope0 = 0.0;  // f(x)·d = −G'(0)
+  for (std::size_t v = 0; v < n; ++v) {
+    if (m_coarse.cell[v] < 0) continue;
+    m_coarse.corners(Index(v), node, phi);
+    double d[3] = {0, 0, 0};
+    for (int a = 0; a < 8; ++a)
+      if (node[a] >= 0)
+        for (int r = 0; r < 3; ++r) d[r] += phi[a] * m_coarse_b[std::size_t(3 * node[a] + r)];
+    for (int r = 0; r < 3; ++r) {
+      m_coarse_d[v][r] = Real(d[r]);
+      slope0 += double(m_coarse_f[v][r]) * d[r];
+    }
+  }
+  if (!(slope0 > 0.0) || !std::isfinite(slope0)) return;  // converged or no descent
+  for (std::size_t v = 0; v < n; ++v) m_x[v] += m_coarse_d[v];
+  forces_into(m_coarse_f);
+  double slope1 = 0.0;
+  for (std::size_t v = 0; v < n; ++v)
+    if (m_coarse.cell[v] >= 0) slope1 += double(dot(m_coarse_f[v], m_coarse_d[v]));
+  double alpha = 1.0;
+  if (!std::isfinite(slope1)) alpha = 0.0;
+  else if (slope1 < 0.0) alpha = slope0 / (slope0 - slope1);
+  if (alpha < 1.0) {
+    const Real back = Real(alpha - 1.0);
+    for (std::size_t v = 0; v < n; ++v) m_x[v] += back * m_coarse_d[v];
+  }
+  if (history && alpha > 0.0) {  // the extrapolation history moves along
+    const Real a = Real(alpha);
+    for (std::size_t v = 0; v < n; ++v) {
+      m_cheb_prev1[v] += a * m_coarse_d[v];
+      m_cheb_prev2[v] += a * m_coarse_d[v];
+    }
+  }
 }
 
 template <typename Real>
@@ -1273,6 +1487,7 @@ template <typename Real>
 StepReport Solver<Real>::end_step() {
   if (!m_in_step) throw InvalidInput("end_step: call begin_step first");
   if (m_rigid_at_sweep != m_sweeps) correct_rigid_modes(false);
+  if (m_coarse_ok && m_coarse_at_sweep != m_sweeps) correct_coarse(false);
   if (m_settings.report_residual) {
     const double r0 = m_report.initial_residual;
     m_report.final_residual = residual_norm();
@@ -1280,7 +1495,10 @@ StepReport Solver<Real>::end_step() {
   }
   m_report.iterations = m_sweeps;
   m_report.skipped_vertex_updates = m_skipped.load();
-  m_report.near_incompressible = m_max_lame_ratio > 10.0 * double(std::max(1, m_sweeps));
+  // the coarse correction resolves bending through the grid's fields, the sweeps only the rest
+  // (bounds measured, docs/method.md §15)
+  m_report.near_incompressible =
+      m_max_lame_ratio > (m_coarse_ok ? 250.0 : 10.0) * double(std::max(1, m_sweeps));
   if (!check_progress()) {
     restore_step_start();
     return m_report;
