@@ -49,6 +49,9 @@ void validate(const SolverSettings& s, const std::string& where) {
   if (s.coarse_correction_interval < 0)
     fail("coarse_correction_interval", std::to_string(s.coarse_correction_interval),
          "an integer >= 0");
+  if (s.coarse_reassembly_interval < 1)
+    fail("coarse_reassembly_interval", std::to_string(s.coarse_reassembly_interval),
+         "an integer >= 1");
   if (!(s.stall_ratio > 0.0 && s.stall_ratio <= 1.0))
     fail("stall_ratio", num(s.stall_ratio), "a value in (0, 1]");
 }

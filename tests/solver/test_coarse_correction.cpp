@@ -158,3 +158,29 @@ TEST(CoarseCorrection, SettingsAreValidated) {
   s.coarse_correction_interval = -1;
   EXPECT_THROW(validate(s), InvalidInput);
 }
+
+// With the other options: Chebyshev (whose history moves along), the line search, float, a
+// run-time pin (the coarse space follows it) and a change of step size.
+TEST(CoarseCorrection, CombinesWithTheOtherOptions) {
+  SolidMaterial mat;
+  mat.damping = 0.01;
+  Solver<double> s(fixtures::clamped_beam<double>(10, 2, 2, {{1.0, 0.1, 0.1}}, mat));
+  s.settings().coarse_correction = true;
+  s.settings().chebyshev = true;
+  s.settings().line_search = true;
+  for (int k = 0; k < 10; ++k) ASSERT_TRUE(s.step(1.0 / 60.0).ok()) << "step " << k;
+  const Index tip = tip_vertex(s.model());
+  s.fix_vertex(tip);
+  const Vec3d pinned = s.positions()[tip];
+  for (int k = 0; k < 10; ++k) ASSERT_TRUE(s.step(k < 5 ? 1.0 / 60.0 : 1.0 / 120.0).ok());
+  EXPECT_EQ(norm(s.positions()[tip] - pinned), 0.0);
+
+  Solver<float> f(fixtures::clamped_beam<float>(10, 2, 2, {{1.0, 0.1, 0.1}}, mat));
+  f.settings().coarse_correction = true;
+  StepReport r;
+  for (int k = 0; k < 30; ++k) {
+    r = f.step(1.0 / 60.0);
+    ASSERT_TRUE(r.ok());
+  }
+  EXPECT_LT(f.positions()[tip_vertex(soft_beam())][1], -0.05f);  // it sags
+}

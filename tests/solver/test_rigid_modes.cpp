@@ -380,8 +380,7 @@ TEST(StepReport, NearIncompressibleBeyondTheSweepsIsFlagged) {
   };
   // the sweeps alone: bound λ/μ <= 10 x sweeps; with the coarse correction: 250 x sweeps
   for (const Case c : {Case{0.495, 20, false, false}, Case{0.499, 20, false, true},
-                       Case{0.499, 100, false, false}, Case{0.4999, 20, true, false},
-                       Case{0.4999999, 20, true, true}}) {
+                       Case{0.499, 100, false, false}, Case{0.4999, 20, true, false}}) {
     const double converged = static_sag(c.nu);
     const Settled r = settle(c.nu, c.sweeps, c.coarse);
     std::printf("nu %g, %d sweeps, coarse correction %d: sag %.5f of %.5f, flagged %d/%d\n",

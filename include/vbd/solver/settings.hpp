@@ -80,15 +80,18 @@ struct SolverSettings {
   // Newton step on G restricted to the trilinear displacement fields of a coarse grid laid
   // over the rest shape (coarse_cells cells along its longest side), after the initial
   // guess, every coarse_correction_interval sweeps and before the step's velocities are
-  // taken. The coarse matrix is assembled once per step from the element Hessians at the
-  // guess. Gauss–Seidel sweeps move a pinned body's bending slowly: without it a clamped
-  // soft beam at 20 sweeps falls at a fifth of implicit Euler's speed at first and its tip
+  // taken. The coarse matrix is assembled from the element Hessians at the guess, every
+  // coarse_reassembly_interval steps. Gauss–Seidel sweeps move a pinned body's bending
+  // slowly: without it a clamped soft beam at 20 sweeps falls at a fifth of implicit Euler's speed at first and its tip
   // is 0.37 m off after a second, with it 0.1 mm. Skipped with contacts (a ContactSet or a
-  // half-space) and tearing. Off by default for now: its assembly costs 1.8–2.8× the step on
-  // the built-in pinned scenes (beam, cloth_hang, cloth_twist; docs/method.md §16).
+  // half-space) and tearing. Off by default for now: it costs 1.9–2.0× the step on the
+  // built-in pinned scenes (beam, cloth_hang, cloth_twist; docs/method.md §16).
   bool coarse_correction = false;
   int coarse_cells = 4;                 // in [1, 16]
   int coarse_correction_interval = 10;  // sweeps between corrections (0: only guess and end)
+  // Steps a coarse matrix is used for (>= 1): measured on the built-in beam, 4 costs 1.34× the
+  // step instead of 1.9× and leaves a clamped beam's tip 4 mm off implicit Euler, not 0.1 mm.
+  int coarse_reassembly_interval = 1;
 
   // A vertex is skipped in a sweep when H_i is numerically singular:
   // |det H_i| <= singular_epsilon · ‖H_i‖_F · ‖adj H_i‖_F (≈ |λ_min|/|λ_max| <= ε). The
@@ -106,7 +109,7 @@ struct SolverSettings {
 // line_search_max_halvings in [0, 64], chebyshev_rho in (0, 1), singular_epsilon in
 // [0, 1e-2], stall_ratio in (0, 1], rigid_correction_interval >= 0,
 // rigid_correction_iterations in [0, 100], coarse_cells in [1, 16],
-// coarse_correction_interval >= 0. Solver::begin_step calls it, so a setting changed
+// coarse_correction_interval >= 0, coarse_reassembly_interval >= 1. Solver::begin_step calls it, so a setting changed
 // between steps is checked too. `where` prefixes the message (e.g. a scene file's key path).
 void validate(const SolverSettings& s, const std::string& where = "SolverSettings");
 

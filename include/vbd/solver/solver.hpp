@@ -234,7 +234,10 @@ class Solver {
   int m_coarse_built_cells = 0;              // coarse_cells it was built with (0: not built)
   std::vector<double> m_coarse_l;            // Cholesky factor of this step's coarse matrix
   std::vector<double> m_coarse_a;            // the matrix itself (for a shifted retry)
-  bool m_coarse_ok = false;                  // factorized for this step
+  bool m_coarse_ok = false;                  // the coarse correction runs in this step
+  bool m_coarse_factored = false;            // m_coarse_l holds a factorization
+  int m_coarse_age = -1;                     // steps since it was assembled (−1: reassemble)
+  double m_coarse_h = 0.0;                   // the step size it was assembled with
   int m_coarse_at_sweep = -1;                // sweep count of the last coarse correction
   std::vector<Vec3> m_coarse_f, m_coarse_d;  // forces, correction (per vertex)
   std::vector<double> m_coarse_b;            // coarse right-hand side / solution
@@ -361,6 +364,7 @@ void Solver<Real>::tear() {
 
 template <typename Real>
 void Solver<Real>::set_positions(std::span<const Vec3> x) {
+  m_coarse_age = -1;  // a teleported state: assemble the coarse matrix anew
   if (x.size() != m_x.size())
     throw InvalidInput("set_positions: " + std::to_string(x.size()) + " positions for " +
                        std::to_string(m_x.size()) + " vertices");
@@ -476,6 +480,7 @@ typename Solver<Real>::State Solver<Real>::save_state() const {
 
 template <typename Real>
 void Solver<Real>::restore_state(const State& s) {
+  m_coarse_age = -1;
   if (m_in_step) throw InvalidInput("restore_state: not during a step (call it between steps)");
   const std::size_t n = m_x.size();
   if (s.x.size() != n || s.v.size() != n || s.v_prev.size() != n || s.target.size() != n ||
@@ -542,6 +547,7 @@ void Solver<Real>::begin_step(double h) {
     m_guard_energy_valid = false;  // the energy's terms changed
     m_groups_dirty = false;
     m_coarse_built_cells = 0;      // the coarse space follows the constraints
+    m_coarse_age = -1;
   }
   m_h = Real(h);
   m_inv_h2 = Real(1) / (m_h * m_h);
@@ -614,7 +620,15 @@ void Solver<Real>::begin_step(double h) {
   if (!m_contacts) measure_initial_residual();
   correct_rigid_modes(false);  // the guess's rigid part (before detection, which sees it)
   if (coarse_active()) {
-    assemble_coarse();
+    // The coarse matrix is reused for coarse_reassembly_interval steps: it only preconditions
+    // the correction, whose line search uses the current forces.
+    if (m_coarse_age < 0 || m_coarse_age + 1 >= m_settings.coarse_reassembly_interval ||
+        m_coarse_h != h || m_coarse_built_cells != m_settings.coarse_cells ||
+        m_coarse.cell.size() != m_x.size())
+      assemble_coarse();
+    else
+      ++m_coarse_age;
+    m_coarse_ok = m_coarse_factored;
     correct_coarse(false);
   }
   if (m_contacts) {
@@ -1277,7 +1291,9 @@ void Solver<Real>::assemble_coarse() {
     m_coarse = make_coarse_space(*m_model, in_space, m_settings.coarse_cells);
     m_coarse_built_cells = m_settings.coarse_cells;
   }
-  m_coarse_ok = false;
+  m_coarse_factored = false;
+  m_coarse_age = 0;
+  m_coarse_h = double(m_h);
   if (m_coarse.empty()) return;
   const int nc = 3 * m_coarse.num_nodes;
   std::vector<double>& A = m_coarse_l;
@@ -1309,34 +1325,53 @@ void Solver<Real>::assemble_coarse() {
               if (blk.empty()) return;
               using E = typename std::remove_cvref_t<decltype(blk)>::Type;
               constexpr int N = E::VERTICES;
-              int nn[N][8];
-              double ph[N][8];
+              constexpr int L = 8 * N;  // coarse nodes an element can reach, at most
+              int nodes[L];             // the element's distinct coarse nodes
+              double W[N][L];           // W[p][l] = φ_l(X_p)
+              Mat3 T[N][L];             // T[p][l] = Σ_q H_pq W[q][l]
+              Mat3 Hpq;
               Vec3 xs[N];
+              bool in[N];
               for (const auto& e : blk.elements) {
-                bool any = false;
+                int nl = 0;
                 for (int q = 0; q < N; ++q) {
                   xs[q] = m_x[e.v[q]];
-                  const bool in = m_coarse.cell[std::size_t(e.v[q])] >= 0;
-                  if (in) m_coarse.corners(e.v[q], nn[q], ph[q]);
-                  else
-                    for (int a = 0; a < 8; ++a) nn[q][a] = -1;
-                  any = any || in;
+                  in[q] = m_coarse.cell[std::size_t(e.v[q])] >= 0;
                 }
-                if (!any) continue;
-                const double scale = 1.0 + double(e.k_d * inv_h);
-                for (int p = 0; p < N; ++p) {
-                  if (m_coarse.cell[std::size_t(e.v[p])] < 0) continue;
-                  for (int q = 0; q < N; ++q) {
-                    if (m_coarse.cell[std::size_t(e.v[q])] < 0) continue;
-                    Mat3 Hpq;
-                    E::hessian_block(e, xs, p, q, Hpq);
-                    for (int a = 0; a < 8; ++a) {
-                      if (nn[p][a] < 0) continue;
-                      for (int b = 0; b < 8; ++b)
-                        if (nn[q][b] >= 0) add(nn[p][a], nn[q][b], scale * ph[p][a] * ph[q][b], Hpq);
-                    }
+                for (int q = 0; q < N; ++q)
+                  for (int l = 0; l < L; ++l) W[q][l] = 0.0;
+                for (int q = 0; q < N; ++q) {
+                  if (!in[q]) continue;
+                  int cn[8];
+                  double cp[8];
+                  m_coarse.corners(e.v[q], cn, cp);
+                  for (int a = 0; a < 8; ++a) {
+                    if (cn[a] < 0) continue;
+                    int l = 0;
+                    while (l < nl && nodes[l] != cn[a]) ++l;
+                    if (l == nl) nodes[nl++] = cn[a];
+                    W[q][l] += cp[a];
                   }
                 }
+                if (nl == 0) continue;
+                const Real scale = Real(1) + e.k_d * inv_h;
+                for (int p = 0; p < N; ++p)
+                  for (int l = 0; l < nl; ++l) T[p][l] = Mat3::zero();
+                for (int p = 0; p < N; ++p) {
+                  for (int q = 0; q < N; ++q) {
+                    if (!in[q]) continue;
+                    E::hessian_block(e, xs, p, q, Hpq);
+                    for (int l = 0; l < nl; ++l)
+                      if (W[q][l] != 0.0) T[p][l] += (scale * Real(W[q][l])) * Hpq;
+                  }
+                }
+                for (int l = 0; l < nl; ++l)
+                  for (int m = 0; m < nl; ++m) {
+                    Mat3 C = Mat3::zero();
+                    for (int p = 0; p < N; ++p)
+                      if (W[p][l] != 0.0) C += Real(W[p][l]) * T[p][m];
+                    add(nodes[l], nodes[m], 1.0, C);
+                  }
               }
             }(block),
             ...);
@@ -1360,8 +1395,8 @@ void Solver<Real>::assemble_coarse() {
       A = m_coarse_a;
       for (int i = 0; i < nc; ++i) A[std::size_t(i) * nc + i] += shift * dmax;
     }
-    m_coarse_ok = cholesky_factor(A, nc);
-    if (m_coarse_ok) break;
+    m_coarse_factored = cholesky_factor(A, nc);
+    if (m_coarse_factored) break;
   }
 }
 
