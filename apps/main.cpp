@@ -53,6 +53,7 @@ constexpr OptionInfo OPTIONS[] = {
     {"--chebyshev", "", "Chebyshev acceleration across sweeps (default off)"},
     {"--rho", "R", "Chebyshev spectral radius estimate in (0, 1), needs --chebyshev (default 0.95)"},
     {"--line-search", "", "per-vertex backtracking line search (default off)"},
+    {"--coarse", "", "two-level correction of pinned bodies' bending (docs/method.md 16; default off)"},
     {"--no-psd", "", "do not project element Hessians onto the PSD cone (default: project)"},
     {"--float", "", "single precision, Solver<float> (default double)"},
     {"--threads", "N", "worker threads (default: OpenMP's default)"},
@@ -233,6 +234,7 @@ RunOptions parse_run(std::span<char*> args, RunOptions o = {}) {
     else if (name == "--rho")
       o.rho = parse_real(name, value, 0, true, 1, true, "a number in (0, 1)");
     else if (name == "--line-search") o.line_search = true;
+    else if (name == "--coarse") o.coarse = true;
     else if (name == "--no-psd") o.psd = false;
     else if (name == "--float") o.use_float = true;
     else if (name == "--threads") o.threads = parse_int(name, value, 1, 4096);

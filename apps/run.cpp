@@ -246,6 +246,7 @@ SolverSettings make_settings(const RunOptions& o) {
   s.chebyshev = o.chebyshev;
   if (o.rho) s.chebyshev_rho = *o.rho;
   s.line_search = o.line_search;
+  s.coarse_correction = o.coarse;
   s.psd_projection = o.psd;
   return s;
 }
@@ -263,6 +264,7 @@ std::string solver_flags(const RunOptions& o, const SolverSettings& s) {
     f += buf;
   }
   if (s.line_search) f += ", line search";
+  if (s.coarse_correction) f += ", coarse correction";
   if (!s.psd_projection) f += ", no PSD projection";
   f += o.use_float ? ", float" : ", double";
   return f;

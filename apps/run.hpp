@@ -18,6 +18,7 @@ struct RunOptions {
   bool chebyshev = false;
   std::optional<double> rho;  // Chebyshev spectral radius; the library default when unset
   bool line_search = false;
+  bool coarse = false;        // two-level correction (SolverSettings::coarse_correction)
   bool psd = true;
   bool use_float = false;
   int threads = 0;            // 0: the library's default

@@ -21,6 +21,7 @@ RunOptions scene_file_defaults(const std::string& path, RunOptions o) {
   o.chebyshev = d.solver.chebyshev;
   if (d.solver.chebyshev) o.rho = d.solver.chebyshev_rho;
   o.line_search = d.solver.line_search;
+  o.coarse = d.solver.coarse_correction;
   o.psd = d.solver.psd_projection;
   if (!d.output.directory.empty()) o.out_dir = d.output.directory;
   if (const auto f = parse_mesh_format(d.output.format)) o.format = *f;
@@ -98,6 +99,9 @@ void apply_scene_file_state(Solver<Real>& solver, const SceneFileState& state) {
   s.line_search_max_halvings = state.settings.line_search_max_halvings;
   s.chebyshev_guard = state.settings.chebyshev_guard;
   s.singular_epsilon = state.settings.singular_epsilon;
+  s.coarse_cells = state.settings.coarse_cells;
+  s.coarse_correction_interval = state.settings.coarse_correction_interval;
+  s.coarse_reassembly_interval = state.settings.coarse_reassembly_interval;
   std::vector<Vec3T<Real>> x, v;
   x.reserve(state.initial_positions.size());
   v.reserve(state.initial_velocities.size());

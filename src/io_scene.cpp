@@ -588,7 +588,9 @@ SceneDescription parse_scene(std::string_view json_text, std::string_view name,
                     {"iterations", "tolerance", "residual_check_interval", "report_residual",
                      "initialization", "initial_guess_energy_guard", "psd_projection",
                      "line_search", "line_search_max_halvings",
-                     "chebyshev", "chebyshev_rho", "chebyshev_guard", "singular_epsilon"});
+                     "chebyshev", "chebyshev_rho", "chebyshev_guard", "singular_epsilon",
+                     "coarse_correction", "coarse_cells", "coarse_correction_interval",
+                     "coarse_reassembly_interval"});
     auto& st = d.solver;
     st.iterations = int(sr.integer("iterations", st.iterations, 1, 1'000'000));
     st.residual_tolerance = sr.number("tolerance", st.residual_tolerance, 0, 1, false, true);
@@ -606,6 +608,12 @@ SceneDescription parse_scene(std::string_view json_text, std::string_view name,
     st.chebyshev_rho = sr.number("chebyshev_rho", st.chebyshev_rho, 0, 1, true, true);
     st.chebyshev_guard = sr.boolean("chebyshev_guard", st.chebyshev_guard);
     st.singular_epsilon = sr.number("singular_epsilon", st.singular_epsilon, 0, 1, false, true);
+    st.coarse_correction = sr.boolean("coarse_correction", st.coarse_correction);
+    st.coarse_cells = int(sr.integer("coarse_cells", st.coarse_cells, 1, 16));
+    st.coarse_correction_interval =
+        int(sr.integer("coarse_correction_interval", st.coarse_correction_interval, 0, 1'000'000));
+    st.coarse_reassembly_interval =
+        int(sr.integer("coarse_reassembly_interval", st.coarse_reassembly_interval, 1, 1'000'000));
     validate_settings(sr, st);
   }
 

@@ -112,5 +112,9 @@ sed 's/0.4999999/0.49/' "$WORK/incompressible.json" >"$WORK/compressible.json"
 grep -q "incompressible" "$WORK/comp.log" && fail "nu = 0.49 at 20 sweeps flagged: $(cat "$WORK/comp.log")"
 grep -q '"near_incompressible_steps": 0' "$WORK/comp_summary.json" || fail "nu = 0.49: $(cat "$WORK/comp_summary.json")"
 
+# 8. --coarse turns the two-level correction on (and says so); the run succeeds.
+"$VBD" run beam --frames 3 --coarse --quiet >"$WORK/coarse.log" 2>&1 || fail "--coarse: $(cat "$WORK/coarse.log")"
+grep -q "coarse correction" "$WORK/coarse.log" || fail "--coarse not reported: $(cat "$WORK/coarse.log")"
+
 [ "$fails" = 0 ] && echo "all app checks passed"
 exit "$fails"

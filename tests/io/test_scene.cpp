@@ -329,3 +329,20 @@ TEST(SceneFile, EveryDemoSceneParsesAndBuilds) {
   }
   EXPECT_GE(count, 11);
 }
+
+TEST(SceneFile, CoarseCorrectionKeys) {
+  const std::string text = one_object(
+      "", R"(, "solver": {"coarse_correction": true, "coarse_cells": 6,
+                         "coarse_correction_interval": 5, "coarse_reassembly_interval": 3})");
+  const auto s = build_scene<double>(parse_scene(text, "scene.json"));
+  EXPECT_TRUE(s.settings.coarse_correction);
+  EXPECT_EQ(s.settings.coarse_cells, 6);
+  EXPECT_EQ(s.settings.coarse_correction_interval, 5);
+  EXPECT_EQ(s.settings.coarse_reassembly_interval, 3);
+  EXPECT_ERROR(one_object("", R"(, "solver": {"coarse_cells": 0})"), "solver.coarse_cells");
+  EXPECT_ERROR(one_object("", R"(, "solver": {"coarse_cells": 17})"), "solver.coarse_cells");
+  EXPECT_ERROR(one_object("", R"(, "solver": {"coarse_reassembly_interval": 0})"),
+               "solver.coarse_reassembly_interval");
+  EXPECT_ERROR(one_object("", R"(, "solver": {"coarse_correction": 1})"),
+               "solver.coarse_correction");
+}
