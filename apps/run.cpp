@@ -432,9 +432,10 @@ int run_scene(const RunOptions& o) {
           std::fprintf(stderr,
                        "vbd: warning: step %lld (frame %d): the material is more nearly "
                        "incompressible (lambda/mu = %.3g) than %d sweeps per step resolve "
-                       "(lambda/mu <= 10 x sweeps): bending and other volume-preserving motion "
-                       "is frozen, the body is stiffer than its material; lower the Poisson "
-                       "ratio or raise the sweeps (further such steps are counted)\n",
+                       "(lambda/mu <= 10 x sweeps, 250 x with --coarse): bending and other "
+                       "volume-preserving motion is frozen, the body is stiffer than its "
+                       "material; lower the Poisson ratio, raise the sweeps or use --coarse "
+                       "(further such steps are counted)\n",
                        static_cast<long long>(steps), frame, solver.max_lame_ratio(),
                        last.iterations);
         }

@@ -192,7 +192,8 @@ class Solver {
   // `history` the Chebyshev history moves along. Returns the decrease of G.
   double correct_rigid_modes(bool history);
   // Two-level correction (SolverSettings::coarse_correction, docs/method.md §16): whether it
-  // runs this step, the coarse matrix at the current iterate (once per step) and one
+  // runs this step, the coarse matrix at the current iterate (every
+  // coarse_reassembly_interval steps) and one
   // correction (a Newton step on the coarse fields with a secant line search along it).
   bool coarse_active() const;
   void assemble_coarse();
@@ -1277,9 +1278,9 @@ void Solver<Real>::forces_into(std::vector<Vec3>& f) const {
   });
 }
 
-// The coarse matrix Pᵀ H P at the current iterate: inertia M/h², every element's exact
+// The coarse matrix Pᵀ H P at the current iterate: inertia M/h² and every element's exact
 // Hessian blocks (times 1 + k_d/h for a damped element, the damping force being (k_d/h) times
-// a PSD part of it) and penetrated planes' k_c n nᵀ, restricted to the coarse fields. Serial
+// a PSD part of it), restricted to the coarse fields. Serial
 // and in element order, so it is the same for every thread count.
 template <typename Real>
 void Solver<Real>::assemble_coarse() {
@@ -1309,9 +1310,7 @@ void Solver<Real>::assemble_coarse() {
   for (std::size_t v = 0; v < m_x.size(); ++v) {
     if (m_coarse.cell[v] < 0) continue;
     Mat3 B = Mat3::zero();
-    add_diagonal(B, mass[v] * m_inv_h2);
-    for (const auto& p : m_model->planes())
-      if (dot(p.point - m_x[v], p.normal) > Real(0)) add_outer(B, p.k_c, p.normal, p.normal);
+    add_diagonal(B, mass[v] * m_inv_h2);  // (no half-space terms: skipped with planes)
     m_coarse.corners(Index(v), node, phi);
     for (int a = 0; a < 8; ++a)
       for (int b = 0; b < 8; ++b)
