@@ -313,9 +313,9 @@ TEST(VertexLocal, ModelStoresOneRecordPerIncidenceInSweepOrder) {
   for (int c = 0; c < col.num_colors(); ++c)
     for (Index v : col.group(c)) {
       const auto r = b.local_range[v];
-      ASSERT_EQ(r[0], next) << "vertex " << v << ": records not contiguous in sweep order";
-      ASSERT_EQ(r[1] - r[0], Index(b.incident(v).size())) << "vertex " << v;
-      Index k = r[0];
+      ASSERT_EQ(r.begin, next) << "vertex " << v << ": records not contiguous in sweep order";
+      ASSERT_EQ(r.end - r.begin, Index(b.incident(v).size())) << "vertex " << v;
+      Index k = r.begin;
       for (const Incidence inc : b.incident(v)) {
         const auto& e = b.elements[inc.element];
         std::vector<Index> others;
@@ -324,7 +324,7 @@ TEST(VertexLocal, ModelStoresOneRecordPerIncidenceInSweepOrder) {
         const auto& l = b.local[k++];
         EXPECT_EQ(std::vector<Index>(l.v, l.v + 3), others) << "vertex " << v;
       }
-      next = r[1];
+      next = r.end;
     }
   EXPECT_EQ(next, Index(b.local.size()));
 

@@ -12,6 +12,7 @@
 #include <span>
 #include <string>
 #include <tuple>
+#include <utility>
 #include <vector>
 
 #include "vbd/core/error.hpp"
@@ -28,6 +29,8 @@
 #include "vbd/mesh/mesh.hpp"
 #include "vbd/solver/coloring.hpp"
 #include "vbd/solver/plane.hpp"
+#include "vbd/solver/vertex_kernel.hpp"
+#include "vbd/solver/vertex_types.hpp"
 
 namespace vbd {
 
@@ -37,30 +40,9 @@ using ElementTypes = std::tuple<Spring<Real>, StVKTet<Real>, StableNeoHookeanTet
                                 StVKMembrane<Real>, NeoHookeanMembrane<Real>,
                                 DihedralBending<Real>>;
 
-struct Incidence {
-  Index element;  // index into the block's elements
-  Index local;    // which of the element's vertices this vertex is
-};
-
 // The elements of one type and their vertex → (element, local index) incidence: the
 // entries of vertex v are entries[first[v] .. last[v]). Ranges (rather than one offsets
 // array) let topology changes remove entries and append vertices in place.
-// Element types with a vertex-centric form (E::Local records, E::make_local and
-// E::accumulate_local, see neo_hookean_tet.hpp) that the sweep uses when it can.
-template <typename E>
-concept HasVertexLocal = requires { typename E::Local; };
-
-namespace detail {
-template <typename E>
-struct LocalRecordOf {
-  using type = Incidence;  // unused placeholder for types without a vertex-centric form
-};
-template <HasVertexLocal E>
-struct LocalRecordOf<E> {
-  using type = typename E::Local;
-};
-}  // namespace detail
-
 template <typename E>
 struct ElementBlock {
   using Type = E;
@@ -71,17 +53,34 @@ struct ElementBlock {
   std::vector<typename E::Real> tear_stretch;
   // Vertex-centric copies of the rest data (finalize), one record per incidence, stored in
   // the order the sweep visits the vertices (color by color, ascending within a color):
-  // vertex v's records are local[local_range[v][0] .. local_range[v][1]). Empty when the type
+  // vertex v's records are local[local_range[v].begin .. local_range[v].end). Empty when the type
   // has no such form: the sweep then reads `elements`. Built by finalize() (edit elements
   // before it) and rebuilt after tearing.
   std::vector<typename detail::LocalRecordOf<E>::type> local;
-  std::vector<std::array<Index, 2>> local_range;
+  std::vector<IndexRange> local_range;
   // k_d of each record's element, aligned with `local`; empty when no element of the block is
   // damped, so that the sweep runs the undamped record loops (records/RecordDamping).
   std::vector<typename E::Real> local_k_d;
   bool empty() const { return elements.empty(); }
   std::span<const Incidence> incident(Index v) const {
     return {entries.data() + first[v], std::size_t(last[v] - first[v])};
+  }
+  // The plain view the vertex kernel reads (vertex_kernel.hpp); valid until the block changes.
+  kernel::BlockView<E> view() const {
+    kernel::BlockView<E> b;
+    b.elements = elements.data();
+    b.num_elements = Index(elements.size());
+    b.first = first.data();
+    b.last = last.data();
+    b.entries = entries.data();
+    if constexpr (HasVertexLocal<E>) {
+      if (!local.empty()) {
+        b.local = local.data();
+        b.local_range = local_range.data();
+        b.local_k_d = local_k_d.empty() ? nullptr : local_k_d.data();
+      }
+    }
+    return b;
   }
 };
 
@@ -92,14 +91,13 @@ template <typename... E>
 struct BlocksOf<std::tuple<E...>> {
   using type = std::tuple<ElementBlock<E>...>;
 };
-}  // namespace detail
-
-enum class VertexConstraint : std::uint8_t {
-  free,   // updated by the solver
-  fixed,  // pinned or kinematic: never updated, follows set_kinematic_target
-  line,   // moves along `axis` only (docs/method.md §4, bilateral linear subspace)
-  plane,  // moves in the plane orthogonal to `axis` only
+template <typename Real, typename Tuple>
+struct SystemViewOf;
+template <typename Real, typename... E>
+struct SystemViewOf<Real, std::tuple<E...>> {
+  using type = kernel::SystemView<Real, E...>;
 };
+}  // namespace detail
 
 // Scripted rigid motion of a group of fixed vertices (docs/method.md §4, animated pins):
 //   x(t) = pivot + t·linear_velocity + R(axis, t·angular_velocity) (X − pivot)
@@ -131,6 +129,8 @@ class Model {
   using Vec3 = Vec3T<Real>;
   using Mat3 = Mat3T<Real>;
   using Blocks = typename detail::BlocksOf<ElementTypes<Real>>::type;
+  // What the vertex kernel reads of a model of these element types and a state.
+  using SystemView = typename detail::SystemViewOf<Real, ElementTypes<Real>>::type;
 
   // ---- building -----------------------------------------------------------------------
   // Appends vertices at rest positions X with masses (kg, >= 0). Returns the first index.
@@ -190,6 +190,15 @@ class Model {
   const std::vector<Plane<Real>>& planes() const { return m_planes; }
   const std::vector<KinematicGroup>& kinematic_groups() const { return m_groups; }
   const Blocks& blocks() const { return m_blocks; }
+  // The vertex kernel's views of every block, in ElementTypes order (valid until the model
+  // changes).
+  decltype(SystemView::blocks) block_views() const {
+    decltype(SystemView::blocks) out;
+    [&]<std::size_t... I>(std::index_sequence<I...>) {
+      ((kernel::get<int(I)>(out) = std::get<I>(m_blocks).view()), ...);
+    }(std::make_index_sequence<std::tuple_size_v<Blocks>>{});
+    return out;
+  }
   Blocks& blocks() { return m_blocks; }
   template <typename E>
   const ElementBlock<E>& block() const { return std::get<ElementBlock<E>>(m_blocks); }
@@ -598,7 +607,7 @@ void Model<Real>::build_local(B& b) const {
     for (const auto& e : b.elements) damped = damped || e.k_d != Real(0);
     b.local.reserve(b.entries.size());
     if (damped) b.local_k_d.reserve(b.entries.size());
-    b.local_range.assign(std::size_t(num_vertices()), {0, 0});
+    b.local_range.assign(std::size_t(num_vertices()), IndexRange{0, 0});
     for (int c = 0; c < m_coloring.num_colors(); ++c)
       for (const Index v : m_coloring.group(c)) {
         const Index begin = Index(b.local.size());
@@ -607,7 +616,7 @@ void Model<Real>::build_local(B& b) const {
           b.local.push_back(E::make_local(e, int(inc.local)));
           if (damped) b.local_k_d.push_back(e.k_d);
         }
-        b.local_range[v] = {begin, Index(b.local.size())};
+        b.local_range[v] = IndexRange{begin, Index(b.local.size())};
       }
   }
 }

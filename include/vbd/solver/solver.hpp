@@ -31,6 +31,7 @@
 #include "vbd/solver/model.hpp"
 #include "vbd/solver/rigid_correction.hpp"
 #include "vbd/solver/settings.hpp"
+#include "vbd/solver/vertex_kernel.hpp"
 
 namespace vbd {
 
@@ -134,6 +135,16 @@ class Solver {
   void set_contacts(std::shared_ptr<ContactSet<Real>> contacts, int ccd_interval = 1);
   const ContactSet<Real>* contacts() const { return m_contacts.get(); }
 
+  // ---- the vertex kernel (vertex_kernel.hpp) -----------------------------------------------
+  // The plain view of the model and this state that the kernel's free functions read, and the
+  // update parameters of the current settings: what the sweep hands to kernel::update_vertex.
+  // A host engine may drive updates itself with them (no mesh contacts: those are not in the
+  // view). Valid until the model, the constraints or the number of vertices change; the
+  // kernel writes the iterate through it.
+  using View = typename ModelType::SystemView;
+  View kernel_view() const;
+  kernel::UpdateParams<Real> update_params() const;
+
   // ---- stepping -----------------------------------------------------------------------
   StepReport step(double h);
 
@@ -174,12 +185,16 @@ class Solver {
  private:
   // sweeping: contacts read same-color partners from the ContactSet's snapshot (a sweep);
   // otherwise from x directly (residuals, nothing moving).
+  // The mesh contacts as the vertex kernel's extra term (vertex_kernel.hpp: Extra).
+  struct ContactTerm;
+  // f_i, H_i of G at the iterate: the kernel's terms plus the mesh contacts.
   template <bool PROJECT>
-  void accumulate_vertex(Index i, Vec3& f, Mat3& H, bool& in_contact, bool sweeping = true) const;
-  template <bool PROJECT>
-  bool update_vertex_impl(Index i);
-  bool solve_block(Index i, const Mat3& H, const Vec3& f, Vec3& dx) const;
-  Vec3 project_to_subspace(Index i, const Vec3& d) const;
+  void accumulate_vertex(const View& s, Index i, Vec3& f, Mat3& H, bool& in_contact) const;
+  template <bool PROJECT, bool CONTACTS>
+  bool update_vertex_impl(const View& s, const kernel::UpdateParams<Real>& p, Index i);
+  Vec3 project_to_subspace(Index i, const Vec3& d) const {
+    return kernel::project_to_subspace(m_cons[i], m_axis[i], d);
+  }
   void note_non_finite(Index i);
   std::string describe_non_finite(Index i) const;
   void restore_step_start();
@@ -527,18 +542,6 @@ double Solver<Real>::chunked_sum(std::size_t n, F&& term) const {
 }
 
 template <typename Real>
-typename Solver<Real>::Vec3 Solver<Real>::project_to_subspace(Index i, const Vec3& d) const {
-  const auto c = m_cons[i];
-  const Vec3& a = m_axis[i];
-  switch (c) {
-    case VertexConstraint::line: return dot(a, d) * a;
-    case VertexConstraint::plane: return d - dot(a, d) * a;
-    case VertexConstraint::fixed: return Vec3::zero();
-    default: return d;
-  }
-}
-
-template <typename Real>
 void Solver<Real>::begin_step(double h) {
   if (!(h > 0) || !std::isfinite(h))
     throw InvalidInput("step: time step h = " + std::to_string(h) + ", expected a finite value > 0");
@@ -798,135 +801,63 @@ void Solver<Real>::guard_initial_guess() {
 }
 
 template <typename Real>
-template <bool PROJECT>
-VBD_FORCE_INLINE void Solver<Real>::accumulate_vertex(Index i, Vec3& f, Mat3& H,
-                                                      bool& in_contact, bool sweeping) const {
-  const Real m = m_model->masses()[i];
-  const Vec3 xi = m_x[i];
-  const Real mh = m * m_inv_h2;
-  f = (-mh) * (xi - m_y[i]);
-  H = Mat3::zero();
-  add_diagonal(H, mh);
-  const Vec3* x = m_x.data();
-  const Real inv_h = Real(1) / m_h;
-  std::apply(
-      [&](const auto&... block) {
-        (
-            [&](const auto& b) {
-              if (b.empty()) return;  // element type not in this scene
-              using E = typename std::remove_cvref_t<decltype(b)>::Type;
-              if constexpr (HasVertexLocal<E>) {
-                if (!b.local.empty()) {
-                  // Vertex-centric records: contiguous, in sweep order (see ElementBlock);
-                  // the damped loops when some element of the block is damped.
-                  const auto range = b.local_range[i];
-                  const auto* rec = b.local.data() + range[0];
-                  const Index n = range[1] - range[0];
-                  SymMat3T<Real> Hs = SymMat3T<Real>::zero();
-                  if (b.local_k_d.empty()) {
-                    accumulate_records<E, PROJECT, false>(rec, n, xi, x, f, Hs, {});
-                  } else {
-                    const RecordDamping<Real> damp{m_x_prev.data(), b.local_k_d.data() + range[0],
-                                                   xi - m_x_prev[i], inv_h};
-                    accumulate_records<E, PROJECT, true>(rec, n, xi, x, f, Hs, damp);
-                  }
-                  add_to(H, Hs);
-                  return;
-                }
-              }
-              for (const Incidence inc : b.incident(i)) {
-                const auto& e = b.elements[inc.element];
-                Vec3 xs[E::VERTICES];
-                for (int q = 0; q < E::VERTICES; ++q) xs[q] = x[e.v[q]];
-                if (e.k_d == Real(0)) {
-                  E::template accumulate<PROJECT>(e, xs, int(inc.local), f, H);
-                } else {
-                  // Rayleigh damping (docs/method.md §3) with the element's PSD, translation-free
-                  // damping matrix K⁺: f −= (k_d/h) Σ_j K⁺_ij (x_j − x_j^t) (the whole row,
-                  // so a rigid translation is not damped), H += (k_d/h) K⁺_ii.
-                  E::template accumulate<PROJECT>(e, xs, int(inc.local), f, H);
-                  Vec3 dxs[E::VERTICES];
-                  for (int q = 0; q < E::VERTICES; ++q) dxs[q] = xs[q] - m_x_prev[e.v[q]];
-                  Vec3 Kd;
-                  Mat3 Kii;
-                  E::damping(e, xs, int(inc.local), dxs, Kd, Kii);
-                  const Real c = e.k_d * inv_h;
-                  f -= c * Kd;
-                  H += c * Kii;
-                }
-              }
-            }(block),
-            ...);
-      },
-      m_model->blocks());
-  for (const auto& p : m_model->planes()) {
-    const Real d = dot(p.point - xi, p.normal);
-    if (d > Real(0)) {
-      in_contact = true;
-      f += (p.k_c * d) * p.normal;
-      add_outer(H, p.k_c, p.normal, p.normal);
-    }
-    if (p.mu_c > Real(0)) {
-      // Lagged, smoothed friction (docs/method.md §5): the normal force λ = k_c d is taken at
-      // x^t and held for the step, so friction is the gradient of a potential of the step
-      // (plane_energy) that G, the line search and the guards see; u is the tangential
-      // motion this step.
-      const Real d_t = dot(p.point - m_x_prev[i], p.normal);
-      if (d_t > Real(0)) {
-        const Vec3 dx = xi - m_x_prev[i];
-        const Vec3 u = dx - dot(dx, p.normal) * p.normal;
-        const Real c = p.mu_c * p.k_c * d_t * friction_f1_over_s(norm(u), p.eps_v * m_h);
-        f -= c * u;
-        add_diagonal(H, c);
-        add_outer(H, -c, p.normal, p.normal);
-      }
-    }
-  }
-  if (m_contacts) {
-    const bool touching = sweeping ? m_contacts->accumulate(i, m_x, m_x_prev, f, H)
-                                   : m_contacts->accumulate(i, m_x[i], m_x, m_x_prev, f, H);
-    in_contact = in_contact || touching;
-  }
+typename Solver<Real>::View Solver<Real>::kernel_view() const {
+  View s;
+  s.num_vertices = Index(m_x.size());
+  s.mass = m_model->masses().data();
+  // The kernel's update writes the iterate; the const queries never do.
+  s.x = const_cast<Vec3*>(m_x.data());
+  s.x_t = m_x_prev.data();
+  s.y = m_y.data();
+  s.constraint = m_cons.data();
+  s.axis = m_axis.data();
+  s.planes = m_model->planes().data();
+  s.num_planes = int(m_model->planes().size());
+  s.h = m_h;
+  s.inv_h = m_h > Real(0) ? Real(1) / m_h : Real(0);
+  s.inv_h2 = m_inv_h2;
+  s.blocks = m_model->block_views();
+  return s;
 }
 
 template <typename Real>
-bool Solver<Real>::solve_block(Index i, const Mat3& H, const Vec3& f, Vec3& dx) const {
-  using std::abs;
-  using std::sqrt;
-  // Below ~10 ulps of Real the 3×3 solve is noise anyway.
-  // With every element block PSD-projected (and no mesh contacts) H_i ⪰ m_i/h² I: it is
-  // positive definite whenever the vertex has mass, however badly conditioned, and only a
-  // non-finite or vanishing determinant is a reason to skip.
-  const bool definite = m_settings.psd_projection && !m_contacts &&
-                        m_model->masses()[i] > Real(0);
-  const Real eps = definite ? Real(0)
-                            : std::max(Real(m_settings.singular_epsilon),
-                                       Real(10) * std::numeric_limits<Real>::epsilon());
-  const auto c = m_cons[i];
-  if (c == VertexConstraint::free) return solve_symmetric3(H, f, eps, dx);
-  const Vec3& a = m_axis[i];
-  const Real hn = sqrt(frobenius_dot(H, H));
-  if (c == VertexConstraint::line) {
-    // Δx = a (aᵀH a)⁻¹ aᵀ f
-    const Real k = dot(a, H * a);
-    if (!(abs(k) > eps * hn)) return false;
-    dx = (dot(a, f) / k) * a;
-    return true;
+kernel::UpdateParams<Real> Solver<Real>::update_params() const {
+  kernel::UpdateParams<Real> p;
+  // Below ~10 ulps of Real the 3×3 solve is noise anyway. With every element block
+  // PSD-projected (and no mesh contacts) H_i ⪰ m_i/h² I: it is positive definite whenever the
+  // vertex has mass, however badly conditioned, and only a non-finite or vanishing determinant
+  // is a reason to skip.
+  p.singular_epsilon = std::max(Real(m_settings.singular_epsilon),
+                                Real(10) * std::numeric_limits<Real>::epsilon());
+  p.definite_when_massive = m_settings.psd_projection && !m_contacts;
+  p.line_search = m_settings.line_search;
+  p.line_search_max_halvings = m_settings.line_search_max_halvings;
+  return p;
+}
+
+// The mesh contacts (contact_set.hpp) in the kernel's update: their forces and blocks, their
+// energy in the line search, and the displacement bound's clamp after a move.
+template <typename Real>
+struct Solver<Real>::ContactTerm {
+  Solver* s;
+  bool accumulate(Index i, const Vec3&, Vec3& f, Mat3& H) const {
+    return s->m_contacts->accumulate(i, s->m_x, s->m_x_prev, f, H);
   }
-  // plane: P = [t1 t2] spans the plane orthogonal to a; Δx = P (PᵀHP)⁻¹ Pᵀ f
-  const Vec3 helper = abs(a[0]) < Real(0.9) ? Vec3{{1, 0, 0}} : Vec3{{0, 1, 0}};
-  Vec3 t1 = cross(a, helper);
-  t1 = (Real(1) / norm(t1)) * t1;
-  const Vec3 t2 = cross(a, t1);
-  const Vec3 Ht1 = H * t1, Ht2 = H * t2;
-  const Real h11 = dot(t1, Ht1), h12 = dot(t1, Ht2), h22 = dot(t2, Ht2);
-  const Real det = h11 * h22 - h12 * h12;
-  // |det| against ‖H‖ ‖adj(PᵀHP)‖: the 2×2 analogue of solve_symmetric3's test.
-  if (!(abs(det) > eps * hn * sqrt(h11 * h11 + h22 * h22 + Real(2) * h12 * h12))) return false;
-  const Real r1 = dot(t1, f), r2 = dot(t2, f);
-  const Real u1 = (h22 * r1 - h12 * r2) / det, u2 = (h11 * r2 - h12 * r1) / det;
-  dx = u1 * t1 + u2 * t2;
-  return true;
+  Real energy(Index i, const Vec3& xi) const {
+    return s->m_contacts->local_energy(i, xi, s->m_x_prev);
+  }
+  void after_update(Index i, Vec3& xi) const {
+    if (s->m_bounded && s->m_contacts->clamp(i, xi)) s->note_clamped();
+  }
+};
+
+template <typename Real>
+template <bool PROJECT>
+void Solver<Real>::accumulate_vertex(const View& s, Index i, Vec3& f, Mat3& H,
+                                     bool& in_contact) const {
+  in_contact = kernel::accumulate_vertex<PROJECT>(s, i, f, H);
+  if (m_contacts)
+    in_contact = m_contacts->accumulate(i, m_x[i], m_x, m_x_prev, f, H) || in_contact;
 }
 
 template <typename Real>
@@ -937,43 +868,28 @@ void Solver<Real>::note_non_finite(Index i) {
 }
 
 template <typename Real>
-template <bool PROJECT>
-bool Solver<Real>::update_vertex_impl(Index i) {
-  Vec3 f;
-  Mat3 H;
+template <bool PROJECT, bool CONTACTS>
+bool Solver<Real>::update_vertex_impl(const View& s, const kernel::UpdateParams<Real>& p, Index i) {
   bool contact = false;
-  accumulate_vertex<PROJECT>(i, f, H, contact);
+  kernel::UpdateOutcome r;
+  if constexpr (CONTACTS) {
+    ContactTerm extra{this};
+    r = kernel::update_vertex<PROJECT>(s, i, p, extra, contact);
+  } else {
+    kernel::NoExtra extra;
+    r = kernel::update_vertex<PROJECT>(s, i, p, extra, contact);
+  }
   m_in_contact[i] = contact ? 1 : 0;
-  Vec3 dx;
-  if (!solve_block(i, H, f, dx)) {
-    if (!all_finite(f) || !all_finite(H)) note_non_finite(i);
-    else m_skipped.fetch_add(1, std::memory_order_relaxed);
-    return false;
+  switch (r) {
+    case kernel::UpdateOutcome::moved: return true;
+    case kernel::UpdateOutcome::rejected: return false;
+    case kernel::UpdateOutcome::singular:
+      m_skipped.fetch_add(1, std::memory_order_relaxed);
+      return false;
+    case kernel::UpdateOutcome::non_finite: break;
   }
-  if (!all_finite(dx)) {
-    note_non_finite(i);
-    return false;
-  }
-  if (m_settings.line_search) {
-    const Vec3 x0 = m_x[i];
-    const Real g0 = local_objective(i, x0);
-    Real alpha = Real(1);
-    bool accepted = false;
-    for (int k = 0; k <= m_settings.line_search_max_halvings; ++k, alpha *= Real(0.5)) {
-      const Vec3 xn = x0 + alpha * dx;
-      if (local_objective(i, xn) < g0) {
-        m_x[i] = xn;
-        accepted = true;
-        break;
-      }
-    }
-    if (accepted && m_bounded && m_contacts->clamp(i, m_x[i]))
-      note_clamped();
-    return accepted;
-  }
-  m_x[i] += dx;
-  if (m_bounded && m_contacts->clamp(i, m_x[i])) note_clamped();
-  return true;
+  note_non_finite(i);
+  return false;
 }
 
 template <typename Real>
@@ -981,7 +897,13 @@ bool Solver<Real>::update_vertex(Index i) {
   if (i < 0 || i >= m_model->num_vertices())
     throw InvalidInput("update_vertex: vertex index " + std::to_string(i) + " out of range");
   if (m_cons[i] == VertexConstraint::fixed) return false;
-  return m_settings.psd_projection ? update_vertex_impl<true>(i) : update_vertex_impl<false>(i);
+  const View s = kernel_view();
+  const auto p = update_params();
+  if (m_contacts)
+    return m_settings.psd_projection ? update_vertex_impl<true, true>(s, p, i)
+                                     : update_vertex_impl<false, true>(s, p, i);
+  return m_settings.psd_projection ? update_vertex_impl<true, false>(s, p, i)
+                                   : update_vertex_impl<false, false>(s, p, i);
 }
 
 template <typename Real>
@@ -989,8 +911,9 @@ void Solver<Real>::vertex_system(Index i, Vec3& f, Mat3& H) const {
   if (i < 0 || i >= m_model->num_vertices())
     throw InvalidInput("vertex_system: vertex index " + std::to_string(i) + " out of range");
   bool contact = false;
-  if (m_settings.psd_projection) accumulate_vertex<true>(i, f, H, contact, false);
-  else accumulate_vertex<false>(i, f, H, contact, false);
+  const View s = kernel_view();
+  if (m_settings.psd_projection) accumulate_vertex<true>(s, i, f, H, contact);
+  else accumulate_vertex<false>(s, i, f, H, contact);
 }
 
 template <typename Real>
@@ -1010,27 +933,7 @@ void Solver<Real>::set_iterate(std::span<const Vec3> x) {
 
 template <typename Real>
 typename Solver<Real>::Real Solver<Real>::local_objective(Index i, const Vec3& xi) const {
-  const Real m = m_model->masses()[i];
-  Real g = Real(0.5) * m * m_inv_h2 * squared_norm(xi - m_y[i]);
-  const Vec3* x = m_x.data();
-  std::apply(
-      [&](const auto&... block) {
-        (
-            [&](const auto& b) {
-              if (b.empty()) return;
-              using E = typename std::remove_cvref_t<decltype(b)>::Type;
-              for (const Incidence inc : b.incident(i)) {
-                const auto& e = b.elements[inc.element];
-                Vec3 xs[E::VERTICES];
-                for (int q = 0; q < E::VERTICES; ++q) xs[q] = x[e.v[q]];
-                xs[inc.local] = xi;
-                g += E::energy(e, xs);
-              }
-            }(block),
-            ...);
-      },
-      m_model->blocks());
-  for (const auto& p : m_model->planes()) g += plane_energy(p, xi, m_x_prev[i], m_h);
+  Real g = kernel::local_objective(kernel_view(), i, xi);
   if (m_contacts) g += m_contacts->local_energy(i, xi, m_x_prev);
   return g;
 }
@@ -1071,12 +974,13 @@ typename Solver<Real>::Real Solver<Real>::objective() const {
 template <typename Real>
 double Solver<Real>::residual_norm() const {
   const auto& cons = m_cons;
+  const View view = kernel_view();
   const double s = chunked_sum(m_x.size(), [&](std::size_t i) {
     if (cons[i] == VertexConstraint::fixed) return 0.0;
     Vec3 f;
     Mat3 H;
     bool contact = false;
-    accumulate_vertex<false>(Index(i), f, H, contact, false);
+    accumulate_vertex<false>(view, Index(i), f, H, contact);
     return double(squared_norm(project_to_subspace(Index(i), f)));
   });
   return std::sqrt(s);
@@ -1135,6 +1039,9 @@ bool Solver<Real>::sweep() {
       m_clamped.store(false);
     }
   }
+  const View view = kernel_view();
+  const auto params = update_params();
+  const bool contacts = m_contacts != nullptr;
   for (const auto& group : m_groups) {
     const Index* verts = group.data();
     // Chunks only split the work: each vertex's update is the same whatever the chunking.
@@ -1143,9 +1050,16 @@ bool Solver<Real>::sweep() {
     const std::size_t grain =
         std::max<std::size_t>(256, group.size() / (8 * std::size_t(std::max(1, max_threads()))));
     parallel_for(group.size(), grain, [&](std::size_t b, std::size_t e) {
-      for (std::size_t k = b; k < e; ++k) {
-        if (project) update_vertex_impl<true>(verts[k]);
-        else update_vertex_impl<false>(verts[k]);
+      if (contacts) {
+        for (std::size_t k = b; k < e; ++k) {
+          if (project) update_vertex_impl<true, true>(view, params, verts[k]);
+          else update_vertex_impl<false, true>(view, params, verts[k]);
+        }
+      } else {
+        for (std::size_t k = b; k < e; ++k) {
+          if (project) update_vertex_impl<true, false>(view, params, verts[k]);
+          else update_vertex_impl<false, false>(view, params, verts[k]);
+        }
       }
     });
     if (m_contacts) m_contacts->snapshot(m_x, group);  // publish this color's positions
@@ -1265,6 +1179,7 @@ template <typename Real>
 void Solver<Real>::forces_into(std::vector<Vec3>& f) const {
   f.resize(m_x.size());
   const auto& cell = m_coarse.cell;
+  const View view = kernel_view();
   parallel_for(m_x.size(), 512, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       if (cell[i] < 0) {
@@ -1273,7 +1188,7 @@ void Solver<Real>::forces_into(std::vector<Vec3>& f) const {
       }
       Mat3 H;
       bool contact = false;
-      accumulate_vertex<false>(Index(i), f[i], H, contact, false);
+      accumulate_vertex<false>(view, Index(i), f[i], H, contact);
     }
   });
 }
