@@ -1,6 +1,7 @@
 #include "vbd/core/parallel.hpp"
 
 #include "vbd/config.hpp"
+#include "vbd/core/error.hpp"
 
 #if VBD_WITH_OPENMP
 #include <omp.h>
@@ -8,27 +9,75 @@
 
 namespace vbd {
 
-void parallel_for_chunks(std::size_t n, std::size_t grain, ChunkFn fn, void* ctx) {
+Executor Executor::callback(Run run, void* user, int concurrency) {
+  if (!run) throw InvalidInput("Executor::callback: null run function");
+  if (concurrency < 1)
+    throw InvalidInput("Executor::callback: concurrency " + std::to_string(concurrency) +
+                       ", expected >= 1");
+  Executor e;
+  e.m_kind = Kind::callback;
+  e.m_run = run;
+  e.m_user = user;
+  e.m_concurrency = concurrency;
+  return e;
+}
+
+int Executor::concurrency() const {
+  switch (m_kind) {
+    case Kind::openmp: return max_threads();
+    case Kind::serial: return 1;
+    case Kind::callback: return m_concurrency;
+  }
+  return 1;
+}
+
+void Executor::run(std::size_t count, Task task, void* ctx) const {
+  if (count == 0) return;
+  switch (m_kind) {
+    case Kind::callback:
+      if (count > 1) {
+        m_run(m_user, count, task, ctx);
+        return;
+      }
+      break;
+    case Kind::openmp:
+#if VBD_WITH_OPENMP
+      if (count > 1 && omp_get_max_threads() > 1 && !omp_in_parallel()) {
+        const long long nc = static_cast<long long>(count);
+#pragma omp parallel for schedule(static)
+        for (long long c = 0; c < nc; ++c) task(ctx, static_cast<std::size_t>(c));
+        return;
+      }
+#endif
+      break;
+    case Kind::serial: break;
+  }
+  for (std::size_t c = 0; c < count; ++c) task(ctx, c);
+}
+
+namespace {
+struct Chunked {
+  ChunkFn fn;
+  void* ctx;
+  std::size_t n, grain;
+};
+}  // namespace
+
+void parallel_for_chunks(const Executor& ex, std::size_t n, std::size_t grain, ChunkFn fn,
+                         void* ctx) {
   if (n == 0) return;
   if (grain == 0) grain = 1;
   const std::size_t chunks = (n + grain - 1) / grain;
-#if VBD_WITH_OPENMP
-  if (chunks > 1 && omp_get_max_threads() > 1 && !omp_in_parallel()) {
-    const long long nc = static_cast<long long>(chunks);
-#pragma omp parallel for schedule(static)
-    for (long long c = 0; c < nc; ++c) {
-      const std::size_t b = static_cast<std::size_t>(c) * grain;
-      const std::size_t e = b + grain < n ? b + grain : n;
-      fn(ctx, b, e);
-    }
-    return;
-  }
-#endif
-  for (std::size_t c = 0; c < chunks; ++c) {
-    const std::size_t b = c * grain;
-    const std::size_t e = b + grain < n ? b + grain : n;
-    fn(ctx, b, e);
-  }
+  Chunked c{fn, ctx, n, grain};
+  ex.run(
+      chunks,
+      [](void* p, std::size_t k) {
+        const Chunked& c = *static_cast<const Chunked*>(p);
+        const std::size_t b = k * c.grain;
+        const std::size_t e = b + c.grain < c.n ? b + c.grain : c.n;
+        c.fn(c.ctx, b, e);
+      },
+      &c);
 }
 
 int max_threads() {

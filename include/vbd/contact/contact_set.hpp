@@ -247,6 +247,9 @@ class ContactSet {
   void set_surface(Index num_vertices, std::span<const Triangle> triangles,
                    std::span<const Index> body_of_vertex);
   void set_params(const ContactParams& params);
+  // The executor of its parallel loops (core/parallel.hpp); a Solver hands it its own.
+  void set_executor(const Executor& e) { m_exec = e; }
+  const Executor& executor() const { return m_exec; }
   const ContactParams& params() const { return m_params; }
   // Thickness τ of a deformable body (m, >= 0): the distance its surface keeps; a pair's
   // contact distance is the sum of its two primitives' thicknesses. Default d_hat / 2.
@@ -399,6 +402,7 @@ class ContactSet {
   void check_positions(std::span<const Vec3> x, const char* what) const;
 
   ContactParams m_params;
+  Executor m_exec;
   Real m_k_c = Real(1e5), m_mu_c = Real(0), m_eps_vh = Real(1);
 
   // deformable surface
@@ -884,7 +888,7 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
   // those of a search with radius r (see "displacement bound" at the top of the file).
   using std::sqrt;
   m_rho.resize(std::size_t(m_nv));
-  parallel_for(m_vd.size(), 1024, [&](std::size_t b, std::size_t e) {
+  parallel_for(m_exec, m_vd.size(), 1024, [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) {
       const Index u = m_vd[k];
       Real d2min = std::numeric_limits<Real>::infinity();
@@ -911,7 +915,7 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
   auto set_boxes = [&](BroadPhase& bp, std::size_t count, auto&& verts_of) {
     m_boxes.resize(count);
     Aabb* out = m_boxes.data();
-    parallel_for(count, 1024, [&](std::size_t b, std::size_t e) {
+    parallel_for(m_exec, count, 1024, [&](std::size_t b, std::size_t e) {
       for (std::size_t k = b; k < e; ++k) {
         Index vs[3];
         const int nvs = verts_of(k, vs);
@@ -1001,14 +1005,14 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
   // not depend on the pair order or the thread count
   m_bound_dvt.resize(m_bound_vt.size());
   m_bound_dee.resize(m_bound_ee.size());
-  parallel_for(m_bound_vt.size(), 512, [&](std::size_t b, std::size_t e) {
+  parallel_for(m_exec, m_bound_vt.size(), 512, [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) {
       const Triangle& t = m_tris[m_bound_vt[k][1]];
       m_bound_dvt[k] = point_triangle_squared_distance(x[m_bound_vt[k][0]], x[t[0]], x[t[1]],
                                                        x[t[2]]);
     }
   });
-  parallel_for(m_bound_ee.size(), 512, [&](std::size_t b, std::size_t e) {
+  parallel_for(m_exec, m_bound_ee.size(), 512, [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) {
       const Edge& ea = m_edges[m_bound_ee[k][0]];
       const Edge& eb = m_edges[m_bound_ee[k][1]];
@@ -1064,7 +1068,7 @@ void ContactSet<Real>::detect(std::span<const Vec3> x_t, std::span<const Vec3> x
   auto set_boxes = [&](Set s, std::size_t count, auto&& verts_of) {
     m_boxes.resize(count);
     Aabb* out = m_boxes.data();
-    parallel_for(count, 1024, [&](std::size_t b, std::size_t e) {
+    parallel_for(m_exec, count, 1024, [&](std::size_t b, std::size_t e) {
       for (std::size_t k = b; k < e; ++k) {
         Index vs[3];
         const int nvs = verts_of(k, vs);
@@ -1251,7 +1255,7 @@ void ContactSet<Real>::detect(std::span<const Vec3> x_t, std::span<const Vec3> x
       m_chunks[k].capped = 0;
     }
     ChunkOut* outs = m_chunks.data();
-    parallel_for(cand.size(), GRAIN, [&](std::size_t b, std::size_t e) {
+    parallel_for(m_exec, cand.size(), GRAIN, [&](std::size_t b, std::size_t e) {
       ChunkOut& out = outs[b / GRAIN];
       for (std::size_t k = b; k < e; ++k) {
         const IndexPair& pr = cand[k];
@@ -1313,7 +1317,7 @@ void ContactSet<Real>::detect(std::span<const Vec3> x_t, std::span<const Vec3> x
     }
     return false;
   };
-  parallel_for(m_contacts.size(), GRAIN, [&](std::size_t b, std::size_t e) {
+  parallel_for(m_exec, m_contacts.size(), GRAIN, [&](std::size_t b, std::size_t e) {
     for (std::size_t ci = b; ci < e; ++ci) {
       ContactType& c = m_contacts[ci];
       if (c.kind == ContactKind::vertex_triangle) {

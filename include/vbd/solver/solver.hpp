@@ -1,23 +1,35 @@
-// The colored Vertex Block Descent solver (docs/method.md §2–§9), top to bottom:
+// The colored Vertex Block Descent solver (docs/method.md §2–§9). A step, stage by stage
+// (each stage is one member function of that name):
 //
-//   step(h):
-//     begin_step  y ← x^t + h v^t + h² a_ext; kinematic vertices to their targets;
-//                 x ← initial guess (adaptive by default); ‖∇G(x_init)‖
-//     sweep × n   for each color (in sequence), for each vertex of the color (in parallel):
-//                   f_i, H_i ← inertia + Σ incident elements (+ damping) + planes (+ friction)
-//                   Δx_i ← H_i⁻¹ f_i (skipped when H_i is singular; restricted to a line or
-//                          plane for constrained vertices); optional backtracking line search
-//                 then the optional Chebyshev extrapolation with its G guard
-//                 stop early when the relative residual is below the tolerance
-//     end_step    v ← (x − x^t)/h
+//   step(h) = begin_step(h); sweep() × iterations (early stop: check_early_stop); end_step()
+//
+//   begin_step(h)
+//     start_step            check h and the settings; x^t, v^t kept; report and flags reset
+//     move_targets          kinematic groups' targets at t + h
+//     predict               y ← x^t + h v^t + h² a_ext; x ← initial guess (adaptive by default)
+//     guard_initial_guess   the energy guard on the adaptive guess (§6)
+//     measure_initial_residual, correct_rigid_modes, begin_coarse_correction (§13, §16)
+//     detect_contacts       mesh contacts on x^t, the displacement bound (§5, §14)
+//     start_acceleration    Chebyshev history (§7)
+//   sweep()
+//     update_contacts       CCD / snapshot, bound refresh
+//     sweep_colors          for each color (in sequence), for each of its vertices (in parallel
+//                           chunks through the executor): kernel::update_vertex
+//                           (vertex_kernel.hpp: f_i, H_i from inertia, elements, damping,
+//                           planes and friction, + mesh contacts; Δx_i = H_i⁻¹ f_i,
+//                           restricted for constrained vertices; optional line search)
+//     accelerate            Chebyshev extrapolation with its G guard
+//     correct_low_modes     rigid-mode and coarse corrections at their intervals
+//   end_step()              last corrections, residual and status (§15), v ← (x − x^t)/h,
+//                           tearing
 //
 // A NaN or Inf found in a vertex update aborts the step, restores the state and reports the
-// vertex and the element. Results are bit-identical for any thread count: vertices of one
-// color touch disjoint data, and every reduction sums fixed chunks in a fixed order.
+// vertex and the element. Results are bit-identical for any executor and thread count:
+// vertices of one color touch disjoint data, per-chunk flags and partial sums are combined in
+// chunk order, and the chunks depend on the loop only.
 #pragma once
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -36,18 +48,24 @@
 namespace vbd {
 
 namespace detail {
-// A relaxed atomic that moves with its owner (std::atomic itself neither copies nor moves):
-// the per-step flags and counters of a Solver, which is movable between steps.
-template <typename T>
-struct MovableAtomic : std::atomic<T> {
-  using std::atomic<T>::atomic;
-  using std::atomic<T>::operator=;
-  MovableAtomic() noexcept : std::atomic<T>(T{}) {}
-  MovableAtomic(const MovableAtomic& o) noexcept
-      : std::atomic<T>(o.load(std::memory_order_relaxed)) {}
-  MovableAtomic& operator=(const MovableAtomic& o) noexcept {
-    this->store(o.load(std::memory_order_relaxed), std::memory_order_relaxed);
-    return *this;
+// What the vertex updates of one chunk of a parallel loop found. Each chunk writes its own
+// slot and the slots are merged in chunk order after the loop: no atomics, and the same
+// counts for any executor.
+struct alignas(64) ChunkFlags {
+  Index bad_vertex = std::numeric_limits<Index>::max();  // lowest vertex with a non-finite update
+  long long skipped = 0;                                 // singular updates skipped
+  bool clamped = false;                                  // a vertex was clamped to the bound
+};
+
+// The step context: the flags and counters of the current step (merged from the chunks).
+struct StepFlags {
+  Index bad_vertex = std::numeric_limits<Index>::max();
+  long long skipped = 0;
+  bool clamped = false;  // a vertex was clamped since the displacement bound's last refresh
+  void merge(const ChunkFlags& c) {
+    if (c.bad_vertex < bad_vertex) bad_vertex = c.bad_vertex;
+    skipped += c.skipped;
+    clamped = clamped || c.clamped;
   }
 };
 }  // namespace detail
@@ -121,6 +139,16 @@ class Solver {
   State save_state() const;
   void restore_state(const State& s);
 
+  // ---- threads ------------------------------------------------------------------------
+  // The executor that runs the parallel loops (core/parallel.hpp), also those of the attached
+  // ContactSet: OpenMP by default, serial, or a host engine's task system. Any executor and
+  // any number of threads give the same bits.
+  void set_executor(const Executor& e) {
+    m_exec = e;
+    if (m_contacts) m_contacts->set_executor(e);
+  }
+  const Executor& executor() const { return m_exec; }
+
   // ---- contacts -----------------------------------------------------------------------
   // Vertex–triangle and edge–edge contacts (docs/method.md §5) through a ContactSet over this model's
   // vertices, configured by the caller (set_surface — see collision_surface() —, params,
@@ -191,11 +219,23 @@ class Solver {
   template <bool PROJECT>
   void accumulate_vertex(const View& s, Index i, Vec3& f, Mat3& H, bool& in_contact) const;
   template <bool PROJECT, bool CONTACTS>
-  bool update_vertex_impl(const View& s, const kernel::UpdateParams<Real>& p, Index i);
+  bool update_vertex_impl(const View& s, const kernel::UpdateParams<Real>& p, Index i,
+                          detail::ChunkFlags& flags);
+  // the stages of begin_step()
+  void start_step(double h);
+  void move_targets(double h);
+  void predict();
+  void begin_coarse_correction(double h);
+  void detect_contacts();
+  void start_acceleration();
+  // the stages of sweep()
+  void update_contacts();
+  bool sweep_colors();
+  void accelerate();
+  void correct_low_modes();
   Vec3 project_to_subspace(Index i, const Vec3& d) const {
     return kernel::project_to_subspace(m_cons[i], m_axis[i], d);
   }
-  void note_non_finite(Index i);
   std::string describe_non_finite(Index i) const;
   void restore_step_start();
   void guard_initial_guess();
@@ -231,13 +271,6 @@ class Solver {
   std::shared_ptr<ContactSet<Real>> m_contacts;
   int m_ccd_interval = 1;
   bool m_bounded = false;  // m_contacts keeps a displacement bound this step
-  detail::MovableAtomic<bool> m_clamped{false};  // a vertex was clamped to it since its last refresh
-  // Sets m_clamped, reading it first: its cache line is written once per refresh, not by
-  // every clamped vertex of every thread.
-  void note_clamped() {
-    if (!m_clamped.load(std::memory_order_relaxed))
-      m_clamped.store(true, std::memory_order_relaxed);
-  }
   SolverSettings m_settings;
   std::vector<std::vector<Index>> m_groups;  // free vertices of each color
   Index m_num_free = 0;                      // free vertices (all colors)
@@ -277,8 +310,9 @@ class Solver {
   int m_cheb_n = 0;
   double m_omega = 1.0;
   double m_prev_objective = 0.0;
-  detail::MovableAtomic<Index> m_bad_vertex{std::numeric_limits<Index>::max()};
-  detail::MovableAtomic<long long> m_skipped{0};
+  detail::StepFlags m_flags;                     // this step's flags and counters
+  std::vector<detail::ChunkFlags> m_chunk_flags;  // one slot per chunk of a parallel loop
+  Executor m_exec;                                // runs the parallel loops
   bool m_in_step = false;
   // Energy guard (guard_initial_guess): the start energy of the last begun step.
   double m_guard_energy = 0.0;
@@ -330,6 +364,7 @@ void Solver<Real>::set_contacts(std::shared_ptr<ContactSet<Real>> contacts, int 
     throw InvalidInput("set_contacts: ccd_interval = " + std::to_string(ccd_interval) +
                        ", expected >= 0 (0: DCD only)");
   m_contacts = contacts && !contacts->empty() ? std::move(contacts) : nullptr;
+  if (m_contacts) m_contacts->set_executor(m_exec);
   m_ccd_interval = ccd_interval;
   m_bounded = false;  // a new set keeps its bound from the next step on
 }
@@ -531,7 +566,7 @@ double Solver<Real>::chunked_sum(std::size_t n, F&& term) const {
   const std::size_t chunks = (n + GRAIN - 1) / GRAIN;
   m_chunk_scratch.assign(chunks, 0.0);
   double* out = m_chunk_scratch.data();
-  parallel_for(n, GRAIN, [&](std::size_t b, std::size_t e) {
+  parallel_for(m_exec, n, GRAIN, [&](std::size_t b, std::size_t e) {
     double s = 0.0;
     for (std::size_t k = b; k < e; ++k) s += term(k);
     out[b / GRAIN] = s;
@@ -543,6 +578,29 @@ double Solver<Real>::chunked_sum(std::size_t n, F&& term) const {
 
 template <typename Real>
 void Solver<Real>::begin_step(double h) {
+  start_step(h);
+  move_targets(h);
+  predict();
+  if (m_settings.initialization == Initialization::adaptive &&
+      m_settings.initial_guess_energy_guard && !m_contacts)
+    guard_initial_guess();
+  else
+    m_guard_energy_valid = false;
+  // ‖∇G(x_init)‖ at the guess itself, before its rigid-mode correction (which is part of
+  // the solve); with mesh contacts once they are detected (the correction is off there)
+  if (!m_contacts) measure_initial_residual();
+  correct_rigid_modes(false);  // the guess's rigid part (before detection, which sees it)
+  begin_coarse_correction(h);
+  detect_contacts();
+  m_in_step = true;
+  if (m_contacts) measure_initial_residual();  // with the step's contacts detected
+  start_acceleration();
+}
+
+// Step stage: check h and the settings, rebuild what changed constraints invalidate, reset
+// the step's report and flags, keep x^t and v^t (restored on failure).
+template <typename Real>
+void Solver<Real>::start_step(double h) {
   if (!(h > 0) || !std::isfinite(h))
     throw InvalidInput("step: time step h = " + std::to_string(h) + ", expected a finite value > 0");
   validate(m_settings);
@@ -563,20 +621,27 @@ void Solver<Real>::begin_step(double h) {
   m_coarse_at_sweep = -1;
   m_coarse_ok = false;
   m_sweeps = 0;
-  m_bad_vertex.store(std::numeric_limits<Index>::max());
-  m_skipped.store(0);
+  m_flags = detail::StepFlags{};
   m_x_prev = m_x;
   m_v_start = m_v;
+}
 
+// Step stage: the kinematic groups' targets at t + h.
+template <typename Real>
+void Solver<Real>::move_targets(double h) {
+  const auto& X = m_model->rest_positions();
+  for (const auto& group : m_model->kinematic_groups())
+    for (Index v : group.vertices)
+      if (m_cons[v] == VertexConstraint::fixed)
+        m_target[v] = cast<Real>(group.motion.at(cast<double>(X[v]), m_time + h));
+}
+
+// Step stage: the inertial target y = x^t + h v^t + h² a_ext and the initial guess (§6), both
+// projected onto each constrained vertex's subspace (§4); fixed vertices at their targets.
+template <typename Real>
+void Solver<Real>::predict() {
   const Index n = m_model->num_vertices();
   const auto& cons = m_cons;
-  if (!m_model->kinematic_groups().empty()) {
-    const auto& X = m_model->rest_positions();
-    for (const auto& group : m_model->kinematic_groups())
-      for (Index v : group.vertices)
-        if (m_cons[v] == VertexConstraint::fixed)
-          m_target[v] = cast<Real>(group.motion.at(cast<double>(X[v]), m_time + h));
-  }
   const Vec3 g = cast<Real>(m_settings.gravity);
   const Real g_norm = norm(g);
   const Vec3 g_dir = g_norm > Real(0) ? (Real(1) / g_norm) * g : Vec3::zero();
@@ -614,80 +679,84 @@ void Solver<Real>::begin_step(double h) {
     m_x[i] = xt + project_to_subspace(i, guess - xt);
     m_y[i] = xt + project_to_subspace(i, m_y[i] - xt);
   }
-  if (m_settings.initialization == Initialization::adaptive &&
-      m_settings.initial_guess_energy_guard && !m_contacts)
-    guard_initial_guess();
+}
+
+// Step stage: the coarse matrix (reassembled when due) and the correction of the guess (§16).
+template <typename Real>
+void Solver<Real>::begin_coarse_correction(double h) {
+  if (!coarse_active()) return;
+  // The coarse matrix is reused for coarse_reassembly_interval steps: it only preconditions
+  // the correction, whose line search uses the current forces.
+  if (m_coarse_age < 0 || m_coarse_age + 1 >= m_settings.coarse_reassembly_interval ||
+      m_coarse_h != h || m_coarse_built_cells != m_settings.coarse_cells ||
+      m_coarse.cell.size() != m_x.size())
+    assemble_coarse();
   else
-    m_guard_energy_valid = false;
-  // ‖∇G(x_init)‖ at the guess itself, before its rigid-mode correction (which is part of
-  // the solve); with mesh contacts once they are detected (the correction is off there)
-  if (!m_contacts) measure_initial_residual();
-  correct_rigid_modes(false);  // the guess's rigid part (before detection, which sees it)
-  if (coarse_active()) {
-    // The coarse matrix is reused for coarse_reassembly_interval steps: it only preconditions
-    // the correction, whose line search uses the current forces.
-    if (m_coarse_age < 0 || m_coarse_age + 1 >= m_settings.coarse_reassembly_interval ||
-        m_coarse_h != h || m_coarse_built_cells != m_settings.coarse_cells ||
-        m_coarse.cell.size() != m_x.size())
-      assemble_coarse();
-    else
-      ++m_coarse_age;
-    m_coarse_ok = m_coarse_factored;
-    correct_coarse(false);
-  }
-  if (m_contacts) {
-    // The displacement bound follows the mean motion T of the initial guess (summed in
-    // order; zero when some vertex is fixed), and its radius covers the largest deviation
-    // from T.
-    Vec3 T = Vec3::zero();
-    Index n_free = 0;
-    if (m_contacts->bounds_active()) {
-      for (Index i = 0; i < n; ++i) {
-        if (cons[i] == VertexConstraint::fixed) continue;
-        T = T + (m_x[i] - m_x_prev[i]);
-        ++n_free;
-      }
-      // Only a translation of every vertex keeps all distances: with fixed vertices (which
-      // stay put or follow their targets) the anchors are not shifted.
-      if (n_free == n && n > 0) {
-        T = (Real(1) / Real(n_free)) * T;
-      } else {
-        T = Vec3::zero();
-        n_free = 0;
-      }
-      Real dev2 = Real(0);
-      for (Index i = 0; i < n; ++i) {
-        if (cons[i] == VertexConstraint::fixed) continue;
-        dev2 = std::max({dev2, squared_norm(m_x[i] - m_x_prev[i] - T),
-                         squared_norm(m_y[i] - m_x_prev[i] - T)});
-      }
-      using std::sqrt;
-      m_contacts->set_motion_hint(double(sqrt(dev2)));
-    }
-    m_contacts->detect_dcd(m_x_prev, m_h);  // DCD on x^t (docs/method.md §5); bound at x^t
-    if (n_free > 0) m_contacts->shift_bound_anchor(T);
-    m_bounded = m_contacts->bounds_active();
-    m_clamped.store(false);
-    if (m_bounded) {
-      // the initial guess within the bound around x^t (fixed vertices follow their targets)
-      bool any = false;
-      for (Index i = 0; i < n; ++i)
-        if (cons[i] != VertexConstraint::fixed) any = m_contacts->clamp(i, m_x[i]) || any;
-      m_clamped.store(any);
-    }
-    m_contacts->snapshot(m_x);
-  } else {
+    ++m_coarse_age;
+  m_coarse_ok = m_coarse_factored;
+  correct_coarse(false);
+}
+
+// Step stage: contact detection on x^t for the step (§5) with its displacement bound (§14).
+template <typename Real>
+void Solver<Real>::detect_contacts() {
+  if (!m_contacts) {
     m_bounded = false;
+    return;
   }
-  m_in_step = true;
-  if (m_contacts) measure_initial_residual();  // with the step's contacts detected
-  if (m_settings.chebyshev) {
-    m_cheb_n = 0;
-    m_omega = 1.0;
-    m_cheb_prev1 = m_x;
-    m_cheb_prev2 = m_x;
-    if (m_settings.chebyshev_guard) m_prev_objective = double(objective());
+  const Index n = m_model->num_vertices();
+  const auto& cons = m_cons;
+  // The displacement bound follows the mean motion T of the initial guess (summed in
+  // order; zero when some vertex is fixed), and its radius covers the largest deviation
+  // from T.
+  Vec3 T = Vec3::zero();
+  Index n_free = 0;
+  if (m_contacts->bounds_active()) {
+    for (Index i = 0; i < n; ++i) {
+      if (cons[i] == VertexConstraint::fixed) continue;
+      T = T + (m_x[i] - m_x_prev[i]);
+      ++n_free;
+    }
+    // Only a translation of every vertex keeps all distances: with fixed vertices (which
+    // stay put or follow their targets) the anchors are not shifted.
+    if (n_free == n && n > 0) {
+      T = (Real(1) / Real(n_free)) * T;
+    } else {
+      T = Vec3::zero();
+      n_free = 0;
+    }
+    Real dev2 = Real(0);
+    for (Index i = 0; i < n; ++i) {
+      if (cons[i] == VertexConstraint::fixed) continue;
+      dev2 = std::max({dev2, squared_norm(m_x[i] - m_x_prev[i] - T),
+                       squared_norm(m_y[i] - m_x_prev[i] - T)});
+    }
+    using std::sqrt;
+    m_contacts->set_motion_hint(double(sqrt(dev2)));
   }
+  m_contacts->detect_dcd(m_x_prev, m_h);  // DCD on x^t (docs/method.md §5); bound at x^t
+  if (n_free > 0) m_contacts->shift_bound_anchor(T);
+  m_bounded = m_contacts->bounds_active();
+  m_flags.clamped = false;
+  if (m_bounded) {
+    // the initial guess within the bound around x^t (fixed vertices follow their targets)
+    bool any = false;
+    for (Index i = 0; i < n; ++i)
+      if (cons[i] != VertexConstraint::fixed) any = m_contacts->clamp(i, m_x[i]) || any;
+    m_flags.clamped = any;
+  }
+  m_contacts->snapshot(m_x);
+}
+
+// Step stage: the Chebyshev history and the guard's G at the start of the sweeps (§7).
+template <typename Real>
+void Solver<Real>::start_acceleration() {
+  if (!m_settings.chebyshev) return;
+  m_cheb_n = 0;
+  m_omega = 1.0;
+  m_cheb_prev1 = m_x;
+  m_cheb_prev2 = m_x;
+  if (m_settings.chebyshev_guard) m_prev_objective = double(objective());
 }
 
 // Energy guard on the adaptive initial guess (SolverSettings::initial_guess_energy_guard).
@@ -840,6 +909,7 @@ kernel::UpdateParams<Real> Solver<Real>::update_params() const {
 template <typename Real>
 struct Solver<Real>::ContactTerm {
   Solver* s;
+  detail::ChunkFlags* flags;
   bool accumulate(Index i, const Vec3&, Vec3& f, Mat3& H) const {
     return s->m_contacts->accumulate(i, s->m_x, s->m_x_prev, f, H);
   }
@@ -847,7 +917,7 @@ struct Solver<Real>::ContactTerm {
     return s->m_contacts->local_energy(i, xi, s->m_x_prev);
   }
   void after_update(Index i, Vec3& xi) const {
-    if (s->m_bounded && s->m_contacts->clamp(i, xi)) s->note_clamped();
+    if (s->m_bounded && s->m_contacts->clamp(i, xi)) flags->clamped = true;
   }
 };
 
@@ -861,19 +931,13 @@ void Solver<Real>::accumulate_vertex(const View& s, Index i, Vec3& f, Mat3& H,
 }
 
 template <typename Real>
-void Solver<Real>::note_non_finite(Index i) {
-  Index cur = m_bad_vertex.load(std::memory_order_relaxed);
-  while (i < cur && !m_bad_vertex.compare_exchange_weak(cur, i, std::memory_order_relaxed)) {
-  }
-}
-
-template <typename Real>
 template <bool PROJECT, bool CONTACTS>
-bool Solver<Real>::update_vertex_impl(const View& s, const kernel::UpdateParams<Real>& p, Index i) {
+bool Solver<Real>::update_vertex_impl(const View& s, const kernel::UpdateParams<Real>& p, Index i,
+                                      detail::ChunkFlags& flags) {
   bool contact = false;
   kernel::UpdateOutcome r;
   if constexpr (CONTACTS) {
-    ContactTerm extra{this};
+    ContactTerm extra{this, &flags};
     r = kernel::update_vertex<PROJECT>(s, i, p, extra, contact);
   } else {
     kernel::NoExtra extra;
@@ -883,12 +947,10 @@ bool Solver<Real>::update_vertex_impl(const View& s, const kernel::UpdateParams<
   switch (r) {
     case kernel::UpdateOutcome::moved: return true;
     case kernel::UpdateOutcome::rejected: return false;
-    case kernel::UpdateOutcome::singular:
-      m_skipped.fetch_add(1, std::memory_order_relaxed);
-      return false;
+    case kernel::UpdateOutcome::singular: ++flags.skipped; return false;
     case kernel::UpdateOutcome::non_finite: break;
   }
-  note_non_finite(i);
+  if (i < flags.bad_vertex) flags.bad_vertex = i;
   return false;
 }
 
@@ -899,11 +961,16 @@ bool Solver<Real>::update_vertex(Index i) {
   if (m_cons[i] == VertexConstraint::fixed) return false;
   const View s = kernel_view();
   const auto p = update_params();
+  detail::ChunkFlags flags;
+  bool moved;
   if (m_contacts)
-    return m_settings.psd_projection ? update_vertex_impl<true, true>(s, p, i)
-                                     : update_vertex_impl<false, true>(s, p, i);
-  return m_settings.psd_projection ? update_vertex_impl<true, false>(s, p, i)
-                                   : update_vertex_impl<false, false>(s, p, i);
+    moved = m_settings.psd_projection ? update_vertex_impl<true, true>(s, p, i, flags)
+                                      : update_vertex_impl<false, true>(s, p, i, flags);
+  else
+    moved = m_settings.psd_projection ? update_vertex_impl<true, false>(s, p, i, flags)
+                                      : update_vertex_impl<false, false>(s, p, i, flags);
+  m_flags.merge(flags);
+  return moved;
 }
 
 template <typename Real>
@@ -1028,92 +1095,129 @@ void Solver<Real>::restore_step_start() {
 template <typename Real>
 bool Solver<Real>::sweep() {
   if (!m_in_step) throw InvalidInput("sweep: call begin_step first");
-  const bool project = m_settings.psd_projection;
-  if (m_contacts) {
-    if (m_ccd_interval > 0 && m_sweeps % m_ccd_interval == 0)
-      m_contacts->detect_ccd(m_x_prev, m_x, m_h);  // CCD on the iterate (snapshots x)
-    else
-      m_contacts->snapshot(m_x);
-    if (m_bounded && m_clamped.load()) {
-      m_contacts->refresh_bounds(m_x);  // a clamped vertex gets a new bound around x
-      m_clamped.store(false);
-    }
+  update_contacts();
+  if (!sweep_colors()) return false;
+  ++m_sweeps;
+  if (m_settings.chebyshev) accelerate();
+  correct_low_modes();
+  return true;
+}
+
+// Sweep stage: the contacts of this sweep. CCD on the iterate every ccd_interval sweeps (else
+// a snapshot of x), and a new displacement bound around x once a vertex was clamped to it.
+template <typename Real>
+void Solver<Real>::update_contacts() {
+  if (!m_contacts) return;
+  if (m_ccd_interval > 0 && m_sweeps % m_ccd_interval == 0)
+    m_contacts->detect_ccd(m_x_prev, m_x, m_h);  // CCD on the iterate (snapshots x)
+  else
+    m_contacts->snapshot(m_x);
+  if (m_bounded && m_flags.clamped) {
+    m_contacts->refresh_bounds(m_x);  // a clamped vertex gets a new bound around x
+    m_flags.clamped = false;
   }
+}
+
+// Sweep stage: the colors in sequence, the vertices of a color in parallel chunks, each one
+// kernel::update_vertex. False (and the step restored) when an update met a NaN or Inf.
+template <typename Real>
+bool Solver<Real>::sweep_colors() {
+  const bool project = m_settings.psd_projection;
   const View view = kernel_view();
   const auto params = update_params();
   const bool contacts = m_contacts != nullptr;
+  const std::size_t workers = std::size_t(std::max(1, m_exec.concurrency()));
   for (const auto& group : m_groups) {
     const Index* verts = group.data();
     // Chunks only split the work: each vertex's update is the same whatever the chunking.
     // At least 256 vertices a chunk: below that a parallel region costs more than it saves
     // (and far more when the cores are shared with other processes).
-    const std::size_t grain =
-        std::max<std::size_t>(256, group.size() / (8 * std::size_t(std::max(1, max_threads()))));
-    parallel_for(group.size(), grain, [&](std::size_t b, std::size_t e) {
+    const std::size_t grain = std::max<std::size_t>(256, group.size() / (8 * workers));
+    const std::size_t chunks = (group.size() + grain - 1) / grain;
+    if (m_chunk_flags.size() < chunks) m_chunk_flags.resize(chunks);
+    detail::ChunkFlags* slots = m_chunk_flags.data();
+    parallel_for(m_exec, group.size(), grain, [&](std::size_t b, std::size_t e) {
+      detail::ChunkFlags flags;
       if (contacts) {
         for (std::size_t k = b; k < e; ++k) {
-          if (project) update_vertex_impl<true, true>(view, params, verts[k]);
-          else update_vertex_impl<false, true>(view, params, verts[k]);
+          if (project) update_vertex_impl<true, true>(view, params, verts[k], flags);
+          else update_vertex_impl<false, true>(view, params, verts[k], flags);
         }
       } else {
         for (std::size_t k = b; k < e; ++k) {
-          if (project) update_vertex_impl<true, false>(view, params, verts[k]);
-          else update_vertex_impl<false, false>(view, params, verts[k]);
+          if (project) update_vertex_impl<true, false>(view, params, verts[k], flags);
+          else update_vertex_impl<false, false>(view, params, verts[k], flags);
         }
       }
+      slots[b / grain] = flags;
     });
+    for (std::size_t c = 0; c < chunks; ++c) m_flags.merge(slots[c]);
     if (m_contacts) m_contacts->snapshot(m_x, group);  // publish this color's positions
-    const Index bad = m_bad_vertex.load();
-    if (bad != std::numeric_limits<Index>::max()) {
+    if (m_flags.bad_vertex != std::numeric_limits<Index>::max()) {
       m_report.status = StepStatus::non_finite;
-      m_report.message = describe_non_finite(bad);
+      m_report.message = describe_non_finite(m_flags.bad_vertex);
       m_report.iterations = m_sweeps;
       restore_step_start();
       return false;
     }
   }
-  ++m_sweeps;
+  return true;
+}
 
-  if (m_settings.chebyshev) {
-    // x^{(n)} = ω_n (x̄^{(n)} − x^{(n−2)}) + x^{(n−2)} (docs/method.md §7)
-    ++m_cheb_n;
-    const double rho2 = m_settings.chebyshev_rho * m_settings.chebyshev_rho;
-    if (m_cheb_n == 1) m_omega = 1.0;
-    else if (m_cheb_n == 2) m_omega = 2.0 / (2.0 - rho2);
-    else m_omega = 4.0 / (4.0 - rho2 * m_omega);
-    if (m_cheb_n >= 2) {
-      if (m_settings.chebyshev_guard) m_cheb_xbar = m_x;
-      const Real w = Real(m_omega);
-      const auto& cons = m_cons;
-      parallel_for(m_x.size(), 1024, [&](std::size_t b, std::size_t e) {
-        for (std::size_t i = b; i < e; ++i) {
-          if (cons[i] == VertexConstraint::fixed || m_in_contact[i]) continue;
-          m_x[i] = w * (m_x[i] - m_cheb_prev2[i]) + m_cheb_prev2[i];
-          if (m_bounded && m_contacts->clamp(Index(i), m_x[i]))
-            note_clamped();
-        }
-      });
-      if (m_settings.chebyshev_guard) {
-        const double g = double(objective());
-        // A relative slack of 1e-12 keeps rounding-level changes of G (late sweeps) from
-        // counting as a rise.
-        if (!(g <= m_prev_objective + 1e-12 * std::abs(m_prev_objective))) {
-          // The extrapolation raised G: keep the plain sweep and restart the sequence.
-          m_x = m_cheb_xbar;
-          m_cheb_n = 1;
-          m_omega = 1.0;
-          ++m_report.chebyshev_restarts;
-          m_prev_objective = double(objective());
-        } else {
-          m_prev_objective = g;
-        }
+// Sweep stage: Chebyshev extrapolation of the sweep's result (docs/method.md §7)
+//   x^{(n)} = ω_n (x̄^{(n)} − x^{(n−2)}) + x^{(n−2)},
+// skipping fixed vertices and those in contact, with its guard on G.
+template <typename Real>
+void Solver<Real>::accelerate() {
+  ++m_cheb_n;
+  const double rho2 = m_settings.chebyshev_rho * m_settings.chebyshev_rho;
+  if (m_cheb_n == 1) m_omega = 1.0;
+  else if (m_cheb_n == 2) m_omega = 2.0 / (2.0 - rho2);
+  else m_omega = 4.0 / (4.0 - rho2 * m_omega);
+  if (m_cheb_n >= 2) {
+    if (m_settings.chebyshev_guard) m_cheb_xbar = m_x;
+    const Real w = Real(m_omega);
+    const auto& cons = m_cons;
+    constexpr std::size_t GRAIN = 1024;
+    const std::size_t chunks = (m_x.size() + GRAIN - 1) / GRAIN;
+    if (m_chunk_flags.size() < chunks) m_chunk_flags.resize(chunks);
+    detail::ChunkFlags* slots = m_chunk_flags.data();
+    parallel_for(m_exec, m_x.size(), GRAIN, [&](std::size_t b, std::size_t e) {
+      detail::ChunkFlags flags;
+      for (std::size_t i = b; i < e; ++i) {
+        if (cons[i] == VertexConstraint::fixed || m_in_contact[i]) continue;
+        m_x[i] = w * (m_x[i] - m_cheb_prev2[i]) + m_cheb_prev2[i];
+        if (m_bounded && m_contacts->clamp(Index(i), m_x[i])) flags.clamped = true;
       }
-    } else if (m_settings.chebyshev_guard) {
-      m_prev_objective = double(objective());
+      slots[b / GRAIN] = flags;
+    });
+    for (std::size_t c = 0; c < chunks; ++c) m_flags.merge(slots[c]);
+    if (m_settings.chebyshev_guard) {
+      const double g = double(objective());
+      // A relative slack of 1e-12 keeps rounding-level changes of G (late sweeps) from
+      // counting as a rise.
+      if (!(g <= m_prev_objective + 1e-12 * std::abs(m_prev_objective))) {
+        // The extrapolation raised G: keep the plain sweep and restart the sequence.
+        m_x = m_cheb_xbar;
+        m_cheb_n = 1;
+        m_omega = 1.0;
+        ++m_report.chebyshev_restarts;
+        m_prev_objective = double(objective());
+      } else {
+        m_prev_objective = g;
+      }
     }
-    std::swap(m_cheb_prev2, m_cheb_prev1);  // x^{(n-2)} ← x^{(n-1)}
-    m_cheb_prev1 = m_x;                     // x^{(n-1)} ← x^{(n)}
+  } else if (m_settings.chebyshev_guard) {
+    m_prev_objective = double(objective());
   }
+  std::swap(m_cheb_prev2, m_cheb_prev1);  // x^{(n-2)} ← x^{(n-1)}
+  m_cheb_prev1 = m_x;                     // x^{(n-1)} ← x^{(n)}
+}
+
+// Sweep stage: the corrections of the slow modes at their intervals, the rigid modes of free
+// bodies (§13) and the coarse grid's fields (§16).
+template <typename Real>
+void Solver<Real>::correct_low_modes() {
   const int every = m_settings.rigid_correction_interval;
   if (every > 0 && m_sweeps % every == 0) {
     const double dec = correct_rigid_modes(m_settings.chebyshev);
@@ -1125,7 +1229,6 @@ bool Solver<Real>::sweep() {
     correct_coarse(m_settings.chebyshev);
     if (m_settings.chebyshev && m_settings.chebyshev_guard) m_prev_objective = double(objective());
   }
-  return true;
 }
 
 template <typename Real>
@@ -1154,7 +1257,7 @@ double Solver<Real>::correct_rigid_modes(bool history) {
   m_body_scratch.assign(std::size_t(nb), 0.0);
   double* out = m_body_scratch.data();
   // Bodies are independent: each one's correction is the same whatever the thread count.
-  parallel_for(std::size_t(nb), 1, [&](std::size_t b, std::size_t e) {
+  parallel_for(m_exec, std::size_t(nb), 1, [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) {
       const auto body = m_bodies.body(Index(k));
       out[k] = rigid_correct_body(view, body.data(), Index(body.size()), iterations,
@@ -1180,7 +1283,7 @@ void Solver<Real>::forces_into(std::vector<Vec3>& f) const {
   f.resize(m_x.size());
   const auto& cell = m_coarse.cell;
   const View view = kernel_view();
-  parallel_for(m_x.size(), 512, [&](std::size_t b, std::size_t e) {
+  parallel_for(m_exec, m_x.size(), 512, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       if (cell[i] < 0) {
         f[i] = Vec3::zero();
@@ -1394,7 +1497,7 @@ void Solver<Real>::measure_initial_residual() {
 template <typename Real>
 bool Solver<Real>::check_progress() {
   const long long attempted = (long long)m_sweeps * (long long)m_num_free;
-  const long long skipped = m_skipped.load();
+  const long long skipped = m_flags.skipped;
   if (attempted > 0 && skipped >= attempted) {
     m_report.status = StepStatus::no_progress;
     m_report.message = "every vertex update of the step was skipped (" +
@@ -1443,7 +1546,7 @@ StepReport Solver<Real>::end_step() {
     m_report.relative_residual = r0 > 0 ? m_report.final_residual / r0 : 0.0;
   }
   m_report.iterations = m_sweeps;
-  m_report.skipped_vertex_updates = m_skipped.load();
+  m_report.skipped_vertex_updates = m_flags.skipped;
   // the coarse correction resolves bending through the grid's fields, the sweeps only the rest
   // (bounds measured, docs/method.md §15)
   m_report.near_incompressible =
@@ -1461,7 +1564,7 @@ StepReport Solver<Real>::end_step() {
   }
   m_report.iterations = m_sweeps;
   m_report.active_plane_contacts = contacts;
-  m_report.skipped_vertex_updates = m_skipped.load();
+  m_report.skipped_vertex_updates = m_flags.skipped;
   m_report.contacts = m_contacts ? Index(m_contacts->size()) : 0;
   m_time += double(m_h);
   if (m_model->has_tearing()) tear();
