@@ -69,6 +69,7 @@ struct DihedralBending {
   using Mat3 = Mat3T<Real>;
   static constexpr int VERTICES = 4;
   static constexpr const char* NAME = "dihedral_bending";
+  static constexpr bool RIGID_INVARIANT = true;  // traits.hpp
   static constexpr Real PI = Real(3.14159265358979323846);
   // Relative triangle height (height/‖e‖) below which the hinge is treated as degenerate.
   static constexpr Real DEGENERATE = sizeof(Real) <= 4 ? Real(1e-5) : Real(1e-12);

@@ -52,6 +52,7 @@
 #include <cmath>
 
 #include "vbd/core/types.hpp"
+#include "vbd/energy/traits.hpp"
 #include "vbd/energy/stvk_membrane.hpp"  // detail::membrane_* kinematics and rest data
 #include "vbd/math/small_matrix.hpp"
 
@@ -67,6 +68,8 @@ struct NeoHookeanMembrane {
   using Mat32 = Mat<Real, 3, 2>;
   static constexpr int VERTICES = 3;
   static constexpr const char* NAME = "neo_hookean_membrane";
+  static constexpr bool RIGID_INVARIANT = true;  // traits.hpp
+  static constexpr SurfaceKind SURFACE = SurfaceKind::triangle;
   // Area ratio below which log J is extended quadratically (in s = J²), see above.
   static constexpr Real J_MIN = Real(1e-3);
   static constexpr Real S_MIN = J_MIN * J_MIN;

@@ -22,6 +22,7 @@
 
 #include "vbd/energy/records.hpp"
 #include "vbd/energy/tet_common.hpp"
+#include "vbd/energy/traits.hpp"
 #include "vbd/math/small_matrix.hpp"
 
 namespace vbd {
@@ -33,6 +34,8 @@ struct StableNeoHookeanTet {
   using Mat3 = Mat3T<Real>;
   static constexpr int VERTICES = 4;
   static constexpr const char* NAME = "stable_neo_hookean_tet";
+  static constexpr bool RIGID_INVARIANT = true;  // traits.hpp
+  static constexpr SurfaceKind SURFACE = SurfaceKind::tetrahedron;
 
   struct Element {
     Index v[4];
@@ -42,6 +45,11 @@ struct StableNeoHookeanTet {
     Real alpha;       // 1 + 3μ/(4λ)
     Real k_d;
   };
+  // λ/μ of the material: the element keeps Smith et al.'s μ' = 4/3 μ, λ' = λ + 5/6 μ, so
+  // λ/μ = λ'/(3/4 μ') − 5/6.
+  static double lame_ratio(const Element& e) {
+    return e.mu > Real(0) ? double(e.lambda) / (0.75 * double(e.mu)) - 5.0 / 6.0 : 0.0;
+  }
 
   // Fills the re-fitted parameters from linear-elastic Lamé parameters.
   VBD_HD static void set_material(Element& e, Real mu_lame, Real lambda_lame) {

@@ -21,6 +21,7 @@ struct Spring {
   using Mat3 = Mat3T<Real>;
   static constexpr int VERTICES = 2;
   static constexpr const char* NAME = "spring";
+  static constexpr bool RIGID_INVARIANT = true;  // traits.hpp
 
   struct Element {
     Index v[2];

@@ -34,6 +34,7 @@
 
 #include "vbd/core/prefetch.hpp"
 #include "vbd/core/types.hpp"
+#include "vbd/energy/traits.hpp"
 #include "vbd/energy/records.hpp"
 #include "vbd/math/small_matrix.hpp"
 
@@ -113,6 +114,8 @@ struct StVKMembrane {
   using Mat32 = Mat<Real, 3, 2>;
   static constexpr int VERTICES = 3;
   static constexpr const char* NAME = "stvk_membrane";
+  static constexpr bool RIGID_INVARIANT = true;  // traits.hpp
+  static constexpr SurfaceKind SURFACE = SurfaceKind::triangle;
 
   struct Element {
     Index v[3];

@@ -10,6 +10,7 @@
 #pragma once
 
 #include "vbd/energy/tet_common.hpp"
+#include "vbd/energy/traits.hpp"
 #include "vbd/math/small_matrix.hpp"
 
 namespace vbd {
@@ -21,6 +22,8 @@ struct StVKTet {
   using Mat3 = Mat3T<Real>;
   static constexpr int VERTICES = 4;
   static constexpr const char* NAME = "stvk_tet";
+  static constexpr bool RIGID_INVARIANT = true;  // traits.hpp
+  static constexpr SurfaceKind SURFACE = SurfaceKind::tetrahedron;
 
   struct Element {
     Index v[4];
@@ -29,6 +32,10 @@ struct StVKTet {
     Real mu, lambda;
     Real k_d;  // Rayleigh damping
   };
+  // λ/μ of the material (traits.hpp).
+  static double lame_ratio(const Element& e) {
+    return e.mu > Real(0) ? double(e.lambda) / double(e.mu) : 0.0;
+  }
 
   VBD_HD static void stress(const Element& e, const Mat3& F, Mat3& S) {
     Mat3 E = transpose(F) * F;

@@ -57,45 +57,19 @@ struct GradientDescentSettings {
 
 namespace detail {
 
-// Δx = H⁻¹ f restricted to the vertex's free directions (the solver's solve_block rule):
-// free: the 3×3 solve; line a: (aᵀf / aᵀHa) a; plane ⊥ a: P (PᵀHP)⁻¹ Pᵀ f. False when the
-// (restricted) block is numerically singular at relative tolerance eps.
+// Δx = H⁻¹ f restricted to the vertex's free directions: the solver's own rule
+// (kernel::solve_vertex); false for a fixed vertex or a numerically singular block.
 template <typename Real>
 bool solve_restricted_block(VertexConstraint c, const Vec3T<Real>& a, const Mat3T<Real>& H,
                             const Vec3T<Real>& f, Real eps, Vec3T<Real>& dx) {
-  using std::abs;
-  using std::sqrt;
-  if (c == VertexConstraint::free) return solve_symmetric3(H, f, eps, dx);
-  const Real hn = sqrt(frobenius_dot(H, H));
-  if (c == VertexConstraint::line) {
-    const Real k = dot(a, H * a);
-    if (!(abs(k) > eps * hn)) return false;
-    dx = (dot(a, f) / k) * a;
-    return true;
-  }
-  if (c != VertexConstraint::plane) return false;
-  const Vec3T<Real> helper = abs(a[0]) < Real(0.9) ? Vec3T<Real>{{1, 0, 0}} : Vec3T<Real>{{0, 1, 0}};
-  Vec3T<Real> t1 = cross(a, helper);
-  t1 = (Real(1) / norm(t1)) * t1;
-  const Vec3T<Real> t2 = cross(a, t1);
-  const Vec3T<Real> Ht1 = H * t1, Ht2 = H * t2;
-  const Real h11 = dot(t1, Ht1), h12 = dot(t1, Ht2), h22 = dot(t2, Ht2);
-  const Real det = h11 * h22 - h12 * h12;
-  if (!(abs(det) > eps * hn * sqrt(h11 * h11 + h22 * h22 + Real(2) * h12 * h12))) return false;
-  const Real r1 = dot(t1, f), r2 = dot(t2, f);
-  dx = ((h22 * r1 - h12 * r2) / det) * t1 + ((h11 * r2 - h12 * r1) / det) * t2;
-  return true;
+  if (c == VertexConstraint::fixed) return false;
+  return kernel::solve_vertex(c, a, H, f, eps, dx);
 }
 
 // d restricted to the free directions of a vertex.
 template <typename Real>
 Vec3T<Real> project_free(VertexConstraint c, const Vec3T<Real>& a, const Vec3T<Real>& d) {
-  switch (c) {
-    case VertexConstraint::line: return dot(a, d) * a;
-    case VertexConstraint::plane: return d - dot(a, d) * a;
-    case VertexConstraint::fixed: return Vec3T<Real>::zero();
-    default: return d;
-  }
+  return kernel::project_to_subspace(c, a, d);
 }
 
 }  // namespace detail

@@ -48,7 +48,8 @@ struct DofMap {
   std::vector<int> count;            // 0..3
   std::vector<Eigen::Matrix3d> basis;  // first `count` columns used
   int num_dofs = 0;
-  explicit DofMap(const Model<Real>& m) {
+  template <typename ModelT>
+  explicit DofMap(const ModelT& m) {
     const Index n = m.num_vertices();
     first.assign(n, -1);
     count.assign(n, 0);
@@ -79,11 +80,11 @@ struct DofMap {
 
 }  // namespace detail
 
-template <typename Real>
+template <typename Real, typename Elements = ElementTypes<Real>>
 class NewtonReference {
  public:
   using Vec3 = Vec3T<Real>;
-  NewtonReference(const Model<Real>& model, std::span<const Vec3> y, double h)
+  NewtonReference(const Model<Real, Elements>& model, std::span<const Vec3> y, double h)
       : m_model(model), m_y(y.begin(), y.end()), m_h(h), m_dofs(model) {
     bool damped = false;
     std::apply([&](const auto&... b) { ((damped = damped || any_damped(b)), ...); },
@@ -276,7 +277,7 @@ class NewtonReference {
     }
   }
 
-  const Model<Real>& m_model;
+  const Model<Real, Elements>& m_model;
   std::vector<Vec3> m_y;
   double m_h;
   detail::DofMap<Real> m_dofs;
@@ -285,8 +286,9 @@ class NewtonReference {
 // The minimizer of G for the step `solver` has begun (after begin_step), from its iterate
 // (the initial guess and its corrections), converged relative to ‖∇G‖ at the larger of the
 // iterate's and the inertial target y's.
-template <typename Real>
-NewtonResult<Real> newton_minimize(const Solver<Real>& solver, const NewtonSettings& s = {}) {
+template <typename Real, typename Elements>
+NewtonResult<Real> newton_minimize(const Solver<Real, Elements>& solver,
+                                   const NewtonSettings& s = {}) {
   const auto rc = solver.constraints();
   const auto& mc = solver.model().constraints();
   const auto ra = solver.constraint_axes();
@@ -298,7 +300,7 @@ NewtonResult<Real> newton_minimize(const Solver<Real>& solver, const NewtonSetti
     throw InvalidInput(
         "newton_minimize: the solver's run-time constraints differ from the model's; the "
         "reference solves with the model's constraints only");
-  NewtonReference<Real> ref(solver.model(), solver.inertial_target(), solver.step_size());
+  NewtonReference<Real, Elements> ref(solver.model(), solver.inertial_target(), solver.step_size());
   return ref.solve(solver.positions(), s, ref.gradient(solver.inertial_target()).norm());
 }
 

@@ -53,8 +53,8 @@ struct CoarseSpace {
 // The coarse space of a model: `cells_long` cells along the longest side of the rest
 // bounding box of the free vertices, proportionally fewer (at least 1) along the others.
 // `in_space[v]` says which vertices it moves. Empty when no vertex is in the space.
-template <typename Real>
-CoarseSpace make_coarse_space(const Model<Real>& model, std::span<const unsigned char> in_space,
+template <typename Real, typename Elements>
+CoarseSpace make_coarse_space(const Model<Real, Elements>& model, std::span<const unsigned char> in_space,
                               int cells_long) {
   CoarseSpace s;
   const auto& X = model.rest_positions();

@@ -12,6 +12,7 @@
 #include <span>
 #include <string>
 #include <tuple>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -34,7 +35,8 @@
 
 namespace vbd {
 
-// The element types the solver knows. Adding a type: one header + one entry here.
+// The built-in element types: the default list of Model and Solver. A type of your own goes
+// into a list of your own instead (docs/extending.md); no edit of the library is needed.
 template <typename Real>
 using ElementTypes = std::tuple<Spring<Real>, StVKTet<Real>, StableNeoHookeanTet<Real>,
                                 StVKMembrane<Real>, NeoHookeanMembrane<Real>,
@@ -91,6 +93,12 @@ template <typename... E>
 struct BlocksOf<std::tuple<E...>> {
   using type = std::tuple<ElementBlock<E>...>;
 };
+template <typename E, typename Tuple>
+struct TupleHas;
+template <typename E, typename... T>
+struct TupleHas<E, std::tuple<T...>> {
+  static constexpr bool value = (std::is_same_v<E, T> || ...);
+};
 template <typename Real, typename Tuple>
 struct SystemViewOf;
 template <typename Real, typename... E>
@@ -122,15 +130,27 @@ struct KinematicGroup {
   RigidMotion motion;
 };
 
-template <typename RealT>
+// ElementsT: the element types of the model, a std::tuple of energies (energy/concept.hpp);
+// ElementTypes<Real> (the built-in six) by default. A list with a user-defined type gets that
+// type's elements through add_elements<E>() and the same solver (docs/extending.md).
+template <typename RealT, typename ElementsT = ElementTypes<RealT>>
 class Model {
  public:
   using Real = RealT;
+  using Elements = ElementsT;
   using Vec3 = Vec3T<Real>;
   using Mat3 = Mat3T<Real>;
-  using Blocks = typename detail::BlocksOf<ElementTypes<Real>>::type;
+  using Blocks = typename detail::BlocksOf<Elements>::type;
   // What the vertex kernel reads of a model of these element types and a state.
-  using SystemView = typename detail::SystemViewOf<Real, ElementTypes<Real>>::type;
+  using SystemView = typename detail::SystemViewOf<Real, Elements>::type;
+  // Whether E is one of the model's element types.
+  template <typename E>
+  static constexpr bool has_type = detail::TupleHas<E, Elements>::value;
+  // Tearing (tear()) splits the built-in membranes and their hinges: a list without them
+  // never tears.
+  static constexpr bool can_tear = has_type<StVKMembrane<Real>> &&
+                                   has_type<NeoHookeanMembrane<Real>> &&
+                                   has_type<DihedralBending<Real>>;
 
   // ---- building -----------------------------------------------------------------------
   // Appends vertices at rest positions X with masses (kg, >= 0). Returns the first index.
@@ -163,6 +183,13 @@ class Model {
   void add_bending_hinges(std::span<const std::array<Index, 4>> hinges,
                           std::span<const double> k, std::span<const double> rest_angle,
                           double k_d = 0.0, const std::string& name = "hinges");
+
+  // Appends elements of type E, one of the model's element types (a user-defined one, say:
+  // docs/extending.md). Each element's vertices must exist and be distinct; when E has
+  // `static const char* check(const Element&)`, a non-null answer names what is wrong with
+  // the element's parameters and is reported with the element's index.
+  template <typename E>
+  void add_elements(std::span<const typename E::Element> elements, const std::string& name = E::NAME);
 
   void fix_vertex(Index v);
   // Fixes the vertices and drives them by `motion` from their rest positions at t = 0.
@@ -258,21 +285,46 @@ class Model {
 
 // ---- implementation ---------------------------------------------------------------------
 
-template <typename Real>
-void Model<Real>::require_not_finalized(const char* what) const {
+template <typename Real, typename Elements>
+void Model<Real, Elements>::require_not_finalized(const char* what) const {
   if (m_finalized)
     throw InvalidInput(std::string(what) + ": the model is finalized; add everything first");
 }
 
-template <typename Real>
-void Model<Real>::check_vertex(Index v, const char* what) const {
+template <typename Real, typename Elements>
+void Model<Real, Elements>::check_vertex(Index v, const char* what) const {
   if (v < 0 || v >= num_vertices())
     throw InvalidInput(std::string(what) + ": vertex index " + std::to_string(v) +
                        " out of range [0, " + std::to_string(num_vertices()) + ")");
 }
 
-template <typename Real>
-Index Model<Real>::add_vertices(std::span<const Vec3d> X, std::span<const double> mass) {
+template <typename Real, typename Elements>
+template <typename E>
+void Model<Real, Elements>::add_elements(std::span<const typename E::Element> elements,
+                                         const std::string& name) {
+  static_assert(has_type<E>, "add_elements<E>: E is not one of the model's element types");
+  require_not_finalized("add_elements");
+  for (std::size_t k = 0; k < elements.size(); ++k) {
+    const auto& e = elements[k];
+    const std::string what = name + " element " + std::to_string(k);
+    for (int a = 0; a < E::VERTICES; ++a) {
+      check_vertex(e.v[a], what.c_str());
+      for (int b = 0; b < a; ++b)
+        if (e.v[a] == e.v[b])
+          throw InvalidInput(what + ": vertex " + std::to_string(e.v[a]) +
+                             " appears twice, expected " + std::to_string(E::VERTICES) +
+                             " distinct vertices");
+    }
+    if constexpr (requires { E::check(e); }) {
+      if (const char* problem = E::check(e)) throw InvalidInput(what + ": " + problem);
+    }
+  }
+  auto& block = std::get<ElementBlock<E>>(m_blocks);
+  block.elements.insert(block.elements.end(), elements.begin(), elements.end());
+}
+
+template <typename Real, typename Elements>
+Index Model<Real, Elements>::add_vertices(std::span<const Vec3d> X, std::span<const double> mass) {
   require_not_finalized("add_vertices");
   if (X.size() != mass.size())
     throw InvalidInput("add_vertices: " + std::to_string(X.size()) + " positions but " +
@@ -297,8 +349,8 @@ Index Model<Real>::add_vertices(std::span<const Vec3d> X, std::span<const double
   return first;
 }
 
-template <typename Real>
-Index Model<Real>::add_tet_mesh(const TetMesh& mesh, const SolidMaterial& material,
+template <typename Real, typename Elements>
+Index Model<Real, Elements>::add_tet_mesh(const TetMesh& mesh, const SolidMaterial& material,
                                 const std::string& name) {
   require_not_finalized("add_tet_mesh");
   validate(mesh, name);
@@ -350,8 +402,8 @@ Index Model<Real>::add_tet_mesh(const TetMesh& mesh, const SolidMaterial& materi
   return first;
 }
 
-template <typename Real>
-void Model<Real>::add_springs(std::span<const std::array<Index, 2>> edges, double k, double k_d,
+template <typename Real, typename Elements>
+void Model<Real, Elements>::add_springs(std::span<const std::array<Index, 2>> edges, double k, double k_d,
                               const std::string& name) {
   require_not_finalized("add_springs");
   if (!std::isfinite(k) || k <= 0)
@@ -375,8 +427,8 @@ void Model<Real>::add_springs(std::span<const std::array<Index, 2>> edges, doubl
   }
 }
 
-template <typename Real>
-Index Model<Real>::add_spring_mesh(const SpringMesh& mesh, double vertex_mass, double k,
+template <typename Real, typename Elements>
+Index Model<Real, Elements>::add_spring_mesh(const SpringMesh& mesh, double vertex_mass, double k,
                                    double k_d, const std::string& name) {
   require_not_finalized("add_spring_mesh");
   validate(mesh, name);
@@ -389,8 +441,8 @@ Index Model<Real>::add_spring_mesh(const SpringMesh& mesh, double vertex_mass, d
   return first;
 }
 
-template <typename Real>
-Index Model<Real>::add_cloth(const TriMesh& mesh, const ClothMaterial& material,
+template <typename Real, typename Elements>
+Index Model<Real, Elements>::add_cloth(const TriMesh& mesh, const ClothMaterial& material,
                              const std::string& name) {
   require_not_finalized("add_cloth");
   validate(mesh, name);
@@ -431,8 +483,8 @@ Index Model<Real>::add_cloth(const TriMesh& mesh, const ClothMaterial& material,
   return first;
 }
 
-template <typename Real>
-void Model<Real>::add_bending_hinges(std::span<const std::array<Index, 4>> hinges,
+template <typename Real, typename Elements>
+void Model<Real, Elements>::add_bending_hinges(std::span<const std::array<Index, 4>> hinges,
                                      std::span<const double> k,
                                      std::span<const double> rest_angle, double k_d,
                                      const std::string& name) {
@@ -466,15 +518,15 @@ void Model<Real>::add_bending_hinges(std::span<const std::array<Index, 4>> hinge
   }
 }
 
-template <typename Real>
-void Model<Real>::fix_vertex(Index v) {
+template <typename Real, typename Elements>
+void Model<Real, Elements>::fix_vertex(Index v) {
   require_not_finalized("fix_vertex (at run time use Solver::fix_vertex)");
   check_vertex(v, "fix_vertex");
   m_constraint[v] = VertexConstraint::fixed;
 }
 
-template <typename Real>
-Index Model<Real>::add_kinematic_group(std::span<const Index> vertices, const RigidMotion& motion) {
+template <typename Real, typename Elements>
+Index Model<Real, Elements>::add_kinematic_group(std::span<const Index> vertices, const RigidMotion& motion) {
   require_not_finalized("add_kinematic_group");
   const std::string what = "kinematic group " + std::to_string(m_groups.size());
   if (!all_finite(motion.pivot) || !all_finite(motion.linear_velocity) ||
@@ -490,8 +542,8 @@ Index Model<Real>::add_kinematic_group(std::span<const Index> vertices, const Ri
   return Index(m_groups.size() - 1);
 }
 
-template <typename Real>
-void Model<Real>::constrain_to_line(Index v, const Vec3d& direction) {
+template <typename Real, typename Elements>
+void Model<Real, Elements>::constrain_to_line(Index v, const Vec3d& direction) {
   require_not_finalized("constrain_to_line (at run time use Solver::constrain_to_line)");
   check_vertex(v, "constrain_to_line");
   const double n = norm(direction);
@@ -502,8 +554,8 @@ void Model<Real>::constrain_to_line(Index v, const Vec3d& direction) {
   m_axis[v] = cast<Real>((1.0 / n) * direction);
 }
 
-template <typename Real>
-void Model<Real>::constrain_to_plane(Index v, const Vec3d& normal) {
+template <typename Real, typename Elements>
+void Model<Real, Elements>::constrain_to_plane(Index v, const Vec3d& normal) {
   require_not_finalized("constrain_to_plane (at run time use Solver::constrain_to_plane)");
   check_vertex(v, "constrain_to_plane");
   const double n = norm(normal);
@@ -514,8 +566,8 @@ void Model<Real>::constrain_to_plane(Index v, const Vec3d& normal) {
   m_axis[v] = cast<Real>((1.0 / n) * normal);
 }
 
-template <typename Real>
-Index Model<Real>::add_plane(const Vec3d& point, const Vec3d& normal, double k_c, double mu_c,
+template <typename Real, typename Elements>
+Index Model<Real, Elements>::add_plane(const Vec3d& point, const Vec3d& normal, double k_c, double mu_c,
                              double eps_v) {
   require_not_finalized("add_plane");
   const double n = norm(normal);
@@ -533,8 +585,8 @@ Index Model<Real>::add_plane(const Vec3d& point, const Vec3d& normal, double k_c
   return Index(m_planes.size() - 1);
 }
 
-template <typename Real>
-void Model<Real>::add_world_box(const Vec3d& lo, const Vec3d& hi, double k_c, double mu_c,
+template <typename Real, typename Elements>
+void Model<Real, Elements>::add_world_box(const Vec3d& lo, const Vec3d& hi, double k_c, double mu_c,
                                 double eps_v) {
   for (int a = 0; a < 3; ++a)
     if (!(hi[a] > lo[a])) throw InvalidInput("add_world_box: hi must exceed lo on every axis");
@@ -547,15 +599,15 @@ void Model<Real>::add_world_box(const Vec3d& lo, const Vec3d& hi, double k_c, do
   }
 }
 
-template <typename Real>
-std::size_t Model<Real>::num_elements() const {
+template <typename Real, typename Elements>
+std::size_t Model<Real, Elements>::num_elements() const {
   std::size_t n = 0;
   std::apply([&](const auto&... b) { ((n += b.elements.size()), ...); }, m_blocks);
   return n;
 }
 
-template <typename Real>
-void Model<Real>::finalize(const ColoringSettings& coloring) {
+template <typename Real, typename Elements>
+void Model<Real, Elements>::finalize(const ColoringSettings& coloring) {
   require_not_finalized("finalize");
   const Index nv = num_vertices();
   std::apply(
@@ -594,9 +646,9 @@ void Model<Real>::finalize(const ColoringSettings& coloring) {
   m_finalized = true;
 }
 
-template <typename Real>
+template <typename Real, typename Elements>
 template <typename B>
-void Model<Real>::build_local(B& b) const {
+void Model<Real, Elements>::build_local(B& b) const {
   using E = typename B::Type;
   b.local.clear();
   b.local_range.clear();
@@ -621,8 +673,8 @@ void Model<Real>::build_local(B& b) const {
   }
 }
 
-template <typename Real>
-Graph Model<Real>::build_vertex_graph() const {
+template <typename Real, typename Elements>
+Graph Model<Real, Elements>::build_vertex_graph() const {
   GraphBuilder graph(num_vertices());
   std::vector<Index> flat;
   std::apply(
@@ -643,261 +695,8 @@ Graph Model<Real>::build_vertex_graph() const {
 }
 
 
-template <typename Real>
-bool Model<Real>::has_tearing() const {
-  auto any = [](const auto& b) {
-    for (auto t : b.tear_stretch)
-      if (t > 0) return true;
-    return false;
-  };
-  return any(std::get<ElementBlock<StVKMembrane<Real>>>(m_blocks)) ||
-         any(std::get<ElementBlock<NeoHookeanMembrane<Real>>>(m_blocks));
-}
-
-// Swap-remove of element idx: its entries leave its vertices' ranges, the last element moves
-// into its slot and its entries are renumbered.
-template <typename Real>
-template <typename B>
-void Model<Real>::remove_element(B& b, Index idx) {
-  using E = typename B::Type;
-  auto drop = [&](Index v, Index element) {
-    for (Index k = b.first[v]; k < b.last[v]; ++k)
-      if (b.entries[k].element == element) {
-        b.entries[k] = b.entries[b.last[v] - 1];
-        --b.last[v];
-        return;
-      }
-  };
-  for (int q = 0; q < E::VERTICES; ++q) drop(b.elements[idx].v[q], idx);
-  const Index back = Index(b.elements.size() - 1);
-  if (idx != back) {
-    b.elements[idx] = b.elements[back];
-    if (!b.tear_stretch.empty()) b.tear_stretch[idx] = b.tear_stretch[back];
-    for (int q = 0; q < E::VERTICES; ++q) {
-      const Index v = b.elements[idx].v[q];
-      for (Index k = b.first[v]; k < b.last[v]; ++k)
-        if (b.entries[k].element == back) b.entries[k].element = idx;
-    }
-  }
-  b.elements.pop_back();
-  if (!b.tear_stretch.empty()) b.tear_stretch.pop_back();
-}
-
-// Moves element's entry from vertex `from` to vertex `to` (whose range must be the last in
-// the entries array, so it can grow in place) and relabels the element.
-template <typename Real>
-template <typename B>
-void Model<Real>::move_entry(B& b, Index from, Index to, Index element) {
-  using E = typename B::Type;
-  for (Index k = b.first[from]; k < b.last[from]; ++k)
-    if (b.entries[k].element == element) {
-      const Incidence inc = b.entries[k];
-      b.entries[k] = b.entries[b.last[from] - 1];
-      --b.last[from];
-      if (b.last[to] != Index(b.entries.size())) {
-        // Relocate `to`'s range to the end so it can grow.
-        const Index n = b.last[to] - b.first[to];
-        const Index start = Index(b.entries.size());
-        for (Index j = 0; j < n; ++j) b.entries.push_back(b.entries[b.first[to] + j]);
-        b.first[to] = start;
-        b.last[to] = start + n;
-      }
-      b.entries.push_back(inc);
-      ++b.last[to];
-      for (int q = 0; q < E::VERTICES; ++q)
-        if (b.elements[element].v[q] == from) b.elements[element].v[q] = to;
-      return;
-    }
-}
-
-template <typename Real>
-Index Model<Real>::duplicate_vertex(Index v, double mass_share) {
-  const Index d = num_vertices();
-  m_X.push_back(m_X[v]);
-  m_mass.push_back(Real(double(m_mass[v]) * mass_share));
-  m_mass[v] = Real(double(m_mass[v]) * (1.0 - mass_share));
-  m_constraint.push_back(m_constraint[v]);
-  m_axis.push_back(m_axis[v]);
-  for (auto& g : m_groups)
-    if (std::find(g.vertices.begin(), g.vertices.end(), v) != g.vertices.end())
-      g.vertices.push_back(d);
-  std::apply(
-      [&](auto&... b) {
-        ((b.first.push_back(Index(b.entries.size())), b.last.push_back(Index(b.entries.size()))), ...);
-      },
-      m_blocks);
-  m_coloring.color.push_back(m_coloring.color[v]);
-  return d;
-}
-
-template <typename Real>
-template <typename OnSplit>
-typename Model<Real>::TearResult Model<Real>::tear(std::span<const Vec3> x, OnSplit&& on_split) {
-  TearResult out;
-  if (!m_finalized) throw InvalidInput("tear: the model is not finalized");
-  std::vector<Index> touched;
-  // Triangles (as sorted vertex triples) removed, to find the hinges that used them.
-  std::vector<std::array<Index, 3>> removed;
-  auto tear_block = [&](auto& b) {
-    using E = typename std::remove_reference_t<decltype(b)>::Type;
-    if (b.tear_stretch.empty()) return;
-    std::vector<Index> doomed;
-    for (Index el = 0; el < Index(b.elements.size()); ++el) {
-      const Real limit = b.tear_stretch[el];
-      if (!(limit > 0)) continue;
-      const auto& e = b.elements[el];
-      const Vec3 xs[3] = {x[e.v[0]], x[e.v[1]], x[e.v[2]]};
-      const auto F = detail::membrane_deformation_gradient(e.Dm_inv, xs);
-      const Vec3 f0 = F.col(0), f1 = F.col(1);
-      const Real a = dot(f0, f0), c = dot(f1, f1), bb = dot(f0, f1);
-      using std::sqrt;
-      const Real lmax = Real(0.5) * (a + c + sqrt((a - c) * (a - c) + Real(4) * bb * bb));
-      if (lmax > limit * limit) doomed.push_back(el);
-    }
-    for (auto it = doomed.rbegin(); it != doomed.rend(); ++it) {
-      std::array<Index, 3> t{b.elements[*it].v[0], b.elements[*it].v[1], b.elements[*it].v[2]};
-      for (Index v : t) touched.push_back(v);
-      std::sort(t.begin(), t.end());
-      removed.push_back(t);
-      remove_element(b, *it);
-      ++out.torn_elements;
-    }
-    (void)sizeof(E);
-  };
-  tear_block(std::get<ElementBlock<StVKMembrane<Real>>>(m_blocks));
-  tear_block(std::get<ElementBlock<NeoHookeanMembrane<Real>>>(m_blocks));
-  if (out.torn_elements == 0) return out;
-
-  auto sorted3 = [](Index a, Index b, Index c) {
-    std::array<Index, 3> t{a, b, c};
-    std::sort(t.begin(), t.end());
-    return t;
-  };
-  // Hinges that lost a triangle.
-  auto& hinges = std::get<ElementBlock<DihedralBending<Real>>>(m_blocks);
-  std::sort(removed.begin(), removed.end());
-  if (!hinges.empty()) {
-    std::vector<Index> dead;
-    for (const auto& t : removed)
-      for (const Incidence inc : hinges.incident(t[0])) {
-        const auto& h = hinges.elements[inc.element].v;
-        if (sorted3(h[0], h[1], h[2]) == t || sorted3(h[0], h[1], h[3]) == t)
-          dead.push_back(inc.element);
-      }
-    std::sort(dead.begin(), dead.end());
-    dead.erase(std::unique(dead.begin(), dead.end()), dead.end());
-    for (auto it = dead.rbegin(); it != dead.rend(); ++it) remove_element(hinges, *it);
-    out.removed_hinges = Index(dead.size());
-  }
-
-  // Split vertices whose remaining triangles form several fans.
-  std::sort(touched.begin(), touched.end());
-  touched.erase(std::unique(touched.begin(), touched.end()), touched.end());
-  struct Tri {
-    int block;  // 0 StVK, 1 Neo-Hookean
-    Index element;
-    Index v[3];
-    double area;
-  };
-  for (Index v : touched) {
-    std::vector<Tri> tris;
-    auto gather = [&](auto& b, int which) {
-      for (const Incidence inc : b.incident(v)) {
-        const auto& e = b.elements[inc.element];
-        tris.push_back({which, inc.element, {e.v[0], e.v[1], e.v[2]}, double(e.area)});
-      }
-    };
-    gather(std::get<ElementBlock<StVKMembrane<Real>>>(m_blocks), 0);
-    gather(std::get<ElementBlock<NeoHookeanMembrane<Real>>>(m_blocks), 1);
-    std::sort(tris.begin(), tris.end(), [](const Tri& p, const Tri& q) {
-      return p.block != q.block ? p.block < q.block : p.element < q.element;
-    });
-    // Union–find over the fan: triangles sharing an edge through v are connected.
-    std::vector<int> parent(tris.size());
-    for (std::size_t k = 0; k < tris.size(); ++k) parent[k] = int(k);
-    auto find = [&](int k) {
-      while (parent[k] != k) k = parent[k] = parent[parent[k]];
-      return k;
-    };
-    for (std::size_t p = 0; p < tris.size(); ++p)
-      for (std::size_t q = p + 1; q < tris.size(); ++q) {
-        int shared = 0;
-        for (Index a : tris[p].v)
-          for (Index b : tris[q].v) shared += (a == b && a != v);
-        if (shared > 0) parent[find(int(p))] = find(int(q));
-      }
-    std::vector<int> comp(tris.size());
-    std::vector<int> roots;
-    for (std::size_t k = 0; k < tris.size(); ++k) {
-      const int r = find(int(k));
-      auto it = std::find(roots.begin(), roots.end(), r);
-      comp[k] = int(it - roots.begin());
-      if (it == roots.end()) roots.push_back(r);
-    }
-    if (roots.size() <= 1) continue;
-    double total_area = 0;
-    for (const auto& t : tris) total_area += t.area;
-    for (int c = 1; c < int(roots.size()); ++c) {
-      double area = 0;
-      for (std::size_t k = 0; k < tris.size(); ++k)
-        if (comp[k] == c) area += tris[k].area;
-      // Share of what v still holds: the fans left after this one keep theirs.
-      double remaining = 0;
-      for (std::size_t k = 0; k < tris.size(); ++k)
-        if (comp[k] == 0 || comp[k] >= c) remaining += tris[k].area;
-      const double share = remaining > 0 ? area / remaining : 0.0;
-      const Index d = duplicate_vertex(v, share);
-      ++out.new_vertices;
-      on_split(v, d);
-      for (std::size_t k = 0; k < tris.size(); ++k) {
-        if (comp[k] != c) continue;
-        if (tris[k].block == 0)
-          move_entry(std::get<ElementBlock<StVKMembrane<Real>>>(m_blocks), v, d, tris[k].element);
-        else
-          move_entry(std::get<ElementBlock<NeoHookeanMembrane<Real>>>(m_blocks), v, d, tris[k].element);
-      }
-      // Hinges at v follow the triangle of theirs that contains v.
-      if (!hinges.empty()) {
-        std::vector<Index> moving;
-        for (const Incidence inc : hinges.incident(v)) {
-          const auto& h = hinges.elements[inc.element].v;
-          const std::array<Index, 3> t1 = sorted3(h[0], h[1], h[2]), t2 = sorted3(h[0], h[1], h[3]);
-          for (std::size_t k = 0; k < tris.size(); ++k) {
-            if (comp[k] != c) continue;
-            const auto tk = sorted3(tris[k].v[0], tris[k].v[1], tris[k].v[2]);
-            if (tk == t1 || tk == t2) {
-              moving.push_back(inc.element);
-              break;
-            }
-          }
-        }
-        for (Index el : moving) move_entry(hinges, v, d, el);
-      }
-      for (std::size_t k = 0; k < tris.size(); ++k)
-        if (comp[k] == c)
-          for (Index& q : tris[k].v)
-            if (q == v) q = d;
-    }
-    (void)total_area;
-  }
-  // The coloring's groups and the graph follow the new vertices.
-  {
-    const int nc = m_coloring.num_colors();
-    std::vector<Index> count(std::size_t(nc) + 1, 0);
-    for (auto c : m_coloring.color) ++count[c + 1];
-    for (int c = 0; c < nc; ++c) count[c + 1] += count[c];
-    m_coloring.offsets = count;
-    m_coloring.vertices.assign(m_coloring.color.size(), 0);
-    for (Index i = 0; i < num_vertices(); ++i) m_coloring.vertices[count[m_coloring.color[i]]++] = i;
-  }
-  m_graph = build_vertex_graph();
-  // The vertex-centric records follow the edited elements and the grown coloring.
-  std::apply([&](auto&... block) { (build_local(block), ...); }, m_blocks);
-  return out;
-}
-
-template <typename Real>
-Real Model<Real>::elastic_energy(std::span<const Vec3> x) const {
+template <typename Real, typename Elements>
+Real Model<Real, Elements>::elastic_energy(std::span<const Vec3> x) const {
   Real total = Real(0);
   std::apply(
       [&](const auto&... block) {
@@ -917,3 +716,6 @@ Real Model<Real>::elastic_energy(std::span<const Vec3> x) const {
 }
 
 }  // namespace vbd
+
+// Model::tear and its helpers (topology changes) live in their own file.
+#include "vbd/solver/tearing.hpp"

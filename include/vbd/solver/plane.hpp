@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "vbd/contact/friction.hpp"  // friction_f0, friction_f1_over_s
 #include "vbd/core/types.hpp"
 
 namespace vbd {
@@ -17,18 +18,6 @@ struct Plane {
   Real mu_c;           // friction coefficient (0: no friction work at all)
   Real eps_v;          // friction smoothing velocity, m/s
 };
-
-// Smoothed friction (Li et al. 2020, "Incremental Potential Contact", eq. 15; docs/method.md
-// §5), with ε = ε_v h: f0(s) = −s³/(3ε²) + s²/ε + ε/3 for s < ε, else s, and its derivative
-// f1 = f0' divided by s (finite as s → 0).
-template <typename Real>
-VBD_HD inline Real friction_f0(Real s, Real eps) {
-  return s < eps ? -s * s * s / (Real(3) * eps * eps) + s * s / eps + eps / Real(3) : s;
-}
-template <typename Real>
-VBD_HD inline Real friction_f1_over_s(Real s, Real eps) {
-  return s < eps ? Real(2) / eps - s / (eps * eps) : Real(1) / s;
-}
 
 // Energy of a half space at x: ½ k_c d² (d = (point − x)·normal, when positive) plus the
 // lagged friction potential μ_c λ f0(‖u‖), with λ = k_c d_t taken at the step's start x_t

@@ -70,13 +70,15 @@ struct StepFlags {
 };
 }  // namespace detail
 
-template <typename RealT>
+// ElementsT: the model's element types (Model's second parameter; the built-in six by default).
+template <typename RealT, typename ElementsT = ElementTypes<RealT>>
 class Solver {
  public:
   using Real = RealT;
+  using Elements = ElementsT;
   using Vec3 = Vec3T<Real>;
   using Mat3 = Mat3T<Real>;
-  using ModelType = Model<Real>;
+  using ModelType = Model<Real, Elements>;
 
   explicit Solver(std::shared_ptr<const ModelType> model, const SolverSettings& settings = {});
   explicit Solver(ModelType model, const SolverSettings& settings = {})
@@ -325,8 +327,8 @@ class Solver {
 
 // ---- implementation ---------------------------------------------------------------------
 
-template <typename Real>
-Solver<Real>::Solver(std::shared_ptr<const ModelType> model, const SolverSettings& settings)
+template <typename Real, typename Elements>
+Solver<Real, Elements>::Solver(std::shared_ptr<const ModelType> model, const SolverSettings& settings)
     : m_model(std::move(model)), m_settings(settings) {
   if (!m_model) throw InvalidInput("Solver: null model");
   if (!m_model->finalized()) throw InvalidInput("Solver: call Model::finalize() first");
@@ -342,18 +344,23 @@ Solver<Real>::Solver(std::shared_ptr<const ModelType> model, const SolverSetting
   m_y = m_x;
   m_target = m_x;
   m_in_contact.assign(n, 0);
-  // Stable Neo-Hookean elements keep Smith et al.'s μ' = 4/3 μ, λ' = λ + 5/6 μ
-  // (energy/neo_hookean_tet.hpp): λ/μ = λ'/(3/4 μ') − 5/6.
-  for (const auto& e : m_model->template block<StableNeoHookeanTet<Real>>().elements)
-    if (e.mu > Real(0))
-      m_max_lame_ratio =
-          std::max(m_max_lame_ratio, double(e.lambda) / (0.75 * double(e.mu)) - 5.0 / 6.0);
-  for (const auto& e : m_model->template block<StVKTet<Real>>().elements)
-    if (e.mu > Real(0)) m_max_lame_ratio = std::max(m_max_lame_ratio, double(e.lambda) / double(e.mu));
+  // The largest λ/μ of the element types that state one (energy/traits.hpp).
+  std::apply(
+      [&](const auto&... block) {
+        (
+            [&](const auto& b) {
+              using E = typename std::remove_cvref_t<decltype(b)>::Type;
+              if constexpr (HasLameRatio<E>)
+                for (const auto& e : b.elements)
+                  m_max_lame_ratio = std::max(m_max_lame_ratio, E::lame_ratio(e));
+            }(block),
+            ...);
+      },
+      m_model->blocks());
 }
 
-template <typename Real>
-void Solver<Real>::set_contacts(std::shared_ptr<ContactSet<Real>> contacts, int ccd_interval) {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::set_contacts(std::shared_ptr<ContactSet<Real>> contacts, int ccd_interval) {
   if (contacts && contacts->num_vertices() != m_model->num_vertices())
     throw InvalidInput("set_contacts: the contact set has " +
                        std::to_string(contacts->num_vertices()) + " vertices, the model " +
@@ -369,8 +376,8 @@ void Solver<Real>::set_contacts(std::shared_ptr<ContactSet<Real>> contacts, int 
   m_bounded = false;  // a new set keeps its bound from the next step on
 }
 
-template <typename Real>
-void Solver<Real>::build_groups() {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::build_groups() {
   m_groups.clear();
   const auto& col = m_model->coloring();
   const auto& cons = m_cons;
@@ -382,39 +389,64 @@ void Solver<Real>::build_groups() {
   }
   m_num_free = 0;
   for (const auto& g : m_groups) m_num_free += Index(g.size());
+  // A body with an element whose energy a rigid motion changes (a tether to the world, say:
+  // energy/traits.hpp) is not free for the rigid correction, which leaves elements out.
+  std::vector<unsigned char> anchored;
+  std::apply(
+      [&](const auto&... block) {
+        (
+            [&](const auto& b) {
+              using E = typename std::remove_cvref_t<decltype(b)>::Type;
+              if constexpr (!rigid_invariant<E>()) {
+                if (b.empty()) return;
+                anchored.resize(cons.size(), 0);
+                for (const auto& e : b.elements)
+                  for (int q = 0; q < E::VERTICES; ++q) anchored[e.v[q]] = 1;
+              }
+            }(block),
+            ...);
+      },
+      m_model->blocks());
   m_bodies = free_bodies(
-      m_model->vertex_graph(), [&](Index v) { return cons[v] == VertexConstraint::free; },
+      m_model->vertex_graph(),
+      [&](Index v) {
+        return cons[v] == VertexConstraint::free && (anchored.empty() || !anchored[v]);
+      },
       std::span<const Real>(m_model->masses()));
 }
 
-template <typename Real>
-void Solver<Real>::tear() {
-  if (!m_owned_model) {
-    // Copy on write: the shared rest data stays untouched for other solvers.
-    m_owned_model = std::make_shared<ModelType>(*m_model);
-    m_model = m_owned_model;
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::tear() {
+  if constexpr (!ModelType::can_tear) {
+    return;
+  } else {
+    if (!m_owned_model) {
+      // Copy on write: the shared rest data stays untouched for other solvers.
+      m_owned_model = std::make_shared<ModelType>(*m_model);
+      m_model = m_owned_model;
+    }
+    // tear() reads the positions only before its first split; the split callback then grows
+    // the state (m_x included), so no copy of the positions is needed.
+    const auto r = m_owned_model->tear(std::span<const Vec3>(m_x), [&](Index v, Index) {
+      m_x.push_back(m_x[v]);
+      m_v.push_back(m_v[v]);
+      m_x_prev.push_back(m_x_prev[v]);
+      m_v_prev.push_back(m_v_prev[v]);
+      m_v_start.push_back(m_v_start[v]);
+      m_y.push_back(m_y[v]);
+      m_target.push_back(m_target[v]);
+      m_in_contact.push_back(m_in_contact[v]);
+      m_cons.push_back(m_cons[v]);
+      m_axis.push_back(m_axis[v]);
+    });
+    m_report.torn_elements = r.torn_elements;
+    m_report.split_vertices = r.new_vertices;
+    if (r.new_vertices > 0 || r.torn_elements > 0) build_groups();
   }
-  // tear() reads the positions only before its first split; the split callback then grows
-  // the state (m_x included), so no copy of the positions is needed.
-  const auto r = m_owned_model->tear(std::span<const Vec3>(m_x), [&](Index v, Index) {
-    m_x.push_back(m_x[v]);
-    m_v.push_back(m_v[v]);
-    m_x_prev.push_back(m_x_prev[v]);
-    m_v_prev.push_back(m_v_prev[v]);
-    m_v_start.push_back(m_v_start[v]);
-    m_y.push_back(m_y[v]);
-    m_target.push_back(m_target[v]);
-    m_in_contact.push_back(m_in_contact[v]);
-    m_cons.push_back(m_cons[v]);
-    m_axis.push_back(m_axis[v]);
-  });
-  m_report.torn_elements = r.torn_elements;
-  m_report.split_vertices = r.new_vertices;
-  if (r.new_vertices > 0 || r.torn_elements > 0) build_groups();
 }
 
-template <typename Real>
-void Solver<Real>::set_positions(std::span<const Vec3> x) {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::set_positions(std::span<const Vec3> x) {
   m_coarse_age = -1;  // a teleported state: assemble the coarse matrix anew
   if (x.size() != m_x.size())
     throw InvalidInput("set_positions: " + std::to_string(x.size()) + " positions for " +
@@ -429,8 +461,8 @@ void Solver<Real>::set_positions(std::span<const Vec3> x) {
     if (cons[i] == VertexConstraint::fixed) m_target[i] = x[i];
 }
 
-template <typename Real>
-void Solver<Real>::set_velocities(std::span<const Vec3> v) {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::set_velocities(std::span<const Vec3> v) {
   if (v.size() != m_v.size())
     throw InvalidInput("set_velocities: " + std::to_string(v.size()) + " velocities for " +
                        std::to_string(m_v.size()) + " vertices");
@@ -442,8 +474,8 @@ void Solver<Real>::set_velocities(std::span<const Vec3> v) {
   m_guard_energy_valid = false;
 }
 
-template <typename Real>
-void Solver<Real>::set_kinematic_target(Index v, const Vec3& x) {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::set_kinematic_target(Index v, const Vec3& x) {
   if (v < 0 || v >= m_model->num_vertices())
     throw InvalidInput("set_kinematic_target: vertex index " + std::to_string(v) +
                        " out of range [0, " + std::to_string(m_model->num_vertices()) + ")");
@@ -455,14 +487,14 @@ void Solver<Real>::set_kinematic_target(Index v, const Vec3& x) {
   m_target[v] = x;
 }
 
-template <typename Real>
-void Solver<Real>::fix_vertex(Index v) {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::fix_vertex(Index v) {
   if (v >= 0 && v < m_model->num_vertices()) fix_vertex(v, m_x[std::size_t(v)]);
   else fix_vertex(v, Vec3::zero());  // throws with the range
 }
 
-template <typename Real>
-void Solver<Real>::fix_vertex(Index v, const Vec3& target) {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::fix_vertex(Index v, const Vec3& target) {
   if (m_in_step) throw InvalidInput("fix_vertex: not during a step (call it between steps)");
   if (v < 0 || v >= m_model->num_vertices())
     throw InvalidInput("fix_vertex: vertex index " + std::to_string(v) + " out of range [0, " +
@@ -475,8 +507,8 @@ void Solver<Real>::fix_vertex(Index v, const Vec3& target) {
   m_in_contact[v] = 0;  // a fixed vertex is never updated, so never flagged again
 }
 
-template <typename Real>
-void Solver<Real>::release_vertex(Index v) {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::release_vertex(Index v) {
   if (m_in_step) throw InvalidInput("release_vertex: not during a step (call it between steps)");
   if (v < 0 || v >= m_model->num_vertices())
     throw InvalidInput("release_vertex: vertex index " + std::to_string(v) + " out of range [0, " +
@@ -485,8 +517,8 @@ void Solver<Real>::release_vertex(Index v) {
   m_cons[v] = VertexConstraint::free;
 }
 
-template <typename Real>
-void Solver<Real>::constrain(Index v, const Vec3d& axis, VertexConstraint kind, const char* what,
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::constrain(Index v, const Vec3d& axis, VertexConstraint kind, const char* what,
                              const char* axis_name) {
   if (m_in_step)
     throw InvalidInput(std::string(what) + ": not during a step (call it between steps)");
@@ -501,18 +533,18 @@ void Solver<Real>::constrain(Index v, const Vec3d& axis, VertexConstraint kind, 
   m_groups_dirty = true;
 }
 
-template <typename Real>
-void Solver<Real>::constrain_to_line(Index v, const Vec3d& direction) {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::constrain_to_line(Index v, const Vec3d& direction) {
   constrain(v, direction, VertexConstraint::line, "constrain_to_line", "direction");
 }
 
-template <typename Real>
-void Solver<Real>::constrain_to_plane(Index v, const Vec3d& normal) {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::constrain_to_plane(Index v, const Vec3d& normal) {
   constrain(v, normal, VertexConstraint::plane, "constrain_to_plane", "normal");
 }
 
-template <typename Real>
-typename Solver<Real>::State Solver<Real>::save_state() const {
+template <typename Real, typename Elements>
+typename Solver<Real, Elements>::State Solver<Real, Elements>::save_state() const {
   if (m_in_step) throw InvalidInput("save_state: not during a step (call it between steps)");
   State s;
   s.x = m_x;
@@ -529,8 +561,8 @@ typename Solver<Real>::State Solver<Real>::save_state() const {
   return s;
 }
 
-template <typename Real>
-void Solver<Real>::restore_state(const State& s) {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::restore_state(const State& s) {
   m_coarse_age = -1;
   if (m_in_step) throw InvalidInput("restore_state: not during a step (call it between steps)");
   const std::size_t n = m_x.size();
@@ -558,9 +590,9 @@ void Solver<Real>::restore_state(const State& s) {
   m_guard_vertices = s.guard_vertices;
 }
 
-template <typename Real>
+template <typename Real, typename Elements>
 template <typename F>
-double Solver<Real>::chunked_sum(std::size_t n, F&& term) const {
+double Solver<Real, Elements>::chunked_sum(std::size_t n, F&& term) const {
   // Fixed chunks summed in chunk order: the same bits for any thread count.
   constexpr std::size_t GRAIN = 1024;
   const std::size_t chunks = (n + GRAIN - 1) / GRAIN;
@@ -576,8 +608,8 @@ double Solver<Real>::chunked_sum(std::size_t n, F&& term) const {
   return total;
 }
 
-template <typename Real>
-void Solver<Real>::begin_step(double h) {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::begin_step(double h) {
   start_step(h);
   move_targets(h);
   predict();
@@ -599,8 +631,8 @@ void Solver<Real>::begin_step(double h) {
 
 // Step stage: check h and the settings, rebuild what changed constraints invalidate, reset
 // the step's report and flags, keep x^t and v^t (restored on failure).
-template <typename Real>
-void Solver<Real>::start_step(double h) {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::start_step(double h) {
   if (!(h > 0) || !std::isfinite(h))
     throw InvalidInput("step: time step h = " + std::to_string(h) + ", expected a finite value > 0");
   validate(m_settings);
@@ -627,8 +659,8 @@ void Solver<Real>::start_step(double h) {
 }
 
 // Step stage: the kinematic groups' targets at t + h.
-template <typename Real>
-void Solver<Real>::move_targets(double h) {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::move_targets(double h) {
   const auto& X = m_model->rest_positions();
   for (const auto& group : m_model->kinematic_groups())
     for (Index v : group.vertices)
@@ -638,8 +670,8 @@ void Solver<Real>::move_targets(double h) {
 
 // Step stage: the inertial target y = x^t + h v^t + h² a_ext and the initial guess (§6), both
 // projected onto each constrained vertex's subspace (§4); fixed vertices at their targets.
-template <typename Real>
-void Solver<Real>::predict() {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::predict() {
   const Index n = m_model->num_vertices();
   const auto& cons = m_cons;
   const Vec3 g = cast<Real>(m_settings.gravity);
@@ -682,8 +714,8 @@ void Solver<Real>::predict() {
 }
 
 // Step stage: the coarse matrix (reassembled when due) and the correction of the guess (§16).
-template <typename Real>
-void Solver<Real>::begin_coarse_correction(double h) {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::begin_coarse_correction(double h) {
   if (!coarse_active()) return;
   // The coarse matrix is reused for coarse_reassembly_interval steps: it only preconditions
   // the correction, whose line search uses the current forces.
@@ -698,8 +730,8 @@ void Solver<Real>::begin_coarse_correction(double h) {
 }
 
 // Step stage: contact detection on x^t for the step (§5) with its displacement bound (§14).
-template <typename Real>
-void Solver<Real>::detect_contacts() {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::detect_contacts() {
   if (!m_contacts) {
     m_bounded = false;
     return;
@@ -749,8 +781,8 @@ void Solver<Real>::detect_contacts() {
 }
 
 // Step stage: the Chebyshev history and the guard's G at the start of the sweeps (§7).
-template <typename Real>
-void Solver<Real>::start_acceleration() {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::start_acceleration() {
   if (!m_settings.chebyshev) return;
   m_cheb_n = 0;
   m_omega = 1.0;
@@ -791,8 +823,8 @@ void Solver<Real>::start_acceleration() {
 // end energy of the last step) and once at their new targets (the start energy of this step,
 // for the next comparison: work done by moving fixed vertices does not count as a gain). Cost: one
 // pass of element energies (elements with a moved fixed vertex twice), O(#V) besides.
-template <typename Real>
-void Solver<Real>::guard_initial_guess() {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::guard_initial_guess() {
   const auto& cons = m_cons;
   const auto& mass = m_model->masses();
   const auto& X = m_model->rest_positions();
@@ -869,8 +901,8 @@ void Solver<Real>::guard_initial_guess() {
   m_report.initial_guess_reset = true;
 }
 
-template <typename Real>
-typename Solver<Real>::View Solver<Real>::kernel_view() const {
+template <typename Real, typename Elements>
+typename Solver<Real, Elements>::View Solver<Real, Elements>::kernel_view() const {
   View s;
   s.num_vertices = Index(m_x.size());
   s.mass = m_model->masses().data();
@@ -889,8 +921,8 @@ typename Solver<Real>::View Solver<Real>::kernel_view() const {
   return s;
 }
 
-template <typename Real>
-kernel::UpdateParams<Real> Solver<Real>::update_params() const {
+template <typename Real, typename Elements>
+kernel::UpdateParams<Real> Solver<Real, Elements>::update_params() const {
   kernel::UpdateParams<Real> p;
   // Below ~10 ulps of Real the 3×3 solve is noise anyway. With every element block
   // PSD-projected (and no mesh contacts) H_i ⪰ m_i/h² I: it is positive definite whenever the
@@ -906,8 +938,8 @@ kernel::UpdateParams<Real> Solver<Real>::update_params() const {
 
 // The mesh contacts (contact_set.hpp) in the kernel's update: their forces and blocks, their
 // energy in the line search, and the displacement bound's clamp after a move.
-template <typename Real>
-struct Solver<Real>::ContactTerm {
+template <typename Real, typename Elements>
+struct Solver<Real, Elements>::ContactTerm {
   Solver* s;
   detail::ChunkFlags* flags;
   bool accumulate(Index i, const Vec3&, Vec3& f, Mat3& H) const {
@@ -921,18 +953,18 @@ struct Solver<Real>::ContactTerm {
   }
 };
 
-template <typename Real>
+template <typename Real, typename Elements>
 template <bool PROJECT>
-void Solver<Real>::accumulate_vertex(const View& s, Index i, Vec3& f, Mat3& H,
+void Solver<Real, Elements>::accumulate_vertex(const View& s, Index i, Vec3& f, Mat3& H,
                                      bool& in_contact) const {
   in_contact = kernel::accumulate_vertex<PROJECT>(s, i, f, H);
   if (m_contacts)
     in_contact = m_contacts->accumulate(i, m_x[i], m_x, m_x_prev, f, H) || in_contact;
 }
 
-template <typename Real>
+template <typename Real, typename Elements>
 template <bool PROJECT, bool CONTACTS>
-bool Solver<Real>::update_vertex_impl(const View& s, const kernel::UpdateParams<Real>& p, Index i,
+bool Solver<Real, Elements>::update_vertex_impl(const View& s, const kernel::UpdateParams<Real>& p, Index i,
                                       detail::ChunkFlags& flags) {
   bool contact = false;
   kernel::UpdateOutcome r;
@@ -954,8 +986,8 @@ bool Solver<Real>::update_vertex_impl(const View& s, const kernel::UpdateParams<
   return false;
 }
 
-template <typename Real>
-bool Solver<Real>::update_vertex(Index i) {
+template <typename Real, typename Elements>
+bool Solver<Real, Elements>::update_vertex(Index i) {
   if (i < 0 || i >= m_model->num_vertices())
     throw InvalidInput("update_vertex: vertex index " + std::to_string(i) + " out of range");
   if (m_cons[i] == VertexConstraint::fixed) return false;
@@ -973,8 +1005,8 @@ bool Solver<Real>::update_vertex(Index i) {
   return moved;
 }
 
-template <typename Real>
-void Solver<Real>::vertex_system(Index i, Vec3& f, Mat3& H) const {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::vertex_system(Index i, Vec3& f, Mat3& H) const {
   if (i < 0 || i >= m_model->num_vertices())
     throw InvalidInput("vertex_system: vertex index " + std::to_string(i) + " out of range");
   bool contact = false;
@@ -983,8 +1015,8 @@ void Solver<Real>::vertex_system(Index i, Vec3& f, Mat3& H) const {
   else accumulate_vertex<false>(s, i, f, H, contact);
 }
 
-template <typename Real>
-void Solver<Real>::set_iterate(std::span<const Vec3> x) {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::set_iterate(std::span<const Vec3> x) {
   if (!m_in_step) throw InvalidInput("set_iterate: call begin_step first");
   if (x.size() != m_x.size())
     throw InvalidInput("set_iterate: " + std::to_string(x.size()) + " positions for " +
@@ -998,15 +1030,15 @@ void Solver<Real>::set_iterate(std::span<const Vec3> x) {
   }
 }
 
-template <typename Real>
-typename Solver<Real>::Real Solver<Real>::local_objective(Index i, const Vec3& xi) const {
+template <typename Real, typename Elements>
+typename Solver<Real, Elements>::Real Solver<Real, Elements>::local_objective(Index i, const Vec3& xi) const {
   Real g = kernel::local_objective(kernel_view(), i, xi);
   if (m_contacts) g += m_contacts->local_energy(i, xi, m_x_prev);
   return g;
 }
 
-template <typename Real>
-typename Solver<Real>::Real Solver<Real>::objective() const {
+template <typename Real, typename Elements>
+typename Solver<Real, Elements>::Real Solver<Real, Elements>::objective() const {
   const auto& mass = m_model->masses();
   const auto& cons = m_cons;
   const Real half_inv_h2 = Real(0.5) * m_inv_h2;
@@ -1038,8 +1070,8 @@ typename Solver<Real>::Real Solver<Real>::objective() const {
   return Real(total);
 }
 
-template <typename Real>
-double Solver<Real>::residual_norm() const {
+template <typename Real, typename Elements>
+double Solver<Real, Elements>::residual_norm() const {
   const auto& cons = m_cons;
   const View view = kernel_view();
   const double s = chunked_sum(m_x.size(), [&](std::size_t i) {
@@ -1053,8 +1085,8 @@ double Solver<Real>::residual_norm() const {
   return std::sqrt(s);
 }
 
-template <typename Real>
-std::string Solver<Real>::describe_non_finite(Index i) const {
+template <typename Real, typename Elements>
+std::string Solver<Real, Elements>::describe_non_finite(Index i) const {
   std::string msg = "non-finite value at vertex " + std::to_string(i);
   if (!all_finite(m_x[i])) msg += " (its position is non-finite)";
   std::string elements;
@@ -1085,15 +1117,15 @@ std::string Solver<Real>::describe_non_finite(Index i) const {
   return msg;
 }
 
-template <typename Real>
-void Solver<Real>::restore_step_start() {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::restore_step_start() {
   m_x = m_x_prev;
   m_v = m_v_start;
   m_in_step = false;
 }
 
-template <typename Real>
-bool Solver<Real>::sweep() {
+template <typename Real, typename Elements>
+bool Solver<Real, Elements>::sweep() {
   if (!m_in_step) throw InvalidInput("sweep: call begin_step first");
   update_contacts();
   if (!sweep_colors()) return false;
@@ -1105,8 +1137,8 @@ bool Solver<Real>::sweep() {
 
 // Sweep stage: the contacts of this sweep. CCD on the iterate every ccd_interval sweeps (else
 // a snapshot of x), and a new displacement bound around x once a vertex was clamped to it.
-template <typename Real>
-void Solver<Real>::update_contacts() {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::update_contacts() {
   if (!m_contacts) return;
   if (m_ccd_interval > 0 && m_sweeps % m_ccd_interval == 0)
     m_contacts->detect_ccd(m_x_prev, m_x, m_h);  // CCD on the iterate (snapshots x)
@@ -1120,8 +1152,8 @@ void Solver<Real>::update_contacts() {
 
 // Sweep stage: the colors in sequence, the vertices of a color in parallel chunks, each one
 // kernel::update_vertex. False (and the step restored) when an update met a NaN or Inf.
-template <typename Real>
-bool Solver<Real>::sweep_colors() {
+template <typename Real, typename Elements>
+bool Solver<Real, Elements>::sweep_colors() {
   const bool project = m_settings.psd_projection;
   const View view = kernel_view();
   const auto params = update_params();
@@ -1167,8 +1199,8 @@ bool Solver<Real>::sweep_colors() {
 // Sweep stage: Chebyshev extrapolation of the sweep's result (docs/method.md §7)
 //   x^{(n)} = ω_n (x̄^{(n)} − x^{(n−2)}) + x^{(n−2)},
 // skipping fixed vertices and those in contact, with its guard on G.
-template <typename Real>
-void Solver<Real>::accelerate() {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::accelerate() {
   ++m_cheb_n;
   const double rho2 = m_settings.chebyshev_rho * m_settings.chebyshev_rho;
   if (m_cheb_n == 1) m_omega = 1.0;
@@ -1216,8 +1248,8 @@ void Solver<Real>::accelerate() {
 
 // Sweep stage: the corrections of the slow modes at their intervals, the rigid modes of free
 // bodies (§13) and the coarse grid's fields (§16).
-template <typename Real>
-void Solver<Real>::correct_low_modes() {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::correct_low_modes() {
   const int every = m_settings.rigid_correction_interval;
   if (every > 0 && m_sweeps % every == 0) {
     const double dec = correct_rigid_modes(m_settings.chebyshev);
@@ -1231,8 +1263,8 @@ void Solver<Real>::correct_low_modes() {
   }
 }
 
-template <typename Real>
-double Solver<Real>::correct_rigid_modes(bool history) {
+template <typename Real, typename Elements>
+double Solver<Real, Elements>::correct_rigid_modes(bool history) {
   if (!m_settings.rigid_correction || m_settings.rigid_correction_iterations == 0) return 0.0;
   const Index nb = m_bodies.num_bodies();
   if (nb == 0) return 0.0;
@@ -1269,214 +1301,9 @@ double Solver<Real>::correct_rigid_modes(bool history) {
   return total;
 }
 
-template <typename Real>
-bool Solver<Real>::coarse_active() const {
-  // Not with contacts yet, half-spaces included: measured, a ν = 0.4995 cube dropped on a
-  // plane kept bouncing at 1.4 m/s with it (the coarse matrix holds the contacts of the guess
-  // only), see docs/method.md §16.
-  return m_settings.coarse_correction && !m_contacts && m_model->planes().empty() &&
-         !m_model->has_tearing() && m_model->num_elements() > 0;
-}
 
-template <typename Real>
-void Solver<Real>::forces_into(std::vector<Vec3>& f) const {
-  f.resize(m_x.size());
-  const auto& cell = m_coarse.cell;
-  const View view = kernel_view();
-  parallel_for(m_exec, m_x.size(), 512, [&](std::size_t b, std::size_t e) {
-    for (std::size_t i = b; i < e; ++i) {
-      if (cell[i] < 0) {
-        f[i] = Vec3::zero();
-        continue;
-      }
-      Mat3 H;
-      bool contact = false;
-      accumulate_vertex<false>(view, Index(i), f[i], H, contact);
-    }
-  });
-}
-
-// The coarse matrix Pᵀ H P at the current iterate: inertia M/h² and every element's exact
-// Hessian blocks (times 1 + k_d/h for a damped element, the damping force being (k_d/h) times
-// a PSD part of it), restricted to the coarse fields. Serial
-// and in element order, so it is the same for every thread count.
-template <typename Real>
-void Solver<Real>::assemble_coarse() {
-  if (m_coarse_built_cells != m_settings.coarse_cells ||
-      m_coarse.cell.size() != m_x.size()) {
-    std::vector<unsigned char> in_space(m_x.size(), 0);
-    for (std::size_t v = 0; v < m_x.size(); ++v)
-      in_space[v] = m_cons[v] == VertexConstraint::free && m_model->masses()[v] > Real(0);
-    m_coarse = make_coarse_space(*m_model, in_space, m_settings.coarse_cells);
-    m_coarse_built_cells = m_settings.coarse_cells;
-  }
-  m_coarse_factored = false;
-  m_coarse_age = 0;
-  m_coarse_h = double(m_h);
-  if (m_coarse.empty()) return;
-  const int nc = 3 * m_coarse.num_nodes;
-  std::vector<double>& A = m_coarse_l;
-  A.assign(std::size_t(nc) * std::size_t(nc), 0.0);
-  auto add = [&](int a, int b, double w, const Mat3& B) {  // A[a-block, b-block] += w B
-    double* row = A.data() + std::size_t(3 * a) * std::size_t(nc) + std::size_t(3 * b);
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) row[std::size_t(r) * std::size_t(nc) + std::size_t(c)] += w * double(B(r, c));
-  };
-  const auto& mass = m_model->masses();
-  int node[8];
-  double phi[8];
-  for (std::size_t v = 0; v < m_x.size(); ++v) {
-    if (m_coarse.cell[v] < 0) continue;
-    Mat3 B = Mat3::zero();
-    add_diagonal(B, mass[v] * m_inv_h2);  // (no half-space terms: skipped with planes)
-    m_coarse.corners(Index(v), node, phi);
-    for (int a = 0; a < 8; ++a)
-      for (int b = 0; b < 8; ++b)
-        if (node[a] >= 0 && node[b] >= 0) add(node[a], node[b], phi[a] * phi[b], B);
-  }
-  const Real inv_h = Real(1) / m_h;
-  std::apply(
-      [&](const auto&... block) {
-        (
-            [&](const auto& blk) {
-              if (blk.empty()) return;
-              using E = typename std::remove_cvref_t<decltype(blk)>::Type;
-              constexpr int N = E::VERTICES;
-              constexpr int L = 8 * N;  // coarse nodes an element can reach, at most
-              int nodes[L];             // the element's distinct coarse nodes
-              double W[N][L];           // W[p][l] = φ_l(X_p)
-              Mat3 T[N][L];             // T[p][l] = Σ_q H_pq W[q][l]
-              Mat3 Hpq;
-              Vec3 xs[N];
-              bool in[N];
-              for (const auto& e : blk.elements) {
-                int nl = 0;
-                for (int q = 0; q < N; ++q) {
-                  xs[q] = m_x[e.v[q]];
-                  in[q] = m_coarse.cell[std::size_t(e.v[q])] >= 0;
-                }
-                for (int q = 0; q < N; ++q)
-                  for (int l = 0; l < L; ++l) W[q][l] = 0.0;
-                for (int q = 0; q < N; ++q) {
-                  if (!in[q]) continue;
-                  int cn[8];
-                  double cp[8];
-                  m_coarse.corners(e.v[q], cn, cp);
-                  for (int a = 0; a < 8; ++a) {
-                    if (cn[a] < 0) continue;
-                    int l = 0;
-                    while (l < nl && nodes[l] != cn[a]) ++l;
-                    if (l == nl) nodes[nl++] = cn[a];
-                    W[q][l] += cp[a];
-                  }
-                }
-                if (nl == 0) continue;
-                const Real scale = Real(1) + e.k_d * inv_h;
-                for (int p = 0; p < N; ++p)
-                  for (int l = 0; l < nl; ++l) T[p][l] = Mat3::zero();
-                for (int p = 0; p < N; ++p) {
-                  for (int q = 0; q < N; ++q) {
-                    if (!in[q]) continue;
-                    E::hessian_block(e, xs, p, q, Hpq);
-                    for (int l = 0; l < nl; ++l)
-                      if (W[q][l] != 0.0) T[p][l] += (scale * Real(W[q][l])) * Hpq;
-                  }
-                }
-                for (int l = 0; l < nl; ++l)
-                  for (int m = 0; m < nl; ++m) {
-                    Mat3 C = Mat3::zero();
-                    for (int p = 0; p < N; ++p)
-                      if (W[p][l] != 0.0) C += Real(W[p][l]) * T[p][m];
-                    add(nodes[l], nodes[m], 1.0, C);
-                  }
-              }
-            }(block),
-            ...);
-      },
-      m_model->blocks());
-  // symmetrize (element blocks are symmetric up to rounding) and factorize
-  for (int i = 0; i < nc; ++i)
-    for (int j = 0; j < i; ++j) {
-      const double v = 0.5 * (A[std::size_t(i) * nc + j] + A[std::size_t(j) * nc + i]);
-      A[std::size_t(i) * nc + j] = v;
-      A[std::size_t(j) * nc + i] = v;
-    }
-  // An indefinite element Hessian (compression, near incompressibility) can make the sum
-  // indefinite: shift the diagonal by a growing fraction of its largest entry until it
-  // factorizes (a shifted matrix still gives a descent direction; the line search sizes it).
-  m_coarse_a = A;
-  double dmax = 0.0;
-  for (int i = 0; i < nc; ++i) dmax = std::max(dmax, A[std::size_t(i) * nc + i]);
-  for (double shift : {0.0, 1e-8, 1e-6, 1e-4, 1e-2, 1.0}) {
-    if (shift > 0.0) {
-      A = m_coarse_a;
-      for (int i = 0; i < nc; ++i) A[std::size_t(i) * nc + i] += shift * dmax;
-    }
-    m_coarse_factored = cholesky_factor(A, nc);
-    if (m_coarse_factored) break;
-  }
-}
-
-// One coarse correction: d = P c with (Pᵀ H P) c = Pᵀ f, f = −∇G at x (all of the step's
-// forces, damping and lagged friction included), then x += α d with α = 1 when G still falls
-// at the end of d (f(x + d)·d ≥ 0), else the secant minimizer of G along d
-// α = f(x)·d / (f(x)·d − f(x + d)·d). Sums run in vertex order.
-template <typename Real>
-void Solver<Real>::correct_coarse(bool history) {
-  m_coarse_at_sweep = m_sweeps;
-  if (!m_coarse_ok) return;
-  const int nc = 3 * m_coarse.num_nodes;
-  forces_into(m_coarse_f);
-  m_coarse_b.assign(std::size_t(nc), 0.0);
-  int node[8];
-  double phi[8];
-  const std::size_t n = m_x.size();
-  for (std::size_t v = 0; v < n; ++v) {
-    if (m_coarse.cell[v] < 0) continue;
-    m_coarse.corners(Index(v), node, phi);
-    for (int a = 0; a < 8; ++a)
-      if (node[a] >= 0)
-        for (int r = 0; r < 3; ++r) m_coarse_b[std::size_t(3 * node[a] + r)] += phi[a] * double(m_coarse_f[v][r]);
-  }
-  cholesky_solve(m_coarse_l, nc, m_coarse_b);
-  m_coarse_d.assign(n, Vec3::zero());
-  double slope0 = 0.0;  // f(x)·d = −G'(0)
-  for (std::size_t v = 0; v < n; ++v) {
-    if (m_coarse.cell[v] < 0) continue;
-    m_coarse.corners(Index(v), node, phi);
-    double d[3] = {0, 0, 0};
-    for (int a = 0; a < 8; ++a)
-      if (node[a] >= 0)
-        for (int r = 0; r < 3; ++r) d[r] += phi[a] * m_coarse_b[std::size_t(3 * node[a] + r)];
-    for (int r = 0; r < 3; ++r) {
-      m_coarse_d[v][r] = Real(d[r]);
-      slope0 += double(m_coarse_f[v][r]) * d[r];
-    }
-  }
-  if (!(slope0 > 0.0) || !std::isfinite(slope0)) return;  // converged or no descent
-  for (std::size_t v = 0; v < n; ++v) m_x[v] += m_coarse_d[v];
-  forces_into(m_coarse_f);
-  double slope1 = 0.0;
-  for (std::size_t v = 0; v < n; ++v)
-    if (m_coarse.cell[v] >= 0) slope1 += double(dot(m_coarse_f[v], m_coarse_d[v]));
-  double alpha = 1.0;
-  if (!std::isfinite(slope1)) alpha = 0.0;
-  else if (slope1 < 0.0) alpha = slope0 / (slope0 - slope1);
-  if (alpha < 1.0) {
-    const Real back = Real(alpha - 1.0);
-    for (std::size_t v = 0; v < n; ++v) m_x[v] += back * m_coarse_d[v];
-  }
-  if (history && alpha > 0.0) {  // the extrapolation history moves along
-    const Real a = Real(alpha);
-    for (std::size_t v = 0; v < n; ++v) {
-      m_cheb_prev1[v] += a * m_coarse_d[v];
-      m_cheb_prev2[v] += a * m_coarse_d[v];
-    }
-  }
-}
-
-template <typename Real>
-void Solver<Real>::measure_initial_residual() {
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::measure_initial_residual() {
   const auto& cons = m_cons;
   if (!(m_settings.report_residual || m_settings.residual_tolerance > 0)) return;
   m_report.initial_residual = residual_norm();
@@ -1494,8 +1321,8 @@ void Solver<Real>::measure_initial_residual() {
   m_force_scale = std::sqrt(std::max(fi, fg));
 }
 
-template <typename Real>
-bool Solver<Real>::check_progress() {
+template <typename Real, typename Elements>
+bool Solver<Real, Elements>::check_progress() {
   const long long attempted = (long long)m_sweeps * (long long)m_num_free;
   const long long skipped = m_flags.skipped;
   if (attempted > 0 && skipped >= attempted) {
@@ -1523,8 +1350,8 @@ bool Solver<Real>::check_progress() {
   return true;
 }
 
-template <typename Real>
-bool Solver<Real>::check_early_stop() {
+template <typename Real, typename Elements>
+bool Solver<Real, Elements>::check_early_stop() {
   if (!(m_settings.residual_tolerance > 0)) return false;
   const int every = std::max(1, m_settings.residual_check_interval);
   if (m_sweeps % every != 0) return false;
@@ -1535,8 +1362,8 @@ bool Solver<Real>::check_early_stop() {
   return m_report.relative_residual < m_settings.residual_tolerance;
 }
 
-template <typename Real>
-StepReport Solver<Real>::end_step() {
+template <typename Real, typename Elements>
+StepReport Solver<Real, Elements>::end_step() {
   if (!m_in_step) throw InvalidInput("end_step: call begin_step first");
   if (m_rigid_at_sweep != m_sweeps) correct_rigid_modes(false);
   if (m_coarse_ok && m_coarse_at_sweep != m_sweeps) correct_coarse(false);
@@ -1572,8 +1399,8 @@ StepReport Solver<Real>::end_step() {
   return m_report;
 }
 
-template <typename Real>
-StepReport Solver<Real>::step(double h) {
+template <typename Real, typename Elements>
+StepReport Solver<Real, Elements>::step(double h) {
   begin_step(h);
   for (int n = 0; n < m_settings.iterations; ++n) {
     if (!sweep()) return m_report;
@@ -1585,20 +1412,30 @@ StepReport Solver<Real>::step(double h) {
 // The collidable surface of a model for ContactSet::set_surface: every membrane triangle and
 // every boundary face of the tets (faces used by one tet, outward), and a body id per vertex
 // (connected components of the vertex graph).
-template <typename Real>
-void collision_surface(const Model<Real>& model, std::vector<std::array<Index, 3>>& triangles,
+template <typename Real, typename Elements>
+void collision_surface(const Model<Real, Elements>& model, std::vector<std::array<Index, 3>>& triangles,
                        std::vector<Index>& body_of_vertex) {
+  // The element types' SURFACE traits (energy/traits.hpp): triangles as they are, then the
+  // boundary faces of all tetrahedra together.
   triangles.clear();
-  for (const auto& e : model.template block<StVKMembrane<Real>>().elements)
-    triangles.push_back({e.v[0], e.v[1], e.v[2]});
-  for (const auto& e : model.template block<NeoHookeanMembrane<Real>>().elements)
-    triangles.push_back({e.v[0], e.v[1], e.v[2]});
   TetMesh tets;
   tets.X.assign(std::size_t(model.num_vertices()), Vec3d::zero());
-  for (const auto& e : model.template block<StableNeoHookeanTet<Real>>().elements)
-    tets.tets.push_back({e.v[0], e.v[1], e.v[2], e.v[3]});
-  for (const auto& e : model.template block<StVKTet<Real>>().elements)
-    tets.tets.push_back({e.v[0], e.v[1], e.v[2], e.v[3]});
+  std::apply(
+      [&](const auto&... block) {
+        (
+            [&](const auto& b) {
+              using E = typename std::remove_cvref_t<decltype(b)>::Type;
+              if constexpr (surface_kind<E>() == SurfaceKind::triangle) {
+                static_assert(E::VERTICES == 3, "a triangle surface element has 3 vertices");
+                for (const auto& e : b.elements) triangles.push_back({e.v[0], e.v[1], e.v[2]});
+              } else if constexpr (surface_kind<E>() == SurfaceKind::tetrahedron) {
+                static_assert(E::VERTICES == 4, "a tetrahedron surface element has 4 vertices");
+                for (const auto& e : b.elements) tets.tets.push_back({e.v[0], e.v[1], e.v[2], e.v[3]});
+              }
+            }(block),
+            ...);
+      },
+      model.blocks());
   for (const auto& t : boundary_triangles(tets)) triangles.push_back(t);
   const Graph& g = model.vertex_graph();
   body_of_vertex.assign(std::size_t(model.num_vertices()), -1);
@@ -1620,6 +1457,13 @@ void collision_surface(const Model<Real>& model, std::vector<std::array<Index, 3
     ++bodies;
   }
 }
+
+}  // namespace vbd
+
+// The coarse correction's members (docs/method.md §16) live in their own file.
+#include "vbd/solver/coarse_correction.hpp"
+
+namespace vbd {
 
 extern template class Model<float>;
 extern template class Model<double>;
