@@ -50,12 +50,21 @@ target_compile_options(vbd_warnings INTERFACE
 
 configure_file(cmake/config.hpp.in ${PROJECT_BINARY_DIR}/generated/vbd/config.hpp @ONLY)
 
+# The libraries, each with what it needs and no more (third_party_notes.md):
+#   vbd::vbd        core: math, energies, model, solver, coloring, contacts; no Eigen, no IO
+#   vbd::io         mesh and image files (OBJ built in; PLY/STL/glTF/FBX through assimp)
+#   vbd::scene      JSON scene files (the strict parser) into a Model and settings
+#   vbd::reference  header-only reference solvers (Newton, XPBD, ablations) on Eigen
 add_library(vbd
   src/parallel.cpp
   src/coloring.cpp
   src/builders.cpp
   src/mesh.cpp
   src/solver.cpp
+  src/broad_phase.cpp
+  src/contact_set.cpp
+)
+add_library(vbd_io
   src/io_text.cpp
   src/io_tet.cpp
   src/io_msh.cpp
@@ -65,21 +74,38 @@ add_library(vbd
   src/io_surface.cpp
   src/io_png.cpp
   src/io_vtu.cpp
-  src/broad_phase.cpp
-  src/contact_set.cpp
+)
+add_library(vbd_scene
   src/io_json.cpp
   src/io_scene.cpp
 )
+add_library(vbd_reference INTERFACE)
 add_library(vbd::vbd ALIAS vbd)
-set_target_properties(vbd PROPERTIES EXPORT_NAME vbd POSITION_INDEPENDENT_CODE ON)
+add_library(vbd::io ALIAS vbd_io)
+add_library(vbd::scene ALIAS vbd_scene)
+add_library(vbd::reference ALIAS vbd_reference)
+set_target_properties(vbd PROPERTIES EXPORT_NAME vbd)
+set_target_properties(vbd_io PROPERTIES EXPORT_NAME io)
+set_target_properties(vbd_scene PROPERTIES EXPORT_NAME scene)
+set_target_properties(vbd_reference PROPERTIES EXPORT_NAME reference)
 target_compile_features(vbd PUBLIC cxx_std_20)
 target_include_directories(vbd PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-# BUILD_INTERFACE: a static library lists its PRIVATE links in its exported interface
-# ($<LINK_ONLY:...>); the warnings are a build-only detail and are not exported.
-target_link_libraries(vbd PUBLIC Eigen3::Eigen PRIVATE $<BUILD_INTERFACE:vbd_warnings>)
+target_link_libraries(vbd_io PUBLIC vbd)
+target_link_libraries(vbd_scene PUBLIC vbd_io)
+# Eigen only where the reference solvers need it (newton.hpp's sparse LDLT).
+target_link_libraries(vbd_reference INTERFACE vbd Eigen3::Eigen)
+foreach(lib vbd vbd_io vbd_scene)
+  set_target_properties(${lib} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  # BUILD_INTERFACE: a static library lists its PRIVATE links in its exported interface
+  # ($<LINK_ONLY:...>); the warnings are a build-only detail and are not exported.
+  target_link_libraries(${lib} PRIVATE $<BUILD_INTERFACE:vbd_warnings>)
+  # The library never reads errno after a math function; without the errno side effect sqrt
+  # in the sweep's element loops becomes one vector instruction instead of a call guard.
+  target_compile_options(${lib} PRIVATE $<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang>:-fno-math-errno>)
+endforeach()
 if(VBD_NATIVE_ARCH)
   # PUBLIC in the build tree: the solver is header code compiled into its users.
   target_compile_options(vbd PUBLIC $<BUILD_INTERFACE:$<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang>:-march=native>>)
@@ -92,12 +118,9 @@ endif()
 # enables only the SIMD directives, no runtime). PRIVATE: users inherit no flags.
 target_compile_options(vbd PRIVATE $<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang>:-fopenmp-simd>)
 target_compile_definitions(vbd PRIVATE $<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang>:VBD_OPENMP_SIMD>)
-# The library never reads errno after a math function; without the errno side effect sqrt
-# in the sweep's element loops becomes one vector instruction instead of a call guard.
-target_compile_options(vbd PRIVATE $<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang>:-fno-math-errno>)
 if(VBD_WITH_ASSIMP)
   # assimp stays out of the public headers (src/io_surface.cpp): PRIVATE.
-  target_link_libraries(vbd PRIVATE assimp::assimp)
+  target_link_libraries(vbd_io PRIVATE assimp::assimp)
 endif()
 if(VBD_WITH_FCL)
   # FCL stays out of the public headers (pimpl in src/broad_phase_fcl.cpp): PRIVATE.

@@ -6,7 +6,7 @@ foreach(src ${VBD_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-  target_link_libraries(${name} PRIVATE vbd::vbd benchmark::benchmark vbd_warnings)
+  target_link_libraries(${name} PRIVATE vbd::vbd vbd::io vbd::scene vbd::reference benchmark::benchmark vbd_warnings)
 endforeach()
 
 if(VBD_BUILD_TESTS)

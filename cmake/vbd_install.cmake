@@ -4,7 +4,7 @@
 # package (vbdConfig.cmake, vbdConfigVersion.cmake, vbdTargets.cmake) so that users write
 #
 #   find_package(vbd 0.1 CONFIG REQUIRED)
-#   target_link_libraries(app PRIVATE vbd::vbd)
+#   target_link_libraries(app PRIVATE vbd::vbd)   # + vbd::io, vbd::scene, vbd::reference
 #
 # Included from the top-level CMakeLists.txt after the vbd target is defined.
 
@@ -21,7 +21,7 @@ if(NOT VBD_INSTALL)
   return()
 endif()
 
-install(TARGETS vbd
+install(TARGETS vbd vbd_io vbd_scene vbd_reference
   EXPORT vbdTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
@@ -42,7 +42,7 @@ install(EXPORT vbdTargets
 # What vbdConfig.cmake must find again for the imported target to be usable. A static libvbd
 # carries its PRIVATE link dependencies ($<LINK_ONLY:OpenMP::OpenMP_CXX>, ...) in its
 # interface, so their imported targets must exist in the consumer; a shared one does not
-# (they are resolved when libvbd.so itself is linked). Eigen is PUBLIC: always needed.
+# (they are resolved when libvbd.so itself is linked). Eigen: only for vbd::reference.
 get_target_property(_vbd_type vbd TYPE)
 if(_vbd_type STREQUAL "STATIC_LIBRARY")
   set(VBD_STATIC_LIBRARY ON)

@@ -12,7 +12,7 @@ endif()
 
 foreach(target fuzz_msh fuzz_tetgen fuzz_vtk fuzz_obj fuzz_obj_file fuzz_scene fuzz_scene_step)
   add_executable(${target} ${target}.cpp)
-  target_link_libraries(${target} PRIVATE vbd::vbd vbd_warnings)
+  target_link_libraries(${target} PRIVATE vbd::vbd vbd::io vbd::scene vbd_warnings)
   target_compile_options(${target} PRIVATE -fsanitize=fuzzer)
   target_link_options(${target} PRIVATE -fsanitize=fuzzer)
 endforeach()
