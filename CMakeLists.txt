@@ -24,7 +24,13 @@ endif()
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(GNUInstallDirs)
 
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# Eigen: only the header-only reference solvers (vbd::reference) use it, which the tests and
+# benchmarks need; a build of the libraries alone does without.
+if(VBD_BUILD_TESTS OR VBD_BUILD_BENCHMARKS)
+  find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+else()
+  find_package(Eigen3 3.3 QUIET NO_MODULE)
+endif()
 if(VBD_WITH_OPENMP)
   find_package(OpenMP REQUIRED COMPONENTS CXX)
 endif()
@@ -79,15 +85,18 @@ add_library(vbd_scene
   src/io_json.cpp
   src/io_scene.cpp
 )
-add_library(vbd_reference INTERFACE)
+if(TARGET Eigen3::Eigen)
+  add_library(vbd_reference INTERFACE)
+  add_library(vbd::reference ALIAS vbd_reference)
+  set_target_properties(vbd_reference PROPERTIES EXPORT_NAME reference)
+  target_link_libraries(vbd_reference INTERFACE vbd Eigen3::Eigen)
+endif()
 add_library(vbd::vbd ALIAS vbd)
 add_library(vbd::io ALIAS vbd_io)
 add_library(vbd::scene ALIAS vbd_scene)
-add_library(vbd::reference ALIAS vbd_reference)
 set_target_properties(vbd PROPERTIES EXPORT_NAME vbd)
 set_target_properties(vbd_io PROPERTIES EXPORT_NAME io)
 set_target_properties(vbd_scene PROPERTIES EXPORT_NAME scene)
-set_target_properties(vbd_reference PROPERTIES EXPORT_NAME reference)
 target_compile_features(vbd PUBLIC cxx_std_20)
 target_include_directories(vbd PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
@@ -95,8 +104,6 @@ target_include_directories(vbd PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(vbd_io PUBLIC vbd)
 target_link_libraries(vbd_scene PUBLIC vbd_io)
-# Eigen only where the reference solvers need it (newton.hpp's sparse LDLT).
-target_link_libraries(vbd_reference INTERFACE vbd Eigen3::Eigen)
 foreach(lib vbd vbd_io vbd_scene)
   set_target_properties(${lib} PROPERTIES POSITION_INDEPENDENT_CODE ON)
   # BUILD_INTERFACE: a static library lists its PRIVATE links in its exported interface

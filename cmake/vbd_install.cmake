@@ -21,7 +21,11 @@ if(NOT VBD_INSTALL)
   return()
 endif()
 
-install(TARGETS vbd vbd_io vbd_scene vbd_reference
+set(_vbd_targets vbd vbd_io vbd_scene)
+if(TARGET vbd_reference)
+  list(APPEND _vbd_targets vbd_reference)
+endif()
+install(TARGETS ${_vbd_targets}
   EXPORT vbdTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}

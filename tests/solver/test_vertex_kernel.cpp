@@ -137,8 +137,8 @@ TEST(VertexKernel, ALoopOverTheKernelReproducesTheSweep) {
 }
 
 // The update reports what it did: a vertex whose system is singular (no mass, no element, no
-// contact; fixed by the model, released at run time) is skipped and stays put; a NaN in the
-// state is reported, never written.
+// contact; fixed by the model, released at run time) is skipped and stays put; a fixed vertex
+// is left alone; a NaN in the state is reported, never written.
 TEST(VertexKernel, UpdateOutcomesAreReportedAndLeaveTheVertexAlone) {
   Model<double> m;
   const std::vector<Vec3d> X = {{{0.0, 0.0, 0.0}}, {{1.0, 0.0, 0.0}}};
@@ -159,6 +159,17 @@ TEST(VertexKernel, UpdateOutcomesAreReportedAndLeaveTheVertexAlone) {
   EXPECT_EQ(solver.positions()[0][0], 0.0);
   EXPECT_EQ(kernel::update_vertex<true>(view, 1, params, none, touching),
             kernel::UpdateOutcome::moved);  // falls towards y
+  {
+    // a fixed vertex handed to the kernel stays where it is
+    std::vector<VertexConstraint> cons(view.constraint, view.constraint + 2);
+    cons[1] = VertexConstraint::fixed;
+    auto fixed_view = view;
+    fixed_view.constraint = cons.data();
+    const Vec3d at = solver.positions()[1];
+    EXPECT_EQ(kernel::update_vertex<true>(fixed_view, 1, params, none, touching),
+              kernel::UpdateOutcome::rejected);
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(solver.positions()[1][k], at[k]);
+  }
   std::vector<Vec3d> y(view.y, view.y + 2);
   y[1][1] = std::nan("");
   view.y = y.data();

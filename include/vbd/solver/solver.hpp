@@ -25,8 +25,9 @@
 //
 // A NaN or Inf found in a vertex update aborts the step, restores the state and reports the
 // vertex and the element. Results are bit-identical for any executor and thread count:
-// vertices of one color touch disjoint data, per-chunk flags and partial sums are combined in
-// chunk order, and the chunks depend on the loop only.
+// vertices of one color touch disjoint data and each update is the same whatever the chunk
+// it falls in; partial sums use chunks that depend on the loop only, combined in chunk order;
+// per-chunk flags are merged by min, sum and or.
 #pragma once
 
 #include <algorithm>
@@ -92,7 +93,8 @@ class Solver {
 
   // ---- state --------------------------------------------------------------------------
   const ModelType& model() const { return *m_model; }
-  // Largest λ/μ (Lamé) of the model's tetrahedra, 0 without tets (StepReport::near_incompressible).
+  // Largest λ/μ (Lamé) of the element types that state one (energy/traits.hpp: the tets), 0
+  // without them (StepReport::near_incompressible).
   double max_lame_ratio() const { return m_max_lame_ratio; }
   SolverSettings& settings() { return m_settings; }
   const SolverSettings& settings() const { return m_settings; }
@@ -1420,18 +1422,26 @@ void collision_surface(const Model<Real, Elements>& model, std::vector<std::arra
   triangles.clear();
   TetMesh tets;
   tets.X.assign(std::size_t(model.num_vertices()), Vec3d::zero());
+  auto gather = [&](const auto& b) {
+    using E = typename std::remove_cvref_t<decltype(b)>::Type;
+    if constexpr (surface_kind<E>() == SurfaceKind::triangle) {
+      static_assert(E::VERTICES == 3, "a triangle surface element has 3 vertices");
+      for (const auto& e : b.elements) triangles.push_back({e.v[0], e.v[1], e.v[2]});
+    } else if constexpr (surface_kind<E>() == SurfaceKind::tetrahedron) {
+      static_assert(E::VERTICES == 4, "a tetrahedron surface element has 4 vertices");
+      for (const auto& e : b.elements) tets.tets.push_back({e.v[0], e.v[1], e.v[2], e.v[3]});
+    }
+  };
+  // Stable Neo-Hookean tets first, as before the list was open (the face order, and so the
+  // contacts' order, of a model with both tet types stays the same), then the list in order.
+  if constexpr (Model<Real, Elements>::template has_type<StableNeoHookeanTet<Real>>)
+    gather(model.template block<StableNeoHookeanTet<Real>>());
   std::apply(
       [&](const auto&... block) {
         (
             [&](const auto& b) {
               using E = typename std::remove_cvref_t<decltype(b)>::Type;
-              if constexpr (surface_kind<E>() == SurfaceKind::triangle) {
-                static_assert(E::VERTICES == 3, "a triangle surface element has 3 vertices");
-                for (const auto& e : b.elements) triangles.push_back({e.v[0], e.v[1], e.v[2]});
-              } else if constexpr (surface_kind<E>() == SurfaceKind::tetrahedron) {
-                static_assert(E::VERTICES == 4, "a tetrahedron surface element has 4 vertices");
-                for (const auto& e : b.elements) tets.tets.push_back({e.v[0], e.v[1], e.v[2], e.v[3]});
-              }
+              if constexpr (!std::is_same_v<E, StableNeoHookeanTet<Real>>) gather(b);
             }(block),
             ...);
       },

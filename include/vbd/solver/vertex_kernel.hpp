@@ -92,7 +92,7 @@ struct UpdateParams {
 
 enum class UpdateOutcome : unsigned char {
   moved,       // x_i changed
-  rejected,    // the line search found no decrease: x_i unchanged
+  rejected,    // the line search found no decrease, or the vertex is fixed: x_i unchanged
   singular,    // H_i singular to the threshold: skipped
   non_finite,  // f_i, H_i or Δx_i not finite: x_i unchanged
 };
@@ -251,8 +251,8 @@ VBD_HD inline Vec3T<Real> project_to_subspace(VertexConstraint c, const Vec3T<Re
 }
 
 // Δx = H⁻¹ f, or restricted to the constraint's subspace (§4): on a line a (aᵀHa)⁻¹ aᵀf, on
-// a plane P (PᵀHP)⁻¹ Pᵀf with P an orthonormal basis of the plane. False when the (reduced)
-// system is singular relative to ‖H‖ at threshold eps, or not finite.
+// a plane P (PᵀHP)⁻¹ Pᵀf with P an orthonormal basis of the plane; Δx = 0 for a fixed vertex.
+// False when the (reduced) system is singular relative to ‖H‖ at threshold eps, or not finite.
 template <typename Real>
 VBD_HD inline bool solve_vertex(VertexConstraint c, const Vec3T<Real>& a, const Mat3T<Real>& H,
                                 const Vec3T<Real>& f, Real eps, Vec3T<Real>& dx) {
@@ -260,6 +260,10 @@ VBD_HD inline bool solve_vertex(VertexConstraint c, const Vec3T<Real>& a, const 
   using std::sqrt;
   using Vec3 = Vec3T<Real>;
   if (c == VertexConstraint::free) return solve_symmetric3(H, f, eps, dx);
+  if (c == VertexConstraint::fixed) {
+    dx = Vec3::zero();
+    return true;
+  }
   const Real hn = sqrt(frobenius_dot(H, H));
   if (c == VertexConstraint::line) {
     const Real k = dot(a, H * a);
@@ -317,13 +321,17 @@ VBD_HD inline Real local_objective(const SystemView<Real, E...>& s, Index i, con
 
 // ---- the update -----------------------------------------------------------------------------
 
-// One VBD update of free or constrained vertex i (never a fixed one) in place in s.x.
+// One VBD update of vertex i in place in s.x; a fixed vertex stays where it is (rejected).
 // in_contact reports a half space or an extra term touching the vertex.
 template <bool PROJECT, typename Real, typename... E, typename Extra>
 VBD_HD VBD_FORCE_INLINE UpdateOutcome update_vertex(const SystemView<Real, E...>& s, Index i,
                                                     const UpdateParams<Real>& p, Extra& extra,
                                                     bool& in_contact) {
   using Vec3 = Vec3T<Real>;
+  if (s.constraint[i] == VertexConstraint::fixed) {
+    in_contact = false;
+    return UpdateOutcome::rejected;
+  }
   const Vec3 xi = s.x[i];
   Vec3 f;
   Mat3T<Real> H;
