@@ -135,6 +135,7 @@ if(VBD_WITH_FCL)
   target_link_libraries(vbd PRIVATE fcl)
 endif()
 
+include(vbd_cuda)
 include(vbd_install)
 
 if(VBD_BUILD_TESTS)

@@ -2,6 +2,15 @@ file(GLOB VBD_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(vbd_app ${VBD_APP_SOURCES})
 set_target_properties(vbd_app PROPERTIES OUTPUT_NAME vbd)
 target_link_libraries(vbd_app PRIVATE vbd::vbd vbd::io vbd::scene vbd_warnings)
+# --backend cuda|omp: the device backend, CUDA's when built (both define the same classes, so
+# one of them), else the OpenMP system's.
+if(TARGET vbd_cuda)
+  target_link_libraries(vbd_app PRIVATE vbd::cuda)
+  target_compile_definitions(vbd_app PRIVATE VBD_APP_DEVICE_BACKEND=1)
+elseif(TARGET vbd_cuda_omp)
+  target_link_libraries(vbd_app PRIVATE vbd::cuda_omp)
+  target_compile_definitions(vbd_app PRIVATE VBD_APP_DEVICE_BACKEND=1)
+endif()
 install(TARGETS vbd_app RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 if(VBD_BUILD_TESTS)
@@ -72,6 +81,20 @@ endif()
   vbd_app_test(vbd_app.bad_number RC 2 ARGS run beam --frames abc
                REGEX "--frames expects an integer")
   vbd_app_test(vbd_app.help RC 0 ARGS run --help REGEX "cube_drop")
+  # --backend: the device backend where it is linked (the OpenMP system's without CUDA).
+  vbd_app_test(vbd_app.bad_backend RC 2 ARGS run beam --backend gpu
+               REGEX "--backend expects 'cpu', 'cuda' or 'omp', got 'gpu'")
+  if(TARGET vbd_cuda_omp AND NOT TARGET vbd_cuda)
+    vbd_app_test(vbd_app.run_beam_backend_omp RC 0 ARGS run beam --frames 3 --quiet --backend omp
+                 REGEX "solver: +20 iterations, double, [0-9]+ threads?, backend omp")
+    vbd_app_test(vbd_app.backend_cuda_without_cuda RC 1 ARGS run beam --backend cuda
+                 REGEX "configure with -DVBD_WITH_CUDA=ON")
+    vbd_app_test(vbd_app.backend_omp_refuses_contacts RC 1 ARGS run cloth_sphere --backend omp
+                 REGEX "mesh contacts.*use --backend cpu")
+    vbd_app_test(vbd_app.scene_file_backend_omp RC 0
+                 ARGS run ${PROJECT_SOURCE_DIR}/scenes/tet_pendulum.json --frames 2 --quiet --backend omp
+                 REGEX "backend omp")
+  endif()
 
   # Scene files: every scenes/*.json for 2 frames; the file's frames/substeps are defaults that
   # flags override; a bad key is an error naming the key's path.

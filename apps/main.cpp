@@ -56,6 +56,7 @@ constexpr OptionInfo OPTIONS[] = {
     {"--coarse", "", "two-level correction of pinned bodies' bending (docs/method.md 16; default off)"},
     {"--no-psd", "", "do not project element Hessians onto the PSD cone (default: project)"},
     {"--float", "", "single precision, Solver<float> (default double)"},
+    {"--backend", "B", "cpu (vbd::Solver), cuda (the device backend on a GPU; a -DVBD_WITH_CUDA=ON build) or omp (the device backend's code on the CPU cores, for checks; builds without CUDA) (default cpu)"},
     {"--threads", "N", "worker threads (default: OpenMP's default)"},
     {"--out", "DIR", "write DIR/frame_0000.EXT, ... one per frame (default: no output); a DIR holding an earlier run's frames is refused"},
     {"--overwrite", "", "with --out: remove an earlier run's frame_*, collider_* and frames.pvd from DIR first"},
@@ -237,6 +238,11 @@ RunOptions parse_run(std::span<char*> args, RunOptions o = {}) {
     else if (name == "--coarse") o.coarse = true;
     else if (name == "--no-psd") o.psd = false;
     else if (name == "--float") o.use_float = true;
+    else if (name == "--backend") {
+      if (value != "cpu" && value != "cuda" && value != "omp")
+        throw UsageError("--backend expects 'cpu', 'cuda' or 'omp', got " + quote(value));
+      o.backend = std::string(value);
+    }
     else if (name == "--threads") o.threads = parse_int(name, value, 1, 4096);
     else if (name == "--out") {
       if (value.empty()) throw UsageError("--out expects a directory name, got ''");

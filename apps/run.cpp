@@ -25,6 +25,9 @@
 #include "vbd/io/scene.hpp"
 #include "vbd/io/tet_io.hpp"
 #include "vbd/solver/solver.hpp"
+#if VBD_APP_DEVICE_BACKEND
+#include "vbd/cuda/solver.hpp"
+#endif
 
 #if defined(_WIN32)
 #include <io.h>
@@ -304,10 +307,9 @@ int run_scene(const RunOptions& o) {
   SolverSettings settings = make_settings(o);
   settings.gravity = scene.gravity;
   validate(settings, "settings");
-  Solver<Real> solver(std::move(scene.model), settings);
-  if (is_scene_file(o.scene)) apply_scene_file_state(solver, file_state);
   const bool with_contacts = scene.contacts != nullptr;
-  if (with_contacts) solver.set_contacts(scene.contacts, scene.ccd_interval);
+  // The run itself, for either solver (vbd::Solver, vbd::cuda::CudaSolver).
+  auto simulate = [&](auto& solver) -> int {
   // .vtu frames hold the simulated cells; the static colliders go next to them as OBJ.
   if (writer)
     write_colliders(scene.colliders, writer->directory(),
@@ -355,6 +357,7 @@ int run_scene(const RunOptions& o) {
     field("scene", json_string(scene.name));
     field("description", json_string(scene.description));
     field("precision", json_string(o.use_float ? "float" : "double"));
+    field("backend", json_string(o.backend));
     field("threads", std::to_string(max_threads()));
     field("frames", std::to_string(o.frames));
     field("frames_done", std::to_string(frames_done));
@@ -526,8 +529,9 @@ int run_scene(const RunOptions& o) {
 
   std::printf("scene:          %s (%s)\n", printable(scene.name).c_str(),
               printable(scene.description).c_str());
-  std::printf("solver:         %s, %d thread%s\n", solver_flags(o, settings).c_str(),
-              max_threads(), max_threads() == 1 ? "" : "s");
+  std::printf("solver:         %s, %d thread%s%s\n", solver_flags(o, settings).c_str(),
+              max_threads(), max_threads() == 1 ? "" : "s",
+              o.backend == "cpu" ? "" : (", backend " + o.backend).c_str());
   std::printf("vertices:       %d (%d fixed)\n", model.num_vertices(), fixed);
   std::printf("elements:       %zu (%s)\n", model.num_elements(), element_breakdown(model).c_str());
   if (scene.cloth) {
@@ -594,6 +598,34 @@ int run_scene(const RunOptions& o) {
   if (!o.summary_json.empty())
     std::printf("summary JSON:   %s\n", printable(o.summary_json).c_str());
   return EXIT_OK;
+  };
+
+  if (o.backend == "cpu") {
+    Solver<Real> solver(std::move(scene.model), settings);
+    if (is_scene_file(o.scene)) apply_scene_file_state(solver, file_state);
+    if (with_contacts) solver.set_contacts(scene.contacts, scene.ccd_interval);
+    return simulate(solver);
+  }
+#if VBD_APP_DEVICE_BACKEND
+  if (o.backend != cuda::device_system())
+    throw InvalidInput(o.backend == "cuda"
+                           ? "--backend cuda: this vbd was built without CUDA (its device backend "
+                             "runs on the CPU cores: --backend omp); configure with "
+                             "-DVBD_WITH_CUDA=ON for cuda"
+                           : "--backend omp: this vbd's device backend is the CUDA one (--backend "
+                             "cuda); omp is the device backend of builds without CUDA");
+  if (with_contacts)
+    throw InvalidInput("--backend " + o.backend +
+                       ": the scene has mesh contacts (a mesh or sphere collider, self or body "
+                       "contact), which the device backend does not run yet; use --backend cpu");
+  cuda::CudaSolver<Real> solver(std::make_shared<const Model<Real>>(std::move(scene.model)), settings);
+  if (is_scene_file(o.scene)) apply_scene_file_state(solver, file_state);
+  return simulate(solver);
+#else
+  throw InvalidInput("--backend " + o.backend +
+                     ": this vbd was built without the device backend (configure with "
+                     "-DVBD_WITH_CUDA=ON for cuda)");
+#endif
 }
 
 template int run_scene<float>(const RunOptions&);

@@ -21,6 +21,7 @@ struct RunOptions {
   bool coarse = false;        // two-level correction (SolverSettings::coarse_correction)
   bool psd = true;
   bool use_float = false;
+  std::string backend = "cpu";  // "cpu", "cuda" or "omp" (--backend, the scene key `backend`)
   int threads = 0;            // 0: the library's default
   std::string out_dir;        // empty: no frame files
   bool overwrite = false;     // remove an earlier run's files from out_dir first

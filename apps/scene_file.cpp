@@ -16,6 +16,7 @@ RunOptions scene_file_defaults(const std::string& path, RunOptions o) {
   o.frames = d.frames;
   o.fps = d.fps;
   o.substeps = d.substeps;
+  if (!d.backend.empty()) o.backend = d.backend;
   o.iterations = d.solver.iterations;
   o.tolerance = d.solver.residual_tolerance;
   o.chebyshev = d.solver.chebyshev;
@@ -89,34 +90,7 @@ Scene<Real> load_scene_file(const std::string& path, SceneFileState& state) {
   return s;
 }
 
-template <typename Real>
-void apply_scene_file_state(Solver<Real>& solver, const SceneFileState& state) {
-  // Settings without a command-line flag come from the file.
-  SolverSettings& s = solver.settings();
-  s.initialization = state.settings.initialization;
-  s.residual_check_interval = state.settings.residual_check_interval;
-  s.report_residual = state.settings.report_residual;
-  s.line_search_max_halvings = state.settings.line_search_max_halvings;
-  s.chebyshev_guard = state.settings.chebyshev_guard;
-  s.singular_epsilon = state.settings.singular_epsilon;
-  s.coarse_cells = state.settings.coarse_cells;
-  s.coarse_correction_interval = state.settings.coarse_correction_interval;
-  s.coarse_reassembly_interval = state.settings.coarse_reassembly_interval;
-  std::vector<Vec3T<Real>> x, v;
-  x.reserve(state.initial_positions.size());
-  v.reserve(state.initial_velocities.size());
-  for (const auto& p : state.initial_positions) x.push_back(cast<Real>(p));
-  for (const auto& p : state.initial_velocities) v.push_back(cast<Real>(p));
-  if (x.size() != std::size_t(solver.model().num_vertices()))
-    throw InvalidInput("scene file: initial state has " + std::to_string(x.size()) +
-                       " vertices, the model " + std::to_string(solver.model().num_vertices()));
-  solver.set_positions(x);
-  solver.set_velocities(v);
-}
-
 template Scene<float> load_scene_file<float>(const std::string&, SceneFileState&);
 template Scene<double> load_scene_file<double>(const std::string&, SceneFileState&);
-template void apply_scene_file_state<float>(Solver<float>&, const SceneFileState&);
-template void apply_scene_file_state<double>(Solver<double>&, const SceneFileState&);
 
 }  // namespace vbd::app

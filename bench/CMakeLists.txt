@@ -4,9 +4,20 @@ find_package(benchmark REQUIRED)
 file(GLOB VBD_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
 foreach(src ${VBD_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
+  # bench_cuda: against the device backend, CUDA's when built, else the OpenMP system's.
+  set(device_backend)
+  if(name STREQUAL "bench_cuda")
+    if(TARGET vbd_cuda)
+      set(device_backend vbd::cuda)
+    elseif(TARGET vbd_cuda_omp)
+      set(device_backend vbd::cuda_omp)
+    else()
+      continue()
+    endif()
+  endif()
   add_executable(${name} ${src})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-  target_link_libraries(${name} PRIVATE vbd::vbd vbd::io vbd::scene vbd::reference benchmark::benchmark vbd_warnings)
+  target_link_libraries(${name} PRIVATE ${device_backend} vbd::vbd vbd::io vbd::scene vbd::reference benchmark::benchmark vbd_warnings)
 endforeach()
 
 if(VBD_BUILD_TESTS)
@@ -46,6 +57,11 @@ endif()
   vbd_bench_test(vertex_update_tiny bench_vertex_update 0 "snh_box_clamped,125,320,4,double,1,1,"
                  FILE ${out}/vu.csv ARGS --sizes 125 --reals double --reps 1 --sweeps 1
                  --warmup 0 --threads 1 --csv ${out}/vu.csv)
+  if(TARGET bench_cuda)
+    vbd_bench_test(cuda_tiny bench_cuda 0 "(beams,cuda::CudaSolver,omp,double,[0-9]+,[0-9]+,3,1,|no device)"
+                   ARGS --scenes beams,ball,cloth --scale 0.05 --steps 1 --warmup 0 --iterations 3
+                   --reals double --cpu --csv ${out}/cuda.csv)
+  endif()
   vbd_bench_test(vertex_update_damped_cloth bench_vertex_update 0
                  "k_d = 0.01 s.*stvk_cloth_bending_pinned,25,"
                  FILE ${out}/vu_damped.csv ARGS --scene cloth --sizes 4 --reals float --reps 1

@@ -22,9 +22,11 @@ if(NOT VBD_INSTALL)
 endif()
 
 set(_vbd_targets vbd vbd_io vbd_scene)
-if(TARGET vbd_reference)
-  list(APPEND _vbd_targets vbd_reference)
-endif()
+foreach(t vbd_reference vbd_cuda vbd_cuda_omp)
+  if(TARGET ${t})
+    list(APPEND _vbd_targets ${t})
+  endif()
+endforeach()
 install(TARGETS ${_vbd_targets}
   EXPORT vbdTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

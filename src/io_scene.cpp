@@ -569,7 +569,7 @@ SceneDescription parse_scene(std::string_view json_text, std::string_view name,
   Ctx ctx{std::string(name), base};
   ObjectReader r(ctx, doc, "",
                  {"name", "description", "frames", "fps", "substeps", "gravity", "solver",
-                  "contact", "objects", "colliders", "output"});
+                  "contact", "objects", "colliders", "output", "backend"});
   SceneDescription d;
   d.file = std::filesystem::path(std::string(name));
   d.name = r.string("name", std::filesystem::path(std::string(name)).stem().string());
@@ -577,6 +577,10 @@ SceneDescription parse_scene(std::string_view json_text, std::string_view name,
   d.frames = int(r.integer("frames", d.frames, 1, MAX_FRAMES));
   d.fps = r.number("fps", d.fps, MIN_FPS, MAX_FPS, false, false, "a frame rate in [0.1, 1e6] (1/s)");
   d.substeps = int(r.integer("substeps", d.substeps, 1, 10'000));
+  if (r.has("backend")) {
+    static constexpr const char* BACKENDS[] = {"cpu", "cuda", "omp"};
+    d.backend = BACKENDS[r.choice("backend", 0, {"cpu", "cuda", "omp"})];
+  }
   if (!(1.0 / (d.fps * d.substeps) <= MAX_STEP))
     r.fail_key(r.has("substeps") ? "substeps" : "fps",
                "the time step h = 1 / (fps * substeps) = " + fmt_number(1.0 / (d.fps * d.substeps)) +

@@ -57,3 +57,34 @@ void validate(const SolverSettings& s, const std::string& where) {
 }
 
 }  // namespace vbd
+
+namespace vbd::detail {
+
+bool check_step_progress(StepReport& report, const SolverSettings& settings, int sweeps,
+                         Index num_free, long long skipped, double force_scale) {
+  const long long attempted = (long long)sweeps * (long long)num_free;
+  if (attempted > 0 && skipped >= attempted) {
+    report.status = StepStatus::no_progress;
+    report.message = "every vertex update of the step was skipped (" + std::to_string(skipped) +
+                     " updates): the 3x3 system H_i is numerically singular at every vertex "
+                     "(stiffness or mass out of the scalar type's range?)";
+    return false;
+  }
+  const bool measured = settings.report_residual || settings.residual_tolerance > 0;
+  if (measured) {
+    const double r0 = report.initial_residual, r = report.final_residual;
+    // final_residual stays −1 when no check ran (a tolerance, no report, too few sweeps)
+    if (!std::isfinite(r0) || !std::isfinite(r) || !std::isfinite(report.relative_residual)) {
+      report.status = StepStatus::no_progress;
+      report.message = std::string("the step's residual is not finite (") +
+                       (std::isfinite(r0) ? "at the end" : "at the initial guess") +
+                       "): forces overflow the scalar type";
+      return false;
+    }
+    report.stalled = sweeps > 0 && force_scale > 0.0 && r0 > 1e-6 * force_scale &&
+                     report.relative_residual > settings.stall_ratio;
+  }
+  return true;
+}
+
+}  // namespace vbd::detail

@@ -1,3 +1,24 @@
+# The device backend's tests (cuda_solver_tests.cpp): against vbd::cuda_omp (Thrust's OpenMP
+# system, on every machine: label `device`; also under the sanitizers), and against vbd::cuda on a
+# GPU build (label `gpu`; exits 77, skipped,
+# without a device).
+function(vbd_cuda_solver_tests name backend)
+  add_executable(${name} cuda_solver_tests.cpp)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(${name} PRIVATE ${backend} vbd::vbd vbd::io vbd::scene GTest::gtest vbd_warnings)
+  target_compile_definitions(${name} PRIVATE VBD_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes")
+endfunction()
+if(TARGET vbd_cuda_omp)
+  vbd_cuda_solver_tests(vbd_cuda_omp_tests vbd::cuda_omp)
+  gtest_discover_tests(vbd_cuda_omp_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX "omp."
+                       PROPERTIES LABELS device TIMEOUT 300)
+endif()
+if(TARGET vbd_cuda)
+  vbd_cuda_solver_tests(vbd_cuda_gpu_tests vbd::cuda)
+  add_test(NAME cuda_solver_gpu COMMAND vbd_cuda_gpu_tests)
+  set_tests_properties(cuda_solver_gpu PROPERTIES LABELS "cuda;gpu" SKIP_RETURN_CODE 77 TIMEOUT 600)
+endif()
+
 # cuda_device_headers (label `cuda`): one .cu translation unit that includes the device-ready
 # headers and runs their energies in a kernel. Compiled whenever CMake finds nvcc, whether or
 # not VBD_WITH_CUDA is ON; it exits 77 (reported as skipped) on a machine without a GPU.

@@ -346,3 +346,12 @@ TEST(SceneFile, CoarseCorrectionKeys) {
   EXPECT_ERROR(one_object("", R"(, "solver": {"coarse_correction": 1})"),
                "solver.coarse_correction");
 }
+
+TEST(SceneFile, BackendKeyIsOneOfTheSolvers) {
+  EXPECT_EQ(parse_scene(one_object(""), "s.json").backend, "");
+  EXPECT_EQ(parse_scene(one_object("", R"(, "backend": "cuda")"), "s.json").backend, "cuda");
+  EXPECT_EQ(parse_scene(one_object("", R"(, "backend": "omp")"), "s.json").backend, "omp");
+  EXPECT_ERROR(one_object("", R"(, "backend": "gpu")"),
+               "backend: unknown value \"gpu\"; expected one of \"cpu\", \"cuda\", \"omp\"");
+  EXPECT_ERROR(one_object("", R"(, "backend": 1)"), "backend: expected one of");
+}

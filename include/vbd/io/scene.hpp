@@ -148,6 +148,10 @@ struct SceneDescription {
   int frames = 120;
   double fps = 60.0;
   int substeps = 1;
+  // Which solver runs the scene: "cpu" (vbd::Solver), "cuda" (vbd::cuda::CudaSolver on a GPU)
+  // or "omp" (the device backend on Thrust's OpenMP system); empty: not set (the program's
+  // default, cpu).
+  std::string backend;
   SolverSettings solver;       // gravity included
   SceneContact contact;
   bool contact_given = false;  // a "contact" section is present

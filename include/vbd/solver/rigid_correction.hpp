@@ -20,7 +20,8 @@
 // G like every vertex update; the solution of a step (∇G = 0) is left as it is. Free of
 // elastic work, one correction costs a few passes over the body's vertices.
 //
-// The functions work on plain arrays (pointers and sizes) so other backends can call them.
+// The functions work on plain arrays (pointers and sizes) and the per-body ones are VBD_HD, so
+// a device backend runs the very same correction (one thread per body).
 #pragma once
 
 #include <algorithm>
@@ -28,6 +29,7 @@
 #include <span>
 #include <vector>
 
+#include "vbd/core/macros.hpp"
 #include "vbd/core/types.hpp"
 #include "vbd/math/small_matrix.hpp"
 #include "vbd/solver/coloring.hpp"
@@ -95,22 +97,28 @@ struct RigidStepView {
 
 namespace detail {
 
-// Solves the symmetric 6×6 system A z = b by an LDLᵀ factorization; a pivot below
-// 1e-13 of the largest diagonal entry marks a direction G does not see (a one-vertex body
-// has no rotational inertia): its component is set to zero.
-inline void solve_sym6(double A[6][6], const double b[6], double z[6]) {
+// Solves the symmetric 6×6 system A z = b by an LDLᵀ factorization, A given by its lower
+// triangle packed row by row (A(i, j), j <= i, at i(i+1)/2 + j); a pivot below 1e-13 of the
+// largest diagonal entry marks a direction G does not see (a one-vertex body has no rotational
+// inertia): its component is set to zero.
+VBD_HD inline void solve_sym6(const double* A, const double b[6], double z[6]) {
+  using std::abs;
+  auto at = [A](int i, int j) { return A[i * (i + 1) / 2 + j]; };
   double dmax = 0.0;
-  for (int i = 0; i < 6; ++i) dmax = std::max(dmax, std::abs(A[i][i]));
+  for (int i = 0; i < 6; ++i) {
+    const double a = abs(at(i, i));
+    if (dmax < a) dmax = a;  // std::max, which device code lacks
+  }
   double L[6][6] = {}, D[6] = {};
   bool skip[6] = {};
   for (int j = 0; j < 6; ++j) {
-    double d = A[j][j];
+    double d = at(j, j);
     for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k] * D[k];
     skip[j] = !(d > 1e-13 * dmax);
     D[j] = skip[j] ? 0.0 : d;
     L[j][j] = 1.0;
     for (int i = j + 1; i < 6; ++i) {
-      double s = A[i][j];
+      double s = at(i, j);
       for (int k = 0; k < j; ++k) s -= L[i][k] * L[j][k] * D[k];
       L[i][j] = skip[j] ? 0.0 : s / D[j];
     }
@@ -130,13 +138,15 @@ inline void solve_sym6(double A[6][6], const double b[6], double z[6]) {
 }
 
 // R = exp([θ]×) (Rodrigues), in double.
-inline Mat3d rotation_of(const Vec3d& th) {
+VBD_HD inline Mat3d rotation_of(const Vec3d& th) {
+  using std::cos;
+  using std::sin;
   const double a = norm(th);
   Mat3d R = Mat3d::identity();
   if (!(a > 0.0)) return R;
   const Vec3d k = (1.0 / a) * th;
   const Mat3d K = cross_matrix(k);
-  const double s = std::sin(a), c1 = 1.0 - std::cos(a);
+  const double s = sin(a), c1 = 1.0 - cos(a);
   for (int r = 0; r < 3; ++r)
     for (int q = 0; q < 3; ++q) {
       double kk = 0.0;
@@ -148,152 +158,186 @@ inline Mat3d rotation_of(const Vec3d& th) {
 
 }  // namespace detail
 
-// The part of G that a rigid motion of the vertices verts[0..n) changes, with vertex i at
-// z_i = c + R (x_i − c) + t (x_i the current iterate); friction's normal force λ = k_c d is
-// lagged at x^t, as in the vertex update.
+// ---- the per-vertex terms ---------------------------------------------------------------------
+// Every sum of the correction is over a body's vertices of one of these terms, taken in chunks of
+// RIGID_CHUNK vertices (each summed in order, then the chunk sums in order): the serial
+// correction below and a device backend's parallel one (a reduction per chunk) add the same
+// numbers in the same order, so they agree bit for bit.
+
+inline constexpr Index RIGID_CHUNK = 1024;
+
+// Mass and first moment about x0 of one vertex: {m, m (x − x0)}.
+struct RigidMass {
+  double m = 0.0;
+  Vec3d moment = Vec3d::zero();
+  VBD_HD RigidMass& operator+=(const RigidMass& o) {
+    m += o.m;
+    moment += o.moment;
+    return *this;
+  }
+};
+
+// g_q = Σ J_iᵀ ∇_i G (6) and the lower triangle of H_q = Σ J_iᵀ ∇²_ii G J_i (21, packed as
+// solve_sym6 reads it).
+struct RigidSystem {
+  double g[6] = {};
+  double A[21] = {};
+  VBD_HD RigidSystem& operator+=(const RigidSystem& o) {
+    for (int k = 0; k < 6; ++k) g[k] += o.g[k];
+    for (int k = 0; k < 21; ++k) A[k] += o.A[k];
+    return *this;
+  }
+};
+
 template <typename Real>
-double rigid_energy(const RigidStepView<Real>& s, const Index* verts, Index n, const Vec3d& c,
-                    const Mat3d& R, const Vec3d& t) {
-  double e = 0.0;
-  for (Index k = 0; k < n; ++k) {
-    const Index i = verts[k];
-    const Vec3d xi = cast<double>(s.x[i]);
-    const Vec3d z = c + R * (xi - c) + t;
-    e += 0.5 * double(s.mass[i]) * s.inv_h2 * squared_norm(z - cast<double>(s.y[i]));
-    for (int p = 0; p < s.num_planes; ++p) {
-      const auto& pl = s.planes[p];
-      const Vec3d nn = cast<double>(pl.normal), pp = cast<double>(pl.point);
-      const double d = dot(pp - z, nn);
-      if (d > 0.0) e += 0.5 * double(pl.k_c) * d * d;
-      if (pl.mu_c > Real(0)) {
-        const double d0 = dot(pp - cast<double>(s.x_t[i]), nn);  // λ lagged at x^t
-        if (d0 > 0.0) {
-          const Vec3d dx = z - cast<double>(s.x_t[i]);
-          const Vec3d u = dx - dot(dx, nn) * nn;
-          e += double(pl.mu_c) * double(pl.k_c) * d0 *
-               friction_f0(norm(u), double(pl.eps_v) * s.h);
-        }
+VBD_HD inline RigidMass rigid_mass_term(const RigidStepView<Real>& s, Index i, const Vec3d& x0) {
+  RigidMass r;
+  r.m = double(s.mass[i]);
+  r.moment = r.m * (cast<double>(s.x[i]) - x0);
+  return r;
+}
+
+// Vertex i's part of the G that a rigid motion changes, with the vertex at
+// z = c + R (x_i − c) + t (x_i the current iterate): inertia, the half spaces, and their
+// friction with λ = k_c d lagged at x^t, as in the vertex update.
+template <typename Real>
+VBD_HD inline double rigid_energy_term(const RigidStepView<Real>& s, Index i, const Vec3d& c,
+                                       const Mat3d& R, const Vec3d& t) {
+  const Vec3d xi = cast<double>(s.x[i]);
+  const Vec3d z = c + R * (xi - c) + t;
+  double e = 0.5 * double(s.mass[i]) * s.inv_h2 * squared_norm(z - cast<double>(s.y[i]));
+  for (int p = 0; p < s.num_planes; ++p) {
+    const auto& pl = s.planes[p];
+    const Vec3d nn = cast<double>(pl.normal), pp = cast<double>(pl.point);
+    const double d = dot(pp - z, nn);
+    if (d > 0.0) e += 0.5 * double(pl.k_c) * d * d;
+    if (pl.mu_c > Real(0)) {
+      const double d0 = dot(pp - cast<double>(s.x_t[i]), nn);  // λ lagged at x^t
+      if (d0 > 0.0) {
+        const Vec3d dx = z - cast<double>(s.x_t[i]);
+        const Vec3d u = dx - dot(dx, nn) * nn;
+        e += double(pl.mu_c) * double(pl.k_c) * d0 * friction_f0(norm(u), double(pl.eps_v) * s.h);
       }
     }
   }
   return e;
 }
 
-// Up to `iterations` accepted Gauss–Newton steps of the rigid correction of one body
-// (vertices verts[0..n)). `allowed(i, z)` says whether vertex i may move to z (a contact
-// displacement bound; return true when there is none); a step that moves a vertex where it
-// may not is halved like one that raises G. Each accepted motion is applied to x and to the
-// `extra` position arrays (e.g. an acceleration's history, so it sees no jump). Returns the
-// decrease of G (>= 0).
-template <typename Real, typename Allowed>
-double rigid_correct_body(const RigidStepView<Real>& s, const Index* verts, Index n,
-                          int iterations, Allowed&& allowed,
-                          std::span<Vec3T<Real>* const> extra = {}) {
-  if (n <= 0 || iterations <= 0) return 0.0;
-  // centre of mass
-  double M = 0.0;
-  Vec3d c = Vec3d::zero();
-  const Vec3d x0 = cast<double>(s.x[verts[0]]);
-  for (Index k = 0; k < n; ++k) {
-    const Index i = verts[k];
-    M += double(s.mass[i]);
-    c += double(s.mass[i]) * (cast<double>(s.x[i]) - x0);
+// Vertex i's J_iᵀ ∇_i G and J_iᵀ ∇²_ii G J_i (lower triangle), J_i = [I₃, −[x_i − c]×].
+template <typename Real>
+VBD_HD inline RigidSystem rigid_system_term(const RigidStepView<Real>& s, Index i, const Vec3d& c) {
+  const Vec3d xi = cast<double>(s.x[i]);
+  const double mh = double(s.mass[i]) * s.inv_h2;
+  Vec3d gi = mh * (xi - cast<double>(s.y[i]));
+  Mat3d Hi = mh * Mat3d::identity();
+  for (int p = 0; p < s.num_planes; ++p) {
+    const auto& pl = s.planes[p];
+    const Vec3d nn = cast<double>(pl.normal);
+    const double d = dot(cast<double>(pl.point) - xi, nn);
+    const double kc = double(pl.k_c);
+    if (d > 0.0) {
+      gi -= (kc * d) * nn;
+      for (int r = 0; r < 3; ++r)
+        for (int q = 0; q < 3; ++q) Hi(r, q) += kc * nn[r] * nn[q];
+    }
+    const double d_t = dot(cast<double>(pl.point) - cast<double>(s.x_t[i]), nn);
+    if (pl.mu_c > Real(0) && d_t > 0.0) {
+      // D = μ λ f0(‖u‖), λ = k_c d held fixed: ∇D = μ λ f1(s)/s u and, in the tangent
+      // plane, ∇²D = μ λ (f1'(s) ûûᵀ + f1(s)/s (I − ûûᵀ − nnᵀ)). The exact form matters
+      // here: along the sliding direction û a sliding contact's force is constant
+      // (f1' = 0), and the vertex update's isotropic f1(s)/s there would shrink the
+      // body's sliding step to almost nothing at low speed.
+      const Vec3d dx = xi - cast<double>(s.x_t[i]);
+      const Vec3d u = dx - dot(dx, nn) * nn;
+      const double sn = norm(u), eh = double(pl.eps_v) * s.h;
+      const double ml = double(pl.mu_c) * kc * d_t;
+      const double f1s = friction_f1_over_s(sn, eh);
+      const double df1 = sn < eh ? 2.0 / eh - 2.0 * sn / (eh * eh) : 0.0;
+      gi += (ml * f1s) * u;
+      const Vec3d uh = sn > 0.0 ? (1.0 / sn) * u : Vec3d::zero();
+      const double par = sn > 0.0 ? ml * df1 : ml * f1s;  // at s = 0: isotropic, 2/ε
+      for (int r = 0; r < 3; ++r)
+        for (int q = 0; q < 3; ++q) {
+          const double tan = (r == q ? 1.0 : 0.0) - nn[r] * nn[q];
+          Hi(r, q) += ml * f1s * (tan - uh[r] * uh[q]) + par * uh[r] * uh[q];
+        }
+    }
   }
-  if (!(M > 0.0)) return 0.0;
-  c = x0 + (1.0 / M) * c;
+  const Vec3d r = xi - c;
+  const Mat3d X = cross_matrix(r);
+  const Vec3d tq = cross(r, gi);
+  // J = [I, −X]: JᵀHJ = [[H, −HX], [XH, −XHX]]; its lower triangle
+  const Mat3d XH = X * Hi, XHX = XH * X;
+  RigidSystem out;
+  for (int a = 0; a < 3; ++a) {
+    out.g[a] = gi[a];
+    out.g[3 + a] = tq[a];
+  }
+  for (int a = 0; a < 6; ++a)
+    for (int b = 0; b <= a; ++b) {
+      double v;
+      if (a < 3) v = Hi(a, b);
+      else if (b < 3) v = XH(a - 3, b);
+      else v = -XHX(a - 3, b - 3);
+      out.A[a * (a + 1) / 2 + b] = v;
+    }
+  return out;
+}
+
+// A rigid motion z = c + R (x − c) + t applied to arr[i].
+template <typename Real>
+VBD_HD inline void rigid_move(Vec3T<Real>* arr, Index i, const Vec3d& c, const Mat3d& R,
+                              const Vec3d& t) {
+  arr[i] = cast<Real>(c + R * (cast<double>(arr[i]) - c) + t);
+}
+
+// ---- the correction of one body -----------------------------------------------------------------
+// The Gauss–Newton iteration, over a `Body` that provides the sums and the motion:
+//   Vec3d first()                             x of the body's first vertex
+//   RigidMass mass(x0)                        Σ rigid_mass_term          (chunked, in order)
+//   RigidSystem system(c)                     Σ rigid_system_term
+//   double energy(c, R, t)                    Σ rigid_energy_term
+//   bool allowed(c, R, t)                     every vertex may move there
+//   void move(c, R, t)                        applies the motion to x and the extra arrays
+// SerialBody runs them in one thread (the CPU solver, and a device thread per small body); a
+// device backend's parallel body launches them. Up to `iterations` accepted steps; returns the
+// decrease of G (>= 0).
+#if defined(__CUDACC__)
+#pragma nv_exec_check_disable  // a host-only Body (a backend's launches) is fine on the host
+#endif
+template <typename Body>
+VBD_HD double rigid_correct(Body& body, int iterations) {
+  using std::abs;
+  using std::isfinite;
+  if (iterations <= 0) return 0.0;
+  const Vec3d x0 = body.first();
+  const RigidMass mass = body.mass(x0);
+  if (!(mass.m > 0.0)) return 0.0;
+  Vec3d c = x0 + (1.0 / mass.m) * mass.moment;
   double decrease = 0.0;
   const Mat3d I3 = Mat3d::identity();
   for (int it = 0; it < iterations; ++it) {
-    // g_q and H_q at the current iterate
-    double g[6] = {}, A[6][6] = {};
-    for (Index k = 0; k < n; ++k) {
-      const Index i = verts[k];
-      const Vec3d xi = cast<double>(s.x[i]);
-      const double mh = double(s.mass[i]) * s.inv_h2;
-      Vec3d gi = mh * (xi - cast<double>(s.y[i]));
-      Mat3d Hi = mh * I3;
-      for (int p = 0; p < s.num_planes; ++p) {
-        const auto& pl = s.planes[p];
-        const Vec3d nn = cast<double>(pl.normal);
-        const double d = dot(cast<double>(pl.point) - xi, nn);
-        const double kc = double(pl.k_c);
-        if (d > 0.0) {
-          gi -= (kc * d) * nn;
-          for (int r = 0; r < 3; ++r)
-            for (int q = 0; q < 3; ++q) Hi(r, q) += kc * nn[r] * nn[q];
-        }
-        const double d_t = dot(cast<double>(pl.point) - cast<double>(s.x_t[i]), nn);
-        if (pl.mu_c > Real(0) && d_t > 0.0) {
-          // D = μ λ f0(‖u‖), λ = k_c d held fixed: ∇D = μ λ f1(s)/s u and, in the tangent
-          // plane, ∇²D = μ λ (f1'(s) ûûᵀ + f1(s)/s (I − ûûᵀ − nnᵀ)). The exact form matters
-          // here: along the sliding direction û a sliding contact's force is constant
-          // (f1' = 0), and the vertex update's isotropic f1(s)/s there would shrink the
-          // body's sliding step to almost nothing at low speed.
-          const Vec3d dx = xi - cast<double>(s.x_t[i]);
-          const Vec3d u = dx - dot(dx, nn) * nn;
-          const double sn = norm(u), eh = double(pl.eps_v) * s.h;
-          const double ml = double(pl.mu_c) * kc * d_t;
-          const double f1s = friction_f1_over_s(sn, eh);
-          const double df1 = sn < eh ? 2.0 / eh - 2.0 * sn / (eh * eh) : 0.0;
-          gi += (ml * f1s) * u;
-          const Vec3d uh = sn > 0.0 ? (1.0 / sn) * u : Vec3d::zero();
-          const double par = sn > 0.0 ? ml * df1 : ml * f1s;  // at s = 0: isotropic, 2/ε
-          for (int r = 0; r < 3; ++r)
-            for (int q = 0; q < 3; ++q) {
-              const double tan = (r == q ? 1.0 : 0.0) - nn[r] * nn[q];
-              Hi(r, q) += ml * f1s * (tan - uh[r] * uh[q]) + par * uh[r] * uh[q];
-            }
-        }
-      }
-      const Vec3d r = xi - c;
-      const Mat3d X = cross_matrix(r);
-      const Vec3d tq = cross(r, gi);
-      // J = [I, −X]: JᵀHJ = [[H, −HX], [XH, −XHX]]
-      const Mat3d HX = Hi * X, XH = X * Hi, XHX = X * HX;
-      for (int a = 0; a < 3; ++a) {
-        g[a] += gi[a];
-        g[3 + a] += tq[a];
-        for (int b = 0; b < 3; ++b) {
-          A[a][b] += Hi(a, b);
-          A[a][3 + b] -= HX(a, b);
-          A[3 + a][b] += XH(a, b);
-          A[3 + a][3 + b] -= XHX(a, b);
-        }
-      }
-    }
+    const RigidSystem sys = body.system(c);
     double nb[6], q[6];
-    for (int a = 0; a < 6; ++a) nb[a] = -g[a];
-    detail::solve_sym6(A, nb, q);
+    for (int a = 0; a < 6; ++a) nb[a] = -sys.g[a];
+    detail::solve_sym6(sys.A, nb, q);
     bool finite = true;
-    for (double v : q) finite = finite && std::isfinite(v);
+    for (double v : q) finite = finite && isfinite(v);
     if (!finite) break;
     const Vec3d t0{{q[0], q[1], q[2]}}, th0{{q[3], q[4], q[5]}};
-    const double e0 = rigid_energy(s, verts, n, c, I3, Vec3d::zero());
+    const double e0 = body.energy(c, I3, Vec3d::zero());
     // predicted decrease −½ gᵀq; stop once it is at the rounding level of G's part
     double pred = 0.0;
-    for (int a = 0; a < 6; ++a) pred -= 0.5 * g[a] * q[a];
-    if (!(pred > 1e-14 * std::abs(e0))) break;
+    for (int a = 0; a < 6; ++a) pred -= 0.5 * sys.g[a] * q[a];
+    if (!(pred > 1e-14 * abs(e0))) break;
     bool accepted = false;
     for (double alpha = 1.0; alpha > 1.0 / 64.0; alpha *= 0.5) {
       const Mat3d R = detail::rotation_of(alpha * th0);
       const Vec3d t = alpha * t0;
-      const double e1 = rigid_energy(s, verts, n, c, R, t);
+      const double e1 = body.energy(c, R, t);
       if (!(e1 < e0)) continue;
-      bool ok = true;
-      for (Index k = 0; k < n && ok; ++k) {
-        const Index i = verts[k];
-        const Vec3d z = c + R * (cast<double>(s.x[i]) - c) + t;
-        ok = allowed(i, cast<Real>(z));
-      }
-      if (!ok) continue;
-      auto move = [&](Vec3T<Real>* arr) {
-        for (Index k = 0; k < n; ++k) {
-          const Index i = verts[k];
-          arr[i] = cast<Real>(c + R * (cast<double>(arr[i]) - c) + t);
-        }
-      };
-      move(s.x);
-      for (Vec3T<Real>* arr : extra) move(arr);
+      if (!body.allowed(c, R, t)) continue;
+      body.move(c, R, t);
       c = c + t;  // the centre of mass moves with the body
       decrease += e0 - e1;
       accepted = true;
@@ -302,6 +346,74 @@ double rigid_correct_body(const RigidStepView<Real>& s, const Index* verts, Inde
     if (!accepted) break;
   }
   return decrease;
+}
+
+// A body's sums in one thread: vertices verts[0..n), in chunks of RIGID_CHUNK.
+template <typename Real, typename Allowed>
+struct SerialBody {
+  const RigidStepView<Real>& s;
+  const Index* verts;
+  Index n;
+  const Allowed& allow;
+  Vec3T<Real>* const* extra;  // num_extra arrays moved along with x
+  int num_extra;
+
+  template <typename T, typename Term>
+  VBD_HD T chunked(const Term& term) const {
+    T total{};
+    for (Index b = 0; b < n; b += RIGID_CHUNK) {
+      const Index e = b + RIGID_CHUNK < n ? b + RIGID_CHUNK : n;
+      T part{};
+      for (Index k = b; k < e; ++k) part += term(verts[k]);
+      total += part;
+    }
+    return total;
+  }
+  VBD_HD Vec3d first() const { return cast<double>(s.x[verts[0]]); }
+  VBD_HD RigidMass mass(const Vec3d& x0) const {
+    return chunked<RigidMass>([&](Index i) { return rigid_mass_term(s, i, x0); });
+  }
+  VBD_HD RigidSystem system(const Vec3d& c) const {
+    return chunked<RigidSystem>([&](Index i) { return rigid_system_term(s, i, c); });
+  }
+  VBD_HD double energy(const Vec3d& c, const Mat3d& R, const Vec3d& t) const {
+    return chunked<double>([&](Index i) { return rigid_energy_term(s, i, c, R, t); });
+  }
+  VBD_HD bool allowed(const Vec3d& c, const Mat3d& R, const Vec3d& t) const {
+    for (Index k = 0; k < n; ++k) {
+      const Index i = verts[k];
+      if (!allow(i, cast<Real>(c + R * (cast<double>(s.x[i]) - c) + t))) return false;
+    }
+    return true;
+  }
+  VBD_HD void move(const Vec3d& c, const Mat3d& R, const Vec3d& t) const {
+    for (int a = -1; a < num_extra; ++a) {
+      Vec3T<Real>* arr = a < 0 ? s.x : extra[a];
+      for (Index k = 0; k < n; ++k) rigid_move(arr, verts[k], c, R, t);
+    }
+  }
+};
+
+// The rigid-mode correction of one body (vertices verts[0..n)) in one thread. `allowed(i, z)`
+// says whether vertex i may move to z (a contact displacement bound; return true when there is
+// none); a step that moves a vertex where it may not is halved like one that raises G. Each
+// accepted motion is applied to x and to the `extra` position arrays (e.g. an acceleration's
+// history, so it sees no jump). Returns the decrease of G (>= 0).
+template <typename Real, typename Allowed>
+VBD_HD double rigid_correct_body(const RigidStepView<Real>& s, const Index* verts, Index n,
+                                 int iterations, const Allowed& allowed,
+                                 Vec3T<Real>* const* extra, int num_extra) {
+  if (n <= 0 || iterations <= 0) return 0.0;
+  SerialBody<Real, Allowed> body{s, verts, n, allowed, extra, num_extra};
+  return rigid_correct(body, iterations);
+}
+
+// Host form: the extra arrays as a span.
+template <typename Real, typename Allowed>
+double rigid_correct_body(const RigidStepView<Real>& s, const Index* verts, Index n,
+                          int iterations, Allowed&& allowed,
+                          std::span<Vec3T<Real>* const> extra = {}) {
+  return rigid_correct_body(s, verts, n, iterations, allowed, extra.data(), int(extra.size()));
 }
 
 }  // namespace vbd

@@ -69,6 +69,119 @@ struct StepFlags {
     clamped = clamped || c.clamped;
   }
 };
+// What a non-finite vertex update met, for StepReport::message: vertex i of `model` at the
+// positions x, and the incident elements whose force or Hessian is not finite (every backend
+// reports it the same way).
+template <typename Real, typename Elements>
+std::string describe_non_finite(const Model<Real, Elements>& model, const Vec3T<Real>* x, Index i) {
+  using Vec3 = Vec3T<Real>;
+  using Mat3 = Mat3T<Real>;
+  std::string msg = "non-finite value at vertex " + std::to_string(i);
+  if (!all_finite(x[i])) msg += " (its position is non-finite)";
+  std::string elements;
+  std::apply(
+      [&](const auto&... block) {
+        (
+            [&](const auto& b) {
+              if (b.empty()) return;
+              using E = typename std::remove_cvref_t<decltype(b)>::Type;
+              for (const Incidence inc : b.incident(i)) {
+                const auto& e = b.elements[inc.element];
+                Vec3 xs[E::VERTICES];
+                for (int q = 0; q < E::VERTICES; ++q) xs[q] = x[e.v[q]];
+                Vec3 f = Vec3::zero();
+                Mat3 H = Mat3::zero();
+                E::template accumulate<false>(e, xs, int(inc.local), f, H);
+                if (!all_finite(f) || !all_finite(H))
+                  elements += std::string(elements.empty() ? "" : ", ") + E::NAME + " " +
+                              std::to_string(inc.element);
+              }
+            }(block),
+            ...);
+      },
+      model.blocks());
+  if (!elements.empty()) msg += "; element(s) with a non-finite force or Hessian: " + elements;
+  else msg += "; its 3x3 solve produced a non-finite update (ill-conditioned H)";
+  return msg;
+}
+
+// The free vertices of each color (colors without one left out), in the model's coloring order:
+// the sweep's groups.
+template <typename Real, typename Elements>
+std::vector<std::vector<Index>> free_color_groups(const Model<Real, Elements>& model,
+                                                  std::span<const VertexConstraint> cons) {
+  std::vector<std::vector<Index>> groups;
+  const auto& col = model.coloring();
+  for (int c = 0; c < col.num_colors(); ++c) {
+    std::vector<Index> g;
+    for (Index v : col.group(c))
+      if (cons[v] != VertexConstraint::fixed) g.push_back(v);
+    if (!g.empty()) groups.push_back(std::move(g));
+  }
+  return groups;
+}
+
+// The free bodies of the rigid-mode correction (docs/method.md §13): connected components of free
+// vertices. A body with an element whose energy a rigid motion changes (a tether to the world,
+// say: energy/traits.hpp) is not free, since the correction leaves elements out.
+template <typename Real, typename Elements>
+BodyPartition rigid_free_bodies(const Model<Real, Elements>& model,
+                                std::span<const VertexConstraint> cons) {
+  std::vector<unsigned char> anchored;
+  std::apply(
+      [&](const auto&... block) {
+        (
+            [&](const auto& b) {
+              using E = typename std::remove_cvref_t<decltype(b)>::Type;
+              if constexpr (!rigid_invariant<E>()) {
+                if (b.empty()) return;
+                anchored.resize(cons.size(), 0);
+                for (const auto& e : b.elements)
+                  for (int q = 0; q < E::VERTICES; ++q) anchored[e.v[q]] = 1;
+              }
+            }(block),
+            ...);
+      },
+      model.blocks());
+  return free_bodies(
+      model.vertex_graph(),
+      [&](Index v) {
+        return cons[v] == VertexConstraint::free && (anchored.empty() || !anchored[v]);
+      },
+      std::span<const Real>(model.masses()));
+}
+
+// The largest λ/μ (Lamé) of the element types that state one (energy/traits.hpp), 0 without.
+template <typename Real, typename Elements>
+double max_lame_ratio(const Model<Real, Elements>& model) {
+  double r = 0.0;
+  std::apply(
+      [&](const auto&... block) {
+        (
+            [&](const auto& b) {
+              using E = typename std::remove_cvref_t<decltype(b)>::Type;
+              if constexpr (HasLameRatio<E>)
+                for (const auto& e : b.elements) r = std::max(r, E::lame_ratio(e));
+            }(block),
+            ...);
+      },
+      model.blocks());
+  return r;
+}
+
+// The failure checks at the end of a step (every backend's): no_progress when every attempted
+// update (sweeps × free vertices) was skipped or the residual is not finite (false, with the
+// report's status and message set), the stalled flag when the residual did not fall.
+bool check_step_progress(StepReport& report, const SolverSettings& settings, int sweeps,
+                         Index num_free, long long skipped, double force_scale);
+
+// ω of the n-th Chebyshev sweep (docs/method.md §7), from the previous ω.
+inline double chebyshev_omega(int n, double rho, double previous) {
+  const double rho2 = rho * rho;
+  if (n <= 1) return 1.0;
+  if (n == 2) return 2.0 / (2.0 - rho2);
+  return 4.0 / (4.0 - rho2 * previous);
+}
 }  // namespace detail
 
 // ElementsT: the model's element types (Model's second parameter; the built-in six by default).
@@ -346,19 +459,7 @@ Solver<Real, Elements>::Solver(std::shared_ptr<const ModelType> model, const Sol
   m_y = m_x;
   m_target = m_x;
   m_in_contact.assign(n, 0);
-  // The largest λ/μ of the element types that state one (energy/traits.hpp).
-  std::apply(
-      [&](const auto&... block) {
-        (
-            [&](const auto& b) {
-              using E = typename std::remove_cvref_t<decltype(b)>::Type;
-              if constexpr (HasLameRatio<E>)
-                for (const auto& e : b.elements)
-                  m_max_lame_ratio = std::max(m_max_lame_ratio, E::lame_ratio(e));
-            }(block),
-            ...);
-      },
-      m_model->blocks());
+  m_max_lame_ratio = detail::max_lame_ratio(*m_model);
 }
 
 template <typename Real, typename Elements>
@@ -380,41 +481,10 @@ void Solver<Real, Elements>::set_contacts(std::shared_ptr<ContactSet<Real>> cont
 
 template <typename Real, typename Elements>
 void Solver<Real, Elements>::build_groups() {
-  m_groups.clear();
-  const auto& col = m_model->coloring();
-  const auto& cons = m_cons;
-  for (int c = 0; c < col.num_colors(); ++c) {
-    std::vector<Index> g;
-    for (Index v : col.group(c))
-      if (cons[v] != VertexConstraint::fixed) g.push_back(v);
-    if (!g.empty()) m_groups.push_back(std::move(g));
-  }
+  m_groups = detail::free_color_groups(*m_model, std::span<const VertexConstraint>(m_cons));
   m_num_free = 0;
   for (const auto& g : m_groups) m_num_free += Index(g.size());
-  // A body with an element whose energy a rigid motion changes (a tether to the world, say:
-  // energy/traits.hpp) is not free for the rigid correction, which leaves elements out.
-  std::vector<unsigned char> anchored;
-  std::apply(
-      [&](const auto&... block) {
-        (
-            [&](const auto& b) {
-              using E = typename std::remove_cvref_t<decltype(b)>::Type;
-              if constexpr (!rigid_invariant<E>()) {
-                if (b.empty()) return;
-                anchored.resize(cons.size(), 0);
-                for (const auto& e : b.elements)
-                  for (int q = 0; q < E::VERTICES; ++q) anchored[e.v[q]] = 1;
-              }
-            }(block),
-            ...);
-      },
-      m_model->blocks());
-  m_bodies = free_bodies(
-      m_model->vertex_graph(),
-      [&](Index v) {
-        return cons[v] == VertexConstraint::free && (anchored.empty() || !anchored[v]);
-      },
-      std::span<const Real>(m_model->masses()));
+  m_bodies = detail::rigid_free_bodies(*m_model, std::span<const VertexConstraint>(m_cons));
 }
 
 template <typename Real, typename Elements>
@@ -1089,34 +1159,7 @@ double Solver<Real, Elements>::residual_norm() const {
 
 template <typename Real, typename Elements>
 std::string Solver<Real, Elements>::describe_non_finite(Index i) const {
-  std::string msg = "non-finite value at vertex " + std::to_string(i);
-  if (!all_finite(m_x[i])) msg += " (its position is non-finite)";
-  std::string elements;
-  const Vec3* x = m_x.data();
-  std::apply(
-      [&](const auto&... block) {
-        (
-            [&](const auto& b) {
-              if (b.empty()) return;
-              using E = typename std::remove_cvref_t<decltype(b)>::Type;
-              for (const Incidence inc : b.incident(i)) {
-                const auto& e = b.elements[inc.element];
-                Vec3 xs[E::VERTICES];
-                for (int q = 0; q < E::VERTICES; ++q) xs[q] = x[e.v[q]];
-                Vec3 f = Vec3::zero();
-                Mat3 H = Mat3::zero();
-                E::template accumulate<false>(e, xs, int(inc.local), f, H);
-                if (!all_finite(f) || !all_finite(H))
-                  elements += std::string(elements.empty() ? "" : ", ") + E::NAME + " " +
-                              std::to_string(inc.element);
-              }
-            }(block),
-            ...);
-      },
-      m_model->blocks());
-  if (!elements.empty()) msg += "; element(s) with a non-finite force or Hessian: " + elements;
-  else msg += "; its 3x3 solve produced a non-finite update (ill-conditioned H)";
-  return msg;
+  return detail::describe_non_finite(*m_model, m_x.data(), i);
 }
 
 template <typename Real, typename Elements>
@@ -1204,10 +1247,7 @@ bool Solver<Real, Elements>::sweep_colors() {
 template <typename Real, typename Elements>
 void Solver<Real, Elements>::accelerate() {
   ++m_cheb_n;
-  const double rho2 = m_settings.chebyshev_rho * m_settings.chebyshev_rho;
-  if (m_cheb_n == 1) m_omega = 1.0;
-  else if (m_cheb_n == 2) m_omega = 2.0 / (2.0 - rho2);
-  else m_omega = 4.0 / (4.0 - rho2 * m_omega);
+  m_omega = detail::chebyshev_omega(m_cheb_n, m_settings.chebyshev_rho, m_omega);
   if (m_cheb_n >= 2) {
     if (m_settings.chebyshev_guard) m_cheb_xbar = m_x;
     const Real w = Real(m_omega);
@@ -1325,31 +1365,8 @@ void Solver<Real, Elements>::measure_initial_residual() {
 
 template <typename Real, typename Elements>
 bool Solver<Real, Elements>::check_progress() {
-  const long long attempted = (long long)m_sweeps * (long long)m_num_free;
-  const long long skipped = m_flags.skipped;
-  if (attempted > 0 && skipped >= attempted) {
-    m_report.status = StepStatus::no_progress;
-    m_report.message = "every vertex update of the step was skipped (" +
-                       std::to_string(skipped) +
-                       " updates): the 3x3 system H_i is numerically singular at every vertex "
-                       "(stiffness or mass out of the scalar type's range?)";
-    return false;
-  }
-  const bool measured = m_settings.report_residual || m_settings.residual_tolerance > 0;
-  if (measured) {
-    const double r0 = m_report.initial_residual, r = m_report.final_residual;
-    // final_residual stays −1 when no check ran (a tolerance, no report, too few sweeps)
-    if (!std::isfinite(r0) || !std::isfinite(r) || !std::isfinite(m_report.relative_residual)) {
-      m_report.status = StepStatus::no_progress;
-      m_report.message = std::string("the step's residual is not finite (") +
-                         (std::isfinite(r0) ? "at the end" : "at the initial guess") +
-                         "): forces overflow the scalar type";
-      return false;
-    }
-    m_report.stalled = m_sweeps > 0 && m_force_scale > 0.0 && r0 > 1e-6 * m_force_scale &&
-                       m_report.relative_residual > m_settings.stall_ratio;
-  }
-  return true;
+  return detail::check_step_progress(m_report, m_settings, m_sweeps, m_num_free, m_flags.skipped,
+                                     m_force_scale);
 }
 
 template <typename Real, typename Elements>
