@@ -20,6 +20,7 @@ if(VBD_BUILD_TESTS)
 
   # Runs the app and checks its exit code, its output and optionally a file it must write:
   #   cmake -DEXE=... -DARGS=a|b|c -DEXPECT_RC=N [-DEXPECT_REGEX=...] [-DEXPECT_FILE=...]
+  #   (EXPECT_RC: an exit code, or alternatives: "0|1")
   #         [-DCLEAN_DIR=...] -P vbd_app_check.cmake
   set(VBD_APP_CHECK ${CMAKE_CURRENT_BINARY_DIR}/vbd_app_check.cmake)
   file(WRITE ${VBD_APP_CHECK} [=[
@@ -29,7 +30,7 @@ if(CLEAN_DIR)
 endif()
 execute_process(COMMAND "${EXE}" ${args} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 message("${out}${err}")
-if(NOT rc STREQUAL EXPECT_RC)
+if(NOT rc MATCHES "^(${EXPECT_RC})$")
   message(FATAL_ERROR "vbd ${args}: exit code ${rc}, expected ${EXPECT_RC}")
 endif()
 if(DEFINED EXPECT_REGEX AND NOT "${out}${err}" MATCHES "${EXPECT_REGEX}")
@@ -94,6 +95,13 @@ endif()
     vbd_app_test(vbd_app.scene_file_backend_omp RC 0
                  ARGS run ${PROJECT_SOURCE_DIR}/scenes/tet_pendulum.json --frames 2 --quiet --backend omp
                  REGEX "backend omp")
+  endif()
+  if(TARGET vbd_cuda)
+    # Runs where a GPU is, refuses with its reason where none is.
+    vbd_app_test(vbd_app.run_beam_backend_cuda RC "0|1" ARGS run beam --frames 3 --quiet --backend cuda
+                 REGEX "(backend cuda|CudaSolver: no device to run on)")
+    vbd_app_test(vbd_app.backend_omp_with_cuda RC 1 ARGS run beam --backend omp
+                 REGEX "device backend is the CUDA one")
   endif()
 
   # Scene files: every scenes/*.json for 2 frames; the file's frames/substeps are defaults that

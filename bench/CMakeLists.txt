@@ -58,7 +58,7 @@ endif()
                  FILE ${out}/vu.csv ARGS --sizes 125 --reals double --reps 1 --sweeps 1
                  --warmup 0 --threads 1 --csv ${out}/vu.csv)
   if(TARGET bench_cuda)
-    vbd_bench_test(cuda_tiny bench_cuda 0 "(beams,cuda::CudaSolver,omp,double,[0-9]+,[0-9]+,3,1,|no device)"
+    vbd_bench_test(cuda_tiny bench_cuda 0 "(beams,cuda::CudaSolver,(cuda|omp),double,[0-9]+,[0-9]+,3,1,|no device)"
                    ARGS --scenes beams,ball,cloth --scale 0.05 --steps 1 --warmup 0 --iterations 3
                    --reals double --cpu --csv ${out}/cuda.csv)
   endif()

@@ -6,10 +6,10 @@
 //              [--iterations N] [--reals float,double] [--cpu] [--csv PATH]
 //
 // Scenes (built in code; --scale multiplies every cell count, 1 = the sizes below):
-//   beams  twisting-beams class: four 1 m Neo-Hookean beams (96×10×10 cells each, ~97K
-//          vertices, ~480K tets), ends turned opposite ways, no gravity, 100 sweeps
+//   beams  twisting-beams class: four 1 m Neo-Hookean beams (120×13×13 cells each, 94,864
+//          vertices, 405,600 tets), ends turned opposite ways, no gravity, 100 sweeps
 //          (paper, RTX 4090: 60 ms per step at 100 iterations, 97K vertices, 266K tets)
-//   ball   squishy-ball class: a Neo-Hookean tet ball (~230K vertices) dropped on a frictional
+//   ball   squishy-ball class: a Neo-Hookean tet ball (250,047 vertices, 1.43M tets) dropped on a frictional
 //          ground plane, 120 sweeps (paper, RTX 4090: 15 ms per step at 120 iterations; its
 //          ball also has self-contact, which the device backend does not run yet)
 //   cloth  a 256×256 StVK cloth with bending, pinned at two corners, 20 sweeps
@@ -54,7 +54,7 @@ struct Options {
 constexpr const char* USAGE =
     "usage: bench_cuda [--scenes beams,ball,cloth] [--scale S] [--steps 5] [--warmup 2]\n"
     "         [--iterations N] [--reals float,double] [--cpu] [--csv PATH]\n"
-    "  --scale: multiplies the scenes' cell counts (1: ~97K, ~230K vertices, 257^2 cloth)\n"
+    "  --scale: multiplies the scenes' cell counts (1: 94,864, 250,047, 66,049 vertices)\n"
     "  --cpu: also time vbd::Solver on the same scene\n";
 
 Options parse(bench::Args& a) {
@@ -95,7 +95,7 @@ SceneSpec<Real> make_scene(const std::string& name, double s) {
     for (int b = 0; b < 4; ++b) {
       const Vec3d origin{{-0.5, 1.0, -0.3 + 0.2 * b}};
       const TetMesh mesh =
-          make_tet_box(scaled(96, s), scaled(10, s), scaled(10, s), {{1.0, 0.1, 0.1}}, origin);
+          make_tet_box(scaled(120, s), scaled(13, s), scaled(13, s), {{1.0, 0.1, 0.1}}, origin);
       const Index first = m.add_tet_mesh(mesh, mat, "beam");
       std::vector<Index> left, right;
       for (std::size_t i = 0; i < mesh.X.size(); ++i) {

@@ -6,7 +6,9 @@
 #
 # vbd::cuda_omp runs the device code on the CPU cores: CI runs the backend's whole test suite on
 # it, on machines with nvcc and no GPU. Thrust is the CUDA toolkit's (CCCL); no GPU or CUDA
-# runtime is needed for the OpenMP build. A program links one of the two.
+# runtime is needed for the OpenMP build. A program links one of the two: both define the same
+# classes, and CMake refuses a target that links both (VBD_DEVICE_SYSTEM, a compatible
+# interface string).
 # Included from the top-level CMakeLists.txt after the vbd target is defined.
 
 set(_vbd_thrust_hints)
@@ -28,6 +30,8 @@ if(VBD_WITH_DEVICE_OMP AND VBD_THRUST_INCLUDE_DIR AND TARGET OpenMP::OpenMP_CXX)
   # as in libvbd and the two solvers agree bit for bit.
   target_compile_options(vbd_cuda_omp PRIVATE $<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang>:-fno-math-errno>)
   target_link_libraries(vbd_cuda_omp PUBLIC vbd PRIVATE OpenMP::OpenMP_CXX $<BUILD_INTERFACE:vbd_warnings>)
+  set_property(TARGET vbd_cuda_omp PROPERTY INTERFACE_VBD_DEVICE_SYSTEM omp)
+  set_property(TARGET vbd_cuda_omp APPEND PROPERTY COMPATIBLE_INTERFACE_STRING VBD_DEVICE_SYSTEM)
   message(STATUS "vbd: device backend on Thrust's OpenMP system (vbd::cuda_omp), Thrust in ${VBD_THRUST_INCLUDE_DIR}")
 elseif(VBD_WITH_DEVICE_OMP)
   message(STATUS "vbd: no Thrust headers or no OpenMP: vbd::cuda_omp is not built")
@@ -47,4 +51,6 @@ if(VBD_WITH_CUDA)
   target_compile_options(vbd_cuda PRIVATE
     $<$<COMPILE_LANGUAGE:CUDA>:--Werror=cross-execution-space-call --Werror=all-warnings>)
   target_link_libraries(vbd_cuda PUBLIC vbd PRIVATE CUDA::cudart)
+  set_property(TARGET vbd_cuda PROPERTY INTERFACE_VBD_DEVICE_SYSTEM cuda)
+  set_property(TARGET vbd_cuda APPEND PROPERTY COMPATIBLE_INTERFACE_STRING VBD_DEVICE_SYSTEM)
 endif()

@@ -29,7 +29,7 @@ nvidia-smi > "$out/nvidia-smi.txt" 2>&1 || echo "nvidia-smi: none" >> "$status"
 jobs=$(nproc 2>/dev/null || echo 4)
 step configure configure.log cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DVBD_WITH_CUDA=ON \
   -DCMAKE_CUDA_ARCHITECTURES=native -DVBD_BUILD_TESTS=ON -DVBD_BUILD_BENCHMARKS=ON \
-  -DVBD_BUILD_APPS=ON -DVBD_BUILD_FUZZERS=OFF || { cat "$status"; exit 1; }
+  -DVBD_BUILD_APPS=ON -DVBD_BUILD_FUZZERS=OFF -DVBD_WITH_DEVICE_OMP=OFF || { cat "$status"; exit 1; }
 step build build.log cmake --build "$build" -j "$jobs" --target vbd_cuda_gpu_tests bench_cuda vbd_app \
   || { cat "$status"; exit 1; }
 step gpu_tests gpu_tests.log "$build/tests/cuda/vbd_cuda_gpu_tests"

@@ -6,7 +6,11 @@
 //   launch(n, f)     f(i) for i in [0, n), in parallel: thrust::for_each over a counting range
 //   ChunkedSum       Σ terms[k] in chunks of 1024 summed in order, the chunks summed in order on
 //                    the host: the CPU Solver's chunked_sum, so sums agree bit for bit
-//   reduce_chunks    the same shape for any (term, merge), e.g. a color's update flags
+//   Partials<T>      the same shape for any (term, merge)
+//   atomic_*         the few order-independent flags a launch raises (min and add of integers)
+//
+// On CUDA the launches do not wait (thrust::cuda::par_nosync): work queues on the default stream
+// and the host waits only where it reads a result back (a download, a reduction's partials).
 //
 // Reductions use preallocated chunk buffers rather than thrust::reduce, whose temporary storage
 // would be a device allocation per call.
@@ -18,6 +22,11 @@
 #include <thrust/for_each.h>
 #include <thrust/iterator/counting_iterator.h>
 
+#if THRUST_DEVICE_SYSTEM == THRUST_DEVICE_SYSTEM_CUDA
+#include <thrust/system/cuda/execution_policy.h>
+#endif
+
+#include <atomic>
 #include <cstddef>
 #include <span>
 #include <utility>
@@ -27,6 +36,12 @@
 #include "vbd/core/types.hpp"
 
 namespace vbd::cuda::detail {
+
+#if THRUST_DEVICE_SYSTEM == THRUST_DEVICE_SYSTEM_CUDA
+inline auto policy() { return thrust::cuda::par_nosync; }
+#else
+inline auto policy() { return thrust::device; }
+#endif
 
 inline long long& allocation_counter() {
   static long long n = 0;
@@ -66,7 +81,7 @@ class Buffer {
   // Device → device (resizing to o's size).
   void copy_from(const Buffer& o) {
     resize(o.size());
-    if (o.size() > 0) thrust::copy(thrust::device, o.m_v.begin(), o.m_v.end(), m_v.begin());
+    if (o.size() > 0) thrust::copy(policy(), o.m_v.begin(), o.m_v.end(), m_v.begin());
   }
   void swap(Buffer& o) noexcept { m_v.swap(o.m_v); }
   friend void swap(Buffer& a, Buffer& b) noexcept { a.swap(b); }
@@ -75,12 +90,39 @@ class Buffer {
   thrust::device_vector<T> m_v;
 };
 
-// f(i) for every i in [0, n), in parallel; returns when all are done.
+// f(i) for every i in [0, n), in parallel (queued on CUDA, done on return elsewhere).
 template <typename F>
 void launch(Index n, const F& f) {
   if (n <= 0) return;
-  thrust::for_each(thrust::device, thrust::counting_iterator<Index>(0),
+  thrust::for_each(policy(), thrust::counting_iterator<Index>(0),
                    thrust::counting_iterator<Index>(n), f);
+}
+
+// Integer flags raised from inside a launch; the result does not depend on the order.
+using Flag = unsigned long long;
+VBD_HD inline Flag atomic_load(const Flag* p) {
+#if defined(__CUDA_ARCH__)
+  return *reinterpret_cast<const volatile Flag*>(p);
+#else
+  return std::atomic_ref<Flag>(*const_cast<Flag*>(p)).load(std::memory_order_relaxed);
+#endif
+}
+VBD_HD inline void atomic_min(Flag* p, Flag v) {
+#if defined(__CUDA_ARCH__)
+  atomicMin(p, v);
+#else
+  std::atomic_ref<Flag> a(*p);
+  Flag cur = a.load(std::memory_order_relaxed);
+  while (v < cur && !a.compare_exchange_weak(cur, v, std::memory_order_relaxed)) {
+  }
+#endif
+}
+VBD_HD inline void atomic_add(Flag* p, Flag v) {
+#if defined(__CUDA_ARCH__)
+  atomicAdd(p, v);
+#else
+  std::atomic_ref<Flag>(*p).fetch_add(v, std::memory_order_relaxed);
+#endif
 }
 
 constexpr Index CHUNK = 1024;  // the CPU solver's chunked_sum grain

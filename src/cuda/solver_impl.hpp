@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <string>
 #include <tuple>
@@ -257,45 +258,46 @@ struct ForceScaleF {
   }
 };
 
-// The sweep: one kernel::update_vertex per vertex of a color.
+static_assert(CHUNK == RIGID_CHUNK, "the rigid sums must be chunked as SerialBody chunks them");
+
+// What a sweep's updates found (the CPU's ChunkFlags), raised from inside the launches so the
+// host reads them once per sweep: singular updates, and the first failing color with its lowest
+// non-finite vertex as one key, (color << 32) | vertex, kept by an atomic min.
+struct SweepFlags {
+  Flag bad_key;
+  Flag skipped;
+};
+constexpr Flag NO_BAD = ~Flag(0);
+
+struct ResetSweepFlagsF {
+  SweepFlags* f;
+  VBD_HD void operator()(Index) const {
+    f->bad_key = NO_BAD;
+    f->skipped = 0;
+  }
+};
+
+// The sweep: one kernel::update_vertex per vertex of a color. Once a color met a non-finite
+// update the later colors do nothing (the CPU stops there and restores the step; the state at
+// that point is what the message describes).
 template <bool PROJECT, typename Real, typename View>
 struct UpdateF {
   View s;
   kernel::UpdateParams<Real> p;
   const Index* verts;
-  unsigned char* outcome;  // per vertex of the color
   unsigned char* in_contact;
+  SweepFlags* flags;
+  Flag color;
   VBD_HD void operator()(Index k) const {
+    if ((atomic_load(&flags->bad_key) >> 32) < color) return;
     const Index i = verts[k];
     kernel::NoExtra extra;
     bool contact = false;
     const kernel::UpdateOutcome r = kernel::update_vertex<PROJECT>(s, i, p, extra, contact);
     in_contact[i] = contact ? 1 : 0;
-    outcome[k] = static_cast<unsigned char>(r);
-  }
-};
-
-// What a color's updates found (ChunkFlags): singular updates, lowest non-finite vertex.
-struct ColorFlags {
-  long long skipped;
-  Index bad;
-};
-constexpr Index NO_VERTEX = 2147483647;  // std::numeric_limits<Index>::max(), in device code
-static_assert(NO_VERTEX == std::numeric_limits<Index>::max());
-struct ColorFlagsOf {
-  const Index* verts;
-  const unsigned char* outcome;
-  VBD_HD ColorFlags operator()(Index k) const {
-    const auto r = static_cast<kernel::UpdateOutcome>(outcome[k]);
-    ColorFlags f{0, NO_VERTEX};
-    if (r == kernel::UpdateOutcome::singular) f.skipped = 1;
-    if (r == kernel::UpdateOutcome::non_finite) f.bad = verts[k];
-    return f;
-  }
-};
-struct ColorFlagsMerge {
-  VBD_HD ColorFlags operator()(const ColorFlags& a, const ColorFlags& b) const {
-    return {a.skipped + b.skipped, a.bad < b.bad ? a.bad : b.bad};
+    if (r == kernel::UpdateOutcome::singular) atomic_add(&flags->skipped, 1);
+    else if (r == kernel::UpdateOutcome::non_finite)
+      atomic_min(&flags->bad_key, (color << 32) | Flag(std::uint32_t(i)));
   }
 };
 
@@ -482,7 +484,6 @@ struct CudaSolver<Real>::Impl {
   // colors of free vertices, bodies
   std::vector<Index> group_offsets{0};
   detail::Buffer<Index> group_vertices;
-  detail::Buffer<unsigned char> outcome;
   Index num_free = 0;
   BodyPartition bodies;
   detail::Buffer<Index> body_offsets, body_vertices;
@@ -499,7 +500,7 @@ struct CudaSolver<Real>::Impl {
   detail::Buffer<double> terms;
   detail::ChunkedSum sum;
   detail::Partials<long long> counts;
-  detail::Partials<detail::ColorFlags> flags;
+  detail::Buffer<detail::SweepFlags> sweep_flags;  // one
   detail::Partials<RigidMass> rigid_mass_sums;
   detail::Partials<RigidSystem> rigid_system_sums;
   detail::Partials<double> rigid_energy_sums;
@@ -555,7 +556,6 @@ struct CudaSolver<Real>::Impl {
     std::vector<unsigned char> zb(std::size_t(n), 0);
     in_contact.assign(zb);
     moved.assign(zb);
-    outcome.assign(zb);
     std::size_t max_terms = std::size_t(n);
     std::apply(
         [&](const auto&... b) {
@@ -565,14 +565,18 @@ struct CudaSolver<Real>::Impl {
     terms.resize(max_terms);
     sum.reserve(max_terms);
     counts.reserve(std::size_t(n));
-    flags.reserve(std::size_t(n));
+    sweep_flags.resize(1);
     rigid_mass_sums.reserve(std::size_t(n));
     rigid_system_sums.reserve(std::size_t(n));
     rigid_energy_sums.reserve(std::size_t(n));
     if (settings.chebyshev) reserve_chebyshev();
     max_lame_ratio = vbd::detail::max_lame_ratio(*model);
+    // Each driven vertex once (a vertex in two groups takes the last group's motion, as on the
+    // CPU; one writer per target).
     for (const auto& g : model->kinematic_groups())
       for (Index vtx : g.vertices) h_kin_idx.push_back(vtx);
+    std::sort(h_kin_idx.begin(), h_kin_idx.end());
+    h_kin_idx.erase(std::unique(h_kin_idx.begin(), h_kin_idx.end()), h_kin_idx.end());
     h_kin_val.resize(h_kin_idx.size());
     kin_idx.assign(h_kin_idx);
     kin_val.resize(h_kin_idx.size());
@@ -637,8 +641,9 @@ struct CudaSolver<Real>::Impl {
   }
 
   // Σ over the elements of every block of ElementEnergyF's terms, block by block.
-  double element_energies(const Vec3* xs, bool driven) {
-    double e = 0.0;
+  // acc += Σ over the elements of every block of ElementEnergyF's terms, block by block (each
+  // block's sum added on its own, as Solver::objective and guard_initial_guess add them).
+  void add_element_energies(const Vec3* xs, bool driven, double& acc) {
     std::apply(
         [&](auto&... b) {
           (
@@ -649,12 +654,11 @@ struct CudaSolver<Real>::Impl {
                 detail::launch(ne, detail::ElementEnergyF<E>{blk.elements.data(), xs,
                                                              x_prev.data(), cons.data(), driven,
                                                              terms.data()});
-                e += total(ne);
+                acc += total(ne);
               }(b),
               ...);
         },
         blocks);
-    return e;
   }
 
   // ---- stages --------------------------------------------------------------------------------
@@ -684,19 +688,17 @@ struct CudaSolver<Real>::Impl {
     skipped = 0;
     x_prev.copy_from(x);
     v_start.copy_from(v);
+    in_step = true;  // x^t and v^t kept: a failure from here on restores them
   }
 
   void move_targets(double hh) {
     if (h_kin_idx.empty()) return;
     const auto& Xh = model->rest_positions();
-    std::size_t k = 0;
     for (const auto& group : model->kinematic_groups())
-      for (Index vtx : group.vertices) {
-        h_kin_val[k++] = h_cons[vtx] == VertexConstraint::fixed
-                             ? cast<Real>(group.motion.at(cast<double>(Xh[vtx]), time + hh))
-                             : h_target[vtx];
-        if (h_cons[vtx] == VertexConstraint::fixed) h_target[vtx] = h_kin_val[k - 1];
-      }
+      for (Index vtx : group.vertices)
+        if (h_cons[vtx] == VertexConstraint::fixed)
+          h_target[vtx] = cast<Real>(group.motion.at(cast<double>(Xh[vtx]), time + hh));
+    for (std::size_t k = 0; k < h_kin_idx.size(); ++k) h_kin_val[k] = h_target[h_kin_idx[k]];
     kin_val.upload(h_kin_val);
     detail::launch(Index(h_kin_idx.size()),
                    detail::ScatterF<Vec3>{target.data(), kin_idx.data(), kin_val.data()});
@@ -722,8 +724,9 @@ struct CudaSolver<Real>::Impl {
     f.scale = true;
     detail::launch(n(), f);
     double scale = total(n());
-    const double e_elastic = element_energies(x_prev.data(), false);
-    const double e_driven = targets_moved ? element_energies(x.data(), true) : 0.0;
+    double e_elastic = 0.0, e_driven = 0.0;
+    add_element_energies(x_prev.data(), false, e_elastic);
+    if (targets_moved) add_element_energies(x.data(), true, e_driven);
     e += e_elastic;
     scale += e_elastic;
     const double slack = 100.0 * double(std::numeric_limits<Real>::epsilon()) * scale;
@@ -748,7 +751,7 @@ struct CudaSolver<Real>::Impl {
                                                        int(planes.size()), Real(0.5) * inv_h2,
                                                        h, terms.data()});
     double t = total(n());
-    t += element_energies(x.data(), false);
+    add_element_energies(x.data(), false, t);
     return double(Real(t));
   }
 
@@ -826,7 +829,6 @@ struct CudaSolver<Real>::Impl {
       guard_energy_valid = false;
     measure_initial_residual();
     correct_rigid_modes(false);
-    in_step = true;
     start_acceleration();
   }
 
@@ -844,28 +846,30 @@ struct CudaSolver<Real>::Impl {
     p.definite_when_massive = settings.psd_projection;
     p.line_search = settings.line_search;
     p.line_search_max_halvings = settings.line_search_max_halvings;
+    detail::SweepFlags* f = sweep_flags.data();
+    detail::launch(1, detail::ResetSweepFlagsF{f});
     for (std::size_t c = 0; c + 1 < group_offsets.size(); ++c) {
       const Index b = group_offsets[c], count = group_offsets[c + 1] - b;
       const Index* verts = group_vertices.data() + b;
       if (settings.psd_projection)
-        detail::launch(count, detail::UpdateF<true, Real, View>{s, p, verts, outcome.data(),
-                                                          in_contact.data()});
+        detail::launch(count, detail::UpdateF<true, Real, View>{s, p, verts, in_contact.data(),
+                                                                f, detail::Flag(c)});
       else
-        detail::launch(count, detail::UpdateF<false, Real, View>{s, p, verts, outcome.data(),
-                                                           in_contact.data()});
-      const detail::ColorFlags f =
-          flags.reduce(count, detail::ColorFlagsOf{verts, outcome.data()}, detail::ColorFlagsMerge{},
-                       detail::ColorFlags{0, detail::NO_VERTEX});
-      skipped += f.skipped;
-      if (f.bad != detail::NO_VERTEX) {
-        std::vector<Vec3> xh(x.size());
-        x.download(xh);
-        report.status = StepStatus::non_finite;
-        report.message = vbd::detail::describe_non_finite(*model, xh.data(), f.bad);
-        report.iterations = sweeps;
-        restore_step_start();
-        return false;
-      }
+        detail::launch(count, detail::UpdateF<false, Real, View>{s, p, verts, in_contact.data(),
+                                                                 f, detail::Flag(c)});
+    }
+    detail::SweepFlags h;
+    sweep_flags.download_one(0, h);
+    skipped += (long long)h.skipped;
+    if (h.bad_key != detail::NO_BAD) {
+      std::vector<Vec3> xh(x.size());
+      x.download(xh);
+      report.status = StepStatus::non_finite;
+      report.message =
+          vbd::detail::describe_non_finite(*model, xh.data(), Index(h.bad_key & 0xffffffffu));
+      report.iterations = sweeps;
+      restore_step_start();
+      return false;
     }
     return true;
   }
@@ -966,11 +970,11 @@ struct CudaSolver<Real>::Impl {
     std::size_t b = mass.bytes() + X.bytes() + planes.bytes() + x.bytes() + v.bytes() +
                     x_prev.bytes() + v_prev.bytes() + v_start.bytes() + y.bytes() +
                     target.bytes() + cons.bytes() + axis.bytes() + in_contact.bytes() +
-                    moved.bytes() + group_vertices.bytes() + outcome.bytes() +
+                    moved.bytes() + group_vertices.bytes() +
                     body_offsets.bytes() + body_vertices.bytes() + body_out.bytes() +
                     kin_idx.bytes() + kin_val.bytes() + cheb_prev1.bytes() + cheb_prev2.bytes() +
                     cheb_xbar.bytes() + terms.bytes() + sum.bytes() + counts.bytes() +
-                    flags.bytes() + rigid_mass_sums.bytes() + rigid_system_sums.bytes() +
+                    sweep_flags.bytes() + rigid_mass_sums.bytes() + rigid_system_sums.bytes() +
                     rigid_energy_sums.bytes();
     std::apply([&](const auto&... blk) { ((b += blk.bytes()), ...); }, blocks);
     return b;
@@ -1005,7 +1009,9 @@ StepReport CudaSolver<Real>::step(double h) {
   try {
     return m->step(h);
   } catch (...) {
-    m->in_step = false;
+    // An exception after the step began (a device error, an allocation): back to its start,
+    // as every reported failure is.
+    if (m->in_step) m->restore_step_start();
     throw;
   }
 }

@@ -62,13 +62,17 @@ void expect_same_run(std::shared_ptr<const Model<Real>> model, const SolverSetti
     const StepReport rc = cpu.step(h);
     const StepReport rd = dev.step(h);
     ASSERT_EQ(int(rc.status), int(rd.status)) << what << " step " << s << ": " << rd.message;
-    EXPECT_EQ(rc.iterations, rd.iterations) << what << " step " << s;
-    EXPECT_EQ(rc.skipped_vertex_updates, rd.skipped_vertex_updates) << what << " step " << s;
-    EXPECT_EQ(rc.active_plane_contacts, rd.active_plane_contacts) << what << " step " << s;
-    EXPECT_EQ(rc.initial_guess_reset, rd.initial_guess_reset) << what << " step " << s;
-    EXPECT_EQ(rc.chebyshev_restarts, rd.chebyshev_restarts) << what << " step " << s;
-    EXPECT_EQ(rc.stalled, rd.stalled) << what << " step " << s;
-    EXPECT_EQ(rc.near_incompressible, rd.near_incompressible) << what << " step " << s;
+    // The discrete outcomes hang on comparisons that rounding can flip on a GPU (a guard, an
+    // early stop): compared exactly where the arithmetic is the CPU's.
+    if (!on_gpu()) {
+      EXPECT_EQ(rc.iterations, rd.iterations) << what << " step " << s;
+      EXPECT_EQ(rc.skipped_vertex_updates, rd.skipped_vertex_updates) << what << " step " << s;
+      EXPECT_EQ(rc.active_plane_contacts, rd.active_plane_contacts) << what << " step " << s;
+      EXPECT_EQ(rc.initial_guess_reset, rd.initial_guess_reset) << what << " step " << s;
+      EXPECT_EQ(rc.chebyshev_restarts, rd.chebyshev_restarts) << what << " step " << s;
+      EXPECT_EQ(rc.stalled, rd.stalled) << what << " step " << s;
+      EXPECT_EQ(rc.near_incompressible, rd.near_incompressible) << what << " step " << s;
+    }
     const std::vector<Vec3T<Real>> xc(cpu.positions().begin(), cpu.positions().end());
     const std::vector<Vec3T<Real>> xd = dev.positions();
     const std::vector<Vec3T<Real>> vc(cpu.velocities().begin(), cpu.velocities().end());
@@ -79,6 +83,9 @@ void expect_same_run(std::shared_ptr<const Model<Real>> model, const SolverSetti
       ASSERT_TRUE(same_bits(vd, cpu.velocities())) << what << " step " << s;
       EXPECT_EQ(rc.final_residual, rd.final_residual) << what << " step " << s;
       EXPECT_EQ(rc.initial_residual, rd.initial_residual) << what << " step " << s;
+      // the queries too (G of the last step's objective at the current state, ‖∇G‖)
+      EXPECT_EQ(double(cpu.objective()), dev.objective()) << what << " step " << s;
+      EXPECT_EQ(cpu.residual_norm(), dev.residual_norm()) << what << " step " << s;
     } else {
       ASSERT_LE(max_rel_diff(xc, xd), bound) << what << " step " << s;
       ASSERT_LE(max_rel_diff(vc, vd), bound * 1e3) << what << " step " << s;
@@ -156,6 +163,13 @@ TEST(CudaSolver, MatchesTheCpuSolverOnALargeFreeBody) {
   expect_same_run<double>(model, s, 1.0 / 60, 2, "large box", nullptr, &v0);
   s.chebyshev = true;
   expect_same_run<double>(model, s, 1.0 / 60, 2, "large box, chebyshev", nullptr, &v0);
+  // the large-body path allocates nothing per step either
+  cuda::CudaSolver<double> dev(model, s);
+  dev.set_velocities(v0);
+  dev.step(1.0 / 60);
+  const long long before = cuda::device_allocations();
+  for (int k = 0; k < 3; ++k) EXPECT_TRUE(dev.step(1.0 / 60).ok());
+  EXPECT_EQ(cuda::device_allocations(), before);
 }
 
 TEST(CudaSolver, MatchesTheCpuSolverInFloat) {
@@ -185,6 +199,8 @@ TEST(CudaSolver, MatchesTheCpuSolverWithSpringsAndEverySolverOption) {
   s.chebyshev = true;
   s.line_search = true;
   expect_same_run<double>(beam(true), s, 1.0 / 60, 4, "beam chebyshev + line search");
+  // the guard's G over several element blocks (membranes and hinges)
+  expect_same_run<double>(cloth(true), s, 1.0 / 60, 4, "cloth chebyshev + guard + line search");
   s.chebyshev_guard = false;
   s.line_search = false;
   s.psd_projection = false;
@@ -211,6 +227,9 @@ TEST(CudaSolver, MatchesTheCpuSolverOnTheSceneFilesItSupports) {
       // and the coarse correction are refused by name.
       if (model->has_tearing()) {
         EXPECT_THROW(cuda::CudaSolver<double>(model, built.settings), InvalidInput) << name;
+      } else if (!built.contacts && built.settings.coarse_correction) {
+        cuda::CudaSolver<double> dev(model, built.settings);
+        EXPECT_THROW(dev.step(1.0 / 60), InvalidInput) << name;
       }
       continue;
     }
@@ -220,6 +239,7 @@ TEST(CudaSolver, MatchesTheCpuSolverOnTheSceneFilesItSupports) {
     // A few steps each: the larger scenes are tens of thousands of vertices.
     const int steps = model->num_vertices() > 5000 ? 1 : 3;
     expect_same_run<double>(model, built.settings, h, steps, name, &x0, &v0);
+    std::printf("compared: %s (%d vertices, %d steps)\n", name.c_str(), model->num_vertices(), steps);
     ++compared;
   }
   EXPECT_GE(compared, 5);
@@ -268,6 +288,30 @@ TEST(CudaSolver, RunTimePinsKinematicGroupsAndTargets) {
   both([&](auto& x) { x.constrain_to_plane(tip - 2, {{0.0, 0.0, 1.0}}); });
   for (int s = 0; s < 3; ++s) both([](auto& x) { x.step(1.0 / 60); });
   compare("released, line and plane constraints");
+  // Every pin released: the beam becomes a free body (the rigid correction's bodies rebuilt).
+  both([&](auto& x) {
+    for (Index v : left) x.release_vertex(v);
+    x.release_vertex(tip - 1);
+    x.release_vertex(tip - 2);
+  });
+  for (int s = 0; s < 3; ++s) both([](auto& x) { x.step(1.0 / 60); });
+  compare("all released: a free body");
+  EXPECT_TRUE(same_bits(dev.velocities(), cpu.velocities()) || on_gpu());
+  EXPECT_EQ(cpu.time(), dev.time());
+}
+
+TEST(CudaSolver, AVertexInTwoKinematicGroupsFollowsTheLastAsOnTheCpu) {
+  Model<double> m;
+  m.add_tet_mesh(make_tet_box(4, 1, 1, {{1.0, 0.25, 0.25}}), soft(), "beam");
+  RigidMotion up, side;
+  up.linear_velocity = {{0.0, 0.5, 0.0}};
+  side.linear_velocity = {{0.0, 0.0, 0.7}};
+  const std::vector<Index> a{0, 1, 2}, b{2, 3, 2};
+  m.add_kinematic_group(a, up);
+  m.add_kinematic_group(b, side);
+  m.finalize();
+  expect_same_run<double>(std::make_shared<const Model<double>>(std::move(m)), SolverSettings{},
+                          1.0 / 60, 4, "overlapping kinematic groups");
 }
 
 TEST(CudaSolver, DeterministicRunToRunAndNoAllocationPerStep) {
@@ -341,10 +385,16 @@ TEST(CudaSolver, ANonFiniteStepIsReportedAndUndoneAsOnTheCpu) {
   cpu.set_positions(x0);
   dev.set_positions(x0);
   const StepReport rc = cpu.step(1.0 / 60), rd = dev.step(1.0 / 60);
-  EXPECT_FALSE(rd.ok());
+  // the sweep's path: a vertex update met the overflow, named with its elements
+  EXPECT_EQ(int(rd.status), int(StepStatus::non_finite)) << rd.message;
   EXPECT_EQ(int(rc.status), int(rd.status));
   EXPECT_EQ(rc.message, rd.message);
+  EXPECT_NE(rd.message.find("non-finite value at vertex"), std::string::npos) << rd.message;
   EXPECT_TRUE(same_bits(dev.positions(), cpu.positions()) || on_gpu());
+  // the step was undone: positions, velocities and time as before it
+  EXPECT_TRUE(same_bits(dev.positions(), std::span<const Vec3d>(x0)));
+  EXPECT_TRUE(same_bits(dev.velocities(), cpu.velocities()));
+  EXPECT_EQ(dev.time(), 0.0);
 }
 
 }  // namespace

@@ -267,7 +267,7 @@ VBD_HD inline RigidSystem rigid_system_term(const RigidStepView<Real>& s, Index 
   const Mat3d X = cross_matrix(r);
   const Vec3d tq = cross(r, gi);
   // J = [I, −X]: JᵀHJ = [[H, −HX], [XH, −XHX]]; its lower triangle
-  const Mat3d XH = X * Hi, XHX = XH * X;
+  const Mat3d XH = X * Hi, XHX = X * (Hi * X);
   RigidSystem out;
   for (int a = 0; a < 3; ++a) {
     out.g[a] = gi[a];
