@@ -245,6 +245,52 @@ TEST(CudaSolver, MatchesTheCpuSolverOnTheSceneFilesItSupports) {
   EXPECT_GE(compared, 5);
 }
 
+// The stress scenes of tests/stress, on the device against the CPU over many steps: a 1:2000
+// mass chain, a ν = 0.49 box squashed to 70 % and released, one sweep per step at h = 1/30 with
+// the default guess (the energy guard at work), a 5× stretch released.
+TEST(CudaSolver, MatchesTheCpuSolverOnTheStressScenes) {
+  {
+    const int N = 10;
+    SpringMesh chain = make_spring_chain(N, 0.1);
+    std::vector<double> mass(N + 1);
+    for (int i = 0; i <= N; ++i) mass[i] = i % 2 ? 10.0 : 0.005;
+    Model<double> m;
+    m.add_vertices(chain.X, mass);
+    std::vector<std::array<Index, 2>> edges(chain.edges.begin(), chain.edges.end());
+    m.add_springs(edges, 1e5);
+    m.fix_vertex(0);
+    m.finalize();
+    SolverSettings s;
+    s.iterations = 50;
+    expect_same_run<double>(std::make_shared<const Model<double>>(std::move(m)), s, 1.0 / 60, 60,
+                            "1:2000 mass chain");
+  }
+  {
+    Model<double> m;
+    SolidMaterial mat = soft();
+    mat.poisson_ratio = 0.49;
+    m.add_tet_mesh(make_tet_box(4, 4, 4, {{0.4, 0.4, 0.4}}), mat, "box");
+    m.finalize();
+    auto model = std::make_shared<const Model<double>>(std::move(m));
+    std::vector<Vec3d> x0 = model->rest_positions();
+    for (auto& p : x0) p[1] *= 0.7;
+    SolverSettings s;
+    s.gravity = Vec3d::zero();
+    expect_same_run<double>(model, s, 1.0 / 60, 30, "nu = 0.49 squash released", &x0);
+  }
+  {
+    SolverSettings s;
+    s.iterations = 1;
+    expect_same_run<double>(beam(true), s, 1.0 / 30, 60, "h = 1/30, one sweep, default guess");
+  }
+  {
+    auto model = beam(true);
+    std::vector<Vec3d> x0 = model->rest_positions();
+    for (auto& p : x0) p[0] *= 5.0;
+    expect_same_run<double>(model, SolverSettings{}, 1.0 / 60, 20, "5x stretch released", &x0);
+  }
+}
+
 TEST(CudaSolver, RunTimePinsKinematicGroupsAndTargets) {
   Model<double> m;
   const TetMesh mesh = make_tet_box(6, 2, 2, {{1.0, 0.2, 0.2}});
