@@ -71,13 +71,19 @@ class Buffer {
     if (!h.empty()) thrust::copy(h.begin(), h.end(), m_v.begin());
   }
   void upload(const std::vector<T>& h) { upload(std::span<const T>(h)); }
-  void upload_one(std::size_t i, const T& value) { m_v[i] = value; }
+  // One element each way, as a one-element copy (not through thrust::device_reference, whose
+  // assignment binds a null execution policy: undefined behaviour that UBSan reports).
+  void upload_one(std::size_t i, const T& value) {
+    thrust::copy(&value, &value + 1, m_v.begin() + std::ptrdiff_t(i));
+  }
   // Device → host, the first out.size() entries.
   void download(std::span<T> out) const {
     if (!out.empty()) thrust::copy(m_v.begin(), m_v.begin() + std::ptrdiff_t(out.size()), out.begin());
   }
   void download(std::vector<T>& out) const { download(std::span<T>(out)); }
-  void download_one(std::size_t i, T& out) const { out = m_v[i]; }
+  void download_one(std::size_t i, T& out) const {
+    thrust::copy(m_v.begin() + std::ptrdiff_t(i), m_v.begin() + std::ptrdiff_t(i) + 1, &out);
+  }
   // Device → device (resizing to o's size).
   void copy_from(const Buffer& o) {
     resize(o.size());
