@@ -960,6 +960,21 @@ struct CudaSolver<Real>::Impl {
     return end_step();
   }
 
+  // Solver::constrain: vertex vtx restricted to the line / plane of the unit `axis_in`.
+  void constrain(Index vtx, const Vec3d& axis_in, VertexConstraint kind, const char* what,
+                 const char* axis_name) {
+    check_vertex(vtx, what);
+    const double nn = norm(axis_in);
+    if (!(nn > 0) || !std::isfinite(nn))
+      throw InvalidInput(std::string(what) + ": vertex " + std::to_string(vtx) + ": " +
+                         axis_name + " must be finite and non-zero");
+    h_cons[vtx] = kind;
+    h_axis[vtx] = cast<Real>((1.0 / nn) * axis_in);
+    cons.upload_one(std::size_t(vtx), kind);
+    axis.upload_one(std::size_t(vtx), h_axis[vtx]);
+    groups_dirty = true;
+  }
+
   void check_vertex(Index vtx, const char* what) const {
     if (vtx < 0 || vtx >= Index(h_cons.size()))
       throw InvalidInput(std::string(what) + ": vertex index " + std::to_string(vtx) +
@@ -1114,30 +1129,12 @@ void CudaSolver<Real>::release_vertex(Index v) {
 
 template <typename Real>
 void CudaSolver<Real>::constrain_to_line(Index v, const Vec3d& d) {
-  m->check_vertex(v, "constrain_to_line");
-  const double nn = norm(d);
-  if (!(nn > 0) || !std::isfinite(nn))
-    throw InvalidInput("constrain_to_line: vertex " + std::to_string(v) +
-                       ": direction must be finite and non-zero");
-  m->h_cons[v] = VertexConstraint::line;
-  m->h_axis[v] = cast<Real>((1.0 / nn) * d);
-  m->cons.upload_one(std::size_t(v), VertexConstraint::line);
-  m->axis.upload_one(std::size_t(v), m->h_axis[v]);
-  m->groups_dirty = true;
+  m->constrain(v, d, VertexConstraint::line, "constrain_to_line", "direction");
 }
 
 template <typename Real>
 void CudaSolver<Real>::constrain_to_plane(Index v, const Vec3d& nrm) {
-  m->check_vertex(v, "constrain_to_plane");
-  const double nn = norm(nrm);
-  if (!(nn > 0) || !std::isfinite(nn))
-    throw InvalidInput("constrain_to_plane: vertex " + std::to_string(v) +
-                       ": normal must be finite and non-zero");
-  m->h_cons[v] = VertexConstraint::plane;
-  m->h_axis[v] = cast<Real>((1.0 / nn) * nrm);
-  m->cons.upload_one(std::size_t(v), VertexConstraint::plane);
-  m->axis.upload_one(std::size_t(v), m->h_axis[v]);
-  m->groups_dirty = true;
+  m->constrain(v, nrm, VertexConstraint::plane, "constrain_to_plane", "normal");
 }
 
 template <typename Real>
