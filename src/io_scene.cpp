@@ -568,7 +568,7 @@ SceneDescription parse_scene(std::string_view json_text, std::string_view name,
   const JsonValue doc = parse_json(json_text, name);
   Ctx ctx{std::string(name), base};
   ObjectReader r(ctx, doc, "",
-                 {"name", "description", "frames", "fps", "substeps", "gravity", "solver",
+                 {"name", "description", "frames", "fps", "substeps", "gravity", "drag", "solver",
                   "contact", "objects", "colliders", "output", "backend"});
   SceneDescription d;
   d.file = std::filesystem::path(std::string(name));
@@ -586,6 +586,7 @@ SceneDescription parse_scene(std::string_view json_text, std::string_view name,
                "the time step h = 1 / (fps * substeps) = " + fmt_number(1.0 / (d.fps * d.substeps)) +
                    " s, expected at most " + fmt_number(MAX_STEP) + " s");
   d.solver.gravity = r.vec3("gravity", d.solver.gravity, MAX_GRAVITY, "a number in [-1e6, 1e6] (m/s^2)");
+  d.solver.drag = r.number("drag", d.solver.drag, 0, 1e6, false, false, "a drag rate in [0, 1e6] (1/s)");
 
   if (const JsonValue* s = r.get("solver")) {
     ObjectReader sr(ctx, *s, "solver",
@@ -668,57 +669,7 @@ SceneDescription read_scene(const std::filesystem::path& path) {
 
 // ---- building -----------------------------------------------------------------------------
 
-TriMesh make_icosphere(double radius, int subdivisions, const Vec3d& center) {
-  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Vec3d> X{{{-1, t, 0}}, {{1, t, 0}}, {{-1, -t, 0}}, {{1, -t, 0}},
-                       {{0, -1, t}}, {{0, 1, t}}, {{0, -1, -t}}, {{0, 1, -t}},
-                       {{t, 0, -1}}, {{t, 0, 1}}, {{-t, 0, -1}}, {{-t, 0, 1}}};
-  std::vector<std::array<Index, 3>> F{{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
-                                      {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
-                                      {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
-                                      {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
-  for (auto& x : X) x = (1.0 / norm(x)) * x;
-  for (int level = 0; level < subdivisions; ++level) {
-    std::map<std::pair<Index, Index>, Index> mid;
-    auto midpoint = [&](Index a, Index b) {
-      const auto key = std::minmax(a, b);
-      auto it = mid.find(key);
-      if (it != mid.end()) return it->second;
-      const Vec3d m = 0.5 * (X[a] + X[b]);
-      X.push_back((1.0 / norm(m)) * m);
-      const Index id = Index(X.size() - 1);
-      mid.emplace(key, id);
-      return id;
-    };
-    std::vector<std::array<Index, 3>> G;
-    G.reserve(F.size() * 4);
-    for (const auto& f : F) {
-      const Index a = midpoint(f[0], f[1]), b = midpoint(f[1], f[2]), c = midpoint(f[2], f[0]);
-      G.push_back({f[0], a, c});
-      G.push_back({f[1], b, a});
-      G.push_back({f[2], c, b});
-      G.push_back({a, b, c});
-    }
-    F = std::move(G);
-  }
-  TriMesh m;
-  m.X.reserve(X.size());
-  for (const auto& x : X) m.X.push_back(center + radius * x);
-  m.tris = std::move(F);
-  return m;
-}
-
 namespace {
-
-TriMesh box_mesh(const Vec3d& lo, const Vec3d& hi) {
-  TriMesh m;
-  for (int k = 0; k < 8; ++k)
-    m.X.push_back({{(k & 1) ? hi[0] : lo[0], (k & 2) ? hi[1] : lo[1], (k & 4) ? hi[2] : lo[2]}});
-  // Outward, counter-clockwise: -x, +x, -y, +y, -z, +z.
-  m.tris = {{0, 4, 6}, {0, 6, 2}, {1, 3, 7}, {1, 7, 5}, {0, 1, 5}, {0, 5, 4},
-            {2, 6, 7}, {2, 7, 3}, {0, 2, 3}, {0, 3, 1}, {4, 5, 7}, {4, 7, 6}};
-  return m;
-}
 
 // Deterministic uniform numbers in [0, 1) (SplitMix64), the same on every platform.
 struct SplitMix64 {
@@ -1001,7 +952,7 @@ BuiltScene<Real> build_scene(const SceneDescription& d) {
         case SceneColliderType::sphere:
           out.collider_meshes.push_back(make_icosphere(c.radius, c.subdivisions, c.center));
           break;
-        case SceneColliderType::box: out.collider_meshes.push_back(box_mesh(c.min, c.max)); break;
+        case SceneColliderType::box: out.collider_meshes.push_back(make_box_surface(c.min, c.max)); break;
         case SceneColliderType::mesh: {
           TriMesh m = load_surface_mesh(c.path);
           for (auto& x : m.X) {

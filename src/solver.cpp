@@ -31,6 +31,10 @@ void validate(const SolverSettings& s, const std::string& where) {
   for (int c = 0; c < 3; ++c)
     if (!std::isfinite(s.gravity[c]))
       fail("gravity[" + std::to_string(c) + "]", num(s.gravity[c]), "a finite value (m/s^2)");
+  // Past 1e6 1/s the velocity is gone within a microsecond: no scene means that, and (1 + c h)
+  // would leave float's range for large steps.
+  if (!(s.drag >= 0.0 && s.drag <= 1e6))
+    fail("drag", num(s.drag), "a drag rate in [0, 1e6] (1/s)");
   if (s.line_search_max_halvings < 0 || s.line_search_max_halvings > 64)
     fail("line_search_max_halvings", std::to_string(s.line_search_max_halvings),
          "an integer in [0, 64]");

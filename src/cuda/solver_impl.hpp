@@ -94,6 +94,8 @@ struct PredictF {
   unsigned char* moved;
   Vec3 g, g_dir;
   Real g_norm, h;
+  Real drag;       // 1/(1 + c h) with SolverSettings::drag c > 0 (as Solver::predict)
+  bool has_drag;
   Initialization init;
   VBD_HD void operator()(Index i) const {
     if (cons[i] == VertexConstraint::fixed) {
@@ -106,11 +108,11 @@ struct PredictF {
     }
     moved[i] = 0;
     const Vec3 xt = x_prev[i];
-    const Vec3 yi = xt + h * v[i] + (h * h) * g;
+    const Vec3 yi = has_drag ? xt + drag * (h * v[i] + (h * h) * g) : xt + h * v[i] + (h * h) * g;
     Vec3 guess = xt;
     switch (init) {
       case Initialization::previous_position: break;
-      case Initialization::inertia: guess = xt + h * v[i]; break;
+      case Initialization::inertia: guess = xt + (has_drag ? drag * (h * v[i]) : h * v[i]); break;
       case Initialization::inertial_target: guess = yi; break;
       case Initialization::adaptive: {
         Real s = Real(0);
@@ -119,7 +121,8 @@ struct PredictF {
           const Real r = a_t / g_norm;
           s = r < Real(0) ? Real(0) : (Real(1) < r ? Real(1) : r);  // std::clamp(r, 0, 1)
         }
-        guess = xt + h * v[i] + (h * h * s) * g;
+        if (has_drag) guess = xt + drag * (h * v[i] + (h * h * s) * g);
+        else guess = xt + h * v[i] + (h * h * s) * g;
         break;
       }
     }
@@ -508,7 +511,7 @@ struct CudaSolver<Real>::Impl {
   // each (the same bits either way: rigid_correction.hpp).
   static constexpr Index RIGID_SERIAL_MAX = 4 * RIGID_CHUNK;
 
-  Real h = Real(0), inv_h2 = Real(0);
+  Real h = Real(0), inv_h2 = Real(0), drag = Real(1);  // as Solver's m_h, m_inv_h2, m_drag
   double time = 0.0;
   int sweeps = 0;
   int cheb_n = 0;
@@ -519,6 +522,7 @@ struct CudaSolver<Real>::Impl {
   long long skipped = 0;
   bool targets_moved = false;
   bool in_step = false;
+  std::vector<Plane<Real>> h_planes;  // host copy of `planes` (set_plane)
   double guard_energy = 0.0;
   bool guard_energy_valid = false;
   Vec3d guard_gravity = Vec3d::zero();
@@ -538,7 +542,8 @@ struct CudaSolver<Real>::Impl {
     const Index n = model->num_vertices();
     mass.assign(model->masses());
     X.assign(model->rest_positions());
-    planes.assign(model->planes());
+    h_planes = model->planes();
+    planes.assign(h_planes);
     std::apply([&](auto&... b) { (upload_block(b), ...); }, blocks);
     h_cons = model->constraints();
     h_axis = model->constraint_axes();
@@ -677,7 +682,8 @@ struct CudaSolver<Real>::Impl {
       groups_dirty = false;
     }
     h = Real(hh);
-    inv_h2 = Real(1) / (h * h);
+    drag = settings.drag > 0 ? Real(1) / (Real(1) + Real(settings.drag) * h) : Real(1);
+    inv_h2 = settings.drag > 0 ? (Real(1) + Real(settings.drag) * h) / (h * h) : Real(1) / (h * h);
     if (!std::isfinite(double(inv_h2)) || !(inv_h2 > Real(0)))
       throw InvalidInput("step: time step h = " + std::to_string(hh) +
                          " does not fit the solver's scalar type (1/h^2 overflows)");
@@ -711,6 +717,7 @@ struct CudaSolver<Real>::Impl {
     detail::launch(n(), detail::PredictF<Real>{x.data(), y.data(), x_prev.data(), v.data(),
                                                v_prev.data(), target.data(), cons.data(),
                                                axis.data(), moved.data(), g, g_dir, g_norm, h,
+                                               drag, settings.drag > 0,
                                                settings.initialization});
     targets_moved = count(moved.data()) > 0;
   }
@@ -1135,6 +1142,24 @@ void CudaSolver<Real>::constrain_to_line(Index v, const Vec3d& d) {
 template <typename Real>
 void CudaSolver<Real>::constrain_to_plane(Index v, const Vec3d& nrm) {
   m->constrain(v, nrm, VertexConstraint::plane, "constrain_to_plane", "normal");
+}
+
+template <typename Real>
+void CudaSolver<Real>::set_plane(Index k, const Vec3d& point, const Vec3d& normal) {
+  if (m->in_step) throw InvalidInput("set_plane: not during a step (call it between steps)");
+  if (k < 0 || std::size_t(k) >= m->h_planes.size())
+    throw InvalidInput("set_plane: plane " + std::to_string(k) + " out of range (the model has " +
+                       std::to_string(m->h_planes.size()) + ")");
+  const std::string what = "set_plane: plane " + std::to_string(k);
+  const double n = norm(normal);
+  if (!all_finite(point) || !all_finite(cast<Real>(point)))
+    throw InvalidInput(what + ": non-finite point (or out of the scalar type's range)");
+  if (!(n > 0) || !std::isfinite(n)) throw InvalidInput(what + ": normal must be finite and non-zero");
+  Plane<Real>& p = m->h_planes[std::size_t(k)];
+  p.point = cast<Real>(point);
+  p.normal = cast<Real>((1.0 / n) * normal);
+  m->planes.upload_one(std::size_t(k), p);
+  m->guard_energy_valid = false;  // as Solver::set_plane
 }
 
 template <typename Real>

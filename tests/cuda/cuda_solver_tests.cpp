@@ -148,6 +148,35 @@ TEST(CudaSolver, MatchesTheCpuSolverOnAFreeBoxSlidingOnAFrictionalFloor) {
   expect_same_run<double>(box_on_floor<double>(0.0), SolverSettings{}, 1.0 / 60, 4, "box mu=0");
 }
 
+// Drag (SolverSettings::drag) folds into the inertia term on both backends alike; and a
+// plane moved between steps (set_plane) is the same plane for both.
+TEST(CudaSolver, MatchesTheCpuSolverWithDragAndAMovingPlane) {
+  SolverSettings st;
+  st.drag = 3.0;
+  std::vector<Vec3d> v0(std::size_t(box_on_floor<double>(0.5)->num_vertices()), {{2.0, -0.5, 0.0}});
+  expect_same_run<double>(box_on_floor<double>(0.5), st, 1.0 / 60, 8, "box with drag", nullptr, &v0);
+  st.initialization = Initialization::inertia;
+  expect_same_run<double>(beam(true), st, 1.0 / 60, 4, "beam with drag, inertia guess");
+  const auto model = box_on_floor<double>(0.3);
+  Solver<double> cpu(model);
+  cuda::CudaSolver<double> dev(model);
+  for (int s = 0; s < 12; ++s) {
+    const Vec3d p{{0.0, 0.004 * s, 0.0}}, n{{0.05 * s, 1.0, 0.0}};
+    cpu.set_plane(0, p, n);
+    dev.set_plane(0, p, n);
+    ASSERT_TRUE(cpu.step(1.0 / 60).ok());
+    ASSERT_TRUE(dev.step(1.0 / 60).ok());
+    const std::vector<Vec3d> xd = dev.positions();
+    if (!on_gpu())
+      ASSERT_TRUE(same_bits(xd, cpu.positions())) << "moving plane, step " << s;
+    else
+      ASSERT_LE(max_rel_diff(std::vector<Vec3d>(cpu.positions().begin(), cpu.positions().end()), xd),
+                1e-12);
+  }
+  EXPECT_THROW(dev.set_plane(1, {{0, 0, 0}}, {{0, 1, 0}}), InvalidInput);
+  EXPECT_THROW(dev.set_plane(0, {{0, 0, 0}}, {{0, 0, 0}}), InvalidInput);
+}
+
 TEST(CudaSolver, MatchesTheCpuSolverOnALargeFreeBody) {
   // Above 4096 vertices the device corrects a body's rigid modes by parallel reductions instead
   // of one thread: the same chunked sums, so the same bits.

@@ -69,6 +69,8 @@ TEST(SceneFile, WrongTypesAndRangesNameTheKey) {
   EXPECT_ERROR(one_object("", ", \"gravity\": [0, -9.81]"), "gravity: expected an array of 3 numbers, got an array of 2");
   EXPECT_ERROR(one_object("", ", \"gravity\": [0, \"a\", 0]"), "gravity[1]: expected a number in [-1e6, 1e6] (m/s^2), got a string");
   EXPECT_ERROR(one_object("", ", \"gravity\": [0, 1e999, 0]"), "out of the range of a double");
+  EXPECT_ERROR(one_object("", ", \"drag\": -0.5"), "drag: expected a drag rate in [0, 1e6] (1/s), got -0.5");
+  EXPECT_ERROR(one_object("", ", \"drag\": \"air\""), "drag: expected a drag rate in [0, 1e6] (1/s), got a string");
   EXPECT_ERROR(one_object(", \"material\": {\"poisson_ratio\": 0.5}"),
                "objects[0].material.poisson_ratio: expected a number in [0, 0.5), got 0.5");
   EXPECT_ERROR(one_object(", \"material\": {\"model\": \"rubber\"}"),
@@ -173,7 +175,7 @@ TEST(SceneFile, RelativeMeshPathsResolveAgainstTheSceneDirectory) {
 
 TEST(SceneFile, BuildsTheSameModelAsTheEquivalentCalls) {
   const std::string text = R"({
-    "gravity": [0, -5, 0],
+    "gravity": [0, -5, 0], "drag": 0.25,
     "frames": 7, "fps": 24, "substeps": 3,
     "solver": {"iterations": 11, "chebyshev": true, "chebyshev_rho": 0.9, "initialization": "inertia"},
     "objects": [
@@ -239,6 +241,7 @@ TEST(SceneFile, BuildsTheSameModelAsTheEquivalentCalls) {
   EXPECT_EQ(s.model.kinematic_groups()[0].motion.linear_velocity[0], 1.0);
   // Settings and run values.
   EXPECT_EQ(s.settings.gravity[1], -5.0);
+  EXPECT_EQ(s.settings.drag, 0.25);
   EXPECT_EQ(s.settings.iterations, 11);
   EXPECT_TRUE(s.settings.chebyshev);
   EXPECT_EQ(s.settings.chebyshev_rho, 0.9);

@@ -158,6 +158,7 @@
 #include "vbd/contact/friction.hpp"
 #include "vbd/core/error.hpp"
 #include "vbd/core/parallel.hpp"
+#include "vbd/core/pose.hpp"
 #include "vbd/core/types.hpp"
 
 namespace vbd {
@@ -264,6 +265,25 @@ class ContactSet {
   void set_collider_pose(Index id, std::span<const Vec3d> x_start, std::span<const Vec3d> x_end);
   void set_collider_pose(Index id, std::span<const Vec3d> x) { set_collider_pose(id, x, x); }
   void set_collider_thickness(Index id, double thickness);  // default d_hat / 2
+  // A collider moved as a rigid body: its vertices are pose.apply(V_k) of the vertices V_k
+  // given to add_collider, at t (`at_start`) and at t + h (`at_end`); CCD sweeps each vertex
+  // along the straight line between the two (exact for a translation, a chord of the arc
+  // for a rotation: keep the rotation per step small, a few degrees, for fast spins). Throws
+  // for an out-of-range id or an invalid pose (vbd/core/pose.hpp).
+  void set_collider_transform(Index id, const Pose& at_start, const Pose& at_end);
+  void set_collider_transform(Index id, const Pose& pose) { set_collider_transform(id, pose, pose); }
+  // The same from the pose at t and the collider's velocities over the step:
+  // at_end = pose.advanced(linear_velocity, angular_velocity, h).
+  void set_collider_motion(Index id, const Pose& pose, const Vec3d& linear_velocity,
+                           const Vec3d& angular_velocity, double h);
+  // A disabled collider forms no contacts (detection skips its pairs) until enabled again;
+  // its id and vertex numbering stay valid. This is how a collider is removed between steps.
+  void set_collider_enabled(Index id, bool enabled);
+  bool collider_enabled(Index id) const;
+  // The collider's vertex positions at t + h (#V_c), as the contacts read them.
+  std::span<const Vec3> collider_positions(Index id) const;
+  // The collider of vertex u of Contact::v (u >= num_vertices()), or −1 for a model vertex.
+  Index collider_of_vertex(Index u) const;
   Index num_colliders() const { return Index(m_colliders.size()); }
   // Collider vertex k of collider `id` is vertex collider_vertex_offset(id) + k in Contact::v.
   Index collider_vertex_offset(Index id) const;
@@ -382,6 +402,8 @@ class ContactSet {
     Index num_vertices;
     std::vector<Triangle> triangles;  // collider-local indices
     double thickness = -1;            // < 0: d_hat / 2
+    std::vector<Vec3d> local;         // the vertices as given (set_collider_transform)
+    bool enabled = true;
   };
   enum Set { VD = 0, VC, TD, TC, ED, EC, NUM_SETS };
 
@@ -637,6 +659,7 @@ Index ContactSet<Real>::add_collider(const std::vector<Vec3d>& vertices,
   c.vertex_offset = Index(m_col_x0.size());
   c.num_vertices = Index(vertices.size());
   c.triangles = triangles;
+  c.local = vertices;
   for (const auto& v : vertices) {
     m_col_x0.push_back(cast<Real>(v));
     m_col_x1.push_back(cast<Real>(v));
@@ -663,6 +686,67 @@ void ContactSet<Real>::set_collider_pose(Index id, std::span<const Vec3d> x_star
     m_col_x0[c.vertex_offset + k] = cast<Real>(x_start[k]);
     m_col_x1[c.vertex_offset + k] = cast<Real>(x_end[k]);
   }
+}
+
+template <typename Real>
+void ContactSet<Real>::set_collider_transform(Index id, const Pose& at_start, const Pose& at_end) {
+  if (id < 0 || id >= num_colliders())
+    throw InvalidInput("set_collider_transform: collider " + std::to_string(id) + " out of range");
+  const std::string what = "set_collider_transform: collider " + std::to_string(id);
+  validate(at_start, what + ": the pose at t");
+  validate(at_end, what + ": the pose at t + h");
+  const Collider& c = m_colliders[id];
+  for (Index k = 0; k < c.num_vertices; ++k) {
+    const Vec3d a = at_start.apply(c.local[k]), b = at_end.apply(c.local[k]);
+    if (!all_finite(cast<Real>(a)) || !all_finite(cast<Real>(b)))
+      throw InvalidInput(what + ": vertex " + std::to_string(k) +
+                         " leaves the range of the scalar type");
+    m_col_x0[c.vertex_offset + k] = cast<Real>(a);
+    m_col_x1[c.vertex_offset + k] = cast<Real>(b);
+  }
+}
+
+template <typename Real>
+void ContactSet<Real>::set_collider_motion(Index id, const Pose& pose, const Vec3d& linear_velocity,
+                                           const Vec3d& angular_velocity, double h) {
+  if (!all_finite(linear_velocity) || !all_finite(angular_velocity) || !std::isfinite(h) || h < 0)
+    throw InvalidInput("set_collider_motion: collider " + std::to_string(id) +
+                       ": velocities must be finite and h finite and >= 0");
+  set_collider_transform(id, pose, pose.advanced(linear_velocity, angular_velocity, h));
+}
+
+template <typename Real>
+void ContactSet<Real>::set_collider_enabled(Index id, bool enabled) {
+  if (id < 0 || id >= num_colliders())
+    throw InvalidInput("set_collider_enabled: collider " + std::to_string(id) + " out of range");
+  m_colliders[id].enabled = enabled;
+}
+
+template <typename Real>
+bool ContactSet<Real>::collider_enabled(Index id) const {
+  if (id < 0 || id >= num_colliders())
+    throw InvalidInput("collider_enabled: collider " + std::to_string(id) + " out of range");
+  return m_colliders[id].enabled;
+}
+
+template <typename Real>
+auto ContactSet<Real>::collider_positions(Index id) const -> std::span<const Vec3> {
+  if (id < 0 || id >= num_colliders())
+    throw InvalidInput("collider_positions: collider " + std::to_string(id) + " out of range");
+  const Collider& c = m_colliders[id];
+  return {m_col_x1.data() + c.vertex_offset, std::size_t(c.num_vertices)};
+}
+
+template <typename Real>
+Index ContactSet<Real>::collider_of_vertex(Index u) const {
+  if (u < 0) throw InvalidInput("collider_of_vertex: vertex " + std::to_string(u) + " out of range");
+  if (u < m_nv) return -1;
+  const Index k = u - m_nv;
+  for (std::size_t id = 0; id < m_colliders.size(); ++id) {
+    const Collider& c = m_colliders[id];
+    if (k >= c.vertex_offset && k < c.vertex_offset + c.num_vertices) return Index(id);
+  }
+  throw InvalidInput("collider_of_vertex: vertex " + std::to_string(u) + " out of range");
 }
 
 template <typename Real>
@@ -808,7 +892,8 @@ void ContactSet<Real>::refresh_thickness() {
 template <typename Real>
 bool ContactSet<Real>::allowed(Index a, Index b) const {
   if (a < 0 && b < 0) return false;  // collider–collider
-  if (a < 0 || b < 0) return true;   // deformable–collider
+  if (a < 0) return m_colliders[-1 - a].enabled;  // deformable–collider
+  if (b < 0) return m_colliders[-1 - b].enabled;
   return a == b ? m_params.self_contact : m_params.body_contact;
 }
 

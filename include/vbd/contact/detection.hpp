@@ -404,7 +404,7 @@ bool ContactSet<Real>::colliders_in_reach(std::span<const Vec3> x_t, std::span<c
   }
   for (Index s = 0; s < m_num_surface_bodies; ++s) inflate(m_body_box[s], m_body_reach[s]);
   for (const Collider& c : m_colliders) {
-    if (c.triangles.empty() || c.num_vertices == 0) continue;
+    if (c.triangles.empty() || c.num_vertices == 0 || !c.enabled) continue;
     Aabb box = none;
     for (Index k = c.vertex_offset; k < c.vertex_offset + c.num_vertices; ++k) {
       grow(box, cast<double>(m_col_x0[k]));

@@ -89,6 +89,8 @@ class CudaSolver {
   void release_vertex(Index v);
   void constrain_to_line(Index v, const Vec3d& direction);
   void constrain_to_plane(Index v, const Vec3d& normal);
+  // Moves the Model's plane k between steps, as Solver::set_plane.
+  void set_plane(Index k, const Vec3d& point, const Vec3d& normal);
 
   // ---- queries ----------------------------------------------------------------------------
   // G at the current iterate and ‖∇G‖ over the free vertices (Solver::objective,

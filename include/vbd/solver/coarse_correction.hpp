@@ -13,7 +13,7 @@ bool Solver<Real, Elements>::coarse_active() const {
   // Not with contacts yet, half-spaces included: measured, a ν = 0.4995 cube dropped on a
   // plane kept bouncing at 1.4 m/s with it (the coarse matrix holds the contacts of the guess
   // only), see docs/method.md §16.
-  return m_settings.coarse_correction && !m_contacts && m_model->planes().empty() &&
+  return m_settings.coarse_correction && !m_contacts && m_planes.empty() &&
          !m_model->has_tearing() && m_model->num_elements() > 0;
 }
 

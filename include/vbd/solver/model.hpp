@@ -153,8 +153,10 @@ class Model {
                                    has_type<DihedralBending<Real>>;
 
   // ---- building -----------------------------------------------------------------------
-  // Appends vertices at rest positions X with masses (kg, >= 0). Returns the first index.
-  Index add_vertices(std::span<const Vec3d> X, std::span<const double> mass);
+  // Appends vertices at rest positions X with masses (kg, >= 0) as a new body named `name`
+  // (see bodies()). Returns the first index.
+  Index add_vertices(std::span<const Vec3d> X, std::span<const double> mass,
+                     const std::string& name = "vertices");
 
   // Appends a tet mesh's vertices and elements; masses lumped from density (¼ of each
   // tet's mass per vertex). Returns the index of the mesh's first vertex in the model.
@@ -210,6 +212,19 @@ class Model {
 
   // ---- reading ------------------------------------------------------------------------
   Index num_vertices() const { return Index(m_X.size()); }
+  // The bodies: one per add_vertices, add_tet_mesh, add_spring_mesh or add_cloth call, in
+  // that order (the Index those return is its first vertex). A body's vertices are
+  // [first_vertex, first_vertex + num_vertices) as added, plus the vertices tearing splits
+  // off it later (appended at the end of the model: body_of_vertex() names their body).
+  struct Body {
+    std::string name;
+    Index first_vertex = 0;
+    Index num_vertices = 0;
+  };
+  Index num_bodies() const { return Index(m_bodies.size()); }
+  const std::vector<Body>& bodies() const { return m_bodies; }
+  // The body of every vertex (#num_vertices).
+  const std::vector<Index>& body_of_vertex() const { return m_vertex_body; }
   const std::vector<Vec3>& rest_positions() const { return m_X; }
   const std::vector<Real>& masses() const { return m_mass; }
   const std::vector<VertexConstraint>& constraints() const { return m_constraint; }
@@ -273,6 +288,8 @@ class Model {
 
   std::vector<Vec3> m_X;
   std::vector<Real> m_mass;
+  std::vector<Index> m_vertex_body;
+  std::vector<Body> m_bodies;
   std::vector<VertexConstraint> m_constraint;
   std::vector<Vec3> m_axis;
   std::vector<Plane<Real>> m_planes;
@@ -324,7 +341,8 @@ void Model<Real, Elements>::add_elements(std::span<const typename E::Element> el
 }
 
 template <typename Real, typename Elements>
-Index Model<Real, Elements>::add_vertices(std::span<const Vec3d> X, std::span<const double> mass) {
+Index Model<Real, Elements>::add_vertices(std::span<const Vec3d> X, std::span<const double> mass,
+                                          const std::string& name) {
   require_not_finalized("add_vertices");
   if (X.size() != mass.size())
     throw InvalidInput("add_vertices: " + std::to_string(X.size()) + " positions but " +
@@ -346,6 +364,8 @@ Index Model<Real, Elements>::add_vertices(std::span<const Vec3d> X, std::span<co
     m_constraint.push_back(VertexConstraint::free);
     m_axis.push_back(Vec3::zero());
   }
+  m_vertex_body.resize(m_X.size(), num_bodies());
+  m_bodies.push_back({name, first, Index(X.size())});
   return first;
 }
 
@@ -375,7 +395,7 @@ Index Model<Real, Elements>::add_tet_mesh(const TetMesh& mesh, const SolidMateri
     rest[t] = {inverse(Dm, det), det / 6.0};
     for (int k = 0; k < 4; ++k) mass[tet[k]] += material.density * rest[t].volume / 4.0;
   }
-  const Index first = add_vertices(mesh.X, mass);
+  const Index first = add_vertices(mesh.X, mass, name);
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
     const auto& tet = mesh.tets[t];
     if (material.model == SolidModel::stable_neo_hookean) {
@@ -433,7 +453,7 @@ Index Model<Real, Elements>::add_spring_mesh(const SpringMesh& mesh, double vert
   require_not_finalized("add_spring_mesh");
   validate(mesh, name);
   std::vector<double> mass(mesh.X.size(), vertex_mass);
-  const Index first = add_vertices(mesh.X, mass);
+  const Index first = add_vertices(mesh.X, mass, name);
   std::vector<std::array<Index, 2>> edges(mesh.edges.size());
   for (std::size_t s = 0; s < edges.size(); ++s)
     edges[s] = {first + mesh.edges[s][0], first + mesh.edges[s][1]};
@@ -452,7 +472,7 @@ Index Model<Real, Elements>::add_cloth(const TriMesh& mesh, const ClothMaterial&
     const double area = 0.5 * norm(cross(mesh.X[t[1]] - mesh.X[t[0]], mesh.X[t[2]] - mesh.X[t[0]]));
     for (int k = 0; k < 3; ++k) mass[t[k]] += material.areal_density * area / 3.0;
   }
-  const Index first = add_vertices(mesh.X, mass);
+  const Index first = add_vertices(mesh.X, mass, name);
   const Lame lame = lame_plane_stress(material.youngs_modulus, material.poisson_ratio);
   const double mu = lame.mu * material.thickness, lambda = lame.lambda * material.thickness;
   auto add_membranes = [&](auto& block) {

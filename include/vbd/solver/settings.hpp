@@ -31,6 +31,14 @@ struct SolverSettings {
   bool report_residual = true;
 
   Vec3d gravity{{0.0, -9.81, 0.0}};  // external acceleration a_ext, m/s²
+  // Drag c (1/s, >= 0): a force −c m_i v_i on every vertex, i.e. mass-proportional (air)
+  // damping, which is also the "global velocity damping" of game engines (a free vertex's
+  // velocity decays as v ← v / (1 + c h) per step). It damps rigid motion too, unlike the
+  // elements' Rayleigh damping k_d. Taken implicitly, at v = (x − x^t)/h, it is exact in
+  // implicit Euler: the inertia term becomes (1 + c h) m_i / (2h²) ‖x_i − y_i'‖² with
+  // y_i' = x^t_i + (y_i − x^t_i)/(1 + c h) (docs/method.md §1), so it costs nothing per
+  // vertex update. 0 (the default) leaves every result as without it, bit for bit.
+  double drag = 0.0;
   Initialization initialization = Initialization::adaptive;
   // Energy guard on the adaptive guess: a step begins at x^t instead when the last step
   // ended with more mechanical energy (kinetic + elastic + gravity + planes; work of moving
@@ -106,6 +114,7 @@ struct SolverSettings {
 
 // Throws InvalidInput naming the first setting out of its range (and what was expected):
 // iterations >= 0, residual_tolerance in [0, 1), residual_check_interval >= 1, finite gravity,
+// drag in [0, 1e6],
 // line_search_max_halvings in [0, 64], chebyshev_rho in (0, 1), singular_epsilon in
 // [0, 1e-2], stall_ratio in (0, 1], rigid_correction_interval >= 0,
 // rigid_correction_iterations in [0, 100], coarse_cells in [1, 16],

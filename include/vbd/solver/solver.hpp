@@ -42,6 +42,7 @@
 #include "vbd/core/parallel.hpp"
 #include "vbd/solver/coarse_space.hpp"
 #include "vbd/solver/model.hpp"
+#include "vbd/solver/queries.hpp"
 #include "vbd/solver/rigid_correction.hpp"
 #include "vbd/solver/settings.hpp"
 #include "vbd/solver/vertex_kernel.hpp"
@@ -240,6 +241,15 @@ class Solver {
   std::span<const VertexConstraint> constraints() const { return m_cons; }
   std::span<const Vec3> constraint_axes() const { return m_axis; }  // unit line/plane axes
 
+  // ---- moving half spaces ---------------------------------------------------------------
+  // The Model's planes (add_plane, add_world_box) are state too: set_plane moves plane k
+  // (a point on it and its normal, any length > 0) between steps; the step then solves with
+  // the plane where it is at t + h. Friction is measured against the plane at rest: a plane
+  // that slides along itself does not drag what rests on it. Throws for an out-of-range k, a
+  // non-finite point or a zero or non-finite normal, or during a step.
+  void set_plane(Index k, const Vec3d& point, const Vec3d& normal);
+  std::span<const Plane<Real>> planes() const { return m_planes; }
+
   // ---- save / restore ---------------------------------------------------------------------
   // Everything a step reads besides the Model, settings and contacts: stepping from a restored
   // state gives the same bits as stepping from the state when it was saved. A state is tied to
@@ -247,6 +257,7 @@ class Solver {
   struct State {
     std::vector<Vec3> x, v, v_prev, target, axis;
     std::vector<VertexConstraint> constraints;
+    std::vector<Plane<Real>> planes;
     double time = 0.0;
     double guard_energy = 0.0;
     bool guard_energy_valid = false;
@@ -308,6 +319,26 @@ class Solver {
   // G(x) of the current step (docs/method.md §1), its local part for vertex i with x_i replaced by xi,
   // and ‖∇G(x)‖ over the free directions.
   Real objective() const;
+
+  // ---- what an engine reads (solver/queries.hpp) -----------------------------------------
+  // Mechanical energy, momentum and bounding box of the model or of one body
+  // (Model::bodies()) at the current state, with this solver's gravity, planes and contacts;
+  // and the mesh contacts of the last step with their forces (none without a ContactSet).
+  MechanicalEnergy energy(Index body = all_bodies) const {
+    return mechanical_energy(*m_model, std::span<const Vec3>(m_x), std::span<const Vec3>(m_v),
+                             m_settings.gravity, std::span<const Plane<Real>>(m_planes),
+                             m_contacts.get(), body);
+  }
+  Momentum momentum(Index body = all_bodies) const {
+    return vbd::momentum(*m_model, std::span<const Vec3>(m_x), std::span<const Vec3>(m_v), body);
+  }
+  BoundingBox bounds(Index body = all_bodies) const {
+    return bounding_box(*m_model, std::span<const Vec3>(m_x), body);
+  }
+  void contact_list(std::vector<ContactInfo>& out) const {
+    out.clear();
+    if (m_contacts) contact_infos(*m_model, *m_contacts, std::span<const Vec3>(m_x), out);
+  }
   Real local_objective(Index i, const Vec3& xi) const;
   double residual_norm() const;
   // Inertial target y of the current step.
@@ -421,7 +452,9 @@ class Solver {
   std::vector<Vec3> m_cheb_prev1, m_cheb_prev2, m_cheb_xbar;
   mutable std::vector<double> m_chunk_scratch;
 
-  Real m_h = Real(0), m_inv_h2 = Real(0);
+  Real m_h = Real(0), m_inv_h2 = Real(0);  // m_inv_h2: the inertia weight (1 + c h)/h²
+  Real m_drag = Real(1);
+  std::vector<Plane<Real>> m_planes;  // the Model's, moved by set_plane                    // 1/(1 + c h), c = SolverSettings::drag
   double m_time = 0.0;
   int m_sweeps = 0;
   int m_cheb_n = 0;
@@ -450,6 +483,7 @@ Solver<Real, Elements>::Solver(std::shared_ptr<const ModelType> model, const Sol
   const Index n = m_model->num_vertices();
   m_cons = m_model->constraints();
   m_axis = m_model->constraint_axes();
+  m_planes = m_model->planes();
   build_groups();
   m_x = m_model->rest_positions();
   m_v.assign(n, Vec3::zero());
@@ -625,12 +659,31 @@ typename Solver<Real, Elements>::State Solver<Real, Elements>::save_state() cons
   s.target = m_target;
   s.axis = m_axis;
   s.constraints = m_cons;
+  s.planes = m_planes;
   s.time = m_time;
   s.guard_energy = m_guard_energy;
   s.guard_energy_valid = m_guard_energy_valid;
   s.guard_gravity = m_guard_gravity;
   s.guard_vertices = m_guard_vertices;
   return s;
+}
+
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::set_plane(Index k, const Vec3d& point, const Vec3d& normal) {
+  if (m_in_step) throw InvalidInput("set_plane: not during a step (call it between steps)");
+  if (k < 0 || std::size_t(k) >= m_planes.size())
+    throw InvalidInput("set_plane: plane " + std::to_string(k) + " out of range (the model has " +
+                       std::to_string(m_planes.size()) + ")");
+  const std::string what = "set_plane: plane " + std::to_string(k);
+  const double n = norm(normal);
+  if (!all_finite(point) || !all_finite(cast<Real>(point)))
+    throw InvalidInput(what + ": non-finite point (or out of the scalar type's range)");
+  if (!(n > 0) || !std::isfinite(n)) throw InvalidInput(what + ": normal must be finite and non-zero");
+  m_planes[k].point = cast<Real>(point);
+  m_planes[k].normal = cast<Real>((1.0 / n) * normal);
+  // Moving a plane does work on what it touches: the energy guard's comparison of this step
+  // with the last would count it as a gain (as for moved fixed vertices), so it skips one.
+  m_guard_energy_valid = false;
 }
 
 template <typename Real, typename Elements>
@@ -642,6 +695,9 @@ void Solver<Real, Elements>::restore_state(const State& s) {
       s.axis.size() != n || s.constraints.size() != n)
     throw InvalidInput("restore_state: the state has " + std::to_string(s.x.size()) +
                        " vertices, the solver " + std::to_string(n));
+  if (s.planes.size() != m_planes.size())
+    throw InvalidInput("restore_state: the state has " + std::to_string(s.planes.size()) +
+                       " planes, the solver " + std::to_string(m_planes.size()));
   for (std::size_t i = 0; i < n; ++i)
     if (!all_finite(s.x[i]) || !all_finite(s.v[i]) || !all_finite(s.v_prev[i]) ||
         !all_finite(s.target[i]) || !all_finite(s.axis[i]))
@@ -651,6 +707,7 @@ void Solver<Real, Elements>::restore_state(const State& s) {
   m_v_prev = s.v_prev;
   m_target = s.target;
   m_axis = s.axis;
+  m_planes = s.planes;
   if (m_cons != s.constraints) {
     m_cons = s.constraints;
     m_groups_dirty = true;
@@ -716,7 +773,10 @@ void Solver<Real, Elements>::start_step(double h) {
     m_coarse_age = -1;
   }
   m_h = Real(h);
-  m_inv_h2 = Real(1) / (m_h * m_h);
+  // With drag c the inertia weight is (1 + c h)/h² (docs/method.md §1, drag).
+  m_drag = m_settings.drag > 0 ? Real(1) / (Real(1) + Real(m_settings.drag) * m_h) : Real(1);
+  m_inv_h2 = m_settings.drag > 0 ? (Real(1) + Real(m_settings.drag) * m_h) / (m_h * m_h)
+                                 : Real(1) / (m_h * m_h);
   if (!std::isfinite(double(m_inv_h2)) || !(m_inv_h2 > Real(0)))
     throw InvalidInput("step: time step h = " + std::to_string(h) +
                        " does not fit the solver's scalar type (1/h^2 overflows)");
@@ -750,6 +810,7 @@ void Solver<Real, Elements>::predict() {
   const Real g_norm = norm(g);
   const Vec3 g_dir = g_norm > Real(0) ? (Real(1) / g_norm) * g : Vec3::zero();
   const Real h_r = m_h;
+  const bool drag = m_settings.drag > 0;
   m_targets_moved = false;
   for (Index i = 0; i < n; ++i) {
     if (cons[i] == VertexConstraint::fixed) {
@@ -760,11 +821,14 @@ void Solver<Real, Elements>::predict() {
       continue;
     }
     const Vec3 xt = m_x_prev[i];
-    m_y[i] = xt + h_r * m_v[i] + (h_r * h_r) * g;
+    // With drag every displacement from x^t is scaled by 1/(1 + c h) (y' above; the guesses
+    // with it, so that a free vertex's guess stays its exact update).
+    if (drag) m_y[i] = xt + m_drag * (h_r * m_v[i] + (h_r * h_r) * g);
+    else m_y[i] = xt + h_r * m_v[i] + (h_r * h_r) * g;
     Vec3 guess = xt;
     switch (m_settings.initialization) {
       case Initialization::previous_position: break;
-      case Initialization::inertia: guess = xt + h_r * m_v[i]; break;
+      case Initialization::inertia: guess = xt + (drag ? m_drag * (h_r * m_v[i]) : h_r * m_v[i]); break;
       case Initialization::inertial_target: guess = m_y[i]; break;
       case Initialization::adaptive: {
         // Without history (the first step, a state set by the caller) v^t − v^{t−1} = 0 and
@@ -776,7 +840,8 @@ void Solver<Real, Elements>::predict() {
           const Real a_t = dot((Real(1) / h_r) * (m_v[i] - m_v_prev[i]), g_dir);
           s = std::clamp(a_t / g_norm, Real(0), Real(1));
         }
-        guess = xt + h_r * m_v[i] + (h_r * h_r * s) * g;
+        if (drag) guess = xt + m_drag * (h_r * m_v[i] + (h_r * h_r * s) * g);
+        else guess = xt + h_r * m_v[i] + (h_r * h_r * s) * g;
         break;
       }
     }
@@ -910,7 +975,7 @@ void Solver<Real, Elements>::guard_initial_guess() {
     const Vec3& x = m_x_prev[i];
     double d = 0.5 * double(mass[i]) * double(squared_norm(m_v[i]));
     const double u = -double(mass[i]) * double(dot(g, x - X[i]));
-    for (const auto& p : m_model->planes()) {
+    for (const auto& p : m_planes) {
       const Real a = dot(p.point - x, p.normal);
       if (a > Real(0)) d += 0.5 * double(p.k_c) * double(a) * double(a);
     }
@@ -984,8 +1049,8 @@ typename Solver<Real, Elements>::View Solver<Real, Elements>::kernel_view() cons
   s.y = m_y.data();
   s.constraint = m_cons.data();
   s.axis = m_axis.data();
-  s.planes = m_model->planes().data();
-  s.num_planes = int(m_model->planes().size());
+  s.planes = m_planes.data();
+  s.num_planes = int(m_planes.size());
   s.h = m_h;
   s.inv_h = m_h > Real(0) ? Real(1) / m_h : Real(0);
   s.inv_h2 = m_inv_h2;
@@ -1118,7 +1183,7 @@ typename Solver<Real, Elements>::Real Solver<Real, Elements>::objective() const 
     double g = 0.0;
     if (cons[i] != VertexConstraint::fixed)
       g = double(half_inv_h2 * mass[i] * squared_norm(m_x[i] - m_y[i]));
-    for (const auto& p : m_model->planes()) g += double(plane_energy(p, m_x[i], m_x_prev[i], m_h));
+    for (const auto& p : m_planes) g += double(plane_energy(p, m_x[i], m_x_prev[i], m_h));
     return g;
   });
   std::apply(
@@ -1315,8 +1380,8 @@ double Solver<Real, Elements>::correct_rigid_modes(bool history) {
   view.y = m_y.data();
   view.x_t = m_x_prev.data();
   view.mass = m_model->masses().data();
-  view.planes = m_model->planes().data();
-  view.num_planes = int(m_model->planes().size());
+  view.planes = m_planes.data();
+  view.num_planes = int(m_planes.size());
   view.inv_h2 = double(m_inv_h2);
   view.h = double(m_h);
   Vec3* hist[2] = {m_cheb_prev1.data(), m_cheb_prev2.data()};

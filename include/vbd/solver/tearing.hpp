@@ -87,6 +87,7 @@ Index Model<Real, Elements>::duplicate_vertex(Index v, double mass_share) {
   const Index d = num_vertices();
   m_X.push_back(m_X[v]);
   m_mass.push_back(Real(double(m_mass[v]) * mass_share));
+  m_vertex_body.push_back(m_vertex_body[v]);
   m_mass[v] = Real(double(m_mass[v]) * (1.0 - mass_share));
   m_constraint.push_back(m_constraint[v]);
   m_axis.push_back(m_axis[v]);
