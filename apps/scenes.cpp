@@ -266,39 +266,6 @@ void add_static_collider(Scene<Real>& s, const TriMesh& mesh) {
   s.colliders.push_back(mesh);
 }
 
-// UV sphere of radius r at `center`: `rings` bands of latitude, `segments` of longitude,
-// 2 + (rings − 1) segments vertices, triangles counter-clockwise seen from outside.
-TriMesh make_uv_sphere(double r, int rings, int segments, const Vec3d& center) {
-  TriMesh m;
-  const double pi = std::numbers::pi;
-  m.X.push_back(center + Vec3d{{0.0, r, 0.0}});  // north pole, vertex 0
-  for (int j = 1; j < rings; ++j) {
-    const double th = pi * j / rings;
-    for (int i = 0; i < segments; ++i) {
-      const double ph = 2.0 * pi * i / segments;
-      m.X.push_back(center + Vec3d{{r * std::sin(th) * std::cos(ph), r * std::cos(th),
-                                    r * std::sin(th) * std::sin(ph)}});
-    }
-  }
-  const Index south = Index(m.X.size());
-  m.X.push_back(center + Vec3d{{0.0, -r, 0.0}});
-  auto ring = [&](int j, int i) { return Index(1 + (j - 1) * segments + (i % segments)); };
-  auto add = [&](Index a, Index b, Index c) {
-    // Orient outwards: the normal along the direction from the centre to the face.
-    const Vec3d n = cross(m.X[b] - m.X[a], m.X[c] - m.X[a]);
-    if (dot(n, m.X[a] + m.X[b] + m.X[c] - 3.0 * center) < 0.0) std::swap(b, c);
-    m.tris.push_back({a, b, c});
-  };
-  for (int i = 0; i < segments; ++i) {
-    add(0, ring(1, i), ring(1, i + 1));
-    add(south, ring(rings - 1, i), ring(rings - 1, i + 1));
-    for (int j = 1; j + 1 < rings; ++j) {
-      add(ring(j, i), ring(j + 1, i), ring(j + 1, i + 1));
-      add(ring(j, i), ring(j + 1, i + 1), ring(j, i + 1));
-    }
-  }
-  return m;
-}
 
 std::string contact_text(const ContactParams& p) {
   return "contact k_c = " + format_g(p.k_c) + " N/m, d_hat = " + format_g(p.d_hat * 1e3) +

@@ -8,9 +8,13 @@
 #include <cstdint>
 #include <initializer_list>
 #include <limits>
+#include <map>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "vbd/core/error.hpp"
 
@@ -291,6 +295,178 @@ TriMesh make_cloth_grid(int nx, int ny, double size_u, double size_v, const Vec3
       m.tris.push_back({a, c, d});
     }
   return m;
+}
+
+
+// ---- closed surfaces ------------------------------------------------------------------------
+
+namespace {
+
+void require_range(const char* fn, const char* arg, int n, int lo, int hi) {
+  if (n < lo || n > hi)
+    throw InvalidInput(std::string(fn) + ": " + arg + " must be in [" + std::to_string(lo) + ", " +
+                       std::to_string(hi) + "] (got " + std::to_string(n) + ")");
+}
+
+// A convex surface of revolution about the y axis through `center`: a pole vertex at the top
+// (y = top) and bottom (y = bottom) and `ring_r`/`ring_y` rings between, top to bottom,
+// `segments` vertices each. Triangles are oriented outwards (the surface is convex, so the
+// face normal points away from `center`).
+TriMesh revolve(const std::vector<double>& ring_r, const std::vector<double>& ring_y, double top,
+                double bottom, int segments, const Vec3d& center) {
+  TriMesh m;
+  const double pi = std::numbers::pi;
+  const int rings = int(ring_r.size());
+  m.X.reserve(std::size_t(rings) * std::size_t(segments) + 2);
+  m.X.push_back(center + Vec3d{{0.0, top, 0.0}});
+  for (int j = 0; j < rings; ++j)
+    for (int i = 0; i < segments; ++i) {
+      const double ph = 2.0 * pi * i / segments;
+      m.X.push_back(center + Vec3d{{ring_r[j] * std::cos(ph), ring_y[j], ring_r[j] * std::sin(ph)}});
+    }
+  const Index south = Index(m.X.size());
+  m.X.push_back(center + Vec3d{{0.0, bottom, 0.0}});
+  auto ring = [&](int j, int i) { return Index(1 + j * segments + (i % segments)); };
+  auto add = [&](Index a, Index b, Index c) {
+    const Vec3d n = cross(m.X[b] - m.X[a], m.X[c] - m.X[a]);
+    if (dot(n, m.X[a] + m.X[b] + m.X[c] - 3.0 * center) < 0.0) std::swap(b, c);
+    m.tris.push_back({a, b, c});
+  };
+  for (int i = 0; i < segments; ++i) {
+    add(0, ring(0, i), ring(0, i + 1));
+    add(south, ring(rings - 1, i), ring(rings - 1, i + 1));
+    for (int j = 0; j + 1 < rings; ++j) {
+      add(ring(j, i), ring(j + 1, i), ring(j + 1, i + 1));
+      add(ring(j, i), ring(j + 1, i + 1), ring(j, i + 1));
+    }
+  }
+  return m;
+}
+
+constexpr int MAX_AROUND = 100'000;
+
+}  // namespace
+
+TriMesh make_box_surface(const Vec3d& lo, const Vec3d& hi) {
+  constexpr const char* FN = "make_box_surface";
+  require_finite(FN, "lo", lo);
+  require_finite(FN, "hi", hi);
+  for (int a = 0; a < 3; ++a)
+    if (!(hi[a] > lo[a]))
+      throw InvalidInput(std::string(FN) + ": hi " + format_vec(hi) + " must exceed lo " +
+                         format_vec(lo) + " on every axis");
+  TriMesh m;
+  for (int k = 0; k < 8; ++k)
+    m.X.push_back({{(k & 1) ? hi[0] : lo[0], (k & 2) ? hi[1] : lo[1], (k & 4) ? hi[2] : lo[2]}});
+  // Outward, counter-clockwise: -x, +x, -y, +y, -z, +z.
+  m.tris = {{0, 4, 6}, {0, 6, 2}, {1, 3, 7}, {1, 7, 5}, {0, 1, 5}, {0, 5, 4},
+            {2, 6, 7}, {2, 7, 3}, {0, 2, 3}, {0, 3, 1}, {4, 5, 7}, {4, 7, 6}};
+  return m;
+}
+
+TriMesh make_icosphere(double radius, int subdivisions, const Vec3d& center) {
+  constexpr const char* FN = "make_icosphere";
+  require_positive(FN, "radius", radius);
+  require_range(FN, "subdivisions", subdivisions, 0, 7);
+  require_finite(FN, "center", center);
+  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
+  std::vector<Vec3d> X{{{-1, t, 0}}, {{1, t, 0}}, {{-1, -t, 0}}, {{1, -t, 0}},
+                       {{0, -1, t}}, {{0, 1, t}}, {{0, -1, -t}}, {{0, 1, -t}},
+                       {{t, 0, -1}}, {{t, 0, 1}}, {{-t, 0, -1}}, {{-t, 0, 1}}};
+  std::vector<std::array<Index, 3>> F{{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                                      {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                                      {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                                      {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
+  for (auto& x : X) x = (1.0 / norm(x)) * x;
+  for (int level = 0; level < subdivisions; ++level) {
+    std::map<std::pair<Index, Index>, Index> mid;
+    auto midpoint = [&](Index a, Index b) {
+      const auto key = std::minmax(a, b);
+      auto it = mid.find(key);
+      if (it != mid.end()) return it->second;
+      const Vec3d m = 0.5 * (X[a] + X[b]);
+      X.push_back((1.0 / norm(m)) * m);
+      const Index id = Index(X.size() - 1);
+      mid.emplace(key, id);
+      return id;
+    };
+    std::vector<std::array<Index, 3>> G;
+    G.reserve(F.size() * 4);
+    for (const auto& f : F) {
+      const Index a = midpoint(f[0], f[1]), b = midpoint(f[1], f[2]), c = midpoint(f[2], f[0]);
+      G.push_back({f[0], a, c});
+      G.push_back({f[1], b, a});
+      G.push_back({f[2], c, b});
+      G.push_back({a, b, c});
+    }
+    F = std::move(G);
+  }
+  TriMesh m;
+  m.X.reserve(X.size());
+  for (const auto& x : X) m.X.push_back(center + radius * x);
+  m.tris = std::move(F);
+  return m;
+}
+
+TriMesh make_uv_sphere(double radius, int rings, int segments, const Vec3d& center) {
+  constexpr const char* FN = "make_uv_sphere";
+  require_positive(FN, "radius", radius);
+  require_range(FN, "rings", rings, 2, MAX_AROUND);
+  require_range(FN, "segments", segments, 3, MAX_AROUND);
+  require_finite(FN, "center", center);
+  require_addressable(FN, {rings, segments});
+  std::vector<double> r, y;
+  for (int j = 1; j < rings; ++j) {
+    const double th = std::numbers::pi * j / rings;
+    r.push_back(radius * std::sin(th));
+    y.push_back(radius * std::cos(th));
+  }
+  return revolve(r, y, radius, -radius, segments, center);
+}
+
+TriMesh make_cylinder_surface(double radius, double height, int segments, int bands,
+                              const Vec3d& center) {
+  constexpr const char* FN = "make_cylinder_surface";
+  require_positive(FN, "radius", radius);
+  require_positive(FN, "height", height);
+  require_range(FN, "segments", segments, 3, MAX_AROUND);
+  require_range(FN, "bands", bands, 1, MAX_AROUND);
+  require_finite(FN, "center", center);
+  require_addressable(FN, {bands, segments});
+  std::vector<double> r, y;
+  for (int j = 0; j <= bands; ++j) {
+    r.push_back(radius);
+    y.push_back(0.5 * height - height * j / bands);
+  }
+  return revolve(r, y, 0.5 * height, -0.5 * height, segments, center);
+}
+
+TriMesh make_capsule_surface(double radius, double height, int segments, int cap_rings,
+                             const Vec3d& center) {
+  constexpr const char* FN = "make_capsule_surface";
+  require_positive(FN, "radius", radius);
+  if (!(std::isfinite(height) && height >= 0.0))
+    throw InvalidInput(std::string(FN) + ": height must be finite and >= 0 (got " +
+                       format_double(height) + ")");
+  require_range(FN, "segments", segments, 3, MAX_AROUND);
+  require_range(FN, "cap_rings", cap_rings, 1, MAX_AROUND);
+  require_finite(FN, "center", center);
+  require_addressable(FN, {2 * cap_rings, segments});
+  std::vector<double> r, y;
+  const double half = 0.5 * height;
+  // The top hemisphere's rings down to its equator, then the bottom one's from its equator
+  // (the two equators coincide when height = 0: one ring).
+  for (int j = 1; j <= cap_rings; ++j) {
+    const double th = 0.5 * std::numbers::pi * j / cap_rings;
+    r.push_back(radius * std::sin(th));
+    y.push_back(half + radius * std::cos(th));
+  }
+  for (int j = height > 0.0 ? 0 : 1; j < cap_rings; ++j) {
+    const double th = 0.5 * std::numbers::pi * (1.0 + double(j) / cap_rings);
+    r.push_back(radius * std::sin(th));
+    y.push_back(-half + radius * std::cos(th));
+  }
+  return revolve(r, y, half + radius, -half - radius, segments, center);
 }
 
 }  // namespace vbd

@@ -23,6 +23,7 @@
 
 #include "vbd/contact/contact_set.hpp"
 #include "vbd/energy/material.hpp"
+#include "vbd/mesh/builders.hpp"
 #include "vbd/mesh/mesh.hpp"
 #include "vbd/solver/model.hpp"
 #include "vbd/solver/settings.hpp"
@@ -223,8 +224,5 @@ BuiltScene<Real> build_scene(const SceneDescription& description);
 
 extern template BuiltScene<float> build_scene<float>(const SceneDescription&);
 extern template BuiltScene<double> build_scene<double>(const SceneDescription&);
-
-// An icosphere (subdivided icosahedron, outward counter-clockwise triangles) for colliders.
-TriMesh make_icosphere(double radius, int subdivisions, const Vec3d& center = {});
 
 }  // namespace vbd

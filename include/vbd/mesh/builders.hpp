@@ -24,4 +24,30 @@ TriMesh make_cloth_grid(int nx, int ny, double size_u, double size_v, const Vec3
                         const Vec3d& axis_u = {{1.0, 0.0, 0.0}},
                         const Vec3d& axis_v = {{0.0, 0.0, 1.0}});
 
+// ---- closed surfaces (colliders, collision proxies, characters) ------------------------
+// Triangles counter-clockwise seen from outside; every edge is shared by exactly two of them.
+// InvalidInput names the builder and the argument out of range.
+
+// Axis-aligned box [lo, hi] (hi > lo on every axis): 8 vertices, 12 triangles.
+TriMesh make_box_surface(const Vec3d& lo, const Vec3d& hi);
+
+// Icosphere: the icosahedron subdivided `subdivisions` times (in [0, 7]), the new vertices
+// pushed onto the sphere: 10·4^s + 2 vertices, 20·4^s triangles.
+TriMesh make_icosphere(double radius, int subdivisions, const Vec3d& center = {});
+
+// UV sphere: `rings` bands of latitude (>= 2) and `segments` of longitude (>= 3), poles on
+// the y axis: 2 + (rings − 1)·segments vertices.
+TriMesh make_uv_sphere(double radius, int rings, int segments, const Vec3d& center = {});
+
+// Closed cylinder along y, `height` tall (> 0), centred at `center`: `segments` (>= 3)
+// around, `bands` (>= 1) along its side, flat caps fanned from their centre vertices.
+TriMesh make_cylinder_surface(double radius, double height, int segments, int bands = 1,
+                              const Vec3d& center = {});
+
+// Capsule along y: a cylinder of `height` (>= 0, the distance between the hemispheres'
+// centres) capped by hemispheres of `radius`, each of `cap_rings` (>= 1) bands; `segments`
+// (>= 3) around. Total height height + 2·radius.
+TriMesh make_capsule_surface(double radius, double height, int segments, int cap_rings,
+                             const Vec3d& center = {});
+
 }  // namespace vbd
