@@ -152,3 +152,6 @@ endif()
                FILE ${vtu_dir}/frames.pvd
                CLEAN ${vtu_dir})
 endif()
+
+# Engine-embedding examples (built and run as tests).
+add_subdirectory(examples)
