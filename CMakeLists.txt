@@ -58,9 +58,10 @@ configure_file(cmake/config.hpp.in ${PROJECT_BINARY_DIR}/generated/vbd/config.hp
 
 # The libraries, each with what it needs and no more (third_party_notes.md):
 #   vbd::vbd        core: math, energies, model, solver, coloring, contacts; no Eigen, no IO
-#   vbd::io         mesh and image files (OBJ built in; PLY/STL/glTF/FBX through assimp)
+#   vbd::io         mesh files (OBJ built in; PLY/STL/glTF/FBX through assimp)
 #   vbd::scene      JSON scene files (the strict parser) into a Model and settings
 #   vbd::reference  header-only reference solvers (Newton, XPBD, ablations) on Eigen
+# and, for the programs only (not installed): vbd::png, PNG pictures through libpng (apps/png/).
 add_library(vbd
   src/parallel.cpp
   src/coloring.cpp
@@ -78,7 +79,6 @@ add_library(vbd_io
   src/io_vtk.cpp
   src/io_obj.cpp
   src/io_surface.cpp
-  src/io_png.cpp
   src/io_vtu.cpp
 )
 add_library(vbd_scene
@@ -140,6 +140,11 @@ include(vbd_install)
 
 if(VBD_BUILD_TESTS)
   enable_testing()
+endif()
+# The PNG code: for the app, the benchmarks and the tests only (libpng is no library
+# dependency).
+if(VBD_BUILD_APPS OR VBD_BUILD_TESTS OR VBD_BUILD_BENCHMARKS)
+  add_subdirectory(apps/png)
 endif()
 if(VBD_BUILD_APPS)
   add_subdirectory(apps)

@@ -1,7 +1,7 @@
 file(GLOB VBD_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(vbd_app ${VBD_APP_SOURCES})
 set_target_properties(vbd_app PROPERTIES OUTPUT_NAME vbd)
-target_link_libraries(vbd_app PRIVATE vbd::vbd vbd::io vbd::scene vbd_warnings)
+target_link_libraries(vbd_app PRIVATE vbd::vbd vbd::io vbd::scene vbd::png vbd_warnings)
 # --backend cuda|omp: the device backend, CUDA's when built (both define the same classes, so
 # one of them), else the OpenMP system's.
 if(TARGET vbd_cuda)

@@ -20,8 +20,8 @@
 
 #include "mesh_output.hpp"
 #include "vbd/core/types.hpp"
-#include "vbd/io/png.hpp"
 #include "vbd/mesh/mesh.hpp"
+#include "vbd_png/png.hpp"
 
 namespace vbd::app {
 

@@ -18,6 +18,9 @@ foreach(src ${VBD_BENCH_SOURCES})
   add_executable(${name} ${src})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_link_libraries(${name} PRIVATE ${device_backend} vbd::vbd vbd::io vbd::scene vbd::reference benchmark::benchmark vbd_warnings)
+  if(name STREQUAL "bench_error_time")
+    target_link_libraries(${name} PRIVATE vbd::png)  # its log-log plots
+  endif()
 endforeach()
 
 if(VBD_BUILD_TESTS)

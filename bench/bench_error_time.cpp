@@ -53,12 +53,12 @@
 
 #include "common.hpp"
 #include "plot.hpp"
-#include "vbd/io/png.hpp"
 #include "vbd/reference/ablations.hpp"
 #include "vbd/reference/error.hpp"
 #include "vbd/reference/newton.hpp"
 #include "vbd/reference/xpbd.hpp"
 #include "vbd/vbd.hpp"
+#include "vbd_png/png.hpp"
 
 namespace {
 

@@ -20,10 +20,10 @@
 #include "vbd/core/printable.hpp"
 #include "vbd/io/input_file.hpp"
 #include "vbd/io/json.hpp"
-#include "vbd/io/png.hpp"
 #include "vbd/io/scene.hpp"
 #include "vbd/io/surface_io.hpp"
 #include "vbd/io/tet_io.hpp"
+#include "vbd_png/png.hpp"
 
 namespace vbd {
 namespace {

@@ -1,10 +1,12 @@
-// PNG writer and reader (include/vbd/io/png.hpp): checksums against published values, a file
-// written by zlib (dynamic Huffman blocks, all five row filters, split IDAT, an ancillary chunk)
-// decoded exactly, round trips of flat, gradient and noise images, the chunk structure and
-// checksums of written files, compression of flat images, and errors.
-#include "vbd/io/png.hpp"
+// PNG writer and reader (apps/png/vbd_png/png.hpp, on libpng): a file written by zlib
+// (dynamic Huffman blocks, all five row filters, split IDAT, an ancillary chunk) decoded
+// exactly, round trips of flat, gradient and noise images, the chunk structure and checksums of
+// written files (checked here with zlib), the zlib stream of a written file, compression of flat
+// images, and errors (which name the file and print nothing).
+#include "vbd_png/png.hpp"
 
 #include <gtest/gtest.h>
+#include <zlib.h>
 
 #include <cstdint>
 #include <filesystem>
@@ -36,8 +38,24 @@ std::uint32_t be32(const std::vector<std::uint8_t>& b, std::size_t at) {
          (std::uint32_t{b[at + 2]} << 8) | std::uint32_t{b[at + 3]};
 }
 
-std::span<const std::uint8_t> bytes_of(const std::string& s) {
-  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
+void put_be32(std::vector<std::uint8_t>& b, std::size_t at, std::uint32_t v) {
+  for (int k = 0; k < 4; ++k) b[at + k] = static_cast<std::uint8_t>(v >> (24 - 8 * k));
+}
+
+// zlib's CRC-32 (the one of PNG chunks) and Adler-32.
+std::uint32_t crc32_of(std::span<const std::uint8_t> bytes) {
+  return static_cast<std::uint32_t>(
+      ::crc32(::crc32(0L, Z_NULL, 0), bytes.data(), static_cast<uInt>(bytes.size())));
+}
+std::uint32_t adler32_of(std::span<const std::uint8_t> bytes) {
+  return static_cast<std::uint32_t>(
+      ::adler32(::adler32(0L, Z_NULL, 0), bytes.data(), static_cast<uInt>(bytes.size())));
+}
+
+// Recomputes the CRC of the chunk whose length field is at `at` (after editing its data).
+void fix_crc(std::vector<std::uint8_t>& png, std::size_t at) {
+  const std::uint32_t len = be32(png, at);
+  put_be32(png, at + 8 + len, crc32_of(std::span<const std::uint8_t>(png.data() + at + 4, len + 4)));
 }
 
 std::vector<std::uint8_t> pattern(int w, int h, const std::function<int(int, int, int)>& f) {
@@ -46,21 +64,6 @@ std::vector<std::uint8_t> pattern(int w, int h, const std::function<int(int, int
     for (int x = 0; x < w; ++x)
       for (int c = 0; c < 3; ++c) rgb.push_back(static_cast<std::uint8_t>(f(x, y, c) & 0xff));
   return rgb;
-}
-
-TEST(Png, ChecksumsMatchPublishedValues) {
-  EXPECT_EQ(crc32(bytes_of("123456789")), 0xCBF43926U);  // the CRC-32 check value
-  EXPECT_EQ(crc32(bytes_of("")), 0U);
-  EXPECT_EQ(adler32(bytes_of("Wikipedia")), 0x11E60398U);
-  EXPECT_EQ(adler32(bytes_of("")), 1U);
-  // Long input: the modulo is applied in blocks; compare with a plain per-byte modulo.
-  std::vector<std::uint8_t> big(200000, 0xff);
-  std::uint32_t a = 1, b = 0;
-  for (const std::uint8_t v : big) {
-    a = (a + v) % 65521;
-    b = (b + a) % 65521;
-  }
-  EXPECT_EQ(adler32(big), (b << 16) | a);
 }
 
 // A 24×12 RGB file written by zlib at level 9 (dynamic Huffman), rows filtered with types
@@ -162,7 +165,7 @@ TEST(Png, WrittenFileHasValidChunksAndChecksums) {
                            png.begin() + static_cast<std::ptrdiff_t>(at + 8));
     types.push_back(type);
     const std::span<const std::uint8_t> covered(png.data() + at + 4, len + 4);
-    EXPECT_EQ(crc32(covered), be32(png, at + 8 + len)) << type;
+    EXPECT_EQ(crc32_of(covered), be32(png, at + 8 + len)) << type;
     if (type == "IHDR") {
       ASSERT_EQ(len, 13U);
       EXPECT_EQ(be32(png, at + 8), std::uint32_t(w));
@@ -182,33 +185,42 @@ TEST(Png, WrittenFileHasValidChunksAndChecksums) {
   EXPECT_EQ(((idat[0] << 8) | idat[1]) % 31, 0);
 }
 
-TEST(Png, NoiseFallsBackToStoredBlocksWithValidAdler) {
-  // Incompressible data: stored blocks, which this test decodes itself.
+// The chunks of a PNG file in order: (type, data).
+std::vector<std::pair<std::string, std::vector<std::uint8_t>>> chunks_of(
+    const std::vector<std::uint8_t>& png) {
+  std::vector<std::pair<std::string, std::vector<std::uint8_t>>> out;
+  std::size_t at = 8;
+  while (at + 12 <= png.size()) {
+    const std::uint32_t len = be32(png, at);
+    if (at + 12 + len > png.size()) break;
+    out.emplace_back(std::string(png.begin() + static_cast<std::ptrdiff_t>(at + 4),
+                                 png.begin() + static_cast<std::ptrdiff_t>(at + 8)),
+                     std::vector<std::uint8_t>(png.begin() + static_cast<std::ptrdiff_t>(at + 8),
+                                               png.begin() + static_cast<std::ptrdiff_t>(at + 8 + len)));
+    at += 12 + len;
+  }
+  return out;
+}
+
+TEST(Png, NoiseImageDataIsOneValidZlibStream) {
+  // Incompressible data over several IDAT chunks: their concatenation inflates (zlib checks
+  // the Adler-32) to one filter byte (0..4) and 3w bytes per row, and ends with the Adler-32
+  // of those bytes.
   std::mt19937 rng(3);
-  const int w = 200, h = 150;  // 90 150 filtered bytes: two stored blocks
+  const int w = 200, h = 150;  // 90 150 filtered bytes
   const auto rgb = pattern(w, h, [&](int, int, int) { return static_cast<int>(rng() & 0xff); });
   const std::vector<std::uint8_t> png = encode_png(w, h, rgb);
-  const std::uint32_t len = be32(png, 33);  // IDAT follows the 8-byte signature and 25-byte IHDR
-  ASSERT_EQ(std::string(png.begin() + 37, png.begin() + 41), "IDAT");
-  std::vector<std::uint8_t> z(png.begin() + 41, png.begin() + 41 + len);
-  std::size_t at = 2;
-  std::vector<std::uint8_t> raw;
-  bool last = false;
-  while (!last) {
-    ASSERT_LE(at + 5, z.size());
-    EXPECT_EQ(z[at] & 0x06, 0) << "block type is not stored";
-    last = (z[at] & 1) != 0;
-    const unsigned n = z[at + 1] | (unsigned(z[at + 2]) << 8);
-    const unsigned nn = z[at + 3] | (unsigned(z[at + 4]) << 8);
-    EXPECT_EQ(n ^ 0xffffU, nn);
-    ASSERT_LE(at + 5 + n, z.size());
-    raw.insert(raw.end(), z.begin() + static_cast<std::ptrdiff_t>(at + 5),
-               z.begin() + static_cast<std::ptrdiff_t>(at + 5 + n));
-    at += 5 + n;
-  }
-  ASSERT_EQ(raw.size(), std::size_t(h) * (3 * w + 1));
-  ASSERT_EQ(at + 4, z.size());
-  EXPECT_EQ(be32(z, at), adler32(raw));
+  std::vector<std::uint8_t> z;
+  for (const auto& [type, data] : chunks_of(png))
+    if (type == "IDAT") z.insert(z.end(), data.begin(), data.end());
+  ASSERT_GE(z.size(), 6U);
+  const std::size_t expected = std::size_t(h) * (3 * w + 1);
+  std::vector<std::uint8_t> raw(expected + 1);
+  uLongf raw_len = static_cast<uLongf>(raw.size());
+  ASSERT_EQ(::uncompress(raw.data(), &raw_len, z.data(), static_cast<uLong>(z.size())), Z_OK);
+  ASSERT_EQ(raw_len, expected);
+  raw.resize(raw_len);
+  EXPECT_EQ(be32(z, z.size() - 4), adler32_of(raw));
   for (int y = 0; y < h; ++y) EXPECT_LE(raw[std::size_t(y) * (3 * w + 1)], 4) << "row " << y;
   EXPECT_EQ(decode_png(png).rgb, rgb);
 }
@@ -216,8 +228,8 @@ TEST(Png, NoiseFallsBackToStoredBlocksWithValidAdler) {
 TEST(Png, FlatImagesCompressWell) {
   const int w = 640, h = 480;
   const auto flat = pattern(w, h, [](int, int, int c) { return 30 + 20 * c; });
-  // 921 600 bytes of pixels. With the fixed Huffman code a 258-byte match costs 13 bits, so
-  // about 0.6 % is the floor; require under 1 %.
+  // 921 600 bytes of pixels: require under 1 % (zlib's default level codes long runs of
+  // 258-byte matches in a few bits each).
   const std::size_t limit = std::size_t(w) * h * 3 / 100;
   EXPECT_LT(encode_png(w, h, flat).size(), limit);
   // A vertical gradient (floor shading) is flat along rows after the Up / Sub filters.
@@ -249,20 +261,45 @@ TEST(Png, BadImagesAndFilesAreRejected) {
                {"/nonexistent_dir_vbd/a.png", "cannot open"});
 
   const auto good = encode_png(4, 4, pattern(4, 4, [](int x, int y, int) { return x + y; }));
+  ASSERT_EQ(std::string(good.begin() + 37, good.begin() + 41), "IDAT");  // after IHDR (8 + 25)
+  // libpng's messages are rethrown: nothing may reach stderr.
+  testing::internal::CaptureStderr();
   expect_error([&] { decode_png(std::vector<std::uint8_t>(good.begin(), good.begin() + 4), "f.png"); },
                {"f.png", "signature"});
+  expect_error([&] { decode_png(std::vector<std::uint8_t>{}, "f.png"); }, {"f.png", "signature"});
+  const std::string gif = "GIF89a\x04\x00\x04\x00\x80\x00\x00";
+  expect_error([&] { decode_png(std::vector<std::uint8_t>(gif.begin(), gif.end()), "g.png"); },
+               {"g.png", "not a PNG file"});
   auto bad_crc = good;
   bad_crc[20] ^= 1;  // inside IHDR
-  expect_error([&] { decode_png(bad_crc, "f.png"); }, {"f.png", "CRC mismatch in chunk IHDR"});
+  expect_error([&] { decode_png(bad_crc, "f.png"); }, {"f.png", "IHDR", "CRC"});
+  auto bad_text = ZLIB_PNG;
+  bad_text[45] ^= 1;  // inside the tEXt chunk: an ancillary chunk's CRC is checked too
+  expect_error([&] { decode_png(bad_text, "z.png"); }, {"z.png", "tEXt", "CRC"});
   expect_error([&] { decode_png(std::vector<std::uint8_t>(good.begin(), good.end() - 12), "f.png"); },
                {"f.png", "IEND"});
-  // Corrupt the compressed data and fix up the chunk CRC: the Adler-32 or the stream must fail.
+  for (const std::size_t keep : {std::size_t{20}, std::size_t{33}, std::size_t{45}, good.size() - 13}) {
+    expect_error([&] { decode_png(std::vector<std::uint8_t>(good.begin(), good.begin() + keep), "t.png"); },
+                 {"t.png", "truncated"});
+  }
+  // Corrupt the compressed data and fix up the chunk CRC: zlib's Adler-32 check must fail.
   auto bad_data = good;
   const std::uint32_t len = be32(bad_data, 33);
   bad_data[41 + len - 1] ^= 0x55;  // last Adler-32 byte
-  const std::uint32_t crc = crc32(std::span<const std::uint8_t>(bad_data.data() + 37, len + 4));
-  for (int k = 0; k < 4; ++k) bad_data[41 + len + k] = std::uint8_t(crc >> (24 - 8 * k));
-  expect_error([&] { decode_png(bad_data, "f.png"); }, {"f.png", "Adler-32"});
+  fix_crc(bad_data, 33);
+  expect_error([&] { decode_png(bad_data, "f.png"); }, {"f.png", "incorrect data check"});
+  // A header asking for more than max_png_pixels, or for none.
+  auto huge = good;
+  put_be32(huge, 16, 100000);
+  put_be32(huge, 20, 100000);
+  fix_crc(huge, 8);
+  expect_error([&] { decode_png(huge, "h.png"); }, {"h.png", "unsupported image size 100000x100000"});
+  auto empty = good;
+  put_be32(empty, 16, 0);
+  fix_crc(empty, 8);
+  expect_error([&] { decode_png(empty, "e.png"); },
+               {"e.png", "Invalid IHDR data", "Image width is zero"});
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
 }
 
 }  // namespace
