@@ -1,6 +1,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
-# tests/io/test_png.cpp checks the chunk CRCs and the zlib stream of written files with zlib.
+# tests/io/test_png.cpp writes PNG variants with libpng itself and checks chunk CRCs with zlib.
+find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)
 
 # Every tests/**/test_*.cpp goes into one executable (one link, fast CI); tests/stress/ into a
@@ -15,7 +16,7 @@ file(GLOB VBD_TEST_FIXTURES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fixtur
 add_executable(vbd_tests ${VBD_UNIT_TEST_SOURCES} ${VBD_TEST_FIXTURES})
 target_include_directories(vbd_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(vbd_tests PRIVATE vbd::vbd vbd::io vbd::scene vbd::reference GTest::gtest GTest::gtest_main vbd_warnings)
-target_link_libraries(vbd_tests PRIVATE vbd::png ZLIB::ZLIB)  # tests/io/test_png.cpp
+target_link_libraries(vbd_tests PRIVATE vbd::png PNG::PNG ZLIB::ZLIB)  # tests/io/test_png.cpp
 # Small committed sample files of the IO tests (tests may run from any working directory).
 target_compile_definitions(vbd_tests PRIVATE VBD_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/io/data")
 gtest_discover_tests(vbd_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)

@@ -2,12 +2,17 @@
 // (dynamic Huffman blocks, all five row filters, split IDAT, an ancillary chunk) decoded
 // exactly, round trips of flat, gradient and noise images, the chunk structure and checksums of
 // written files (checked here with zlib), the zlib stream of a written file, compression of flat
-// images, and errors (which name the file and print nothing).
+// images, the PNG variants beyond 8-bit RGB (written here with libpng itself: 16-bit, palette
+// with and without tRNS, 1-bit grey, grey + alpha, interlaced), and errors (which name the
+// file and print nothing).
 #include "vbd_png/png.hpp"
 
 #include <gtest/gtest.h>
+#include <png.h>
 #include <zlib.h>
 
+#include <algorithm>
+#include <csetjmp>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -300,6 +305,165 @@ TEST(Png, BadImagesAndFilesAreRejected) {
   expect_error([&] { decode_png(empty, "e.png"); },
                {"e.png", "Invalid IHDR data", "Image width is zero"});
   EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
+}
+
+// ---- PNG variants beyond 8-bit RGB, written with libpng ----------------------------------------
+
+struct Variant {
+  int bit_depth = 8;
+  int color_type = PNG_COLOR_TYPE_RGB;
+  int interlace = PNG_INTERLACE_NONE;
+  std::vector<png_color> palette;
+  std::vector<png_byte> trns;
+};
+
+Variant variant(int bit_depth, int color_type, int interlace = PNG_INTERLACE_NONE) {
+  Variant v;
+  v.bit_depth = bit_depth;
+  v.color_type = color_type;
+  v.interlace = interlace;
+  return v;
+}
+
+// rows: the raw rows in the variant's format (big-endian 16-bit samples, packed low depths).
+std::vector<std::uint8_t> write_with_libpng(int w, int h, const Variant& v,
+                                            std::vector<std::vector<std::uint8_t>>& rows) {
+  std::vector<std::uint8_t> out;
+  std::vector<png_bytep> row_ptrs;
+  for (auto& r : rows) row_ptrs.push_back(r.data());
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png_create_info_struct(png);
+  if (setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, &info);
+    ADD_FAILURE() << "libpng could not write the test image";
+    return {};
+  }
+  png_set_write_fn(
+      png, &out,
+      [](png_structp p, png_bytep data, std::size_t n) {
+        auto* o = static_cast<std::vector<std::uint8_t>*>(png_get_io_ptr(p));
+        o->insert(o->end(), data, data + n);
+      },
+      nullptr);
+  png_set_IHDR(png, info, png_uint_32(w), png_uint_32(h), v.bit_depth, v.color_type, v.interlace,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  if (!v.palette.empty()) png_set_PLTE(png, info, v.palette.data(), int(v.palette.size()));
+  if (!v.trns.empty()) png_set_tRNS(png, info, v.trns.data(), int(v.trns.size()), nullptr);
+  png_write_info(png, info);
+  png_write_image(png, row_ptrs.data());  // all interlace passes
+  png_write_end(png, info);
+  png_destroy_write_struct(&png, &info);
+  return out;
+}
+
+std::uint8_t interlace_byte(const std::vector<std::uint8_t>& png) { return png.at(28); }
+
+TEST(Png, Decodes16BitRgbRoundedTo8Bits) {
+  const int w = 7, h = 5;
+  const auto rgb = pattern(w, h, [](int x, int y, int c) { return 37 * x + 11 * y + 90 * c; });
+  std::vector<std::vector<std::uint8_t>> rows(h);
+  for (int y = 0; y < h; ++y)
+    for (int i = 0; i < 3 * w; ++i) {
+      // b·257 is exactly b/255 of full scale; within ±100 of it still rounds to b.
+      const int b = rgb[std::size_t(y) * 3 * w + i];
+      const int v = std::clamp(b * 257 + ((i * 53 + y * 17) % 201) - 100, 0, 65535);
+      rows[y].push_back(std::uint8_t(v >> 8));
+      rows[y].push_back(std::uint8_t(v & 0xff));
+    }
+  const auto png = write_with_libpng(w, h, variant(16, PNG_COLOR_TYPE_RGB), rows);
+  ASSERT_FALSE(png.empty());
+  EXPECT_EQ(png[24], 16);  // bit depth in IHDR
+  const RgbImage img = decode_png(png);
+  EXPECT_EQ(img.width, w);
+  EXPECT_EQ(img.height, h);
+  EXPECT_EQ(img.rgb, rgb);
+}
+
+TEST(Png, DecodesPaletteImages) {
+  const int w = 9, h = 6;
+  std::vector<png_color> palette;
+  for (int k = 0; k < 7; ++k)
+    palette.push_back({png_byte(30 * k), png_byte(255 - 20 * k), png_byte((k * 97) % 256)});
+  const auto index = [](int x, int y) { return (x + 2 * y) % 7; };
+  const auto expected = pattern(w, h, [&](int x, int y, int c) {
+    const png_color& p = palette[std::size_t(index(x, y))];
+    return c == 0 ? p.red : c == 1 ? p.green : p.blue;
+  });
+  // 8-bit indices.
+  std::vector<std::vector<std::uint8_t>> rows8(h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) rows8[y].push_back(std::uint8_t(index(x, y)));
+  Variant v8 = variant(8, PNG_COLOR_TYPE_PALETTE);
+  v8.palette = palette;
+  const auto png8 = write_with_libpng(w, h, v8, rows8);
+  ASSERT_FALSE(png8.empty());
+  EXPECT_EQ(decode_png(png8).rgb, expected);
+  // 4-bit indices, two per byte (high nibble first), with a tRNS chunk: alpha is dropped.
+  std::vector<std::vector<std::uint8_t>> rows4(h, std::vector<std::uint8_t>((w + 1) / 2));
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) rows4[y][x / 2] |= std::uint8_t(index(x, y) << (x % 2 ? 0 : 4));
+  Variant v4 = variant(4, PNG_COLOR_TYPE_PALETTE);
+  v4.palette = palette;
+  v4.trns = {0, 128, 255};
+  const auto png4 = write_with_libpng(w, h, v4, rows4);
+  ASSERT_FALSE(png4.empty());
+  EXPECT_EQ(png4[24], 4);
+  EXPECT_EQ(decode_png(png4).rgb, expected);
+}
+
+TEST(Png, DecodesLowDepthGreyAndGreyAlpha) {
+  const int w = 13, h = 3;  // 13 one-bit pixels: two bytes per row, the last one padded
+  std::vector<std::vector<std::uint8_t>> rows1(h, std::vector<std::uint8_t>(2));
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      if ((x + y) % 3 == 0) rows1[y][x / 8] |= std::uint8_t(0x80 >> (x % 8));
+  const auto png1 = write_with_libpng(w, h, variant(1, PNG_COLOR_TYPE_GRAY), rows1);
+  ASSERT_FALSE(png1.empty());
+  EXPECT_EQ(decode_png(png1).rgb, pattern(w, h, [](int x, int y, int) { return (x + y) % 3 == 0 ? 255 : 0; }));
+
+  std::vector<std::vector<std::uint8_t>> rows_ga(h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      rows_ga[y].push_back(std::uint8_t(19 * x + 70 * y));
+      rows_ga[y].push_back(std::uint8_t(255 - 9 * x));  // alpha, dropped
+    }
+  const auto png_ga = write_with_libpng(w, h, variant(8, PNG_COLOR_TYPE_GRAY_ALPHA), rows_ga);
+  ASSERT_FALSE(png_ga.empty());
+  EXPECT_EQ(decode_png(png_ga).rgb, pattern(w, h, [](int x, int y, int) { return 19 * x + 70 * y; }));
+}
+
+TEST(Png, DecodesInterlacedImages) {
+  // Adam7 over sizes that leave some passes empty or partial.
+  for (const auto& [w, h] : std::vector<std::pair<int, int>>{{1, 1}, {5, 3}, {19, 11}, {64, 33}}) {
+    const auto rgb = pattern(w, h, [](int x, int y, int c) { return 13 * x + 29 * y + 77 * c; });
+    std::vector<std::vector<std::uint8_t>> rows(h), rows_rgba(h), rows_grey16(h);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        for (int c = 0; c < 3; ++c) {
+          rows[y].push_back(rgb[(std::size_t(y) * w + x) * 3 + c]);
+          rows_rgba[y].push_back(rgb[(std::size_t(y) * w + x) * 3 + c]);
+        }
+        rows_rgba[y].push_back(std::uint8_t(x * 31));
+        const int g = rgb[(std::size_t(y) * w + x) * 3];
+        rows_grey16[y].push_back(std::uint8_t(g));  // g·257: exactly g after rounding
+        rows_grey16[y].push_back(std::uint8_t(g));
+      }
+    const auto png = write_with_libpng(w, h, variant(8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_ADAM7), rows);
+    const auto png_rgba =
+        write_with_libpng(w, h, variant(8, PNG_COLOR_TYPE_RGB_ALPHA, PNG_INTERLACE_ADAM7), rows_rgba);
+    const auto png_grey16 =
+        write_with_libpng(w, h, variant(16, PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_ADAM7), rows_grey16);
+    ASSERT_FALSE(png.empty() || png_rgba.empty() || png_grey16.empty());
+    EXPECT_EQ(interlace_byte(png), 1);
+    const RgbImage img = decode_png(png);
+    EXPECT_EQ(img.width, w);
+    EXPECT_EQ(img.height, h);
+    EXPECT_EQ(img.rgb, rgb) << w << "x" << h;
+    EXPECT_EQ(decode_png(png_rgba).rgb, rgb) << w << "x" << h << " RGBA";
+    EXPECT_EQ(decode_png(png_grey16).rgb,
+              pattern(w, h, [&](int x, int y, int) { return rgb[(std::size_t(y) * w + x) * 3]; }))
+        << w << "x" << h << " grey 16";
+  }
 }
 
 }  // namespace
