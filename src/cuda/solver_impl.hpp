@@ -523,6 +523,7 @@ struct CudaSolver<Real>::Impl {
   bool targets_moved = false;
   bool in_step = false;
   std::vector<Plane<Real>> h_planes;  // host copy of `planes` (set_plane)
+  std::vector<Vec3d> h_plane_start;   // each plane's point at the step's start (Solver's m_plane_start)
   double guard_energy = 0.0;
   bool guard_energy_valid = false;
   Vec3d guard_gravity = Vec3d::zero();
@@ -543,6 +544,7 @@ struct CudaSolver<Real>::Impl {
     mass.assign(model->masses());
     X.assign(model->rest_positions());
     h_planes = model->planes();
+    for (const auto& p : h_planes) h_plane_start.push_back(cast<double>(p.point));
     planes.assign(h_planes);
     std::apply([&](auto&... b) { (upload_block(b), ...); }, blocks);
     h_cons = model->constraints();
@@ -953,6 +955,13 @@ struct CudaSolver<Real>::Impl {
     v_prev.copy_from(v_start);
     detail::launch(n(), detail::VelocityF<Real>{v.data(), x.data(), x_prev.data(), Real(1) / h});
     report.active_plane_contacts = Index(count(in_contact.data()));
+    for (std::size_t k = 0; k < h_planes.size(); ++k) {  // moved planes are at rest at t + h
+      h_plane_start[k] = cast<double>(h_planes[k].point);
+      if (h_planes[k].shift != Real(0)) {
+        h_planes[k].shift = Real(0);
+        planes.upload_one(k, h_planes[k]);
+      }
+    }
     time += double(h);
     in_step = false;
     return report;
@@ -1158,6 +1167,7 @@ void CudaSolver<Real>::set_plane(Index k, const Vec3d& point, const Vec3d& norma
   Plane<Real>& p = m->h_planes[std::size_t(k)];
   p.point = cast<Real>(point);
   p.normal = cast<Real>((1.0 / n) * normal);
+  p.shift = Real(dot(point - m->h_plane_start[std::size_t(k)], (1.0 / n) * normal));
   m->planes.upload_one(std::size_t(k), p);
   m->guard_energy_valid = false;  // as Solver::set_plane
 }

@@ -293,6 +293,39 @@ TEST(MovingPlanes, RisingFloorLiftsTheBox) {
   EXPECT_THROW(s.set_plane(0, {{std::nan(""), 0, 0}}, {{0, 1, 0}}), InvalidInput);
 }
 
+// Friction's lagged normal force is taken against the plane where it was at the step's
+// start: a floor rising at a constant 0.3 m/s carries a sliding box without braking it
+// harder than a floor at rest (against the moved plane, each resting vertex would see
+// k_c times the rise per step, about 170 times its weight, and the box would stop dead).
+TEST(MovingPlanes, RisingFrictionalFloorDoesNotBrakeASlidingBox) {
+  auto slide = [](bool rising) {
+    auto m = std::make_shared<Model<double>>();
+    m->add_tet_mesh(make_tet_box(2, 2, 2, {{0.2, 0.2, 0.2}}, {{0.0, 0.0, 0.0}}), solid(1e5, 0.01));
+    m->add_plane({{0.0, 0.0, 0.0}}, {{0.0, 1.0, 0.0}}, 1e5, 0.2);
+    m->finalize();
+    Solver<double> s(m);
+    for (int k = 0; k < 20; ++k) EXPECT_TRUE(s.step(kH).ok());  // settle
+    std::vector<Vec3d> v(s.velocities().begin(), s.velocities().end());
+    for (auto& vi : v) vi[0] += 2.0;
+    s.set_velocities(v);
+    const double x0 = s.momentum().center_of_mass[0];
+    double floor = 0.0;
+    for (int k = 0; k < 30; ++k) {
+      if (rising) {
+        floor += 0.3 * kH;
+        s.set_plane(0, {{0.0, floor, 0.0}}, {{0.0, 1.0, 0.0}});
+      }
+      EXPECT_TRUE(s.step(kH).ok());
+    }
+    return s.momentum().center_of_mass[0] - x0;
+  };
+  const double at_rest = slide(false), rising = slide(true);
+  std::printf("sliding box: %.4f m on a floor at rest, %.4f m on a rising floor\n", at_rest, rising);
+  EXPECT_GT(at_rest, 0.3);  // it slides, friction slows it (2 m/s for 0.5 s would be 1 m)
+  EXPECT_LT(at_rest, 0.99);
+  EXPECT_NEAR(rising, at_rest, 0.05 * at_rest);
+}
+
 // ---- colliders as rigid bodies -------------------------------------------------------------
 
 TEST(ColliderMotion, PoseIsValidated) {
@@ -306,6 +339,12 @@ TEST(ColliderMotion, PoseIsValidated) {
   const Vec3d y = q.apply({{1.0, 0.0, 0.0}});
   EXPECT_NEAR(y[0], 1.0, 1e-12);
   EXPECT_NEAR(y[1], 1.0, 1e-12);
+  // advanced() turns the current pose: R <- R(omega h) R, about the frame's origin
+  const Pose r = p.advanced({{0.0, 0.0, 0.0}}, {{0.5, 0.0, 0.0}}, 2.0);
+  const Vec3d X0{{0.3, -0.2, 0.7}};
+  const Vec3d want = rotation_from_vector({{1.0, 0.0, 0.0}}) * (p.rotation * X0) + p.translation;
+  const Vec3d got = r.apply(X0);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c], want[c], 1e-14);
   ContactSet<double> cs;
   std::vector<Vec3d> X;
   std::vector<std::array<Index, 3>> T;

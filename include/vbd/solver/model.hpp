@@ -348,6 +348,7 @@ Index Model<Real, Elements>::add_vertices(std::span<const Vec3d> X, std::span<co
     throw InvalidInput("add_vertices: " + std::to_string(X.size()) + " positions but " +
                        std::to_string(mass.size()) + " masses");
   const Index first = num_vertices();
+  // Every vertex is checked before any is added: a refused call leaves the model as it was.
   for (std::size_t k = 0; k < X.size(); ++k) {
     if (!all_finite(X[k]))
       throw InvalidInput("add_vertices: vertex " + std::to_string(k) +
@@ -359,6 +360,8 @@ Index Model<Real, Elements>::add_vertices(std::span<const Vec3d> X, std::span<co
       throw InvalidInput("add_vertices: vertex " + std::to_string(k) +
                          ": rest position or mass out of the range of the model's scalar type (" +
                          (sizeof(Real) == 4 ? "float" : "double") + ")");
+  }
+  for (std::size_t k = 0; k < X.size(); ++k) {
     m_X.push_back(cast<Real>(X[k]));
     m_mass.push_back(Real(mass[k]));
     m_constraint.push_back(VertexConstraint::free);

@@ -17,6 +17,10 @@ struct Plane {
   Real k_c;            // contact stiffness, N/m
   Real mu_c;           // friction coefficient (0: no friction work at all)
   Real eps_v;          // friction smoothing velocity, m/s
+  // How far the plane moved along its normal in this step ((point − point at t)·normal,
+  // Solver::set_plane; 0 for a plane at rest): the lagged normal force of friction is taken
+  // at x^t against the plane where it was at t, d_t = (point − x^t)·normal − shift.
+  Real shift = Real(0);
 };
 
 // Energy of a half space at x: ½ k_c d² (d = (point − x)·normal, when positive) plus the
@@ -29,7 +33,7 @@ VBD_HD inline Real plane_energy(const Plane<Real>& p, const Vec3T<Real>& x, cons
   const Real d = dot(p.point - x, p.normal);
   Real e = d > Real(0) ? Real(0.5) * p.k_c * d * d : Real(0);
   if (p.mu_c > Real(0)) {
-    const Real d_t = dot(p.point - x_t, p.normal);
+    const Real d_t = dot(p.point - x_t, p.normal) - p.shift;
     if (d_t > Real(0)) {
       const Vec3T<Real> dx = x - x_t;
       const Vec3T<Real> u = dx - dot(dx, p.normal) * p.normal;

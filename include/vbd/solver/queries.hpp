@@ -104,6 +104,9 @@ template <typename Real, typename Elements>
 void contact_infos(const Model<Real, Elements>& model, const ContactSet<Real>& contacts,
                    std::span<const Vec3T<Real>> x, std::vector<ContactInfo>& out) {
   detail::check_body(model, all_bodies, x.size(), std::size_t(-1), "contact_infos");
+  if (contacts.num_vertices() != model.num_vertices())
+    throw InvalidInput("contact_infos: the contact set has " + std::to_string(contacts.num_vertices()) +
+                       " model vertices, the model " + std::to_string(model.num_vertices()));
   out.clear();
   const double k_c = contacts.params().k_c;
   const auto& body = model.body_of_vertex();

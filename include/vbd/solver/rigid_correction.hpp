@@ -212,7 +212,7 @@ VBD_HD inline double rigid_energy_term(const RigidStepView<Real>& s, Index i, co
     const double d = dot(pp - z, nn);
     if (d > 0.0) e += 0.5 * double(pl.k_c) * d * d;
     if (pl.mu_c > Real(0)) {
-      const double d0 = dot(pp - cast<double>(s.x_t[i]), nn);  // λ lagged at x^t
+      const double d0 = dot(pp - cast<double>(s.x_t[i]), nn) - double(pl.shift);  // λ lagged at x^t
       if (d0 > 0.0) {
         const Vec3d dx = z - cast<double>(s.x_t[i]);
         const Vec3d u = dx - dot(dx, nn) * nn;
@@ -240,7 +240,7 @@ VBD_HD inline RigidSystem rigid_system_term(const RigidStepView<Real>& s, Index 
       for (int r = 0; r < 3; ++r)
         for (int q = 0; q < 3; ++q) Hi(r, q) += kc * nn[r] * nn[q];
     }
-    const double d_t = dot(cast<double>(pl.point) - cast<double>(s.x_t[i]), nn);
+    const double d_t = dot(cast<double>(pl.point) - cast<double>(s.x_t[i]), nn) - double(pl.shift);
     if (pl.mu_c > Real(0) && d_t > 0.0) {
       // D = μ λ f0(‖u‖), λ = k_c d held fixed: ∇D = μ λ f1(s)/s u and, in the tangent
       // plane, ∇²D = μ λ (f1'(s) ûûᵀ + f1(s)/s (I − ûûᵀ − nnᵀ)). The exact form matters

@@ -435,6 +435,7 @@ class Solver {
   bool m_coarse_factored = false;            // m_coarse_l holds a factorization
   int m_coarse_age = -1;                     // steps since it was assembled (−1: reassemble)
   double m_coarse_h = 0.0;                   // the step size it was assembled with
+  double m_coarse_inv_h2 = 0.0;              // and the inertia weight (drag changes it)
   int m_coarse_at_sweep = -1;                // sweep count of the last coarse correction
   std::vector<Vec3> m_coarse_f, m_coarse_d;  // forces, correction (per vertex)
   std::vector<double> m_coarse_b;            // coarse right-hand side / solution
@@ -453,8 +454,9 @@ class Solver {
   mutable std::vector<double> m_chunk_scratch;
 
   Real m_h = Real(0), m_inv_h2 = Real(0);  // m_inv_h2: the inertia weight (1 + c h)/h²
-  Real m_drag = Real(1);
-  std::vector<Plane<Real>> m_planes;  // the Model's, moved by set_plane                    // 1/(1 + c h), c = SolverSettings::drag
+  Real m_drag = Real(1);                    // 1/(1 + c h), c = SolverSettings::drag
+  std::vector<Plane<Real>> m_planes;  // the Model's, moved by set_plane
+  std::vector<Vec3d> m_plane_start;   // each plane's point at the step's start (its shift)
   double m_time = 0.0;
   int m_sweeps = 0;
   int m_cheb_n = 0;
@@ -484,6 +486,7 @@ Solver<Real, Elements>::Solver(std::shared_ptr<const ModelType> model, const Sol
   m_cons = m_model->constraints();
   m_axis = m_model->constraint_axes();
   m_planes = m_model->planes();
+  for (const auto& p : m_planes) m_plane_start.push_back(cast<double>(p.point));
   build_groups();
   m_x = m_model->rest_positions();
   m_v.assign(n, Vec3::zero());
@@ -681,6 +684,8 @@ void Solver<Real, Elements>::set_plane(Index k, const Vec3d& point, const Vec3d&
   if (!(n > 0) || !std::isfinite(n)) throw InvalidInput(what + ": normal must be finite and non-zero");
   m_planes[k].point = cast<Real>(point);
   m_planes[k].normal = cast<Real>((1.0 / n) * normal);
+  // the motion along the normal since the step's start, for the lagged friction force
+  m_planes[k].shift = Real(dot(point - m_plane_start[k], (1.0 / n) * normal));
   // Moving a plane does work on what it touches: the energy guard's comparison of this step
   // with the last would count it as a gain (as for moved fixed vertices), so it skips one.
   m_guard_energy_valid = false;
@@ -708,6 +713,9 @@ void Solver<Real, Elements>::restore_state(const State& s) {
   m_target = s.target;
   m_axis = s.axis;
   m_planes = s.planes;
+  for (std::size_t k = 0; k < m_planes.size(); ++k)
+    m_plane_start[k] = cast<double>(m_planes[k].point) -
+                       double(m_planes[k].shift) * cast<double>(m_planes[k].normal);
   if (m_cons != s.constraints) {
     m_cons = s.constraints;
     m_groups_dirty = true;
@@ -857,7 +865,7 @@ void Solver<Real, Elements>::begin_coarse_correction(double h) {
   // The coarse matrix is reused for coarse_reassembly_interval steps: it only preconditions
   // the correction, whose line search uses the current forces.
   if (m_coarse_age < 0 || m_coarse_age + 1 >= m_settings.coarse_reassembly_interval ||
-      m_coarse_h != h || m_coarse_built_cells != m_settings.coarse_cells ||
+      m_coarse_h != h || m_coarse_inv_h2 != double(m_inv_h2) || m_coarse_built_cells != m_settings.coarse_cells ||
       m_coarse.cell.size() != m_x.size())
     assemble_coarse();
   else
@@ -1477,6 +1485,10 @@ StepReport Solver<Real, Elements>::end_step() {
   m_report.active_plane_contacts = contacts;
   m_report.skipped_vertex_updates = m_flags.skipped;
   m_report.contacts = m_contacts ? Index(m_contacts->size()) : 0;
+  for (std::size_t k = 0; k < m_planes.size(); ++k) {  // moved planes are at rest at t + h
+    m_planes[k].shift = Real(0);
+    m_plane_start[k] = cast<double>(m_planes[k].point);
+  }
   m_time += double(m_h);
   if (m_model->has_tearing()) tear();
   m_in_step = false;

@@ -70,11 +70,12 @@ struct SystemView {
   const Real* mass = nullptr;
   Vec3* x = nullptr;             // the iterate (the update writes x[i])
   const Vec3* x_t = nullptr;     // x^t, the step's start positions
-  const Vec3* y = nullptr;       // inertial target x^t + h v^t + h² a_ext
+  const Vec3* y = nullptr;       // inertial target x^t + (h v^t + h² a_ext)/(1 + c h) (drag c)
   const VertexConstraint* constraint = nullptr;
   const Vec3* axis = nullptr;    // unit line direction / plane normal of constrained vertices
   const Plane<Real>* planes = nullptr;
   int num_planes = 0;
+  // inv_h2: the inertia weight per unit mass, (1 + c h)/h² (1/h² without drag; docs/method.md §1)
   Real h = Real(0), inv_h = Real(0), inv_h2 = Real(0);
   BlockViews<E...> blocks;
 };
@@ -211,7 +212,7 @@ VBD_HD VBD_FORCE_INLINE bool accumulate_planes(const SystemView<Real, E...>& s, 
       add_outer(H, p.k_c, p.normal, p.normal);
     }
     if (p.mu_c > Real(0)) {
-      const Real d_t = dot(p.point - s.x_t[i], p.normal);
+      const Real d_t = dot(p.point - s.x_t[i], p.normal) - p.shift;
       if (d_t > Real(0)) {
         const Vec3 dx = xi - s.x_t[i];
         const Vec3 u = dx - dot(dx, p.normal) * p.normal;
