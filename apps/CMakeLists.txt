@@ -112,6 +112,10 @@ endif()
     vbd_app_test(vbd_app.scene_file_${scene_name}_smoke RC 0
                  ARGS run ${scene_file} --frames 2 --quiet REGEX "steps: +[0-9]+ \\(2 frames x")
   endforeach()
+  # A scene file's drag reaches the solver that runs it (the summary reads the solver's settings).
+  vbd_app_test(vbd_app.scene_file_drag RC 0
+               ARGS run ${PROJECT_SOURCE_DIR}/scenes/squishy_ball.json --frames 1 --substeps 1
+               REGEX "solver: +20 iterations, drag 0.2 /s")
   vbd_app_test(vbd_app.scene_file_defaults RC 0 ARGS run ${PROJECT_SOURCE_DIR}/scenes/tet_pendulum.json --quiet
                REGEX "steps: +180 \\(90 frames x 2 substeps")
   vbd_app_test(vbd_app.scene_file_flags_override RC 0

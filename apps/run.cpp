@@ -266,6 +266,11 @@ std::string solver_flags(const RunOptions& o, const SolverSettings& s) {
     std::snprintf(buf, sizeof buf, ", chebyshev (rho %g)", s.chebyshev_rho);
     f += buf;
   }
+  if (s.drag > 0) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, ", drag %g /s", s.drag);
+    f += buf;
+  }
   if (s.line_search) f += ", line search";
   if (s.coarse_correction) f += ", coarse correction";
   if (!s.psd_projection) f += ", no PSD projection";
@@ -529,7 +534,7 @@ int run_scene(const RunOptions& o) {
 
   std::printf("scene:          %s (%s)\n", printable(scene.name).c_str(),
               printable(scene.description).c_str());
-  std::printf("solver:         %s, %d thread%s%s\n", solver_flags(o, settings).c_str(),
+  std::printf("solver:         %s, %d thread%s%s\n", solver_flags(o, solver.settings()).c_str(),
               max_threads(), max_threads() == 1 ? "" : "s",
               o.backend == "cpu" ? "" : (", backend " + o.backend).c_str());
   std::printf("vertices:       %d (%d fixed)\n", model.num_vertices(), fixed);

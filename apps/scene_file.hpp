@@ -39,6 +39,7 @@ void apply_scene_file_state(SolverT& solver, const SceneFileState& state) {
   using Real = typename SolverT::Real;
   // Settings without a command-line flag come from the file.
   SolverSettings& s = solver.settings();
+  s.drag = state.settings.drag;
   s.initialization = state.settings.initialization;
   s.residual_check_interval = state.settings.residual_check_interval;
   s.report_residual = state.settings.report_residual;

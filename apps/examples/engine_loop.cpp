@@ -1,7 +1,7 @@
 // An engine's fixed-step loop around vbd (docs/embedding.md), built and run as a test:
 //   - a soft cube and a cloth pinned by two corners, a floor plane;
-//   - a sphere collider moved along a circular path each frame as a rigid body (pose and
-//     velocities), with CCD against its motion;
+//   - a sphere collider moved along a circular path as a rigid body (its poses at t and
+//     t + h each step), with CCD against its motion;
 //   - the solver's parallel loops run in the engine's own thread pool (Executor::callback);
 //   - every frame: energy and momentum per body, the contact list (with forces), and at
 //     frames 40 and 80 a cloth corner is unpinned and pinned again where it is;
@@ -11,12 +11,15 @@
 // sunk into the floor), so that the test can fail.
 //
 //   vbd_engine_loop [frames] [workers]
+#include <array>
 #include <atomic>
+#include <cmath>
 #include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
 #include <mutex>
+#include <numbers>
 #include <string>
 #include <thread>
 #include <vector>
@@ -26,7 +29,9 @@
 namespace {
 
 // The engine's task system: a fixed set of worker threads; run() hands out `count` tasks
-// and returns when they have all run (the calling thread works too).
+// and returns when they have all run (the calling thread works too). A batch's fields are
+// written only when no worker is still inside the previous batch (m_active), so a task never
+// runs twice or with another batch's context.
 class ThreadPool {
  public:
   explicit ThreadPool(int workers) {
@@ -50,18 +55,19 @@ class ThreadPool {
  private:
   void dispatch(std::size_t count, vbd::Executor::Task task, void* ctx) {
     {
-      std::lock_guard<std::mutex> lock(m_mutex);
+      std::unique_lock<std::mutex> lock(m_mutex);
+      m_idle.wait(lock, [&] { return m_active == 0; });  // the last batch's workers are out
       m_task = task;
       m_ctx = ctx;
       m_count = count;
-      m_next = 0;
+      m_next.store(0);
       m_done = 0;
       ++m_generation;
     }
     m_wake.notify_all();
     drain();
     std::unique_lock<std::mutex> lock(m_mutex);
-    m_finished.wait(lock, [&] { return m_done == m_count; });
+    m_idle.wait(lock, [&] { return m_done == m_count && m_active == 0; });
   }
   void drain() {
     for (;;) {
@@ -69,7 +75,7 @@ class ThreadPool {
       if (k >= m_count) return;
       m_task(m_ctx, k);
       std::lock_guard<std::mutex> lock(m_mutex);
-      if (++m_done == m_count) m_finished.notify_all();
+      if (++m_done == m_count) m_idle.notify_all();
     }
   }
   void work() {
@@ -80,17 +86,24 @@ class ThreadPool {
         m_wake.wait(lock, [&] { return m_stop || m_generation != seen; });
         if (m_stop) return;
         seen = m_generation;
+        ++m_active;
       }
       drain();
+      {
+        std::lock_guard<std::mutex> lock(m_mutex);
+        --m_active;
+      }
+      m_idle.notify_all();
     }
   }
 
   std::vector<std::thread> m_threads;
   std::mutex m_mutex;
-  std::condition_variable m_wake, m_finished;
+  std::condition_variable m_wake, m_idle;
   vbd::Executor::Task m_task = nullptr;
   void* m_ctx = nullptr;
   std::size_t m_count = 0, m_done = 0, m_generation = 0;
+  int m_active = 0;  // workers inside drain()
   std::atomic<std::size_t> m_next{0};
   bool m_stop = false;
 };
@@ -142,8 +155,8 @@ int main(int argc, char** argv) {
 
   SolverSettings settings;  // the defaults: 20 sweeps, adaptive guess
   settings.drag = 0.05;     // a little air
+  ThreadPool pool(workers);  // before the solver: it outlives every loop the solver runs
   Solver<float> solver(model, settings);
-  ThreadPool pool(workers);
   solver.set_executor(Executor::callback(&ThreadPool::run, &pool, pool.workers()));
 
   auto contacts = std::make_shared<ContactSet<float>>();
@@ -172,15 +185,11 @@ int main(int argc, char** argv) {
   std::vector<ContactInfo> list;
   int frames_with_ball_contacts = 0;
   Vec3f pinned_at{};
-  // The ball circles above the cloth's free edge: centre (0, 0.75, 0), radius 0.45, one turn
-  // per 2 s; its pose is set from the path at t and its velocity over the step.
+  // The ball circles through the hanging cloth: centre (0, 0.75, 0), radius 0.45, one turn
+  // per 2 s.
   auto ball_pose = [&](double t) {
-    const double w = M_PI;  // rad/s
+    const double w = std::numbers::pi;  // rad/s
     return Pose::translated({{0.45 * std::cos(w * t), 0.75, 0.45 * std::sin(w * t)}});
-  };
-  auto ball_velocity = [&](double t) {
-    const double w = M_PI;
-    return Vec3d{{-0.45 * w * std::sin(w * t), 0.0, 0.45 * w * std::cos(w * t)}};
   };
   contacts->set_collider_transform(ball, ball_pose(0.0));
 
@@ -194,7 +203,8 @@ int main(int argc, char** argv) {
     accumulator += frame_dt;
     while (accumulator >= h) {
       const double t = solver.time();
-      contacts->set_collider_motion(ball, ball_pose(t), ball_velocity(t), Vec3d{}, h);
+      // the poses on the path at t and t + h (CCD sweeps the chord between them)
+      contacts->set_collider_transform(ball, ball_pose(t), ball_pose(t + h));
       previous.assign(solver.positions().begin(), solver.positions().end());
       const StepReport r = solver.step(h);
       if (!r.ok()) return fail("frame " + std::to_string(frame) + ": " + r.message);

@@ -8,7 +8,6 @@
 #include <array>
 #include <cmath>
 #include <cstring>
-#include <map>
 #include <memory>
 #include <vector>
 
@@ -42,43 +41,10 @@ Collider box_collider(const Vec3d& lo, const Vec3d& hi) {
   return c;
 }
 
-// Icosphere of radius r at `center`: the icosahedron subdivided `levels` times, the new
-// vertices pushed onto the sphere (outward triangles).
+// Icosphere of radius r at `center` (make_icosphere, the library's builder).
 Collider icosphere(double r, int levels, const Vec3d& center) {
-  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Vec3d> X{{{-1, t, 0}}, {{1, t, 0}}, {{-1, -t, 0}}, {{1, -t, 0}},
-                       {{0, -1, t}}, {{0, 1, t}}, {{0, -1, -t}}, {{0, 1, -t}},
-                       {{t, 0, -1}}, {{t, 0, 1}}, {{-t, 0, -1}}, {{-t, 0, 1}}};
-  for (auto& x : X) x = (1.0 / norm(x)) * x;
-  std::vector<Tri> F{{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
-                     {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
-                     {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
-                     {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
-  for (int l = 0; l < levels; ++l) {
-    std::map<std::pair<Index, Index>, Index> mid;
-    auto midpoint = [&](Index a, Index b) {
-      const auto key = std::make_pair(std::min(a, b), std::max(a, b));
-      const auto it = mid.find(key);
-      if (it != mid.end()) return it->second;
-      const Vec3d m = 0.5 * (X[a] + X[b]);
-      X.push_back((1.0 / norm(m)) * m);
-      mid[key] = Index(X.size() - 1);
-      return Index(X.size() - 1);
-    };
-    std::vector<Tri> G;
-    for (const auto& f : F) {
-      const Index a = midpoint(f[0], f[1]), b = midpoint(f[1], f[2]), c = midpoint(f[2], f[0]);
-      G.push_back({f[0], a, c});
-      G.push_back({f[1], b, a});
-      G.push_back({f[2], c, b});
-      G.push_back({a, b, c});
-    }
-    F.swap(G);
-  }
-  Collider c;
-  for (const auto& x : X) c.X.push_back(center + r * x);
-  c.tris = F;
-  return c;
+  const TriMesh m = make_icosphere(r, levels, center);
+  return {m.X, m.tris};
 }
 
 // A ContactSet over the model's collision surface with the given colliders, attached to s.
