@@ -12,6 +12,9 @@ option(VBD_WITH_FCL "FCL-based broad phase for contacts" ON)
 option(VBD_WITH_ASSIMP "Surface mesh import through assimp (OBJ works without it)" ON)
 option(VBD_WITH_CUDA "CUDA backend" OFF)
 option(VBD_BUILD_TESTS "Build the GoogleTest suite" ${VBD_TOP_LEVEL})
+# The stress suite (tests/stress/, label `stress`): long scenes; the sanitizer build of CI leaves
+# it out.
+option(VBD_BUILD_STRESS_TESTS "Build the stress tests (with VBD_BUILD_TESTS)" ON)
 option(VBD_BUILD_APPS "Build the command-line apps" ${VBD_TOP_LEVEL})
 option(VBD_BUILD_BENCHMARKS "Build the benchmarks" ${VBD_TOP_LEVEL})
 option(VBD_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
@@ -24,7 +27,7 @@ endif()
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(GNUInstallDirs)
 
-# Eigen: only the header-only reference solvers (vbd::reference) use it, which the tests and
+# Eigen: only the reference solvers (vbd::reference) use it, which the tests and
 # benchmarks need; a build of the libraries alone does without.
 if(VBD_BUILD_TESTS OR VBD_BUILD_BENCHMARKS)
   find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -60,7 +63,8 @@ configure_file(cmake/config.hpp.in ${PROJECT_BINARY_DIR}/generated/vbd/config.hp
 #   vbd::vbd        core: math, energies, model, solver, coloring, contacts; no Eigen, no IO
 #   vbd::io         mesh files (OBJ built in; PLY/STL/glTF/FBX through assimp)
 #   vbd::scene      JSON scene files (the strict parser) into a Model and settings
-#   vbd::reference  header-only reference solvers (Newton, XPBD, ablations) on Eigen
+#   vbd::reference  reference solvers (Newton, XPBD, ablations) on Eigen; Newton's default
+#                   instantiations compiled (src/reference.cpp)
 # and, for the programs only (not installed): vbd::png, PNG pictures through libpng (apps/png/).
 add_library(vbd
   src/parallel.cpp
@@ -86,10 +90,12 @@ add_library(vbd_scene
   src/io_scene.cpp
 )
 if(TARGET Eigen3::Eigen)
-  add_library(vbd_reference INTERFACE)
+  # Header code, with the Newton solver's default instantiations compiled once
+  # (src/reference.cpp): they are the costliest part of the test suite's build.
+  add_library(vbd_reference src/reference.cpp)
   add_library(vbd::reference ALIAS vbd_reference)
-  set_target_properties(vbd_reference PROPERTIES EXPORT_NAME reference)
-  target_link_libraries(vbd_reference INTERFACE vbd Eigen3::Eigen)
+  set_target_properties(vbd_reference PROPERTIES EXPORT_NAME reference POSITION_INDEPENDENT_CODE ON)
+  target_link_libraries(vbd_reference PUBLIC vbd Eigen3::Eigen PRIVATE $<BUILD_INTERFACE:vbd_warnings>)
 endif()
 add_library(vbd::vbd ALIAS vbd)
 add_library(vbd::io ALIAS vbd_io)

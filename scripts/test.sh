@@ -16,4 +16,5 @@ fi
 
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DVBD_BUILD_TESTS=ON "${cuda[@]}" "$@"
 cmake --build build -j"$(nproc)"
-ctest --test-dir build --output-on-failure
+# As many tests at a time as there are cores: most of them are short and single-threaded.
+ctest --test-dir build --output-on-failure -j"$(nproc)"

@@ -21,7 +21,7 @@ target_link_libraries(vbd_tests PRIVATE vbd::png PNG::PNG ZLIB::ZLIB)  # tests/i
 target_compile_definitions(vbd_tests PRIVATE VBD_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/io/data")
 gtest_discover_tests(vbd_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
-if(VBD_STRESS_TEST_SOURCES)
+if(VBD_STRESS_TEST_SOURCES AND VBD_BUILD_STRESS_TESTS)
   add_executable(vbd_stress_tests ${VBD_STRESS_TEST_SOURCES} ${VBD_TEST_FIXTURES})
   target_include_directories(vbd_stress_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(vbd_stress_tests PRIVATE vbd::vbd vbd::io vbd::scene vbd::reference GTest::gtest GTest::gtest_main vbd_warnings)

@@ -304,4 +304,12 @@ NewtonResult<Real> newton_minimize(const Solver<Real, Elements>& solver,
   return ref.solve(solver.positions(), s, ref.gradient(solver.inertial_target()).norm());
 }
 
+// Compiled once in the vbd::reference library (src/reference.cpp) for the default element
+// lists; other lists are instantiated where they are used.
+extern template class NewtonReference<float>;
+extern template class NewtonReference<double>;
+extern template NewtonResult<float> newton_minimize(const Solver<float>&, const NewtonSettings&);
+extern template NewtonResult<double> newton_minimize(const Solver<double>&,
+                                                      const NewtonSettings&);
+
 }  // namespace vbd
