@@ -24,6 +24,10 @@ bool small_enough(const vbd::SceneDescription& d) {
       case vbd::SceneShapeType::tet_ball: total += 1LL * s.cells[0] * s.cells[0] * s.cells[0]; break;
       case vbd::SceneShapeType::cloth_grid: total += 1LL * s.cells[0] * s.cells[1]; break;
       case vbd::SceneShapeType::chain: total += s.springs; break;
+      case vbd::SceneShapeType::tet_capsule:
+        total += 1LL * s.cells[0] * s.cells[0] *
+                 (s.cells[0] + std::llround(s.cells[0] * s.height / (2.0 * s.radius)));
+        break;
       default: return false;  // no files
     }
   }

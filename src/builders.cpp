@@ -149,30 +149,47 @@ std::vector<std::array<Index, 4>> box_tets(int nx, int ny, int nz) {
 // Conforming: within an octant all cells share one diagonal direction (the Freudenthal
 // triangulation), and across an octant's boundary plane the two splits are mirror images,
 // which agree on the plane itself.
-std::vector<std::array<Index, 4>> ball_tets(int n) {
+// The same split serves any nx × ny × nz grid warped about its centre (the capsule's).
+std::vector<std::array<Index, 4>> ball_tets(int nx, int ny, int nz) {
   static constexpr int AXIS_ORDERS[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2},
                                             {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
-  const std::int64_t s = std::int64_t{n} + 1;
+  const std::int64_t sx = std::int64_t{nx} + 1, sy = std::int64_t{ny} + 1;
+  const int counts[3] = {nx, ny, nz};
   std::vector<std::array<Index, 4>> tets;
-  tets.reserve(6 * static_cast<std::size_t>(n) * static_cast<std::size_t>(n) *
-               static_cast<std::size_t>(n));
-  for (int k = 0; k < n; ++k)
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i) {
+  tets.reserve(6 * static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny) *
+               static_cast<std::size_t>(nz));
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) {
         // inner corner: offset 1 along each axis where the cell lies on the negative side
         const int cell[3] = {i, j, k};
         int inner = 0;
         for (int d = 0; d < 3; ++d)
-          if (2 * cell[d] + 1 < n) inner |= 1 << d;
+          if (2 * cell[d] + 1 < counts[d]) inner |= 1 << d;
         for (const auto& order : AXIS_ORDERS) {
           const int c1 = inner ^ (1 << order[0]), c2 = c1 ^ (1 << order[1]),
                     c3 = c2 ^ (1 << order[2]);
           const auto t = oriented({inner, c1, c2, c3});
-          tets.push_back({cell_corner(i, j, k, t[0], s, s), cell_corner(i, j, k, t[1], s, s),
-                          cell_corner(i, j, k, t[2], s, s), cell_corner(i, j, k, t[3], s, s)});
+          tets.push_back({cell_corner(i, j, k, t[0], sx, sy), cell_corner(i, j, k, t[1], sx, sy),
+                          cell_corner(i, j, k, t[2], sx, sy), cell_corner(i, j, k, t[3], sx, sy)});
         }
       }
   return tets;
+}
+
+// A warp that is not affine does not keep orientation by construction: checked (cheap next to
+// building the mesh).
+void check_warped_orientation(const char* fn, const TetMesh& m, const std::string& args) {
+  for (std::size_t t = 0; t < m.tets.size(); ++t) {
+    const auto& tet = m.tets[t];
+    const Vec3d& x0 = m.X[static_cast<std::size_t>(tet[0])];
+    const double volume = dot(m.X[static_cast<std::size_t>(tet[1])] - x0,
+                              cross(m.X[static_cast<std::size_t>(tet[2])] - x0,
+                                    m.X[static_cast<std::size_t>(tet[3])] - x0));
+    if (!(volume > 0.0))
+      throw std::logic_error(std::string(fn) + ": tet " + std::to_string(t) +
+                             " is not positively oriented after the warp (" + args + ")");
+  }
 }
 
 }  // namespace
@@ -224,21 +241,68 @@ TetMesh make_tet_ball(double radius, int n, const Vec3d& center) {
         const double scale = max_norm > 0.0 ? max_norm / norm(p) * radius : 0.0;
         m.X.push_back(center + scale * p);
       }
-  m.tets = ball_tets(n);
+  m.tets = ball_tets(n, n, n);
+  // tests/mesh/test_builders.cpp also checks quality for many n.
+  check_warped_orientation(FN, m, "n = " + std::to_string(n));
+  return m;
+}
 
-  // The warp is not affine, so orientation is not guaranteed by construction: check it (cheap
-  // next to building the mesh; tests/mesh/test_builders.cpp also checks quality for many n).
-  for (std::size_t t = 0; t < m.tets.size(); ++t) {
-    const auto& tet = m.tets[t];
-    const Vec3d& x0 = m.X[static_cast<std::size_t>(tet[0])];
-    const double volume = dot(m.X[static_cast<std::size_t>(tet[1])] - x0,
-                              cross(m.X[static_cast<std::size_t>(tet[2])] - x0,
-                                    m.X[static_cast<std::size_t>(tet[3])] - x0));
-    if (!(volume > 0.0))
-      throw std::logic_error("make_tet_ball: tet " + std::to_string(t) +
-                             " is not positively oriented after the warp (n = " +
-                             std::to_string(n) + ")");
-  }
+long long tet_capsule_axis_cells(double radius, double height, int n) {
+  if (!(radius > 0.0 && std::isfinite(radius) && std::isfinite(height) && height >= 0.0) ||
+      n < 2 || n % 2 != 0 || n > 4096)
+    return -1;
+  const double cells = std::round(0.5 * height / radius * n);
+  if (!(cells <= 1e6)) return -1;
+  const long long cylinder = height > 0.0 ? std::max(1LL, static_cast<long long>(cells)) : 0;
+  return n + cylinder;
+}
+
+TetMesh make_tet_capsule(double radius, double height, int n, const Vec3d& center) {
+  constexpr const char* FN = "make_tet_capsule";
+  require_positive(FN, "radius", radius);
+  if (!(std::isfinite(height) && height >= 0.0))
+    throw InvalidInput(std::string(FN) + ": height must be finite and >= 0 (got " +
+                       format_double(height) + ")");
+  if (n < 2 || n % 2 != 0 || n > 4096)
+    throw InvalidInput(std::string(FN) + ": n (cells across) must be even, in [2, 4096] (got " +
+                       std::to_string(n) + ")");
+  require_finite(FN, "center", center);
+  // The grid in units of the radius: x, z over [-1, 1] in n cells, y over [-(H + 1), H + 1]
+  // with n/2 cells per cap and m in the cylinder, whose cells are as close to cubes as whole
+  // cells allow.
+  const double half = 0.5 * height / radius;  // H
+  const long long axis = tet_capsule_axis_cells(radius, height, n);
+  if (axis < 0)
+    throw InvalidInput(std::string(FN) + ": height / radius = " + format_double(height / radius) +
+                       " needs more than 1000000 cells along the cylinder");
+  const int cap = n / 2, ny = static_cast<int>(axis), m_cyl = ny - 2 * cap;
+  require_addressable(FN, {n, ny, n});
+
+  auto coord = [n](int i) { return static_cast<double>(2 * i - n) / n; };
+  auto coord_y = [&](int j) {
+    if (j <= cap) return -half - 1.0 + static_cast<double>(j) / cap;  // bottom cap
+    if (j >= cap + m_cyl) return half + static_cast<double>(j - cap - m_cyl) / cap;  // top cap
+    return -half + 2.0 * half * static_cast<double>(j - cap) / m_cyl;
+  };
+  TetMesh m;
+  m.X.reserve(static_cast<std::size_t>(n + 1) * static_cast<std::size_t>(ny + 1) *
+              static_cast<std::size_t>(n + 1));
+  for (int k = 0; k <= n; ++k)
+    for (int j = 0; j <= ny; ++j)
+      for (int i = 0; i <= n; ++i) {
+        const double x = coord(i), y = coord_y(j), z = coord(k);
+        // Cylinder: the square cross-section's shell of max-norm t onto the circle of radius
+        // t. Caps: the half cube above (below) the cap's centre onto the hemisphere, as in the
+        // ball. The two agree on the planes y = ±H, so the map is continuous.
+        const double ay = std::abs(y) > half ? std::abs(y) - half : 0.0;
+        const double max_norm = std::max({std::abs(x), ay, std::abs(z)});
+        const double len = std::sqrt(x * x + ay * ay + z * z);
+        const double scale = max_norm > 0.0 ? max_norm / len : 0.0;
+        const double wy = std::abs(y) > half ? std::copysign(half + scale * ay, y) : y;
+        m.X.push_back(center + radius * Vec3d{{scale * x, wy, scale * z}});
+      }
+  m.tets = ball_tets(n, ny, n);
+  check_warped_orientation(FN, m, "n = " + std::to_string(n));
   return m;
 }
 

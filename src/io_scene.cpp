@@ -349,9 +349,11 @@ SceneShape read_shape(const ObjectReader& parent, SceneObjectKind& kind) {
     parent.fail(v.location(), path, std::string("expected an object, got ") + json_type_name(v.type()));
   // The type decides which keys are allowed.
   ObjectReader peek(parent.ctx(), v, path,
-                    {"type", "cells", "size", "radius", "springs", "segment", "direction", "path"});
+                    {"type", "cells", "size", "radius", "height", "springs", "segment", "direction",
+                     "path"});
   peek.require("type");
-  const int type = peek.choice("type", 0, {"tet_box", "tet_ball", "tet_file", "cloth_grid", "surface_file", "chain"});
+  const int type = peek.choice("type", 0, {"tet_box", "tet_ball", "tet_file", "cloth_grid", "surface_file", "chain",
+                                          "tet_capsule"});
   SceneShape s;
   s.type = SceneShapeType(type);
   auto cells = [&](const ObjectReader& r, int n, int cap) {
@@ -383,6 +385,24 @@ SceneShape read_shape(const ObjectReader& parent, SceneObjectKind& kind) {
       ObjectReader r(parent.ctx(), v, path, {"type", "cells", "radius"});
       s.cells[0] = int(r.integer("cells", 8, 1, MAX_BALL_CELLS));
       s.radius = r.number("radius", 0.5, MIN_LENGTH, MAX_COORD);
+      break;
+    }
+    case SceneShapeType::tet_capsule: {
+      kind = SceneObjectKind::solid;
+      ObjectReader r(parent.ctx(), v, path, {"type", "cells", "radius", "height"});
+      s.cells[0] = int(r.integer("cells", 8, 2, MAX_BALL_CELLS));
+      if (s.cells[0] % 2 != 0)
+        r.fail_key("cells", "expected an even number of cells across, got " + std::to_string(s.cells[0]));
+      s.radius = r.number("radius", 0.25, MIN_LENGTH, MAX_COORD);
+      s.height = r.number("height", 1.0, 0.0, MAX_COORD);
+      // n across, n / 2 per cap, about n·height / (2·radius) along the cylinder; at most as
+      // many cells as the largest ball
+      const long long axis = tet_capsule_axis_cells(s.radius, s.height, s.cells[0]);
+      const long long n = s.cells[0], limit = 1LL * MAX_BALL_CELLS * MAX_BALL_CELLS * MAX_BALL_CELLS;
+      if (axis < 0 || n * n * axis > limit)
+        r.fail_key("height", "height / radius = " + fmt_number(s.height / s.radius) + " at " +
+                                 std::to_string(n) + " cells across needs more than " +
+                                 std::to_string(limit) + " cells");
       break;
     }
     case SceneShapeType::cloth_grid: {
@@ -756,6 +776,12 @@ void shape_size(const SceneObject& o, SceneSize& z) {
       z.vertices += (c(0) + 1) * (c(0) + 1) * (c(0) + 1);
       z.elements += 6 * c(0) * c(0) * c(0);
       break;
+    case SceneShapeType::tet_capsule: {
+      const auto ny = std::uint64_t(std::max(0LL, tet_capsule_axis_cells(s.radius, s.height, s.cells[0])));
+      z.vertices += (c(0) + 1) * (ny + 1) * (c(0) + 1);
+      z.elements += 6 * c(0) * ny * c(0);
+      break;
+    }
     case SceneShapeType::cloth_grid:
       z.vertices += (c(0) + 1) * (c(1) + 1);
       z.elements += 5 * c(0) * c(1);  // 2 membranes and about 3 hinges per quad
@@ -853,6 +879,9 @@ BuiltScene<Real> build_scene(const SceneDescription& d) {
           b.tets = make_tet_box(s.cells[0], s.cells[1], s.cells[2], s.size, -0.5 * s.size);
           break;
         case SceneShapeType::tet_ball: b.tets = make_tet_ball(s.radius, s.cells[0]); break;
+        case SceneShapeType::tet_capsule:
+          b.tets = make_tet_capsule(s.radius, s.height, s.cells[0]);
+          break;
         case SceneShapeType::tet_file: b.tets = load_tet_mesh(s.path); break;
         case SceneShapeType::cloth_grid:
           // xz plane, normal +y (x × −z), centred at the origin.

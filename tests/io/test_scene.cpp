@@ -173,6 +173,28 @@ TEST(SceneFile, RelativeMeshPathsResolveAgainstTheSceneDirectory) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(SceneFile, CapsuleShapeIsTheBuildersAndItsLimitsAreCleanErrors) {
+  const SceneDescription d = parse_scene(
+      R"({"objects": [{"shape": {"type": "tet_capsule", "radius": 0.1, "height": 0.4, "cells": 4},
+                       "transform": {"translation": [0, 1, 0]}}]})",
+      "capsule.json");
+  const BuiltScene<double> s = build_scene<double>(d);
+  const TetMesh expected = make_tet_capsule(0.1, 0.4, 4, {{0.0, 1.0, 0.0}});
+  ASSERT_EQ(s.model.num_vertices(), static_cast<Index>(expected.X.size()));
+  for (std::size_t i = 0; i < expected.X.size(); ++i)
+    for (int c = 0; c < 3; ++c)
+      EXPECT_NEAR(s.model.rest_positions()[i][c], expected.X[i][c], 1e-15) << "vertex " << i;
+  EXPECT_ERROR("{\"objects\": [{\"shape\": {\"type\": \"tet_capsule\", \"cells\": 5}}]}",
+               "objects[0].shape.cells: expected an even number of cells across, got 5");
+  EXPECT_ERROR("{\"objects\": [{\"shape\": {\"type\": \"tet_capsule\", \"height\": -1}}]}",
+               "objects[0].shape.height: expected a number in [0, 1000000000], got -1");
+  EXPECT_ERROR("{\"objects\": [{\"shape\": {\"type\": \"tet_capsule\", \"cells\": 160, \"height\": 1e6}}]}",
+               "objects[0].shape.height: height / radius = 4000000 at 160 cells across needs more than "
+               "4096000 cells");
+  EXPECT_ERROR("{\"objects\": [{\"shape\": {\"type\": \"tet_capsule\", \"size\": [1, 1, 1]}}]}",
+               "objects[0].shape: unknown key \"size\"; expected one of: type, cells, radius, height");
+}
+
 TEST(SceneFile, BuildsTheSameModelAsTheEquivalentCalls) {
   const std::string text = R"({
     "gravity": [0, -5, 0], "drag": 0.25,

@@ -338,6 +338,109 @@ TEST(TetBallBuilder, RejectsBadArguments) {
   }
 }
 
+// ---- make_tet_capsule ---------------------------------------------------------------------
+
+// Distance from x to the capsule's axis segment (y from c_y - h/2 to c_y + h/2).
+double distance_to_axis(const Vec3d& x, const Vec3d& c, double height) {
+  const Vec3d d = x - c;
+  const double y = std::clamp(d[1], -0.5 * height, 0.5 * height);
+  return norm(Vec3d{{d[0], d[1] - y, d[2]}});
+}
+
+TEST(TetCapsuleBuilder, CountsAndBoundaryOnTheCapsule) {
+  const double r = 0.2, h = 0.6;
+  const Vec3d c{{0.3, 1.0, -0.4}};
+  const int n = 6;
+  const TetMesh m = make_tet_capsule(r, h, n, c);
+  const int ny = n + 9;  // n/2 per cap, round(6 · 0.6 / 0.4) = 9 along the cylinder
+  EXPECT_EQ(tet_capsule_axis_cells(r, h, n), ny);
+  EXPECT_EQ(tet_capsule_axis_cells(r, 0.0, n), n);
+  EXPECT_EQ(tet_capsule_axis_cells(r, 1e-9, n), n + 1);  // a cylinder has at least one layer
+  EXPECT_EQ(tet_capsule_axis_cells(r, h, 5), -1);
+  EXPECT_EQ(tet_capsule_axis_cells(0.0, h, n), -1);
+  ASSERT_EQ(m.X.size(), static_cast<std::size_t>((n + 1) * (ny + 1) * (n + 1)));
+  ASSERT_EQ(m.tets.size(), static_cast<std::size_t>(6 * n * ny * n));
+  EXPECT_NO_THROW(validate(m, "capsule"));
+  const auto tris = boundary_triangles(m);
+  ASSERT_EQ(tris.size(), static_cast<std::size_t>(4 * n * n + 8 * n * ny));
+  expect_closed_oriented_surface(m.X, tris, tet_volume(m));
+  // every boundary vertex on the capsule, every other one strictly inside
+  std::set<Index> on_boundary;
+  for (const Tri& f : tris) on_boundary.insert(f.begin(), f.end());
+  double y_lo = 1e9, y_hi = -1e9;
+  for (std::size_t i = 0; i < m.X.size(); ++i) {
+    const double d = distance_to_axis(m.X[i], c, h);
+    if (on_boundary.count(static_cast<Index>(i)))
+      EXPECT_NEAR(d, r, 1e-14) << "vertex " << i;
+    else
+      EXPECT_LT(d, r * (1.0 - 0.5 / n)) << "vertex " << i;
+    y_lo = std::min(y_lo, m.X[i][1]);
+    y_hi = std::max(y_hi, m.X[i][1]);
+  }
+  EXPECT_NEAR(y_lo, c[1] - 0.5 * h - r, 1e-14);
+  EXPECT_NEAR(y_hi, c[1] + 0.5 * h + r, 1e-14);
+}
+
+TEST(TetCapsuleBuilder, PositivelyOrientedAndWellShapedForManyShapes) {
+  // Orientation for many resolutions and aspect ratios (height 0 is the ball, warped cap by
+  // cap); quality bounded as the ball's (the capsule's cylinder cells are warped squares).
+  for (const int n : {2, 4, 6, 8, 12, 16})
+    for (const double h : {0.0, 0.05, 0.5, 1.0, 3.0}) {
+      const TetMesh m = make_tet_capsule(0.5, h, n);
+      EXPECT_NO_THROW(validate(m, "capsule")) << "n = " << n << ", h = " << h;
+      double q_min = 1.0;
+      for (const Tet& t : m.tets) q_min = std::min(q_min, tet_quality(m, t));
+      // A cylinder thinner than a cell (h = 0.05 at n >= 4) is one flat layer of cells.
+      if (h == 0.0 || h >= 0.5) EXPECT_GT(q_min, 0.3) << "n = " << n << ", h = " << h;
+      else EXPECT_GT(q_min, 0.0) << "n = " << n << ", h = " << h;
+    }
+}
+
+TEST(TetCapsuleBuilder, VolumeConvergesToTheCapsulesAtSecondOrder) {
+  // Inscribed in the convex capsule through its boundary vertices: below π r² h + 4/3 π r³,
+  // by O(cell²).
+  const double r = 1.0, h = 2.0;
+  const double exact = std::numbers::pi * r * r * h + 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  auto relative_error = [&](int n) {
+    const double v = tet_volume(make_tet_capsule(r, h, n, {{0.1, 0.2, 0.3}}));
+    EXPECT_LT(v, exact);
+    return (exact - v) / exact;
+  };
+  const double e8 = relative_error(8), e16 = relative_error(16);
+  EXPECT_GT(e8, 0.0);
+  EXPECT_LT(e8, 0.03);
+  EXPECT_GT(e16 / e8, 0.2);
+  EXPECT_LT(e16 / e8, 0.3);
+}
+
+TEST(TetCapsuleBuilder, ZeroHeightIsTheBall) {
+  const TetMesh capsule = make_tet_capsule(0.7, 0.0, 6, {{1.0, 2.0, 3.0}});
+  const TetMesh ball = make_tet_ball(0.7, 6, {{1.0, 2.0, 3.0}});
+  ASSERT_EQ(capsule.X.size(), ball.X.size());
+  ASSERT_EQ(capsule.tets, ball.tets);
+  for (std::size_t i = 0; i < ball.X.size(); ++i)
+    EXPECT_TRUE(same_point(capsule.X[i], ball.X[i], 1e-14)) << "vertex " << i;
+}
+
+TEST(TetCapsuleBuilder, RejectsBadArguments) {
+  const double inf = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(make_tet_capsule(0.0, 1.0, 4), InvalidInput);
+  EXPECT_THROW(make_tet_capsule(1.0, -1.0, 4), InvalidInput);
+  EXPECT_THROW(make_tet_capsule(1.0, inf, 4), InvalidInput);
+  EXPECT_THROW(make_tet_capsule(1.0, std::numeric_limits<double>::quiet_NaN(), 4), InvalidInput);
+  EXPECT_THROW(make_tet_capsule(1.0, 1.0, 3), InvalidInput);
+  EXPECT_THROW(make_tet_capsule(1.0, 1.0, 0), InvalidInput);
+  EXPECT_THROW(make_tet_capsule(1.0, 1e12, 4), InvalidInput);
+  EXPECT_THROW(make_tet_capsule(1.0, 1.0, 4, {{inf, 0.0, 0.0}}), InvalidInput);
+  try {
+    make_tet_capsule(1.0, 1.0, 5);
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("make_tet_capsule: n (cells across) must be even"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 // ---- make_spring_chain --------------------------------------------------------------------
 
 TEST(SpringChainBuilder, CountsLengthsAndDirection) {

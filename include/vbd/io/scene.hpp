@@ -49,13 +49,16 @@ enum class SceneShapeType : std::uint8_t {
   cloth_grid,   // cloth: make_cloth_grid in the xz plane centred at the origin, normal +y
   surface_file, // cloth: load_surface_mesh(path)
   chain,        // springs: make_spring_chain from the origin
+  tet_capsule,  // solid: make_tet_capsule along y at the origin
 };
 
 struct SceneShape {
   SceneShapeType type = SceneShapeType::tet_box;
-  std::array<int, 3> cells{{1, 1, 1}};  // tet_box: nx ny nz; cloth_grid: nx ny; tet_ball: n
+  std::array<int, 3> cells{{1, 1, 1}};  // tet_box: nx ny nz; cloth_grid: nx ny; tet_ball,
+                                        // tet_capsule: n (across)
   Vec3d size{{1.0, 1.0, 1.0}};          // tet_box: edge lengths; cloth_grid: size[0], size[1]
-  double radius = 0.5;                  // tet_ball
+  double radius = 0.5;                  // tet_ball, tet_capsule
+  double height = 1.0;                  // tet_capsule: between its hemispheres' centres
   int springs = 10;                     // chain
   double segment = 0.1;                 // chain
   Vec3d direction{{0.0, -1.0, 0.0}};    // chain

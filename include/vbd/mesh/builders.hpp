@@ -13,6 +13,18 @@ TetMesh make_tet_box(int nx, int ny, int nz, const Vec3d& size, const Vec3d& ori
 // (each cube point moved radially so the grid's surface lands on the sphere).
 TetMesh make_tet_ball(double radius, int n, const Vec3d& center = {});
 
+// Solid capsule along y (a character's limb or torso): a cylinder of `height` (>= 0, between
+// the hemispheres' centres) capped by hemispheres of `radius`, total height height + 2·radius,
+// centred at `center`. `n` (even, in [2, 4096]) cells across its diameter, n/2 along each cap
+// and round(n·height / (2·radius)) along the cylinder (at least 1 when height > 0); the grid is
+// warped as the ball's, and its boundary lies on the capsule.
+TetMesh make_tet_capsule(double radius, double height, int n, const Vec3d& center = {});
+
+// The number of cells along that capsule's axis (its grid is n × axis × n cells); -1 for
+// arguments make_tet_capsule refuses (radius not > 0, height not finite and >= 0, n not even
+// in [2, 4096], more than 1e6 cells along the cylinder).
+long long tet_capsule_axis_cells(double radius, double height, int n);
+
 // Chain of `num_springs` springs hanging from `top` along `direction`, each of rest length
 // `segment`: num_springs + 1 vertices.
 SpringMesh make_spring_chain(int num_springs, double segment, const Vec3d& top = {},
