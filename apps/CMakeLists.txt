@@ -1,7 +1,12 @@
+# nlohmann-json (header-only) writes the app's --summary-json; its command lines go through
+# vbd::cli (apps/cli/, CLI11). Scene files are read by vbd's own parser, which reports
+# file:line:col for every value (docs/scene_format.md).
+find_package(nlohmann_json 3.10 REQUIRED)
 file(GLOB VBD_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(vbd_app ${VBD_APP_SOURCES})
 set_target_properties(vbd_app PROPERTIES OUTPUT_NAME vbd)
-target_link_libraries(vbd_app PRIVATE vbd::vbd vbd::io vbd::scene vbd::png vbd_warnings)
+target_link_libraries(vbd_app PRIVATE vbd::vbd vbd::io vbd::scene vbd::png vbd::cli
+                      nlohmann_json::nlohmann_json vbd_warnings)
 # --backend cuda|omp: the device backend, CUDA's when built (both define the same classes, so
 # one of them), else the OpenMP system's.
 if(TARGET vbd_cuda)
@@ -82,6 +87,19 @@ endif()
   vbd_app_test(vbd_app.bad_number RC 2 ARGS run beam --frames abc
                REGEX "--frames expects an integer")
   vbd_app_test(vbd_app.help RC 0 ARGS run --help REGEX "cube_drop")
+  # The command-line grammar (CLI11, apps/cli.cpp) with the app's own messages.
+  vbd_app_test(vbd_app.equals_form RC 0 ARGS run beam --frames=2 --quiet
+               REGEX "steps: +2 \\(2 frames x")
+  vbd_app_test(vbd_app.unknown_option_suggestion RC 2 ARGS run beam --framez 3
+               REGEX "unknown option '--framez' \\(did you mean '--frames'\\?\\)")
+  vbd_app_test(vbd_app.missing_value RC 2 ARGS run beam --frames
+               REGEX "--frames is missing its value N: frames to simulate")
+  vbd_app_test(vbd_app.flag_takes_no_value RC 2 ARGS run beam --quiet=1
+               REGEX "--quiet takes no value")
+  vbd_app_test(vbd_app.second_scene RC 2 ARGS run beam chain
+               REGEX "unexpected argument 'chain' \\(the scene is already 'beam'\\)")
+  vbd_app_test(vbd_app.render_negative_value RC 2 ARGS render x.obj --floor -1e13
+               REGEX "--floor expects a number in")
   # --backend: the device backend where it is linked (the OpenMP system's without CUDA).
   vbd_app_test(vbd_app.bad_backend RC 2 ARGS run beam --backend gpu
                REGEX "--backend expects 'cpu', 'cuda' or 'omp', got 'gpu'")

@@ -20,6 +20,7 @@
 #include <system_error>
 #include <vector>
 
+#include "vbd_cli/cli.hpp"
 #include "mesh_output.hpp"
 #include "render.hpp"
 #include "run.hpp"
@@ -31,18 +32,6 @@
 
 namespace vbd::app {
 namespace {
-
-// A bad command line; the message names the argument and what was expected.
-class UsageError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
-
-struct OptionInfo {
-  std::string_view name;
-  std::string_view value;  // placeholder, empty for a flag
-  std::string_view help;
-};
 
 constexpr OptionInfo OPTIONS[] = {
     {"--frames", "N", "frames to simulate (default 120)"},
@@ -112,38 +101,6 @@ void print_usage(std::FILE* f) {
                "130 interrupted by SIGINT, 143 interrupted by SIGTERM.\n");
 }
 
-// Levenshtein distance, for "did you mean" hints.
-std::size_t edit_distance(std::string_view a, std::string_view b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diag = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diag = up;
-    }
-  }
-  return row[b.size()];
-}
-
-template <typename Names>
-std::string suggestion(std::string_view given, const Names& names) {
-  std::string best;
-  std::size_t best_d = 3;  // suggest only close matches
-  for (std::string_view n : names) {
-    const std::size_t d = edit_distance(given, n);
-    if (d < best_d) {
-      best_d = d;
-      best = n;
-    }
-  }
-  return best.empty() ? "" : " (did you mean '" + best + "'?)";
-}
-
-std::string quote(std::string_view s) { return "'" + printable(s) + "'"; }
-
 int parse_int(std::string_view option, std::string_view text, int lo, int hi) {
   const std::string expected =
       "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
@@ -176,53 +133,26 @@ double parse_real(std::string_view option, std::string_view text, double lo, boo
 // The arguments after `run`. --help is handled before (it wins over any mistakes).
 // `o` holds the defaults (a scene file's, see scene_file_defaults); flags override them.
 RunOptions parse_run(std::span<char*> args, RunOptions o = {}) {
-  bool scene_given = false;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string_view arg = args[i];
-    if (arg.size() < 2 || arg[0] != '-') {  // positional: the scene
-      if (scene_given)
-        throw UsageError("unexpected argument " + quote(arg) + " (the scene is already " +
-                         quote(o.scene) + ")");
-      if (!is_scene(arg) && !is_scene_file(arg)) {
-        std::vector<std::string_view> names;
-        std::string list;
-        for (const auto& s : scene_catalog()) {
-          names.push_back(s.name);
-          list += std::string(list.empty() ? "" : ", ") + std::string(s.name);
-        }
-        throw UsageError("unknown scene " + quote(arg) + suggestion(arg, names) +
-                         "; expected one of: " + list);
-      }
-      o.scene = std::string(arg);
-      scene_given = true;
-      continue;
-    }
-
-    // --name or --name=value
-    const std::size_t eq = arg.find('=');
-    const std::string_view name = arg.substr(0, eq);
-    const OptionInfo* info = nullptr;
-    for (const auto& opt : OPTIONS)
-      if (opt.name == name) info = &opt;
-    if (!info) {
+  const ParsedArgs parsed = parse_args(args, OPTIONS);
+  if (parsed.positionals.size() > 1)
+    throw UsageError("unexpected argument " + quote(parsed.positionals[1]) +
+                     " (the scene is already " + quote(parsed.positionals[0]) + ")");
+  if (!parsed.positionals.empty()) {  // the scene
+    const std::string& arg = parsed.positionals[0];
+    if (!is_scene(arg) && !is_scene_file(arg)) {
       std::vector<std::string_view> names;
-      for (const auto& opt : OPTIONS) names.push_back(opt.name);
-      throw UsageError("unknown option " + quote(name) + suggestion(name, names));
+      std::string list;
+      for (const auto& s : scene_catalog()) {
+        names.push_back(s.name);
+        list += std::string(list.empty() ? "" : ", ") + std::string(s.name);
+      }
+      throw UsageError("unknown scene " + quote(arg) + suggestion(arg, names) +
+                       "; expected one of: " + list);
     }
-    std::string_view value;
-    if (info->value.empty()) {
-      if (eq != std::string_view::npos)
-        throw UsageError(std::string(name) + " takes no value, got " + quote(arg));
-    } else if (eq != std::string_view::npos) {
-      value = arg.substr(eq + 1);
-    } else {
-      // The next argument, unless it is another option (a lone "-1" is a value).
-      if (i + 1 >= args.size() || std::string_view(args[i + 1]).starts_with("--"))
-        throw UsageError(std::string(name) + " is missing its value " + std::string(info->value) +
-                         ": " + std::string(info->help));
-      value = args[++i];
-    }
-
+    o.scene = arg;
+  }
+  for (const auto& [name, value_text] : parsed.options) {
+    const std::string_view value = value_text;
     if (name == "--help") continue;
     if (name == "--frames") o.frames = parse_int(name, value, 1, 10'000'000);
     else if (name == "--fps")

@@ -1,5 +1,7 @@
 #include "render.hpp"
 
+#include "vbd_cli/cli.hpp"
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -454,17 +456,10 @@ void fit(const std::vector<Vec3d>& pts, const Vec3d& center, const Vec3d& back, 
   shift_y = lo_y < hi_y ? 0.5 * (lo_y + hi_y) * dist : 0.0;
 }
 
-std::string quote(std::string_view s) { return "'" + std::string(s) + "'"; }
-
-class RenderUsage : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
-
 int parse_int_arg(std::string_view opt, std::string_view s, int lo, int hi) {
   long long v = 0;
   if (!parse_long(s, v) || v < lo || v > hi)
-    throw RenderUsage(std::string(opt) + " expects an integer in [" + std::to_string(lo) + ", " +
+    throw UsageError(std::string(opt) + " expects an integer in [" + std::to_string(lo) + ", " +
                       std::to_string(hi) + "], got " + quote(s));
   return int(v);
 }
@@ -472,7 +467,7 @@ int parse_int_arg(std::string_view opt, std::string_view s, int lo, int hi) {
 double parse_real_arg(std::string_view opt, std::string_view s, double lo, double hi) {
   double v = 0;
   if (!parse_double(s, v) || v < lo || v > hi)
-    throw RenderUsage(std::string(opt) + " expects a number in [" + std::to_string(lo) + ", " +
+    throw UsageError(std::string(opt) + " expects a number in [" + std::to_string(lo) + ", " +
                       std::to_string(hi) + "], got " + quote(s));
   return v;
 }
@@ -628,6 +623,21 @@ void print_render_usage(std::FILE* f) {
                "  --no-colliders      do not draw the collider_* files next to the frames\n");
 }
 
+// The options of print_render_usage (parse_args reads them; --help is handled first).
+constexpr OptionInfo RENDER_OPTIONS[] = {
+    {"--out", "PATH", "output file (one frame) or directory (DIR)", "-o"},
+    {"--every", "N", "render frames 0, N, 2N, ... of DIR"},
+    {"--width", "W", "picture width in pixels"},
+    {"--height", "H", "picture height in pixels"},
+    {"--view", "X,Y,Z", "direction from the scene to the camera, y up"},
+    {"--fov", "DEG", "vertical field of view"},
+    {"--floor", "Y", "floor height"},
+    {"--no-floor", "", "no floor and no shadows"},
+    {"--samples", "S", "supersampling per axis, 1..8"},
+    {"--no-colliders", "", "do not draw the collider_* files next to the frames"},
+    {"--help", "", "show this help"},
+};
+
 int render_command(std::span<char*> args) {
   RenderOptions o;
   std::string input, out;
@@ -641,26 +651,13 @@ int render_command(std::span<char*> args) {
         return 0;
       }
     }
-    for (std::size_t i = 0; i < args.size(); ++i) {
-      std::string_view a = args[i];
-      std::string_view value;
-      const std::size_t eq = a.find('=');
-      std::string_view name = a.starts_with("--") ? a.substr(0, eq) : a;
-      const bool flag = name == "--no-floor" || name == "--no-colliders";
-      if (!a.starts_with("-")) {
-        if (!input.empty()) throw RenderUsage("unexpected argument " + quote(a));
-        input = std::string(a);
-        continue;
-      }
-      if (!flag) {
-        if (a.starts_with("--") && eq != std::string_view::npos) {
-          value = a.substr(eq + 1);
-        } else {
-          if (i + 1 >= args.size()) throw RenderUsage(std::string(name) + " is missing its value");
-          value = args[++i];
-        }
-      }
-      if (name == "-o" || name == "--out") out = std::string(value);
+    const ParsedArgs parsed = parse_args(args, RENDER_OPTIONS);
+    if (parsed.positionals.size() > 1)
+      throw UsageError("unexpected argument " + quote(parsed.positionals[1]));
+    if (!parsed.positionals.empty()) input = parsed.positionals[0];
+    for (const auto& [name, value_text] : parsed.options) {
+      const std::string_view value = value_text;
+      if (name == "--out") out = std::string(value);
       else if (name == "--every") every = parse_int_arg(name, value, 1, 1'000'000);
       else if (name == "--width") o.width = parse_int_arg(name, value, 16, 8192);
       else if (name == "--height") o.height = parse_int_arg(name, value, 16, 8192);
@@ -675,17 +672,15 @@ int render_command(std::span<char*> args) {
         for (int k = 0; k < 3; ++k) {
           const std::size_t comma = k < 2 ? value.find(',', at) : value.size();
           if (comma == std::string_view::npos || !parse_double(value.substr(at, comma - at), d[k]))
-            throw RenderUsage("--view expects three numbers X,Y,Z, got " + quote(value));
+            throw UsageError("--view expects three numbers X,Y,Z, got " + quote(value));
           at = comma + 1;
         }
-        if (norm(d) == 0) throw RenderUsage("--view must not be 0,0,0");
+        if (norm(d) == 0) throw UsageError("--view must not be 0,0,0");
         o.view = d;
-      } else {
-        throw RenderUsage("unknown render option " + quote(name));
       }
     }
-    if (input.empty()) throw RenderUsage("render needs a frame file or a run directory");
-  } catch (const RenderUsage& e) {
+    if (input.empty()) throw UsageError("render needs a frame file or a run directory");
+  } catch (const UsageError& e) {
     std::fprintf(stderr, "vbd: error: %s\nRun 'vbd render --help' for the options.\n", printable(e.what()).c_str());
     return 2;
   }

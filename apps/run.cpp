@@ -16,6 +16,8 @@
 #include <utility>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "render.hpp"
 #include "scene_file.hpp"
 #include "scenes.hpp"
@@ -146,30 +148,10 @@ OutputTopology model_cells(const Model<Real>& model) {
   return t;
 }
 
-// JSON text of a string (quotes, backslashes and control characters escaped).
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (const char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(c));
-      out += buf;
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
-}
-
-// A JSON number, or null for a value that was not measured (negative) or is not finite.
-std::string json_number(double v, bool negative_is_null = false) {
-  if (!std::isfinite(v) || (negative_is_null && v < 0)) return "null";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
+// A measured figure, or null for one that was not measured (negative) or is not finite.
+nlohmann::ordered_json json_number(double v, bool negative_is_null = false) {
+  if (!std::isfinite(v) || (negative_is_null && v < 0)) return nullptr;
+  return v;
 }
 
 template <typename Real>
@@ -352,48 +334,52 @@ int run_scene(const RunOptions& o) {
   auto write_json = [&](const char* status, const std::string& error) {
     if (o.summary_json.empty()) return;
     const double wall = wall_s();
-    std::string j = "{\n";
-    auto field = [&](const char* key, const std::string& value) {
-      if (j.size() > 2) j += ",\n";
-      j += std::string("  \"") + key + "\": " + value;
-    };
-    field("status", json_string(status));
-    if (!error.empty()) field("error", json_string(error));
-    field("scene", json_string(scene.name));
-    field("description", json_string(scene.description));
-    field("precision", json_string(o.use_float ? "float" : "double"));
-    field("backend", json_string(o.backend));
-    field("threads", std::to_string(max_threads()));
-    field("frames", std::to_string(o.frames));
-    field("frames_done", std::to_string(frames_done));
-    field("substeps", std::to_string(o.substeps));
-    field("steps", std::to_string(steps));
-    field("h", json_number(h));
-    field("simulated_time_s", json_number(double(steps) * h));
-    field("wall_time_s", json_number(wall));
-    field("frames_per_second", json_number(wall > 0 ? frames_done / wall : 0.0));
-    field("ms_per_step_mean", json_number(steps > 0 ? sum_ms / double(steps) : 0.0));
-    field("ms_per_step_max", json_number(max_ms));
-    field("sweeps_per_step_mean", json_number(steps > 0 ? sum_iters / double(steps) : 0.0));
-    field("sweeps_per_step_max", std::to_string(max_iters));
-    field("relative_residual_final", json_number(last.relative_residual, true));
-    field("relative_residual_mean", res_count > 0 ? json_number(sum_res / double(res_count)) : "null");
-    field("relative_residual_max", json_number(max_res, true));
-    field("non_finite_steps", std::to_string(non_finite_steps));
-    field("stalled_steps", std::to_string(stalled_steps));
-    field("near_incompressible_steps", std::to_string(incompressible_steps));
-    field("failed_status", failed_status.empty() ? "null" : json_string(failed_status));
-    if (interrupted) field("interrupted_by", json_string(signal_name(interrupted)));
-    field("contacts_max", with_contacts ? std::to_string(max_contacts) : "null");
-    field("contacts_final", with_contacts ? std::to_string(last.contacts) : "null");
-    field("torn_elements", torn_reported ? std::to_string(torn) : "null");
-    field("vertices", std::to_string(solver.model().num_vertices()));
-    field("elements", std::to_string(solver.model().num_elements()));
-    field("output_dir", writer ? json_string(writer->directory().string()) : "null");
-    field("frame_format", writer ? json_string(std::string(extension(o.format))) : "null");
-    field("pngs_written", std::to_string(renderer ? renderer->written() : 0));
-    j += "\n}\n";
-    write_text_atomically(o.summary_json, j);
+    nlohmann::ordered_json j;
+    j["status"] = status;
+    if (!error.empty()) j["error"] = error;
+    j["scene"] = scene.name;
+    j["description"] = scene.description;
+    j["precision"] = o.use_float ? "float" : "double";
+    j["backend"] = o.backend;
+    j["threads"] = max_threads();
+    j["frames"] = o.frames;
+    j["frames_done"] = frames_done;
+    j["substeps"] = o.substeps;
+    j["steps"] = steps;
+    j["h"] = json_number(h);
+    j["simulated_time_s"] = json_number(double(steps) * h);
+    j["wall_time_s"] = json_number(wall);
+    j["frames_per_second"] = json_number(wall > 0 ? frames_done / wall : 0.0);
+    j["ms_per_step_mean"] = json_number(steps > 0 ? sum_ms / double(steps) : 0.0);
+    j["ms_per_step_max"] = json_number(max_ms);
+    j["sweeps_per_step_mean"] = json_number(steps > 0 ? sum_iters / double(steps) : 0.0);
+    j["sweeps_per_step_max"] = max_iters;
+    j["relative_residual_final"] = json_number(last.relative_residual, true);
+    j["relative_residual_mean"] =
+        res_count > 0 ? json_number(sum_res / double(res_count)) : nlohmann::ordered_json();
+    j["relative_residual_max"] = json_number(max_res, true);
+    j["non_finite_steps"] = non_finite_steps;
+    j["stalled_steps"] = stalled_steps;
+    j["near_incompressible_steps"] = incompressible_steps;
+    j["failed_status"] =
+        failed_status.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(failed_status);
+    if (interrupted) j["interrupted_by"] = signal_name(interrupted);
+    j["contacts_max"] = with_contacts ? nlohmann::ordered_json(max_contacts) : nlohmann::ordered_json();
+    j["contacts_final"] =
+        with_contacts ? nlohmann::ordered_json(last.contacts) : nlohmann::ordered_json();
+    j["torn_elements"] = torn_reported ? nlohmann::ordered_json(torn) : nlohmann::ordered_json();
+    j["vertices"] = solver.model().num_vertices();
+    j["elements"] = solver.model().num_elements();
+    j["output_dir"] =
+        writer ? nlohmann::ordered_json(writer->directory().string()) : nlohmann::ordered_json();
+    j["frame_format"] = writer ? nlohmann::ordered_json(std::string(extension(o.format)))
+                               : nlohmann::ordered_json();
+    j["pngs_written"] = renderer ? renderer->written() : 0;
+    // Strings from scene files and error messages may hold bytes that are not UTF-8: written as
+    // U+FFFD, never a failed summary.
+    write_text_atomically(o.summary_json,
+                          j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) +
+                              "\n");
   };
   for (int frame = 1; frame <= o.frames; ++frame) {
     if (g_signal) {

@@ -17,7 +17,8 @@ foreach(src ${VBD_BENCH_SOURCES})
   endif()
   add_executable(${name} ${src})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-  target_link_libraries(${name} PRIVATE ${device_backend} vbd::vbd vbd::io vbd::scene vbd::reference benchmark::benchmark vbd_warnings)
+  target_link_libraries(${name} PRIVATE ${device_backend} vbd::vbd vbd::io vbd::scene vbd::reference benchmark::benchmark vbd::cli
+                        vbd_warnings)
   if(name STREQUAL "bench_error_time")
     target_link_libraries(${name} PRIVATE vbd::png)  # its log-log plots
   endif()
@@ -76,7 +77,7 @@ endif()
   vbd_bench_test(vertex_update_bad_clock bench_vertex_update 2
                  "error: --clock: expected wall or cpu, got 'gpu'" ARGS --clock gpu)
   vbd_bench_test(vertex_update_missing_value bench_vertex_update 2
-                 "error: missing value after --reps\nusage: " ARGS --sweeps 2 --reps)
+                 "error: --reps is missing its value\nusage: " ARGS --sweeps 2 --reps)
   vbd_bench_test(vertex_update_unwritable_csv bench_vertex_update 1
                  "error: cannot write .*CTestTestfile.cmake/vu.csv"
                  ARGS --csv ${CMAKE_CURRENT_BINARY_DIR}/CTestTestfile.cmake/vu.csv)
@@ -100,7 +101,15 @@ endif()
                  --csv ${out}/skip.csv)
   vbd_bench_test(skip_bad_size bench_skip 2 "error: --size: expected an integer >= 8, got '3'"
                  ARGS --size 3)
-  vbd_bench_test(skip_unknown_option bench_skip 2 "error: unknown option --bogus" ARGS --bogus)
+  vbd_bench_test(skip_unknown_option bench_skip 2 "error: unknown option '--bogus'" ARGS --bogus)
+  # CLI11's grammar: --name=VALUE, a suggestion for a near miss, no value for a flag.
+  vbd_bench_test(skip_equals_form bench_skip 2 "error: --size: expected an integer >= 8, got '3'"
+                 ARGS --size=3)
+  vbd_bench_test(skip_suggestion bench_skip 2
+                 "error: unknown option '--sweep' \\(did you mean '--sweeps'\\?\\)" ARGS --sweep 2)
+  vbd_bench_test(error_time_flag_value bench_error_time 2 "error: --quick takes no value\nusage: "
+                 ARGS --quick=1)
+  vbd_bench_test(coloring_extra_argument bench_coloring 2 "error: unexpected argument '7'" ARGS 5 7)
   vbd_bench_test(error_time_bad_scene bench_error_time 2
                  "error: --scenes: expected a comma-separated list of beam_sag, .*, got 'beam'"
                  ARGS --scenes beam)

@@ -39,7 +39,7 @@ constexpr const char* USAGE = "usage: bench_coloring [max_vertices]   (default 1
 long parse(vbd::bench::Args& a) {
   long max_vertices = 1100000;
   if (a.next()) max_vertices = vbd::bench::parse_integer<long>("max_vertices", a.flag(), 1);
-  if (a.next()) throw vbd::bench::UsageError("unexpected argument " + a.flag());
+  if (a.next()) a.unknown();  // "unexpected argument" for a second positional
   return max_vertices;
 }
 
@@ -49,7 +49,7 @@ using Clock = vbd::bench::WallClock;
 }  // namespace
 
 int main(int argc, char** argv) {
-  const long max_vertices = vbd::bench::parse_or_exit(argc, argv, USAGE, parse);
+  const long max_vertices = vbd::bench::parse_or_exit(argc, argv, USAGE, {}, parse);
   std::printf("vertices,edges,colors,balance_ratio,graph_build_seconds,coloring_seconds\n");
   // 22^3 = 10648, 47^3 = 103823, 100^3 = 1000000 vertices
   for (const Index n : {21, 46, 99}) {

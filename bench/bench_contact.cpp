@@ -77,6 +77,11 @@ struct Options {
   std::string csv = "bench/results/contact_shares.csv";
 };
 
+// The options parse() reads (a value follows each but the flags).
+constexpr bench::Option OPTIONS[] = {
+    {"--cases"}, {"--steps"}, {"--warmup"}, {"--iterations"}, {"--ccd-interval"}, {"--threads"},
+    {"--csv"}};
+
 constexpr const char* USAGE =
     "usage: bench_contact [--cases cloth64,cloth256,cubes] [--steps 24,3,30]\n"
     "         [--warmup 1] [--iterations 10] [--ccd-interval 5] [--threads 1]\n"
@@ -307,7 +312,7 @@ CaseResult run_case(Case c, int steps, const Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Options o = bench::parse_or_exit(argc, argv, USAGE, parse);
+  const Options o = bench::parse_or_exit(argc, argv, USAGE, OPTIONS, parse);
   set_num_threads(o.threads);
   const std::string load_before = bench::load_average();
 

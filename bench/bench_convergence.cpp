@@ -40,6 +40,11 @@ struct Options {
   std::string csv = "bench/results/convergence.csv";
 };
 
+// The options parse() reads (a value follows each but the flags).
+constexpr bench::Option OPTIONS[] = {
+    {"--E"}, {"--nu"}, {"--cells"}, {"--size"}, {"--sweeps"}, {"--rhos"}, {"--warmup"},
+    {"--no-guard", false}, {"--csv"}};
+
 constexpr const char* USAGE =
     "usage: bench_convergence [--E 1e5] [--nu 0.3] [--cells 20,5,5]\n"
     "         [--size 1,0.25,0.25] [--sweeps 100] [--rhos 0.8,0.9,0.95] [--warmup 0]\n"
@@ -126,7 +131,7 @@ int sweeps_to(const std::vector<double>& rel, double tol) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Options o = bench::parse_or_exit(argc, argv, USAGE, parse);
+  const Options o = bench::parse_or_exit(argc, argv, USAGE, OPTIONS, parse);
   bench::CsvWriter out = bench::open_csv_or_exit(o.csv);
   std::vector<Run> runs;
   try {

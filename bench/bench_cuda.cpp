@@ -51,6 +51,11 @@ struct Options {
   std::string csv = "bench/results/cuda.csv";
 };
 
+// The options parse() reads (a value follows each but the flags).
+constexpr bench::Option OPTIONS[] = {
+    {"--scenes"}, {"--scale"}, {"--steps"}, {"--warmup"}, {"--iterations"}, {"--reals"},
+    {"--cpu", false}, {"--csv"}};
+
 constexpr const char* USAGE =
     "usage: bench_cuda [--scenes beams,ball,cloth] [--scale S] [--steps 5] [--warmup 2]\n"
     "         [--iterations N] [--reals float,double] [--cpu] [--csv PATH]\n"
@@ -154,7 +159,7 @@ double time_steps(SolverT& solver, double h, int warmup, int steps, bool& ok) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Options o = bench::parse_or_exit(argc, argv, USAGE, parse);
+  const Options o = bench::parse_or_exit(argc, argv, USAGE, OPTIONS, parse);
   if (!cuda::device_available()) {
     std::printf("bench_cuda: no device for the %s build (no GPU on this machine): nothing measured\n",
                 cuda::device_system());

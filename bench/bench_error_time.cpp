@@ -81,6 +81,11 @@ struct Options {
   std::vector<double> rhos{0.9, 0.95, 0.99};
 };
 
+// The options parse() reads (a value follows each but the flags).
+constexpr bench::Option OPTIONS[] = {
+    {"--scenes"}, {"--quick", false}, {"--out"}, {"--threads"}, {"--reps"}, {"--max-sweeps"},
+    {"--newton-max"}, {"--rep-limit"}, {"--rhos"}};
+
 constexpr const char* USAGE =
     "usage: bench_error_time [--scenes a,b,...] [--quick] [--out DIR] [--threads N]\n"
     "         [--reps N] [--max-sweeps N] [--newton-max N] [--rhos 0.9,0.95,0.99]\n"
@@ -592,7 +597,7 @@ const Point* first_below(const Curve& c, double tol) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Options o = bench::parse_or_exit(argc, argv, USAGE, parse);
+  const Options o = bench::parse_or_exit(argc, argv, USAGE, OPTIONS, parse);
   set_num_threads(o.threads);
   const std::string cmd = bench::command_line(argc, argv);
   try {

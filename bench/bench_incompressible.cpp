@@ -21,6 +21,10 @@ using namespace vbd::bench;
 
 namespace {
 
+// The options parse() reads (a value follows each but the flags).
+constexpr Option OPTIONS[] = {
+    {"--sweeps"}, {"--nu"}, {"--coarse"}, {"--seconds"}, {"--csv"}};
+
 const char* kUsage =
     "usage: bench_incompressible [--sweeps 20,100,500] [--nu 0.3,0.495,0.499,0.4995,0.4999,"
     "0.49995,0.49999,0.4999999] [--coarse 0,1] [--seconds 10] [--csv PATH]\n";
@@ -51,7 +55,7 @@ double sag(std::span<const Vec3d> x) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Options o = parse_or_exit(argc, argv, kUsage, [](Args& a) {
+  const Options o = parse_or_exit(argc, argv, kUsage, OPTIONS, [](Args& a) {
     Options o;
     while (a.next()) {
       if (a.is("--sweeps")) {

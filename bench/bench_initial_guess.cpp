@@ -41,6 +41,10 @@ struct Options {
   std::string csv = "bench/results/initial_guess.csv";
 };
 
+// The options parse() reads (a value follows each but the flags).
+constexpr bench::Option OPTIONS[] = {
+    {"--size"}, {"--sweeps"}, {"--reps"}, {"--warmup"}, {"--threads"}, {"--clock"}, {"--csv"}};
+
 constexpr const char* USAGE =
     "usage: bench_initial_guess [--size 10000] [--sweeps 1,20] [--reps 15] [--warmup 3]\n"
     "         [--threads 1] [--clock cpu|wall] [--csv PATH]\n";
@@ -63,7 +67,7 @@ Options parse(bench::Args& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Options o = bench::parse_or_exit(argc, argv, USAGE, parse);
+  const Options o = bench::parse_or_exit(argc, argv, USAGE, OPTIONS, parse);
   bench::CsvWriter out = bench::open_csv_or_exit(o.csv);
   const bench::ClockKind clock = o.cpu_clock ? bench::ClockKind::cpu : bench::ClockKind::wall;
   const int saved_threads = max_threads();

@@ -16,6 +16,10 @@ using namespace vbd::bench;
 
 namespace {
 
+// The options parse() reads (a value follows each but the flags).
+constexpr Option OPTIONS[] = {
+    {"--cells"}, {"--reps"}, {"--clock"}, {"--csv"}};
+
 const char* kUsage =
     "usage: bench_rigid_correction [--cells 8,21] [--reps 5] [--clock cpu|wall] [--csv PATH]\n";
 
@@ -29,7 +33,7 @@ struct Options {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Options o = parse_or_exit(argc, argv, kUsage, [](Args& a) {
+  const Options o = parse_or_exit(argc, argv, kUsage, OPTIONS, [](Args& a) {
     Options o;
     while (a.next()) {
       if (a.is("--cells")) {

@@ -63,6 +63,11 @@ struct Options {
   std::string csv = "bench/results/skip_pairs.csv";
 };
 
+// The options parse() reads (a value follows each but the flags).
+constexpr bench::Option OPTIONS[] = {
+    {"--reps"}, {"--sweeps"}, {"--size"}, {"--cloth"}, {"--threads"}, {"--tolerance"}, {"--csv"},
+    {"--clock"}, {"--pairs"}};
+
 constexpr const char* USAGE =
     "usage: bench_skip [--reps 21] [--sweeps 20] [--size 1000] [--cloth 48]\n"
     "         [--threads 1] [--tolerance 0.03] [--clock cpu|wall] [--pairs a,b]\n"
@@ -362,7 +367,7 @@ Row library_pair(const Options& o, const std::string& pair, const std::string& f
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Options o = bench::parse_or_exit(argc, argv, USAGE, parse);
+  const Options o = bench::parse_or_exit(argc, argv, USAGE, OPTIONS, parse);
   bench::CsvWriter out = bench::open_csv_or_exit(o.csv);
   set_num_threads(o.threads);
   g_clock = o.cpu_clock ? bench::ClockKind::cpu : bench::ClockKind::wall;

@@ -53,6 +53,11 @@ struct Options {
   double damping = 0.0;       // Rayleigh k_d of every element, seconds
 };
 
+// The options parse() reads (a value follows each but the flags).
+constexpr bench::Option OPTIONS[] = {
+    {"--sizes"}, {"--reals"}, {"--threads"}, {"--reps"}, {"--sweeps"}, {"--warmup"}, {"--E"},
+    {"--clock"}, {"--csv"}, {"--scene"}, {"--damping"}};
+
 constexpr const char* USAGE =
     "usage: bench_vertex_update [--sizes 10000,100000] [--reals float,double]\n"
     "         [--threads 1,2] [--reps 7] [--sweeps 10] [--warmup 3] [--E 1e5]\n"
@@ -202,7 +207,7 @@ void run_real(const TetMesh& mesh, const TriMesh& cloth, const std::string& real
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Options o = bench::parse_or_exit(argc, argv, USAGE, parse);
+  const Options o = bench::parse_or_exit(argc, argv, USAGE, OPTIONS, parse);
   bench::CsvWriter out = bench::open_csv_or_exit(o.csv);
   const int saved_threads = max_threads();
   char head[320];

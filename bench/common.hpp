@@ -3,23 +3,27 @@
 // ran, the command line, hardware threads, load average), the CSV/stdout writer, clocks and
 // the median / minimum of repeated timings.
 //
-// A program describes its options in a parse function over an Args cursor and hands it to
-// parse_or_exit():
+// A program lists its options (name, and whether a value follows) and describes them in a
+// parse function over an Args cursor, handed both to parse_or_exit():
 //
+//   constexpr bench::Option OPTIONS[] = {{"--sizes"}, {"--clock"}, {"--quick", false}};
 //   Options parse(bench::Args& a) {
 //     Options o;
 //     while (a.next()) {
 //       if (a.is("--sizes")) o.sizes = a.integers<long>(1);
 //       else if (a.is("--clock")) o.cpu = a.choice({"wall", "cpu"}) == "cpu";
+//       else if (a.is("--quick")) o.quick = true;
 //       else a.unknown();
 //     }
 //     return o;
 //   }
-//   const Options o = bench::parse_or_exit(argc, argv, USAGE, parse);
+//   const Options o = bench::parse_or_exit(argc, argv, USAGE, OPTIONS, parse);
 //
-// A bad value stops the program with "error: --sizes: expected a comma-separated list of
-// positive integers, got 'x'" and the usage text on stderr (exit status 2); --help and -h
-// print the usage text on stdout (exit status 0).
+// The app's CLI11 front end (vbd_cli/cli.hpp) splits the command line against the list
+// (--name VALUE, --name=VALUE, flags, positionals, "--", unknown options with a suggestion);
+// the cursor walks the result in the order given and its typed accessors check the values. A bad value stops the program with "error: --sizes:
+// expected a comma-separated list of positive integers, got 'x'" and the usage text on stderr
+// (exit status 2); --help and -h print the usage text on stdout (exit status 0).
 #pragma once
 
 #include <algorithm>
@@ -35,11 +39,16 @@
 #include <initializer_list>
 #include <iterator>
 #include <limits>
+#include <map>
+#include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <thread>
 #include <type_traits>
 #include <vector>
+
+#include "vbd_cli/cli.hpp"
 
 namespace vbd::bench {
 
@@ -115,31 +124,62 @@ T parse_integer(const std::string& what, const std::string& text,
 
 // ---- the command-line cursor ----------------------------------------------------------------
 
-// Walks argv one option at a time; the typed accessors read the option's value (the next
-// argument) and throw UsageError naming the option when it is missing or malformed.
+// One option of a program's command line: its name, and whether a value follows it.
+struct Option {
+  const char* name;
+  bool value = true;
+};
+
+// Walks the command line one option (or positional argument) at a time, in the order given;
+// the typed accessors read the option's value and throw UsageError naming the option when it
+// is malformed. --help / -h anywhere throw HelpRequested from next(). The splitting is the
+// app's (vbd_cli/cli.hpp, CLI11): an unknown option, a missing value or a value given to a
+// flag is an error there, with a suggestion for a near miss.
 class Args {
  public:
-  Args(int argc, char** argv) : argv_(argv + 1, argv + std::max(argc, 1)) {}
-  explicit Args(std::vector<std::string> args) : argv_(std::move(args)) {}
+  Args(int argc, char** argv, std::span<const Option> options)
+      : Args(std::vector<std::string>(argv + 1, argv + std::max(argc, 1)), options) {}
+  Args(const std::vector<std::string>& args, std::span<const Option> options) {
+    for (const std::string& a : args)
+      if (a == "--help" || a == "-h") help_ = true;
+    if (help_) return;
+    std::vector<app::OptionInfo> table;
+    for (const Option& o : options) table.push_back({o.name, o.value ? "VALUE" : ""});
+    app::ParsedArgs parsed;
+    try {
+      parsed = app::parse_args(args, table);
+    } catch (const app::UsageError& e) {
+      throw UsageError(e.what());
+    }
+    for (auto& [name, value] : parsed.options) items_.push_back({std::string(name), value, false});
+    for (auto& p : parsed.positionals) items_.push_back({p, std::nullopt, true});
+  }
 
   // Moves to the next option; false after the last one. --help / -h throw HelpRequested.
   bool next() {
-    if (pos_ >= argv_.size()) return false;
-    flag_ = argv_[pos_++];
-    if (flag_ == "--help" || flag_ == "-h") throw HelpRequested{};
+    if (help_) throw HelpRequested{};
+    if (pos_ >= items_.size()) return false;
+    const Item& it = items_[pos_++];
+    flag_ = it.text;
+    value_ = it.value;
+    positional_ = it.positional;
     return true;
   }
   const std::string& flag() const { return flag_; }
   bool is(const char* name) const { return flag_ == name; }
 
-  [[noreturn]] void unknown() const { throw UsageError("unknown option " + flag_); }
+  [[noreturn]] void unknown() const {
+    throw UsageError((positional_ ? "unexpected argument '" : "unknown option '") + flag_ + "'");
+  }
   // A message about the current option: "--cells: <what>".
   [[noreturn]] void fail(const std::string& what) const { throw UsageError(flag_ + ": " + what); }
 
   // The raw value after the option.
   std::string value() {
-    if (pos_ >= argv_.size()) throw UsageError("missing value after " + flag_);
-    return argv_[pos_++];
+    if (!value_) throw UsageError(flag_ + " takes no value");  // a flag read as an option
+    std::string v = std::move(*value_);
+    value_.reset();
+    return v;
   }
 
   template <typename T = int>
@@ -236,17 +276,27 @@ class Args {
                      : std::string("a comma-separated list of ");
   }
 
-  std::vector<std::string> argv_;
+  struct Item {
+    std::string text;                  // the option's name, or a positional argument
+    std::optional<std::string> value;  // the option's value; none for a flag or a positional
+    bool positional = false;
+  };
+  std::vector<Item> items_;
+  bool help_ = false;
   std::size_t pos_ = 0;
   std::string flag_;
+  std::optional<std::string> value_;
+  bool positional_ = false;
 };
 
-// Runs parse(args) over the command line. A UsageError prints "error: <message>" and `usage`
-// on stderr and exits with status 2; --help / -h print `usage` on stdout and exit with 0.
+// Runs parse(args) over the command line, split against `options`. A UsageError prints
+// "error: <message>" and `usage` on stderr and exits with status 2; --help / -h print `usage`
+// on stdout and exit with 0.
 template <typename Parse>
-auto parse_or_exit(int argc, char** argv, const char* usage, Parse&& parse) {
+auto parse_or_exit(int argc, char** argv, const char* usage, std::span<const Option> options,
+                   Parse&& parse) {
   try {
-    Args args(argc, argv);
+    Args args(argc, argv, options);
     return parse(args);
   } catch (const HelpRequested&) {
     std::fputs(usage, stdout);

@@ -116,5 +116,30 @@ grep -q '"near_incompressible_steps": 0' "$WORK/comp_summary.json" || fail "nu =
 "$VBD" run beam --frames 3 --coarse --quiet >"$WORK/coarse.log" 2>&1 || fail "--coarse: $(cat "$WORK/coarse.log")"
 grep -q "coarse correction" "$WORK/coarse.log" || fail "--coarse not reported: $(cat "$WORK/coarse.log")"
 
+# 9. The summary JSON stays valid JSON with control characters in the scene's strings, and
+#    gives them back: CMake's JSON parser reads it (no Python on a bare machine).
+printf '{"name": "\\u001b[2Jx", "objects": [{"shape": {"type": "tet_box", "cells": [1, 1, 1]}}]}' \
+  >"$WORK/esc_name.json"
+"$VBD" run "$WORK/esc_name.json" --frames 1 --quiet --summary-json "$WORK/esc_summary.json" >"$WORK/esc2.log" 2>&1
+rc=$?
+[ "$rc" = 0 ] || fail "esc_name.json with --summary-json: exit $rc ($(cat "$WORK/esc2.log"))"
+cat >"$WORK/read_json.cmake" <<'CMAKE'
+file(READ "${FILE}" text)
+string(JSON name ERROR_VARIABLE err GET "${text}" scene)
+if(err)
+  message(FATAL_ERROR "not valid JSON: ${err}")
+endif()
+string(ASCII 27 esc)
+if(NOT name STREQUAL "${esc}[2Jx")
+  message(FATAL_ERROR "scene name read back as '${name}'")
+endif()
+string(JSON steps GET "${text}" steps)
+if(NOT steps EQUAL 1)
+  message(FATAL_ERROR "steps = ${steps}, expected 1")
+endif()
+CMAKE
+cmake -DFILE="$WORK/esc_summary.json" -P "$WORK/read_json.cmake" >"$WORK/json.log" 2>&1 ||
+  fail "summary JSON: $(cat "$WORK/json.log")"
+
 [ "$fails" = 0 ] && echo "all app checks passed"
 exit "$fails"
