@@ -18,6 +18,7 @@ option(VBD_BUILD_STRESS_TESTS "Build the stress tests (with VBD_BUILD_TESTS)" ON
 option(VBD_BUILD_APPS "Build the command-line apps" ${VBD_TOP_LEVEL})
 option(VBD_BUILD_BENCHMARKS "Build the benchmarks" ${VBD_TOP_LEVEL})
 option(VBD_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
+option(VBD_BUILD_DOCS "The API reference target vbd_docs (doxygen)" OFF)
 option(VBD_NATIVE_ARCH "Compile for the build machine's CPU (-march=native): faster, not portable" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -143,6 +144,7 @@ endif()
 
 include(vbd_cuda)
 include(vbd_install)
+include(vbd_docs)
 
 if(VBD_BUILD_TESTS)
   enable_testing()

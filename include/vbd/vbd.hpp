@@ -1,4 +1,5 @@
-// Umbrella header: everything a user of the CPU solver needs.
+/// \file
+/// Umbrella header: everything a user of the CPU solver needs.
 #pragma once
 
 #include "vbd/config.hpp"

@@ -1,5 +1,6 @@
-// Brute-force broad phase: every pair of boxes is tested. O(n m); the reference the other
-// implementations are tested against, and fine for a few hundred primitives.
+/// \file
+/// Brute-force broad phase: every pair of boxes is tested. O(n m); the reference the other
+/// implementations are tested against, and fine for a few hundred primitives.
 #pragma once
 
 #include <algorithm>
@@ -14,8 +15,8 @@ namespace vbd {
 
 namespace detail {
 
-// A box with a non-finite coordinate becomes the empty box [+inf, -inf], which overlaps
-// nothing (and sorts last on lo.x).
+/// A box with a non-finite coordinate becomes the empty box [+inf, -inf], which overlaps
+/// nothing (and sorts last on lo.x).
 inline Aabb sanitized_box(const Aabb& b) {
   for (int k = 0; k < 3; ++k)
     if (!std::isfinite(b.lo[k]) || !std::isfinite(b.hi[k])) {

@@ -1,6 +1,7 @@
-// Sweep-and-prune broad phase (single axis): the boxes sorted on lo.x, each box then tested
-// against the boxes whose lo.x falls in its x-interval. O(n log n + k_x), k_x the number of
-// pairs overlapping in x. No dependency: the broad phase of builds without FCL.
+/// \file
+/// Sweep-and-prune broad phase (single axis): the boxes sorted on lo.x, each box then tested
+/// against the boxes whose lo.x falls in its x-interval. O(n log n + k_x), k_x the number of
+/// pairs overlapping in x. No dependency: the broad phase of builds without FCL.
 #pragma once
 
 #include <algorithm>
@@ -63,8 +64,8 @@ class SweepAndPruneBroadPhase final : public BroadPhase {
       if (a.lo[k] > b.hi[k] || b.lo[k] > a.hi[k]) return false;
     return true;
   }
-  // For each box a of `s` (in lo.x order), the boxes b of `t` with lo_a <= lo_b <= hi_a
-  // (strictly lo_a < lo_b when `strict`); pairs stored as (a, b), or (b, a) when `swap`.
+  /// For each box a of `s` (in lo.x order), the boxes b of `t` with lo_a <= lo_b <= hi_a
+  /// (strictly lo_a < lo_b when `strict`); pairs stored as (a, b), or (b, a) when `swap`.
   static void sweep(const SweepAndPruneBroadPhase& s, const SweepAndPruneBroadPhase& t,
                     bool swap, std::vector<IndexPair>& out) {
     const bool strict = swap;
@@ -84,8 +85,8 @@ class SweepAndPruneBroadPhase final : public BroadPhase {
   }
 
   std::vector<Aabb> m_boxes;
-  std::vector<Index> m_order;  // box indices sorted on (lo.x, index)
-  std::vector<double> m_lo_x;  // lo.x in that order
+  std::vector<Index> m_order;  ///< box indices sorted on (lo.x, index)
+  std::vector<double> m_lo_x;  ///< lo.x in that order
 };
 
 }  // namespace vbd

@@ -1,41 +1,42 @@
-// Conservative continuous collision detection: Additive CCD (ACCD).
-//
-// M. Li, D. M. Kaufman, C. Jiang, "Codimensional Incremental Potential Contact", ACM
-// Transactions on Graphics 40(4), 2021, §5 and Algorithm 1.
-//
-// The four vertices of a point–triangle or edge–edge pair move linearly over t ∈ [0, 1],
-// x_i(t) = x_i⁰ + t p_i with p_i = x_i¹ − x_i⁰. ACCD advances t by steps that provably keep the
-// distance d(t) above the thickness ξ = d_min:
-//
-//   1. Subtract the mean displacement, p_i ← p_i − p̄ (a rigid translation of the whole pair,
-//      which leaves d(t) unchanged but shrinks the bound below).
-//   2. l_p bounds the relative speed of the two closest points: for point–triangle
-//      l_p = ‖p_0‖ + max(‖p_1‖, ‖p_2‖, ‖p_3‖), for edge–edge l_p = max(‖p_0‖, ‖p_1‖) +
-//      max(‖p_2‖, ‖p_3‖) (the closest points are convex combinations of the vertices), so
-//      |d(t + τ) − d(t)| ≤ l_p τ. l_p = 0 is a rigid translation: no impact.
-//   3. First step t_l = (1 − s)(d₀ − ξ)/l_p, after which d − ξ ≥ s (d₀ − ξ) still holds; then
-//      repeatedly t_l = 0.9 (d − ξ)/l_p from the current distance d, a step over which d cannot
-//      reach ξ. (d − ξ is evaluated as (d² − ξ²)/(d + ξ), without cancellation in d².)
-//   4. Stop at the first step whose end has d − ξ < s (d₀ − ξ): the time before it is the
-//      toi. Stop with "no impact" as soon as the accumulated time passes t_max.
-//
-// Guarantees (up to the rounding of the distance evaluation):
-//   * no false miss: d(t) > ξ on all of [0, toi], and on [0, t_max] when no impact is reported;
-//     if d(t*) ≤ ξ for some t* ≤ t_max then hit is true and toi < t*;
-//   * at toi, d(toi) ≥ s (d₀ − ξ) + ξ: a positive separation left for the next solve.
-// s ∈ (0, 1) is the fraction of the initial gap d₀ − ξ kept at toi: small s lets toi come close
-// to the actual impact (more iterations), large s is more conservative (fewer iterations).
-// The paper's and Codim-IPC's value is s = 0.1 (IPC Toolkit's "conservative_rescaling" η = 0.9
-// is 1 − s).
-//
-// Iterations: head-on approaches end in a few steps (each step removes ~90% of the gap);
-// tangential motion at a small gap needs about l_p / (0.9 (d − ξ)) steps. `max_iterations`
-// bounds them: the search then stops at the time reached so far, which is still safe, and
-// reports it as a (possible) impact with `capped` set.
-//
-// A swept-AABB test runs first: if the boxes of the two primitives' start and end positions
-// are more than d_min apart along some axis, no impact can happen in [0, 1] (every position
-// x_i(t) lies in its vertex's box).
+/// \file
+/// Conservative continuous collision detection: Additive CCD (ACCD).
+///
+/// M. Li, D. M. Kaufman, C. Jiang, "Codimensional Incremental Potential Contact", ACM
+/// Transactions on Graphics 40(4), 2021, §5 and Algorithm 1.
+///
+/// The four vertices of a point–triangle or edge–edge pair move linearly over t ∈ [0, 1],
+/// x_i(t) = x_i⁰ + t p_i with p_i = x_i¹ − x_i⁰. ACCD advances t by steps that provably keep the
+/// distance d(t) above the thickness ξ = d_min:
+///
+///   1. Subtract the mean displacement, p_i ← p_i − p̄ (a rigid translation of the whole pair,
+///      which leaves d(t) unchanged but shrinks the bound below).
+///   2. l_p bounds the relative speed of the two closest points: for point–triangle
+///      l_p = ‖p_0‖ + max(‖p_1‖, ‖p_2‖, ‖p_3‖), for edge–edge l_p = max(‖p_0‖, ‖p_1‖) +
+///      max(‖p_2‖, ‖p_3‖) (the closest points are convex combinations of the vertices), so
+///      |d(t + τ) − d(t)| ≤ l_p τ. l_p = 0 is a rigid translation: no impact.
+///   3. First step t_l = (1 − s)(d₀ − ξ)/l_p, after which d − ξ ≥ s (d₀ − ξ) still holds; then
+///      repeatedly t_l = 0.9 (d − ξ)/l_p from the current distance d, a step over which d cannot
+///      reach ξ. (d − ξ is evaluated as (d² − ξ²)/(d + ξ), without cancellation in d².)
+///   4. Stop at the first step whose end has d − ξ < s (d₀ − ξ): the time before it is the
+///      toi. Stop with "no impact" as soon as the accumulated time passes t_max.
+///
+/// Guarantees (up to the rounding of the distance evaluation):
+///   * no false miss: d(t) > ξ on all of [0, toi], and on [0, t_max] when no impact is reported;
+///     if d(t*) ≤ ξ for some t* ≤ t_max then hit is true and toi < t*;
+///   * at toi, d(toi) ≥ s (d₀ − ξ) + ξ: a positive separation left for the next solve.
+/// s ∈ (0, 1) is the fraction of the initial gap d₀ − ξ kept at toi: small s lets toi come close
+/// to the actual impact (more iterations), large s is more conservative (fewer iterations).
+/// The paper's and Codim-IPC's value is s = 0.1 (IPC Toolkit's "conservative_rescaling" η = 0.9
+/// is 1 − s).
+///
+/// Iterations: head-on approaches end in a few steps (each step removes ~90% of the gap);
+/// tangential motion at a small gap needs about l_p / (0.9 (d − ξ)) steps. `max_iterations`
+/// bounds them: the search then stops at the time reached so far, which is still safe, and
+/// reports it as a (possible) impact with `capped` set.
+///
+/// A swept-AABB test runs first: if the boxes of the two primitives' start and end positions
+/// are more than d_min apart along some axis, no impact can happen in [0, 1] (every position
+/// x_i(t) lies in its vertex's box).
 #pragma once
 
 #include <cmath>
@@ -49,17 +50,17 @@ inline constexpr int ACCD_DEFAULT_MAX_ITERATIONS = 10000;
 
 template <typename Real>
 struct CcdResult {
-  Real toi;        // ∈ [0, t_max]: earliest time the pair may come within d_min, conservatively;
-                   // t_max when !hit
-  bool hit;        // an impact (distance reaching d_min) may happen in [0, t_max]
-  bool capped;     // max_iterations (or a step below t's rounding) stopped the search; hit is
-                   // then true and toi conservative
-  int iterations;  // distance evaluations after the initial one
+  Real toi;        ///< ∈ [0, t_max]: earliest time the pair may come within d_min, conservatively;
+                   ///< t_max when !hit
+  bool hit;        ///< an impact (distance reaching d_min) may happen in [0, t_max]
+  bool capped;     ///< max_iterations (or a step below t's rounding) stopped the search; hit is
+                   ///< then true and toi conservative
+  int iterations;  ///< distance evaluations after the initial one
 };
 
 namespace detail {
 
-// Axis-aligned box of n points.
+/// Axis-aligned box of n points.
 template <typename Real>
 struct Box3 {
   Vec3T<Real> lo, hi;
@@ -74,8 +75,8 @@ VBD_HD inline Box3<Real> swept_box(const Vec3T<Real>* x0, const Vec3T<Real>* x1,
     }
   return b;
 }
-// True when the boxes may come within d of each other. The sums round monotonically, so a
-// rounded `hi + d < lo` implies the exact one.
+/// True when the boxes may come within d of each other. The sums round monotonically, so a
+/// rounded `hi + d < lo` implies the exact one.
 template <typename Real>
 VBD_HD inline bool boxes_within(const Box3<Real>& a, const Box3<Real>& b, Real d) {
   for (int k = 0; k < 3; ++k)
@@ -83,8 +84,8 @@ VBD_HD inline bool boxes_within(const Box3<Real>& a, const Box3<Real>& b, Real d
   return true;
 }
 
-// The ACCD loop shared by both pairs. `dist2(x)` is the squared distance of the pair at
-// positions x[0..3]; x0 the start positions, dx the mean-free displacements, lp their bound.
+/// The ACCD loop shared by both pairs. `dist2(x)` is the squared distance of the pair at
+/// positions x[0..3]; x0 the start positions, dx the mean-free displacements, lp their bound.
 template <typename Real, typename Dist2>
 VBD_HD inline CcdResult<Real> additive_ccd(const Vec3T<Real>* x0, const Vec3T<Real>* dx, Real lp,
                                            Real d0_sq, const Dist2& dist2, Real d_min, Real s,
@@ -134,8 +135,8 @@ VBD_HD inline CcdResult<Real> additive_ccd(const Vec3T<Real>* x0, const Vec3T<Re
   }
 }
 
-// Squared distances of the two pairs at positions x[0..3] (function objects rather than
-// lambdas, so that their execution space is explicit under nvcc).
+/// Squared distances of the two pairs at positions x[0..3] (function objects rather than
+/// lambdas, so that their execution space is explicit under nvcc).
 struct PointTriangleDist2 {
   template <typename Real>
   VBD_HD Real operator()(const Vec3T<Real>* x) const {
@@ -151,8 +152,8 @@ struct EdgeEdgeDist2 {
 
 }  // namespace detail
 
-// Swept-AABB rejection for a point–triangle pair: false when the point and the triangle
-// provably stay more than d_min apart during [0, 1].
+/// Swept-AABB rejection for a point–triangle pair: false when the point and the triangle
+/// provably stay more than d_min apart during [0, 1].
 template <typename Real>
 VBD_HD inline bool point_triangle_ccd_may_hit(const Vec3T<Real>& p_t0, const Vec3T<Real>& a_t0,
                                               const Vec3T<Real>& b_t0, const Vec3T<Real>& c_t0,
@@ -165,7 +166,7 @@ VBD_HD inline bool point_triangle_ccd_may_hit(const Vec3T<Real>& p_t0, const Vec
                               d_min);
 }
 
-// Swept-AABB rejection for an edge–edge pair (see point_triangle_ccd_may_hit).
+/// Swept-AABB rejection for an edge–edge pair (see point_triangle_ccd_may_hit).
 template <typename Real>
 VBD_HD inline bool edge_edge_ccd_may_hit(const Vec3T<Real>& p0_t0, const Vec3T<Real>& p1_t0,
                                          const Vec3T<Real>& q0_t0, const Vec3T<Real>& q1_t0,
@@ -179,12 +180,12 @@ VBD_HD inline bool edge_edge_ccd_may_hit(const Vec3T<Real>& p0_t0, const Vec3T<R
   return detail::boxes_within(detail::swept_box(a0, a1, 2), detail::swept_box(b0, b1, 2), d_min);
 }
 
-// Point p against triangle (a, b, c), each moving linearly from *_t0 to *_t1.
-//
-// d_min ≥ 0: thickness (a negative value is taken as 0); s ∈ (0, 1): fraction of the initial
-// gap kept at toi (see the top of this file; s ≥ 1 leaves no room to advance and returns a
-// capped toi = 0); t_max ∈ (0, 1]: end of the searched interval. An initial distance ≤ d_min
-// is an impact at toi = 0.
+/// Point p against triangle (a, b, c), each moving linearly from *_t0 to *_t1.
+///
+/// d_min ≥ 0: thickness (a negative value is taken as 0); s ∈ (0, 1): fraction of the initial
+/// gap kept at toi (see the top of this file; s ≥ 1 leaves no room to advance and returns a
+/// capped toi = 0); t_max ∈ (0, 1]: end of the searched interval. An initial distance ≤ d_min
+/// is an impact at toi = 0.
 template <typename Real>
 VBD_HD inline CcdResult<Real> point_triangle_ccd(const Vec3T<Real>& p_t0, const Vec3T<Real>& a_t0,
                                                  const Vec3T<Real>& b_t0, const Vec3T<Real>& c_t0,
@@ -215,8 +216,8 @@ VBD_HD inline CcdResult<Real> point_triangle_ccd(const Vec3T<Real>& p_t0, const 
                               Real(t_max), max_iterations);
 }
 
-// Segment [p0, p1] against segment [q0, q1], each vertex moving linearly from *_t0 to *_t1.
-// Arguments as point_triangle_ccd.
+/// Segment [p0, p1] against segment [q0, q1], each vertex moving linearly from *_t0 to *_t1.
+/// Arguments as point_triangle_ccd.
 template <typename Real>
 VBD_HD inline CcdResult<Real> edge_edge_ccd(const Vec3T<Real>& p0_t0, const Vec3T<Real>& p1_t0,
                                             const Vec3T<Real>& q0_t0, const Vec3T<Real>& q1_t0,

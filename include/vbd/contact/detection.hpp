@@ -1,7 +1,8 @@
-// Contact detection (docs/method.md §5): the broad phase over the collision surfaces and the
-// colliders, the vertex–triangle and edge–edge narrow phase (DCD on x^t, CCD on the motion to
-// the iterate), the sorted candidate pairs and the per-vertex contact incidence. The
-// definitions of ContactSet::detect and its helpers; included by contact_set.hpp.
+/// \file
+/// Contact detection (docs/method.md §5): the broad phase over the collision surfaces and the
+/// colliders, the vertex–triangle and edge–edge narrow phase (DCD on x^t, CCD on the motion to
+/// the iterate), the sorted candidate pairs and the per-vertex contact incidence. The
+/// definitions of ContactSet::detect and its helpers; included by contact_set.hpp.
 #pragma once
 
 #include "vbd/contact/contact_set.hpp"

@@ -1,6 +1,7 @@
-// The conservative displacement bound of the mesh contacts (docs/method.md §14): whether it is
-// active for a contact set, and its per-vertex radii, refreshed around the iterate. The
-// definitions of ContactSet::bounds_active and refresh_bounds; included by contact_set.hpp.
+/// \file
+/// The conservative displacement bound of the mesh contacts (docs/method.md §14): whether it is
+/// active for a contact set, and its per-vertex radii, refreshed around the iterate. The
+/// definitions of ContactSet::bounds_active and refresh_bounds; included by contact_set.hpp.
 #pragma once
 
 #include "vbd/contact/contact_set.hpp"

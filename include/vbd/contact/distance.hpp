@@ -1,16 +1,17 @@
-// Exact closest points between the primitives of a contact: point–plane, point–segment,
-// point–triangle and segment–segment (docs/method.md §5: the contact points x_a, x_b and the normal n̂).
-//
-// Every query is VBD_HD, allocation free and templated on the scalar (float or double). Each
-// handles its degenerate inputs (zero-length segments, zero-area or collinear triangles,
-// parallel segments, coincident points) without dividing by zero: no result is ever NaN for
-// finite inputs.
-//
-// Reference: C. Ericson, Real-Time Collision Detection, Morgan Kaufmann, 2004, §5.1
-// ("Closest-point computations"): §5.1.1 point–plane, §5.1.2 point–segment, §5.1.5
-// point–triangle, §5.1.9 segment–segment. The point–triangle query below classifies the
-// Voronoi region with signed areas instead of Ericson's dot-product minors (see there), and the
-// segment–segment query treats (nearly) parallel segments by their overlap (see there).
+/// \file
+/// Exact closest points between the primitives of a contact: point–plane, point–segment,
+/// point–triangle and segment–segment (docs/method.md §5: the contact points x_a, x_b and the normal n̂).
+///
+/// Every query is VBD_HD, allocation free and templated on the scalar (float or double). Each
+/// handles its degenerate inputs (zero-length segments, zero-area or collinear triangles,
+/// parallel segments, coincident points) without dividing by zero: no result is ever NaN for
+/// finite inputs.
+///
+/// Reference: C. Ericson, Real-Time Collision Detection, Morgan Kaufmann, 2004, §5.1
+/// ("Closest-point computations"): §5.1.1 point–plane, §5.1.2 point–segment, §5.1.5
+/// point–triangle, §5.1.9 segment–segment. The point–triangle query below classifies the
+/// Voronoi region with signed areas instead of Ericson's dot-product minors (see there), and the
+/// segment–segment query treats (nearly) parallel segments by their overlap (see there).
 #pragma once
 
 #include <cmath>
@@ -21,8 +22,8 @@ namespace vbd {
 
 namespace detail {
 
-// Machine epsilon without <limits> (std::numeric_limits is not callable in device code
-// without --expt-relaxed-constexpr).
+/// Machine epsilon without <limits> (std::numeric_limits is not callable in device code
+/// without --expt-relaxed-constexpr).
 template <typename Real>
 struct Epsilon;
 template <>
@@ -42,13 +43,13 @@ template <typename Real>
 VBD_HD constexpr Real max2(Real a, Real b) {
   return a < b ? b : a;
 }
-// Clamp to [0, 1]; NaN (never produced by the callers for finite input) maps to 0.
+/// Clamp to [0, 1]; NaN (never produced by the callers for finite input) maps to 0.
 template <typename Real>
 VBD_HD constexpr Real clamp01(Real x) {
   return x > Real(0) ? (x < Real(1) ? x : Real(1)) : Real(0);
 }
 
-// Non-deduced context, so that `edge_edge_ccd(floats..., 0.1)` deduces Real from the vectors.
+/// Non-deduced context, so that `edge_edge_ccd(floats..., 0.1)` deduces Real from the vectors.
 template <typename T>
 struct TypeIdentity {
   using type = T;
@@ -60,11 +61,11 @@ using identity_t = typename TypeIdentity<T>::type;
 
 // ---- point–plane ------------------------------------------------------------------------
 
-// Signed distance of p to the plane through `origin` with normal `normal` (any length):
-//
-//   d = (p − o) · n / ‖n‖        (Ericson §5.1.1)
-//
-// Positive on the side n points to. A zero normal has no plane: the result is 0.
+/// Signed distance of p to the plane through `origin` with normal `normal` (any length):
+///
+///   d = (p − o) · n / ‖n‖        (Ericson §5.1.1)
+///
+/// Positive on the side n points to. A zero normal has no plane: the result is 0.
 template <typename Real>
 VBD_HD inline Real point_plane_signed_distance(const Vec3T<Real>& p, const Vec3T<Real>& origin,
                                                const Vec3T<Real>& normal) {
@@ -74,8 +75,8 @@ VBD_HD inline Real point_plane_signed_distance(const Vec3T<Real>& p, const Vec3T
   return dot(p - origin, normal) / sqrt(n2);
 }
 
-// Signed distance of p to the plane of triangle (a, b, c), normal n = (b − a) × (c − a)
-// (counter-clockwise a → b → c seen from the positive side). 0 for a degenerate triangle.
+/// Signed distance of p to the plane of triangle (a, b, c), normal n = (b − a) × (c − a)
+/// (counter-clockwise a → b → c seen from the positive side). 0 for a degenerate triangle.
 template <typename Real>
 VBD_HD inline Real point_plane_signed_distance(const Vec3T<Real>& p, const Vec3T<Real>& a,
                                                const Vec3T<Real>& b, const Vec3T<Real>& c) {
@@ -86,24 +87,24 @@ VBD_HD inline Real point_plane_signed_distance(const Vec3T<Real>& p, const Vec3T
 
 // Feature of a segment [a, b] the closest point lies on.
 namespace edge_region {
-inline constexpr int VERTEX_A = 0;  // t = 0
-inline constexpr int VERTEX_B = 1;  // t = 1
-inline constexpr int INTERIOR = 2;  // 0 < t < 1
+inline constexpr int VERTEX_A = 0;  ///< t = 0
+inline constexpr int VERTEX_B = 1;  ///< t = 1
+inline constexpr int INTERIOR = 2;  ///< 0 < t < 1
 }  // namespace edge_region
 
 template <typename Real>
 struct PointEdgeClosest {
-  Vec3T<Real> point;      // closest point on the segment, a + t (b − a)
-  Real t;                 // ∈ [0, 1]
-  int region;             // edge_region::*
-  Real squared_distance;  // ‖p − point‖²
+  Vec3T<Real> point;      ///< closest point on the segment, a + t (b − a)
+  Real t;                 ///< ∈ [0, 1]
+  int region;             ///< edge_region::*
+  Real squared_distance;  ///< ‖p − point‖²
 };
 
-// Closest point of segment [a, b] to p (Ericson §5.1.2):
-//
-//   t = clamp((p − a) · (b − a) / ‖b − a‖², 0, 1),   x = a + t (b − a)
-//
-// A zero-length segment is the point a (t = 0).
+/// Closest point of segment [a, b] to p (Ericson §5.1.2):
+///
+///   t = clamp((p − a) · (b − a) / ‖b − a‖², 0, 1),   x = a + t (b − a)
+///
+/// A zero-length segment is the point a (t = 0).
 template <typename Real>
 VBD_HD inline PointEdgeClosest<Real> point_edge_closest(const Vec3T<Real>& p, const Vec3T<Real>& a,
                                                         const Vec3T<Real>& b) {
@@ -143,16 +144,16 @@ inline constexpr int FACE = 6;
 
 template <typename Real>
 struct PointTriangleClosest {
-  Vec3T<Real> point;      // closest point, bary[0] a + bary[1] b + bary[2] c
-  Real bary[3];           // barycentric weights: ≥ 0, sum 1
-  int region;             // triangle_region::*
-  Real squared_distance;  // ‖p − point‖²
+  Vec3T<Real> point;      ///< closest point, bary[0] a + bary[1] b + bary[2] c
+  Real bary[3];           ///< barycentric weights: ≥ 0, sum 1
+  int region;             ///< triangle_region::*
+  Real squared_distance;  ///< ‖p − point‖²
 };
 
 namespace detail {
 
-// Candidate from segment (u, v), the triangle's edge `edge` (0: ab, 1: bc, 2: ca): stored in
-// `r` when `first` or closer than what `r` holds.
+/// Candidate from segment (u, v), the triangle's edge `edge` (0: ab, 1: bc, 2: ca): stored in
+/// `r` when `first` or closer than what `r` holds.
 template <typename Real>
 VBD_HD inline void triangle_edge_candidate(const Vec3T<Real>& p, const Vec3T<Real>& u,
                                            const Vec3T<Real>& v, int edge, bool first,
@@ -176,24 +177,24 @@ VBD_HD inline void triangle_edge_candidate(const Vec3T<Real>& p, const Vec3T<Rea
 
 }  // namespace detail
 
-// Closest point of triangle (a, b, c) to p, with its barycentric weights and Voronoi region.
-//
-// With n = (b − a) × (c − a), the projection p' of p on the plane has barycentric weights
-//
-//   w_a = n · ((b − p) × (c − p)) / ‖n‖²,  w_b = n · ((c − p) × (a − p)) / ‖n‖²,
-//   w_c = n · ((a − p) × (b − p)) / ‖n‖²,                    w_a + w_b + w_c = 1
-//
-// (the components of p − p' along n cancel in each triple product). If all are ≥ 0, p' is the
-// closest point (face region) and the squared distance is ((p − x_k) · n)² / ‖n‖² for any
-// vertex x_k (the one of largest weight is used). Otherwise the minimizer of the convex
-// ‖p − x‖² over the triangle lies on its boundary, on an edge whose line separates p' from the
-// triangle: the edge opposite each vertex with w < 0 is a candidate, solved as a point–segment
-// query (Ericson §5.1.5 derives the same regions from dot-product minors). For thin triangles
-// the signed-area weights lose accuracy like 1/‖n‖, the minors like 1/‖n‖².
-//
-// Degenerate triangles, ‖n‖² ≤ ε ℓ⁴ (ℓ the longest edge, ε the machine epsilon: zero area,
-// collinear or coincident vertices, sin of the smallest angle below ~√ε), are the union of
-// their edges, so the closest of the three edge segments is taken.
+/// Closest point of triangle (a, b, c) to p, with its barycentric weights and Voronoi region.
+///
+/// With n = (b − a) × (c − a), the projection p' of p on the plane has barycentric weights
+///
+///   w_a = n · ((b − p) × (c − p)) / ‖n‖²,  w_b = n · ((c − p) × (a − p)) / ‖n‖²,
+///   w_c = n · ((a − p) × (b − p)) / ‖n‖²,                    w_a + w_b + w_c = 1
+///
+/// (the components of p − p' along n cancel in each triple product). If all are ≥ 0, p' is the
+/// closest point (face region) and the squared distance is ((p − x_k) · n)² / ‖n‖² for any
+/// vertex x_k (the one of largest weight is used). Otherwise the minimizer of the convex
+/// ‖p − x‖² over the triangle lies on its boundary, on an edge whose line separates p' from the
+/// triangle: the edge opposite each vertex with w < 0 is a candidate, solved as a point–segment
+/// query (Ericson §5.1.5 derives the same regions from dot-product minors). For thin triangles
+/// the signed-area weights lose accuracy like 1/‖n‖, the minors like 1/‖n‖².
+///
+/// Degenerate triangles, ‖n‖² ≤ ε ℓ⁴ (ℓ the longest edge, ε the machine epsilon: zero area,
+/// collinear or coincident vertices, sin of the smallest angle below ~√ε), are the union of
+/// their edges, so the closest of the three edge segments is taken.
 template <typename Real>
 VBD_HD inline PointTriangleClosest<Real> point_triangle_closest(const Vec3T<Real>& p,
                                                                 const Vec3T<Real>& a,
@@ -257,7 +258,7 @@ VBD_HD inline PointTriangleClosest<Real> point_triangle_closest(const Vec3T<Real
   return r;
 }
 
-// Squared distance only (same computation).
+/// Squared distance only (same computation).
 template <typename Real>
 VBD_HD inline Real point_triangle_squared_distance(const Vec3T<Real>& p, const Vec3T<Real>& a,
                                                    const Vec3T<Real>& b, const Vec3T<Real>& c) {
@@ -268,34 +269,34 @@ VBD_HD inline Real point_triangle_squared_distance(const Vec3T<Real>& p, const V
 
 template <typename Real>
 struct EdgeEdgeClosest {
-  Real s;                 // parameter on [p0, p1], ∈ [0, 1]: pa = p0 + s (p1 − p0)
-  Real t;                 // parameter on [q0, q1], ∈ [0, 1]: pb = q0 + t (q1 − q0)
-  Vec3T<Real> pa;         // closest point on the first segment
-  Vec3T<Real> pb;         // closest point on the second segment
-  Real squared_distance;  // ‖pa − pb‖²
-  bool parallel;          // the segments were treated as parallel (or one is a point)
+  Real s;                 ///< parameter on [p0, p1], ∈ [0, 1]: pa = p0 + s (p1 − p0)
+  Real t;                 ///< parameter on [q0, q1], ∈ [0, 1]: pb = q0 + t (q1 − q0)
+  Vec3T<Real> pa;         ///< closest point on the first segment
+  Vec3T<Real> pb;         ///< closest point on the second segment
+  Real squared_distance;  ///< ‖pa − pb‖²
+  bool parallel;          ///< the segments were treated as parallel (or one is a point)
 };
 
-// Closest points of segments [p0, p1] and [q0, q1] (Ericson §5.1.9). With d₁ = p1 − p0,
-// d₂ = q1 − q0, r = p0 − q0 and
-//
-//   a = d₁·d₁,  e = d₂·d₂,  b = d₁·d₂,  c = d₁·r,  f = d₂·r,  D = a e − b² = ‖d₁ × d₂‖² ≥ 0,
-//
-// the lines' closest parameters are s = (b f − c e)/D, t = (b s + f)/e. s is clamped to
-// [0, 1]; t is recomputed for that s and, if outside [0, 1], clamped, and s is recomputed for
-// that t, s = clamp((b t − c)/a). Each step is the exact minimizer of the convex ‖pa − pb‖²
-// along a face of [0, 1]² where the previous one left the square, which makes the result the
-// global minimizer (the KKT conditions hold; Ericson §5.1.9).
-//
-// Parallel: when D ≤ ε a e (the sine of the angle below ~√ε) the lines' solution is
-// ill-conditioned and every s of the overlap has the same distance: s is taken at the middle
-// of the overlap of [0, 1] with the projection of [q0, q1] on the first line (or at its
-// nearest end if they do not overlap), then t and s follow as above. The distance error this
-// choice makes for nearly parallel segments is at most D/e·δs² ≤ ε a, at the rounding level
-// of the lines' solution itself.
-//
-// A zero-length segment is a point: the query becomes point–segment (both points: their
-// distance).
+/// Closest points of segments [p0, p1] and [q0, q1] (Ericson §5.1.9). With d₁ = p1 − p0,
+/// d₂ = q1 − q0, r = p0 − q0 and
+///
+///   a = d₁·d₁,  e = d₂·d₂,  b = d₁·d₂,  c = d₁·r,  f = d₂·r,  D = a e − b² = ‖d₁ × d₂‖² ≥ 0,
+///
+/// the lines' closest parameters are s = (b f − c e)/D, t = (b s + f)/e. s is clamped to
+/// [0, 1]; t is recomputed for that s and, if outside [0, 1], clamped, and s is recomputed for
+/// that t, s = clamp((b t − c)/a). Each step is the exact minimizer of the convex ‖pa − pb‖²
+/// along a face of [0, 1]² where the previous one left the square, which makes the result the
+/// global minimizer (the KKT conditions hold; Ericson §5.1.9).
+///
+/// Parallel: when D ≤ ε a e (the sine of the angle below ~√ε) the lines' solution is
+/// ill-conditioned and every s of the overlap has the same distance: s is taken at the middle
+/// of the overlap of [0, 1] with the projection of [q0, q1] on the first line (or at its
+/// nearest end if they do not overlap), then t and s follow as above. The distance error this
+/// choice makes for nearly parallel segments is at most D/e·δs² ≤ ε a, at the rounding level
+/// of the lines' solution itself.
+///
+/// A zero-length segment is a point: the query becomes point–segment (both points: their
+/// distance).
 template <typename Real>
 VBD_HD inline EdgeEdgeClosest<Real> edge_edge_closest(const Vec3T<Real>& p0, const Vec3T<Real>& p1,
                                                       const Vec3T<Real>& q0,
@@ -354,7 +355,7 @@ VBD_HD inline EdgeEdgeClosest<Real> edge_edge_closest(const Vec3T<Real>& p0, con
   return out;
 }
 
-// Squared distance only (same computation).
+/// Squared distance only (same computation).
 template <typename Real>
 VBD_HD inline Real edge_edge_squared_distance(const Vec3T<Real>& p0, const Vec3T<Real>& p1,
                                               const Vec3T<Real>& q0, const Vec3T<Real>& q1) {

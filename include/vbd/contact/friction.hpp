@@ -1,11 +1,12 @@
-// The smoothed, lagged friction potential shared by every contact of the library: the half
-// spaces (solver/plane.hpp, the vertex kernel) and the mesh contacts (contact_set.hpp), in G,
-// its forces and blocks, the residual and the line search alike (docs/method.md §5).
-//
-// Li et al. 2020, "Incremental Potential Contact", eq. 15, with ε = ε_v h: the potential of a
-// contact with lagged normal force λ and tangential motion u over the step is μ λ f0(‖u‖),
-//   f0(s) = −s³/(3ε²) + s²/ε + ε/3   for s < ε,   s otherwise   (C¹, f0(0) = ε/3),
-// its force −μ λ f1(s) u/s with f1 = f0', and f1(s)/s finite as s → 0 (2/ε).
+/// \file
+/// The smoothed, lagged friction potential shared by every contact of the library: the half
+/// spaces (solver/plane.hpp, the vertex kernel) and the mesh contacts (contact_set.hpp), in G,
+/// its forces and blocks, the residual and the line search alike (docs/method.md §5).
+///
+/// Li et al. 2020, "Incremental Potential Contact", eq. 15, with ε = ε_v h: the potential of a
+/// contact with lagged normal force λ and tangential motion u over the step is μ λ f0(‖u‖),
+///   f0(s) = −s³/(3ε²) + s²/ε + ε/3   for s < ε,   s otherwise   (C¹, f0(0) = ε/3),
+/// its force −μ λ f1(s) u/s with f1 = f0', and f1(s)/s finite as s → 0 (2/ε).
 #pragma once
 
 #include "vbd/core/macros.hpp"

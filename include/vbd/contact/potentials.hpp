@@ -1,7 +1,8 @@
-// The contact potentials (docs/method.md §5): the penalty ½ k_c d² of each contact and its
-// lagged friction (contact/friction.hpp), as the vertex update's forces and blocks, the line
-// search's local energy and the whole set's energies. The definitions of ContactSet::snapshot,
-// accumulate, local_energy, energy and friction_energy; included by contact_set.hpp.
+/// \file
+/// The contact potentials (docs/method.md §5): the penalty ½ k_c d² of each contact and its
+/// lagged friction (contact/friction.hpp), as the vertex update's forces and blocks, the line
+/// search's local energy and the whole set's energies. The definitions of ContactSet::snapshot,
+/// accumulate, local_energy, energy and friction_energy; included by contact_set.hpp.
 #pragma once
 
 #include "vbd/contact/contact_set.hpp"

@@ -1,4 +1,5 @@
-// Portability macros shared by host and device code.
+/// \file
+/// Portability macros shared by host and device code.
 #pragma once
 
 #if defined(__CUDACC__)

@@ -1,14 +1,15 @@
-// The one place the library's parallel loops go through: an Executor runs a loop's chunks.
-//
-// A loop over [0, n) is split into chunks of `grain` items. The split depends on the loop alone
-// (n and grain), never on the executor or the number of threads, and per-chunk partial results
-// are combined in chunk order, so every executor gives the same bits. The executors:
-//   Executor::openmp()    OpenMP threads (the default; serial in a build without OpenMP)
-//   Executor::serial()    the calling thread, chunk after chunk
-//   Executor::callback()  a host engine's task system: it is handed the number of chunks and a
-//                         function to call for each, and returns when all have run
-// The call costs one indirect call per chunk, never per element. The OpenMP pragmas live in
-// src/parallel.cpp.
+/// \file
+/// The one place the library's parallel loops go through: an Executor runs a loop's chunks.
+///
+/// A loop over [0, n) is split into chunks of `grain` items. The split depends on the loop alone
+/// (n and grain), never on the executor or the number of threads, and per-chunk partial results
+/// are combined in chunk order, so every executor gives the same bits. The executors:
+///   Executor::openmp()    OpenMP threads (the default; serial in a build without OpenMP)
+///   Executor::serial()    the calling thread, chunk after chunk
+///   Executor::callback()  a host engine's task system: it is handed the number of chunks and a
+///                         function to call for each, and returns when all have run
+/// The call costs one indirect call per chunk, never per element. The OpenMP pragmas live in
+/// src/parallel.cpp.
 #pragma once
 
 #include <cstddef>
@@ -19,29 +20,29 @@ namespace vbd {
 
 class Executor {
  public:
-  // Runs chunk k of a loop.
+  /// Runs chunk k of a loop.
   using Task = void (*)(void* ctx, std::size_t chunk);
-  // A task system: must call task(ctx, k) exactly once for every k in [0, count), in any order
-  // and on any of its threads, and return when all of those calls have returned.
+  /// A task system: must call task(ctx, k) exactly once for every k in [0, count), in any order
+  /// and on any of its threads, and return when all of those calls have returned.
   using Run = void (*)(void* user, std::size_t count, Task task, void* ctx);
 
   enum class Kind : unsigned char { openmp, serial, callback };
 
-  Executor() = default;  // OpenMP
+  Executor() = default;  ///< OpenMP
   static Executor openmp() { return Executor(); }
   static Executor serial() {
     Executor e;
     e.m_kind = Kind::serial;
     return e;
   }
-  // `concurrency`: how many chunks the task system runs at once (>= 1). It sizes the chunks
-  // of the vertex sweeps (more, smaller chunks for more workers) and never changes a result.
+  /// `concurrency`: how many chunks the task system runs at once (>= 1). It sizes the chunks
+  /// of the vertex sweeps (more, smaller chunks for more workers) and never changes a result.
   static Executor callback(Run run, void* user, int concurrency);
 
   Kind kind() const { return m_kind; }
-  // Workers that run chunks at once: OpenMP's thread count, 1, or the callback's concurrency.
+  /// Workers that run chunks at once: OpenMP's thread count, 1, or the callback's concurrency.
   int concurrency() const;
-  // Runs task(ctx, k) for every k in [0, count) and returns when all are done.
+  /// Runs task(ctx, k) for every k in [0, count) and returns when all are done.
   void run(std::size_t count, Task task, void* ctx) const;
 
  private:
@@ -51,7 +52,7 @@ class Executor {
   int m_concurrency = 1;
 };
 
-// Calls fn(ctx, begin, end) over [0, n) split in chunks of at most `grain` items, through ex.
+/// Calls fn(ctx, begin, end) over [0, n) split in chunks of at most `grain` items, through ex.
 using ChunkFn = void (*)(void* ctx, std::size_t begin, std::size_t end);
 void parallel_for_chunks(const Executor& ex, std::size_t n, std::size_t grain, ChunkFn fn,
                          void* ctx);
@@ -64,15 +65,15 @@ void parallel_for(const Executor& ex, std::size_t n, std::size_t grain, Body&& b
       [](void* ctx, std::size_t b, std::size_t e) { (*static_cast<B*>(ctx))(b, e); },
       const_cast<void*>(static_cast<const void*>(&body)));
 }
-// The same on OpenMP (code without an executor of its own).
+/// The same on OpenMP (code without an executor of its own).
 template <typename Body>
 void parallel_for(std::size_t n, std::size_t grain, Body&& body) {
   parallel_for(Executor(), n, grain, std::forward<Body>(body));
 }
 
-// Number of worker threads OpenMP uses (1 without OpenMP).
+/// Number of worker threads OpenMP uses (1 without OpenMP).
 int max_threads();
-// Sets the number of OpenMP worker threads (ignored without OpenMP).
+/// Sets the number of OpenMP worker threads (ignored without OpenMP).
 void set_num_threads(int n);
 
 }  // namespace vbd

@@ -1,8 +1,9 @@
-// A rigid pose x = R X + t of a collider (or any rigid frame), and its motion over a step.
-//
-// Rotations are built from a rotation vector θ (axis × angle, rad) with Rodrigues' formula
-//   R = I + sin‖θ‖ [k]× + (1 − cos‖θ‖) [k]×²,  k = θ/‖θ‖
-// (Murray, Li & Sastry, "A Mathematical Introduction to Robotic Manipulation", 1994, §2.2).
+/// \file
+/// A rigid pose x = R X + t of a collider (or any rigid frame), and its motion over a step.
+///
+/// Rotations are built from a rotation vector θ (axis × angle, rad) with Rodrigues' formula
+///   R = I + sin‖θ‖ [k]× + (1 − cos‖θ‖) [k]×²,  k = θ/‖θ‖
+/// (Murray, Li & Sastry, "A Mathematical Introduction to Robotic Manipulation", 1994, §2.2).
 #pragma once
 
 #include <cmath>
@@ -13,7 +14,7 @@
 
 namespace vbd {
 
-// The rotation of angle ‖theta‖ about theta (rad); the identity for theta = 0.
+/// The rotation of angle ‖theta‖ about theta (rad); the identity for theta = 0.
 inline Mat3d rotation_from_vector(const Vec3d& theta) {
   const double a = norm(theta);
   Mat3d R = Mat3d::identity();
@@ -33,8 +34,8 @@ struct Pose {
 
   Vec3d apply(const Vec3d& X) const { return rotation * X + translation; }
 
-  // The pose after h seconds of motion at `linear_velocity` (of the frame's origin, m/s) and
-  // `angular_velocity` (world frame, rad/s), both constant over h: R ← exp(ω h) R, t ← t + v h.
+  /// The pose after h seconds of motion at `linear_velocity` (of the frame's origin, m/s) and
+  /// `angular_velocity` (world frame, rad/s), both constant over h: R ← exp(ω h) R, t ← t + v h.
   Pose advanced(const Vec3d& linear_velocity, const Vec3d& angular_velocity, double h) const {
     Pose p;
     p.rotation = rotation_from_vector(h * angular_velocity) * rotation;
@@ -47,7 +48,7 @@ struct Pose {
     p.translation = t;
     return p;
   }
-  // The rotation by ‖theta‖ about theta (rad), then the translation t.
+  /// The rotation by ‖theta‖ about theta (rad), then the translation t.
   static Pose from_rotation_vector(const Vec3d& theta, const Vec3d& t = Vec3d{}) {
     Pose p;
     p.rotation = rotation_from_vector(theta);
@@ -56,8 +57,8 @@ struct Pose {
   }
 };
 
-// Throws InvalidInput (prefixed by `what`) unless the pose is finite and its rotation is a
-// rotation: RᵀR = I within 1e-6 per entry and det R > 0.
+/// Throws InvalidInput (prefixed by `what`) unless the pose is finite and its rotation is a
+/// rotation: RᵀR = I within 1e-6 per entry and det R > 0.
 inline void validate(const Pose& p, const std::string& what) {
   for (int r = 0; r < 3; ++r) {
     if (!std::isfinite(p.translation[r]))

@@ -1,8 +1,9 @@
-// Text from a file or a command line, made safe to echo on a terminal: control characters
-// (C0, DEL, and the C1 range U+0080..U+009F, which terminals also obey) and bytes that are
-// not valid UTF-8 are written as \xHH, and a backslash as \x5c, so an ESC in a scene name, a
-// key or a file name cannot move the cursor or change colours. Printable ASCII and valid
-// UTF-8 (other than C1) pass through unchanged.
+/// \file
+/// Text from a file or a command line, made safe to echo on a terminal: control characters
+/// (C0, DEL, and the C1 range U+0080..U+009F, which terminals also obey) and bytes that are
+/// not valid UTF-8 are written as `\xHH`, and a backslash as `\x5c`, so an ESC in a scene name, a
+/// key or a file name cannot move the cursor or change colours. Printable ASCII and valid
+/// UTF-8 (other than C1) pass through unchanged.
 #pragma once
 
 #include <cstddef>
@@ -18,7 +19,7 @@ inline void append_escaped_byte(std::string& out, unsigned char c) {
   out += HEX[c & 15];
 }
 
-// Length of the valid UTF-8 sequence at s[i] that is not a C1 control, or 0.
+/// Length of the valid UTF-8 sequence at s[i] that is not a C1 control, or 0.
 inline std::size_t printable_utf8_length(std::string_view s, std::size_t i) {
   const auto b = [&](std::size_t k) {
     return i + k < s.size() ? static_cast<unsigned char>(s[i + k]) : 0u;

@@ -1,7 +1,8 @@
-// Small fixed-size vector and matrix types used by the energies and the solver.
-//
-// They are plain aggregates (no constructors that allocate, no virtuals) so they can be used
-// in device code (VBD_HD) and in hot loops. Matrices are stored row major: m[r][c].
+/// \file
+/// Small fixed-size vector and matrix types used by the energies and the solver.
+///
+/// They are plain aggregates (no constructors that allocate, no virtuals) so they can be used
+/// in device code (VBD_HD) and in hot loops. Matrices are stored row major: m[r][c].
 #pragma once
 
 #include <cmath>
@@ -67,7 +68,7 @@ using Mat3T = Mat<Real, 3, 3>;
 template <typename Real>
 using Mat2T = Mat<Real, 2, 2>;
 
-// ---- vector arithmetic ------------------------------------------------------------------
+/// ---- vector arithmetic ------------------------------------------------------------------
 template <typename Real, int N>
 VBD_HD constexpr Vec<Real, N> operator+(const Vec<Real, N>& a, const Vec<Real, N>& b) {
   Vec<Real, N> r{};
@@ -139,7 +140,7 @@ VBD_HD inline bool all_finite(const Vec<Real, N>& a) {
   return true;
 }
 
-// ---- matrix arithmetic ------------------------------------------------------------------
+/// ---- matrix arithmetic ------------------------------------------------------------------
 template <typename Real, int R, int C>
 VBD_HD constexpr Mat<Real, R, C> operator+(const Mat<Real, R, C>& a, const Mat<Real, R, C>& b) {
   Mat<Real, R, C> o{};
@@ -201,7 +202,7 @@ VBD_HD constexpr Mat<Real, C, R> transpose(const Mat<Real, R, C>& a) {
     for (int c = 0; c < C; ++c) o.m[c][r] = a.m[r][c];
   return o;
 }
-// a bᵀ
+/// a bᵀ
 template <typename Real, int R, int C>
 VBD_HD constexpr Mat<Real, R, C> outer(const Vec<Real, R>& a, const Vec<Real, C>& b) {
   Mat<Real, R, C> o{};
@@ -209,7 +210,7 @@ VBD_HD constexpr Mat<Real, R, C> outer(const Vec<Real, R>& a, const Vec<Real, C>
     for (int c = 0; c < C; ++c) o.m[r][c] = a[r] * b[c];
   return o;
 }
-// a += s a bᵀ, the rank-one update used by every energy's Hessian block.
+/// a += s a bᵀ, the rank-one update used by every energy's Hessian block.
 template <typename Real, int R, int C>
 VBD_HD constexpr void add_outer(Mat<Real, R, C>& a, Real s, const Vec<Real, R>& u,
                                 const Vec<Real, C>& w) {
@@ -242,7 +243,7 @@ VBD_HD inline bool all_finite(const Mat<Real, R, C>& a) {
   return true;
 }
 
-// Cast between scalar types (rest data is computed in double, used in float or double).
+/// Cast between scalar types (rest data is computed in double, used in float or double).
 template <typename To, typename From, int N>
 VBD_HD constexpr Vec<To, N> cast(const Vec<From, N>& a) {
   Vec<To, N> o{};

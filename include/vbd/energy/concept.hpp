@@ -1,33 +1,34 @@
-// The compile-time interface every force element satisfies.
-//
-// A force element type E is a struct of static functions over E::Element, a POD record holding
-// the element's vertex indices, its precomputed rest data and its material parameters. The
-// solver gathers the element's vertex positions into a local array `x` (E::VERTICES entries)
-// and calls, per incident vertex:
-//
-//   E::accumulate<PROJECT>(e, x, i, f, H)   adds −∂E/∂x_i to f and ∂²E/∂x_i² to H
-//                                           (PROJECT: the block made PSD, analytically where
-//                                           the element allows it)
-//
-// and, for line search, error measurement and reference solvers:
-//
-//   E::energy(e, x)                         the element's energy
-//   E::gradient(e, x, g)                    g[k] = ∂E/∂x_k, k < VERTICES
-//   E::hessian_block(e, x, i, j, Hij)       Hij = ∂²E/∂x_i∂x_j (3×3)
-//   E::damping(e, x, i, d, Kd, Kii)         Kd = Σ_j K⁺_ij d_j and Kii = K⁺_ii, where K⁺ is
-//                                           a PSD part of the element Hessian that vanishes on
-//                                           rigid translations (Rayleigh damping, docs/method.md §3:
-//                                           PSD so damping never injects energy, translation
-//                                           free so a rigid fall is not slowed)
-//
-// Optionally, a vertex-centric form the sweep prefers (model.hpp: HasVertexLocal): a record
-// E::Local per (vertex, incident element) with the rest data that vertex needs, built once by
-// E::make_local(e, i), and E::accumulate_local<PROJECT>(local, x_i, x, f, H) adding the same
-// block as accumulate() (H a SymMat3T) from the global positions x. The model stores the
-// records contiguously in sweep order. Its DAMPED form, accumulate_local<PROJECT, true>(...,
-// damp), adds the damping terms too (records.hpp: RecordDamping, accumulate_records).
-//
-// Nothing here is virtual or allocates; all of it is VBD_HD so the CUDA backend can share it.
+/// \file
+/// The compile-time interface every force element satisfies.
+///
+/// A force element type E is a struct of static functions over E::Element, a POD record holding
+/// the element's vertex indices, its precomputed rest data and its material parameters. The
+/// solver gathers the element's vertex positions into a local array `x` (E::VERTICES entries)
+/// and calls, per incident vertex:
+///
+///   E::accumulate<PROJECT>(e, x, i, f, H)   adds −∂E/∂x_i to f and ∂²E/∂x_i² to H
+///                                           (PROJECT: the block made PSD, analytically where
+///                                           the element allows it)
+///
+/// and, for line search, error measurement and reference solvers:
+///
+///   E::energy(e, x)                         the element's energy
+///   E::gradient(e, x, g)                    g[k] = ∂E/∂x_k, k < VERTICES
+///   E::hessian_block(e, x, i, j, Hij)       Hij = ∂²E/∂x_i∂x_j (3×3)
+///   E::damping(e, x, i, d, Kd, Kii)         Kd = Σ_j K⁺_ij d_j and Kii = K⁺_ii, where K⁺ is
+///                                           a PSD part of the element Hessian that vanishes on
+///                                           rigid translations (Rayleigh damping, docs/method.md §3:
+///                                           PSD so damping never injects energy, translation
+///                                           free so a rigid fall is not slowed)
+///
+/// Optionally, a vertex-centric form the sweep prefers (model.hpp: HasVertexLocal): a record
+/// E::Local per (vertex, incident element) with the rest data that vertex needs, built once by
+/// E::make_local(e, i), and E::accumulate_local<PROJECT>(local, x_i, x, f, H) adding the same
+/// block as accumulate() (H a SymMat3T) from the global positions x. The model stores the
+/// records contiguously in sweep order. Its DAMPED form, accumulate_local<PROJECT, true>(...,
+/// damp), adds the damping terms too (records.hpp: RecordDamping, accumulate_records).
+///
+/// Nothing here is virtual or allocates; all of it is VBD_HD so the CUDA backend can share it.
 #pragma once
 
 #include <concepts>

@@ -1,55 +1,56 @@
-// Dihedral-angle (hinge) bending of a triangle-mesh shell: "discrete shells".
-//
-//   energy = k̄ (θ − θ₀)²,   k̄ = stiffness = k ‖ē‖² / (Ā₁ + Ā₂)   (rest edge length, areas)
-//
-// Grinspun, Hirani, Desbrun & Schröder, "Discrete Shells", SCA 2003 (their per-edge weight
-// 3‖ē‖²/(Ā₁+Ā₂) with its constant folded into k: see "Material" below). The angle gradient is that of
-// Bridson, Marino & Fedkiw, "Simulation of clothing with folds and wrinkles", SCA 2003, and the
-// exact Hessian follows by differentiating it (cf. Tamstorf & Grinspun, "Discrete bending
-// forces and their Jacobians", Graphical Models 75(6), 2013).
-//
-// Vertices. v[0], v[1] are the shared edge, v[2] and v[3] the opposite vertices of the two
-// triangles (v0, v1, v2) and (v1, v0, v3), whose normals (consistently oriented meshes)
-//   N₁ = (x₁−x₀) × (x₂−x₀),   N₂ = (x₀−x₁) × (x₃−x₁),   e = x₁ − x₀
-// agree on a flat hinge.
-//
-// Sign convention. θ = atan2((N₁ × N₂)·ê, N₁·N₂) ∈ (−π, π]: 0 when flat, > 0 when the hinge is
-// convex seen from the side the normals point to (a ridge: both wings bend away from the
-// normals, as on every edge of a convex closed surface with outward normals), < 0 for a
-// valley. ±π is the fully folded hinge (the wings lie on top of each other). The energy uses
-// δ = θ − θ₀ wrapped into (−π, π], so it is continuous through θ = ±π for any rest angle.
-//
-// Derivatives (w_T = N_T/‖N_T‖², ê = e/‖e‖):
-//   ∇₂θ = −‖e‖ w₁,   ∇₃θ = −‖e‖ w₂
-//   ∇₀θ = ((x₁−x₂)·ê) w₁ + ((x₁−x₃)·ê) w₂,   ∇₁θ = ((x₂−x₀)·ê) w₁ + ((x₃−x₀)·ê) w₂
-// i.e. ∇_kθ = Σ_T c_kT w_T with scalar c_kT (Σ_k c_kT = 0). Then
-//   ∂²θ/∂x_k∂x_l = Σ_T [ w_T (∇_l c_kT)ᵀ + c_kT (I − 2 w_T N_Tᵀ) (∂N_T/∂x_l) / ‖N_T‖² ]
-// with ∂N/∂x_a = [x_c − x_b]× for a triangle (a, b, c) in cyclic order and
-// ∂ê/∂x₁ = −∂ê/∂x₀ = (I − êêᵀ)/‖e‖. The energy's blocks are
-//   ∂²E/∂x_i∂x_j = 2k̄ (∇_iθ ∇_jθᵀ + δ ∂²θ/∂x_i∂x_j).
-//
-// Projection. accumulate<true> uses the Gauss–Newton block 2k̄ ∇_iθ ∇_iθᵀ (the damping
-// matrix's K⁺_ii): PSD and analytic, exact for δ = 0. The dropped δ ∂²θ_ii part is indefinite
-// (for an opposite vertex it is traceless), and computing it to eigen-clamp the block cost
-// 4× the rest of the vertex update on a 64×64 cloth; the force stays exact, so only the
-// local convergence rate can differ.
-//
-// Damping. K⁺ = 2k̄ ∇θ ∇θᵀ (Gauss–Newton): PSD, and zero on rigid translations and rotations
-// (θ is invariant under both, so Σ_i ∇_iθ = 0 and Σ_i x_i × ∇_iθ = 0).
-//
-// Degenerate hinges. If the edge has zero length or either triangle's height is below
-// DEGENERATE·‖e‖ (its normal is then numerically meaningless) the element is switched off:
-// energy, forces, Hessian and damping are all exactly zero. Near-degenerate triangles above
-// the threshold give large (∝ 1/height) but finite forces. A fully folded hinge (θ = ±π) with
-// non-degenerate triangles is regular: finite θ, forces and Hessian.
-//
-// Material. For a plate of thickness t, Young's modulus E and Poisson ratio ν the bending
-// modulus is D = E t³ / (12 (1 − ν²)). On an equilateral triangulation, bending onto a
-// cylinder of curvature κ (any axis direction) this element gives the energy density
-// k κ² per unit area against the continuum D/2 κ², so k = D/2 reproduces cylindrical
-// (developable, i.e. cloth-like) bending; the response to doubly-curved bending is that of an
-// effective ν = −1/3 (a known property of hinge energies), and other triangulations differ by
-// O(1) factors. Grinspun et al.'s k_B (weight 3‖ē‖²/(Ā₁+Ā₂)) is k/3.
+/// \file
+/// Dihedral-angle (hinge) bending of a triangle-mesh shell: "discrete shells".
+///
+///   energy = k̄ (θ − θ₀)²,   k̄ = stiffness = k ‖ē‖² / (Ā₁ + Ā₂)   (rest edge length, areas)
+///
+/// Grinspun, Hirani, Desbrun & Schröder, "Discrete Shells", SCA 2003 (their per-edge weight
+/// 3‖ē‖²/(Ā₁+Ā₂) with its constant folded into k: see "Material" below). The angle gradient is that of
+/// Bridson, Marino & Fedkiw, "Simulation of clothing with folds and wrinkles", SCA 2003, and the
+/// exact Hessian follows by differentiating it (cf. Tamstorf & Grinspun, "Discrete bending
+/// forces and their Jacobians", Graphical Models 75(6), 2013).
+///
+/// Vertices. v[0], v[1] are the shared edge, v[2] and v[3] the opposite vertices of the two
+/// triangles (v0, v1, v2) and (v1, v0, v3), whose normals (consistently oriented meshes)
+///   N₁ = (x₁−x₀) × (x₂−x₀),   N₂ = (x₀−x₁) × (x₃−x₁),   e = x₁ − x₀
+/// agree on a flat hinge.
+///
+/// Sign convention. θ = atan2((N₁ × N₂)·ê, N₁·N₂) ∈ (−π, π]: 0 when flat, > 0 when the hinge is
+/// convex seen from the side the normals point to (a ridge: both wings bend away from the
+/// normals, as on every edge of a convex closed surface with outward normals), < 0 for a
+/// valley. ±π is the fully folded hinge (the wings lie on top of each other). The energy uses
+/// δ = θ − θ₀ wrapped into (−π, π], so it is continuous through θ = ±π for any rest angle.
+///
+/// Derivatives (w_T = N_T/‖N_T‖², ê = e/‖e‖):
+///   ∇₂θ = −‖e‖ w₁,   ∇₃θ = −‖e‖ w₂
+///   ∇₀θ = ((x₁−x₂)·ê) w₁ + ((x₁−x₃)·ê) w₂,   ∇₁θ = ((x₂−x₀)·ê) w₁ + ((x₃−x₀)·ê) w₂
+/// i.e. ∇_kθ = Σ_T c_kT w_T with scalar c_kT (Σ_k c_kT = 0). Then
+///   ∂²θ/∂x_k∂x_l = Σ_T [ w_T (∇_l c_kT)ᵀ + c_kT (I − 2 w_T N_Tᵀ) (∂N_T/∂x_l) / ‖N_T‖² ]
+/// with ∂N/∂x_a = [x_c − x_b]× for a triangle (a, b, c) in cyclic order and
+/// ∂ê/∂x₁ = −∂ê/∂x₀ = (I − êêᵀ)/‖e‖. The energy's blocks are
+///   ∂²E/∂x_i∂x_j = 2k̄ (∇_iθ ∇_jθᵀ + δ ∂²θ/∂x_i∂x_j).
+///
+/// Projection. accumulate<true> uses the Gauss–Newton block 2k̄ ∇_iθ ∇_iθᵀ (the damping
+/// matrix's K⁺_ii): PSD and analytic, exact for δ = 0. The dropped δ ∂²θ_ii part is indefinite
+/// (for an opposite vertex it is traceless), and computing it to eigen-clamp the block cost
+/// 4× the rest of the vertex update on a 64×64 cloth; the force stays exact, so only the
+/// local convergence rate can differ.
+///
+/// Damping. K⁺ = 2k̄ ∇θ ∇θᵀ (Gauss–Newton): PSD, and zero on rigid translations and rotations
+/// (θ is invariant under both, so Σ_i ∇_iθ = 0 and Σ_i x_i × ∇_iθ = 0).
+///
+/// Degenerate hinges. If the edge has zero length or either triangle's height is below
+/// DEGENERATE·‖e‖ (its normal is then numerically meaningless) the element is switched off:
+/// energy, forces, Hessian and damping are all exactly zero. Near-degenerate triangles above
+/// the threshold give large (∝ 1/height) but finite forces. A fully folded hinge (θ = ±π) with
+/// non-degenerate triangles is regular: finite θ, forces and Hessian.
+///
+/// Material. For a plate of thickness t, Young's modulus E and Poisson ratio ν the bending
+/// modulus is D = E t³ / (12 (1 − ν²)). On an equilateral triangulation, bending onto a
+/// cylinder of curvature κ (any axis direction) this element gives the energy density
+/// k κ² per unit area against the continuum D/2 κ², so k = D/2 reproduces cylindrical
+/// (developable, i.e. cloth-like) bending; the response to doubly-curved bending is that of an
+/// effective ν = −1/3 (a known property of hinge energies), and other triangulations differ by
+/// O(1) factors. Grinspun et al.'s k_B (weight 3‖ē‖²/(Ā₁+Ā₂)) is k/3.
 #pragma once
 
 #include <cmath>
@@ -69,19 +70,19 @@ struct DihedralBending {
   using Mat3 = Mat3T<Real>;
   static constexpr int VERTICES = 4;
   static constexpr const char* NAME = "dihedral_bending";
-  static constexpr bool RIGID_INVARIANT = true;  // traits.hpp
+  static constexpr bool RIGID_INVARIANT = true;  ///< traits.hpp
   static constexpr Real PI = Real(3.14159265358979323846);
-  // Relative triangle height (height/‖e‖) below which the hinge is treated as degenerate.
+  /// Relative triangle height (height/‖e‖) below which the hinge is treated as degenerate.
   static constexpr Real DEGENERATE = sizeof(Real) <= 4 ? Real(1e-5) : Real(1e-12);
 
   struct Element {
-    Index v[4];       // shared edge v0–v1, opposite vertices v2 (of v0 v1 v2) and v3 (of v1 v0 v3)
-    Real rest_angle;  // θ₀ in (−π, π]
-    Real stiffness;   // k̄ = k ‖ē‖²/(Ā₁ + Ā₂), N·m
-    Real k_d;         // Rayleigh damping
+    Index v[4];       ///< shared edge v0–v1, opposite vertices v2 (of v0 v1 v2) and v3 (of v1 v0 v3)
+    Real rest_angle;  ///< θ₀ in (−π, π]
+    Real stiffness;   ///< k̄ = k ‖ē‖²/(Ā₁ + Ā₂), N·m
+    Real k_d;         ///< Rayleigh damping
   };
 
-  // ---- rest data (double) -------------------------------------------------------------------
+  /// ---- rest data (double) -------------------------------------------------------------------
   VBD_HD static double rest_dihedral_angle(const Vec3d& X0, const Vec3d& X1, const Vec3d& X2,
                                            const Vec3d& X3) {
     using std::sqrt;
@@ -96,8 +97,8 @@ struct DihedralBending {
     return atan2_poly(s, c);  // the same θ as the sweep's, so a rest hinge has δ = 0
   }
 
-  // Stiffness from the rest shape: k̄ = k ‖ē‖²/(Ā₁ + Ā₂); a degenerate rest hinge (zero total
-  // area) gets k̄ = 0. Throws nothing: the caller validates.
+  /// Stiffness from the rest shape: k̄ = k ‖ē‖²/(Ā₁ + Ā₂); a degenerate rest hinge (zero total
+  /// area) gets k̄ = 0. Throws nothing: the caller validates.
   VBD_HD static Element make_element(const Vec3d& X0, const Vec3d& X1, const Vec3d& X2,
                                      const Vec3d& X3, Index a, Index b, Index c, Index d,
                                      double k, double rest_angle, double k_d) {
@@ -116,18 +117,18 @@ struct DihedralBending {
     return el;
   }
 
-  // ---- geometry -----------------------------------------------------------------------------
+  /// ---- geometry -----------------------------------------------------------------------------
   struct Geometry {
-    Vec3 e, eh;       // edge x₁ − x₀ and its direction
-    Real le;          // ‖e‖
-    Vec3 N[2];        // triangle normals (unnormalized)
-    Real nsq[2];      // ‖N_T‖²
-    Vec3 w[2];        // N_T/‖N_T‖²
-    Real c[4][2];     // ∇_kθ = Σ_T c[k][T] w[T]
+    Vec3 e, eh;       ///< edge x₁ − x₀ and its direction
+    Real le;          ///< ‖e‖
+    Vec3 N[2];        ///< triangle normals (unnormalized)
+    Real nsq[2];      ///< ‖N_T‖²
+    Vec3 w[2];        ///< N_T/‖N_T‖²
+    Real c[4][2];     ///< ∇_kθ = Σ_T c[k][T] w[T]
     Real theta;
   };
 
-  // False for a degenerate hinge (see the header comment); g is then incomplete.
+  /// False for a degenerate hinge (see the header comment); g is then incomplete.
   VBD_HD static bool geometry(const Vec3* x, Geometry& g) {
     using std::sqrt;
     g.e = x[1] - x[0];
@@ -158,7 +159,7 @@ struct DihedralBending {
     return g.c[k][0] * g.w[0] + g.c[k][1] * g.w[1];
   }
 
-  // ∇_l c[k][T] (T = 0: opposite vertex 2, T = 1: opposite vertex 3).
+  /// ∇_l c[k][T] (T = 0: opposite vertex 2, T = 1: opposite vertex 3).
   VBD_HD static Vec3 coefficient_gradient(const Geometry& g, const Vec3* x, int T, int k, int l) {
     const int o = 2 + T;
     if (k == o) {
@@ -178,7 +179,7 @@ struct DihedralBending {
     return Vec3::zero();
   }
 
-  // ∂N_T/∂x_l as the vector c of [c]×, with `zero` set when it vanishes.
+  /// ∂N_T/∂x_l as the vector c of [c]×, with `zero` set when it vanishes.
   VBD_HD static Vec3 normal_derivative(const Vec3* x, int T, int l, bool& zero) {
     zero = false;
     if (T == 0) {  // triangle (0, 1, 2)
@@ -194,7 +195,7 @@ struct DihedralBending {
     return Vec3::zero();
   }
 
-  // ∂²θ/∂x_k∂x_l.
+  /// ∂²θ/∂x_k∂x_l.
   VBD_HD static Mat3 angle_hessian(const Geometry& g, const Vec3* x, int k, int l) {
     Mat3 H = Mat3::zero();
     for (int T = 0; T < 2; ++T) {
@@ -219,7 +220,7 @@ struct DihedralBending {
     return d;
   }
 
-  // ---- ForceElement interface ---------------------------------------------------------------
+  /// ---- ForceElement interface ---------------------------------------------------------------
   VBD_HD static Real energy(const Element& el, const Vec3* x) {
     Geometry g;
     if (!geometry(x, g)) return Real(0);
@@ -261,30 +262,30 @@ struct DihedralBending {
     add_outer(Kii, k2, gi, gi);
   }
 
-  // ---- vertex-centric form (the solver's sweep; see StableNeoHookeanTet::Local) -----------
-  //
-  // The record is the hinge seen from one of its vertices, stored so that the vertex is v[0]
-  // (an edge vertex) or v[2] (an opposite vertex): a vertex at v[1] or v[3] is brought to v[0]
-  // or v[2] by swapping v0 ↔ v1 and v2 ↔ v3, which swaps the two triangles, negates e and
-  // leaves N₁ × N₂ · e, N₁ · N₂ and so θ unchanged (N₁' = N₂, N₂' = N₁). The projected block
-  // needs θ and ∇_iθ of that one vertex only:
-  //   v[0]: ∇₀θ = a₀ N₁ + a₁ N₂, a_T = ((x₁ − x_o) · e)/(‖e‖ ‖N_T‖²), o = 2, 3;
-  //   v[2]: ∇₂θ = −‖e‖/‖N₁‖² N₁.
-  // accumulate_local_all evaluates a vertex's records as one branch-free loop (selects for
-  // the role, the angle wrap and the degenerate hinges; atan2_poly for θ), which the compiler
-  // vectorizes across records. The unprojected block (δ ∂²θ_ii) goes through accumulate().
-  //
-  // Damped (DAMPED, k_d/h = c): damping()'s row is k2 (Σ_j ∇_jθ·d_j) ∇_iθ with d_j = x_j − x_j^t,
-  // and Σ_j ∇_jθ·d_j (θ's derivative along d, the same in the record's vertex order) is, with
-  // e = x₁ − x₀, p = x₂ − x₀, q = x₃ − x₁ as in the loop,
-  //   [N₁·((‖e‖² − p·e) d₀ + (p·e) d₁ − ‖e‖² d₂)] / (‖e‖ ‖N₁‖²)
-  //   + [N₂·(−(q·e) d₀ + (q·e + ‖e‖²) d₁ − ‖e‖² d₃)] / (‖e‖ ‖N₂‖²)
-  // (the loop subtracts d₀ from every d_j first, which changes nothing as Σ_j ∇_jθ = 0);
-  // K⁺_ii = k2 ∇_iθ ∇_iθᵀ is the projected block.
-  //
-  // Layout: 32 bytes in float and double (a power of two, so the vectorizer loads the fields
-  // of consecutive records as strided groups); the role is the sign of the last index: v3 holds
-  // x₃'s index for a v[0] record and its complement ~index (negative) for a v[2] record.
+  /// ---- vertex-centric form (the solver's sweep; see StableNeoHookeanTet::Local) -----------
+  ///
+  /// The record is the hinge seen from one of its vertices, stored so that the vertex is v[0]
+  /// (an edge vertex) or v[2] (an opposite vertex): a vertex at v[1] or v[3] is brought to v[0]
+  /// or v[2] by swapping v0 ↔ v1 and v2 ↔ v3, which swaps the two triangles, negates e and
+  /// leaves N₁ × N₂ · e, N₁ · N₂ and so θ unchanged (N₁' = N₂, N₂' = N₁). The projected block
+  /// needs θ and ∇_iθ of that one vertex only:
+  ///   v[0]: ∇₀θ = a₀ N₁ + a₁ N₂, a_T = ((x₁ − x_o) · e)/(‖e‖ ‖N_T‖²), o = 2, 3;
+  ///   v[2]: ∇₂θ = −‖e‖/‖N₁‖² N₁.
+  /// accumulate_local_all evaluates a vertex's records as one branch-free loop (selects for
+  /// the role, the angle wrap and the degenerate hinges; atan2_poly for θ), which the compiler
+  /// vectorizes across records. The unprojected block (δ ∂²θ_ii) goes through accumulate().
+  ///
+  /// Damped (DAMPED, k_d/h = c): damping()'s row is k2 (Σ_j ∇_jθ·d_j) ∇_iθ with d_j = x_j − x_j^t,
+  /// and Σ_j ∇_jθ·d_j (θ's derivative along d, the same in the record's vertex order) is, with
+  /// e = x₁ − x₀, p = x₂ − x₀, q = x₃ − x₁ as in the loop,
+  ///   [N₁·((‖e‖² − p·e) d₀ + (p·e) d₁ − ‖e‖² d₂)] / (‖e‖ ‖N₁‖²)
+  ///   + [N₂·(−(q·e) d₀ + (q·e + ‖e‖²) d₁ − ‖e‖² d₃)] / (‖e‖ ‖N₂‖²)
+  /// (the loop subtracts d₀ from every d_j first, which changes nothing as Σ_j ∇_jθ = 0);
+  /// K⁺_ii = k2 ∇_iθ ∇_iθᵀ is the projected block.
+  ///
+  /// Layout: 32 bytes in float and double (a power of two, so the vectorizer loads the fields
+  /// of consecutive records as strided groups); the role is the sign of the last index: v3 holds
+  /// x₃'s index for a v[0] record and its complement ~index (negative) for a v[2] record.
   struct alignas(32) Local {
     Index v[3];
     Index v3;  // index of v[3], or ~index when the vertex is v[2]
@@ -308,7 +309,7 @@ struct DihedralBending {
     return l;
   }
 
-  // The element a record stands for (vertex order of the record, no damping).
+  /// The element a record stands for (vertex order of the record, no damping).
   VBD_HD static Element element_of(const Local& l) {
     Element e{};
     for (int k = 0; k < 3; ++k) e.v[k] = l.v[k];
@@ -319,9 +320,9 @@ struct DihedralBending {
     return e;
   }
 
-  // All of one vertex's records: f −= Σ k2 δ ∇_iθ, H += Σ k2 ∇_iθ ∇_iθᵀ (PROJECT), or the
-  // exact blocks through accumulate() (!PROJECT); DAMPED adds the damping terms (k_d of
-  // record k: damp.k_d[k]).
+  /// All of one vertex's records: f −= Σ k2 δ ∇_iθ, H += Σ k2 ∇_iθ ∇_iθᵀ (PROJECT), or the
+  /// exact blocks through accumulate() (!PROJECT); DAMPED adds the damping terms (k_d of
+  /// record k: damp.k_d[k]).
   template <bool PROJECT, bool DAMPED = false>
   VBD_HD VBD_FORCE_INLINE static void accumulate_local_all(const Local* rec, Index n,
                                                            const Vec3& xi, const Vec3* x,
@@ -437,7 +438,7 @@ struct DihedralBending {
     }
   }
 
-  // One record (tests; the sweep uses accumulate_local_all).
+  /// One record (tests; the sweep uses accumulate_local_all).
   template <bool PROJECT, bool DAMPED = false>
   VBD_HD VBD_FORCE_INLINE static void accumulate_local(const Local& l, const Vec3& xi,
                                                        const Vec3* x, Vec3& f,

@@ -1,5 +1,6 @@
-// Material input as users give it (Young's modulus, Poisson ratio, density) and the
-// conversions to the Lamé parameters the energies use.
+/// \file
+/// Material input as users give it (Young's modulus, Poisson ratio, density) and the
+/// conversions to the Lamé parameters the energies use.
 #pragma once
 
 #include <cmath>
@@ -14,12 +15,12 @@ struct Lame {
   double lambda;
 };
 
-// 3D Lamé parameters: μ = E/(2(1+ν)), λ = Eν/((1+ν)(1−2ν)).
+/// 3D Lamé parameters: μ = E/(2(1+ν)), λ = Eν/((1+ν)(1−2ν)).
 inline Lame lame_from_young_poisson(double E, double nu) {
   return {E / (2.0 * (1.0 + nu)), E * nu / ((1.0 + nu) * (1.0 - 2.0 * nu))};
 }
 
-// Plane-stress Lamé parameters for membranes: μ as in 3D, λ = Eν/(1−ν²).
+/// Plane-stress Lamé parameters for membranes: μ as in 3D, λ = Eν/(1−ν²).
 inline Lame lame_plane_stress(double E, double nu) {
   return {E / (2.0 * (1.0 + nu)), E * nu / (1.0 - nu * nu)};
 }
@@ -27,29 +28,29 @@ inline Lame lame_plane_stress(double E, double nu) {
 enum class SolidModel { stable_neo_hookean, stvk };
 
 struct SolidMaterial {
-  double youngs_modulus = 1.0e6;  // Pa
-  double poisson_ratio = 0.3;     // in [0, 0.5)
-  double density = 1000.0;        // kg/m³
-  double damping = 0.0;           // Rayleigh stiffness-proportional k_d, seconds
+  double youngs_modulus = 1.0e6;  ///< Pa
+  double poisson_ratio = 0.3;     ///< in [0, 0.5)
+  double density = 1000.0;        ///< kg/m³
+  double damping = 0.0;           ///< Rayleigh stiffness-proportional k_d, seconds
   SolidModel model = SolidModel::stable_neo_hookean;
 };
 
 enum class MembraneModel { stvk, neo_hookean };
 
-// Cloth / thin shell material.
+/// Cloth / thin shell material.
 struct ClothMaterial {
-  double youngs_modulus = 1.0e6;  // Pa
-  double poisson_ratio = 0.3;     // in [0, 0.5)
-  double thickness = 1.0e-3;      // m
-  double areal_density = 0.1;     // kg/m²
-  double damping = 0.0;           // Rayleigh k_d, seconds (membranes and bending)
+  double youngs_modulus = 1.0e6;  ///< Pa
+  double poisson_ratio = 0.3;     ///< in [0, 0.5)
+  double thickness = 1.0e-3;      ///< m
+  double areal_density = 0.1;     ///< kg/m²
+  double damping = 0.0;           ///< Rayleigh k_d, seconds (membranes and bending)
   MembraneModel model = MembraneModel::stvk;
-  // Stiffness k of the dihedral bending elements, N·m. Negative: from the plate bending
-  // modulus, k = D/2 with D = E t³/(12(1−ν²)) (reproduces cylindrical bending, see
-  // dihedral_bending.hpp). 0: no bending elements at all.
+  /// Stiffness k of the dihedral bending elements, N·m. Negative: from the plate bending
+  /// modulus, k = D/2 with D = E t³/(12(1−ν²)) (reproduces cylindrical bending, see
+  /// dihedral_bending.hpp). 0: no bending elements at all.
   double bending_stiffness = -1.0;
-  bool flat_rest = false;     // rest angles 0 (a flat cloth) instead of the rest shape's
-  double tear_stretch = 0.0;  // largest principal stretch a triangle survives; 0: never tears
+  bool flat_rest = false;     ///< rest angles 0 (a flat cloth) instead of the rest shape's
+  double tear_stretch = 0.0;  ///< largest principal stretch a triangle survives; 0: never tears
 };
 
 inline double bending_stiffness_of(const ClothMaterial& m) {
@@ -59,7 +60,7 @@ inline double bending_stiffness_of(const ClothMaterial& m) {
 }
 
 namespace detail {
-// Checks shared by every material: Young's modulus, Poisson ratio, damping.
+/// Checks shared by every material: Young's modulus, Poisson ratio, damping.
 [[noreturn]] inline void bad_material(const std::string& where, const char* what, double v,
                                       const char* expected) {
   throw InvalidInput(where + ": " + what + " = " + std::to_string(v) + ", expected " + expected);

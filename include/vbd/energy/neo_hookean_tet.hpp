@@ -1,21 +1,22 @@
-// Stable Neo-Hookean tetrahedron (Smith, de Goes, Kim, "Stable Neo-Hookean Flesh
-// Simulation", ACM TOG 37(2), 2018).
-//
-//   Ψ(F) = μ/2 (I_C − 3) + λ/2 (J − α)² − μ/2 log(I_C + 1) − Ψ(I),   I_C = ‖F‖², J = det F
-//   (the constant Ψ(I) = λ/2 (1 − α)² − μ/2 log 4 makes the rest energy zero)
-//   P    = μ (1 − 1/(I_C+1)) F + λ (J − α) C,                 C = ∂J/∂F (cofactor)
-//
-// α = 1 + 3μ/(4λ) makes the rest shape stress free with the log term (α = 1 + μ/λ is
-// the value for the energy without the log term, and leaves a residual pressure −μ/4 at
-// rest; docs/method.md §10). The Lamé parameters are re-fitted as in Smith et al. §3.4,
-// μ = 4/3 μ_L, λ = λ_L + 5/6 μ_L, so that small strains match linear elasticity with the
-// user's (E, ν); tests check both facts.
-//
-// Hessian block (i, j), with g the shape gradients:
-//   V [ μ(1 − 1/(I_C+1)) (g_i·g_j) I + 2μ/(I_C+1)² (F g_i)(F g_j)ᵀ + λ (C g_i)(C g_j)ᵀ
-//       − λ (J − α) [F (g_i × g_j)]× ]
-// The last term vanishes for i = j, so every diagonal block is PSD: the projection option
-// costs nothing here.
+/// \file
+/// Stable Neo-Hookean tetrahedron (Smith, de Goes, Kim, "Stable Neo-Hookean Flesh
+/// Simulation", ACM TOG 37(2), 2018).
+///
+///   Ψ(F) = μ/2 (I_C − 3) + λ/2 (J − α)² − μ/2 log(I_C + 1) − Ψ(I),   I_C = ‖F‖², J = det F
+///   (the constant Ψ(I) = λ/2 (1 − α)² − μ/2 log 4 makes the rest energy zero)
+///   P    = μ (1 − 1/(I_C+1)) F + λ (J − α) C,                 C = ∂J/∂F (cofactor)
+///
+/// α = 1 + 3μ/(4λ) makes the rest shape stress free with the log term (α = 1 + μ/λ is
+/// the value for the energy without the log term, and leaves a residual pressure −μ/4 at
+/// rest; docs/method.md §10). The Lamé parameters are re-fitted as in Smith et al. §3.4,
+/// μ = 4/3 μ_L, λ = λ_L + 5/6 μ_L, so that small strains match linear elasticity with the
+/// user's (E, ν); tests check both facts.
+///
+/// Hessian block (i, j), with g the shape gradients:
+///   V [ μ(1 − 1/(I_C+1)) (g_i·g_j) I + 2μ/(I_C+1)² (F g_i)(F g_j)ᵀ + λ (C g_i)(C g_j)ᵀ
+///       − λ (J − α) [F (g_i × g_j)]× ]
+/// The last term vanishes for i = j, so every diagonal block is PSD: the projection option
+/// costs nothing here.
 #pragma once
 
 #include <cmath>
@@ -34,24 +35,24 @@ struct StableNeoHookeanTet {
   using Mat3 = Mat3T<Real>;
   static constexpr int VERTICES = 4;
   static constexpr const char* NAME = "stable_neo_hookean_tet";
-  static constexpr bool RIGID_INVARIANT = true;  // traits.hpp
+  static constexpr bool RIGID_INVARIANT = true;  ///< traits.hpp
   static constexpr SurfaceKind SURFACE = SurfaceKind::tetrahedron;
 
   struct Element {
     Index v[4];
     Mat3 Dm_inv;
     Real volume;
-    Real mu, lambda;  // Smith et al.'s re-fitted parameters (see above)
-    Real alpha;       // 1 + 3μ/(4λ)
+    Real mu, lambda;  ///< Smith et al.'s re-fitted parameters (see above)
+    Real alpha;       ///< 1 + 3μ/(4λ)
     Real k_d;
   };
-  // λ/μ of the material: the element keeps Smith et al.'s μ' = 4/3 μ, λ' = λ + 5/6 μ, so
-  // λ/μ = λ'/(3/4 μ') − 5/6.
+  /// λ/μ of the material: the element keeps Smith et al.'s μ' = 4/3 μ, λ' = λ + 5/6 μ, so
+  /// λ/μ = λ'/(3/4 μ') − 5/6.
   static double lame_ratio(const Element& e) {
     return e.mu > Real(0) ? double(e.lambda) / (0.75 * double(e.mu)) - 5.0 / 6.0 : 0.0;
   }
 
-  // Fills the re-fitted parameters from linear-elastic Lamé parameters.
+  /// Fills the re-fitted parameters from linear-elastic Lamé parameters.
   VBD_HD static void set_material(Element& e, Real mu_lame, Real lambda_lame) {
     e.mu = Real(4) / Real(3) * mu_lame;
     e.lambda = lambda_lame + Real(5) / Real(6) * mu_lame;
@@ -95,9 +96,9 @@ struct StableNeoHookeanTet {
     Hij = e.volume * Hij;
   }
 
-  // Damping matrix K⁺: the Hessian without the indefinite −λ(J−α)[F(g_i×g_j)]× term,
-  // ∂P⁺ = μ(1 − 1/(I_C+1)) δF + 2μ/(I_C+1)² (F:δF) F + λ (C:δF) C, a sum of PSD terms that
-  // vanish for δF = 0 (translations). Its diagonal blocks equal the Hessian's.
+  /// Damping matrix K⁺: the Hessian without the indefinite −λ(J−α)[F(g_i×g_j)]× term,
+  /// ∂P⁺ = μ(1 − 1/(I_C+1)) δF + 2μ/(I_C+1)² (F:δF) F + λ (C:δF) C, a sum of PSD terms that
+  /// vanish for δF = 0 (translations). Its diagonal blocks equal the Hessian's.
   VBD_HD VBD_FORCE_INLINE static void damping(const Element& e, const Vec3* x, int i, const Vec3* d, Vec3& Kd,
                              Mat3& Kii) {
     const Mat3 F = detail::deformation_gradient(e.Dm_inv, x);
@@ -118,42 +119,42 @@ struct StableNeoHookeanTet {
     add_outer(Kii, V * e.lambda, Cg, Cg);
   }
 
-  // ---- vertex-centric form (the solver's sweep) -----------------------------------------
-  //
-  // One Local record per (vertex i, incident element), stored by the model next to the
-  // vertex's other records. With the element's other vertices o_p (p = 0, 1, 2, in local
-  // order), e_p = x_{o_p} − x_i and g_p their shape gradients, F = Σ_p e_p g_pᵀ because
-  // Σ_k g_k = 0. So, with M_pq = g_p·g_q and w_p = g_p·g_i = −Σ_q M_pq (g_i = −Σ_p g_p):
-  //   I_C = ‖F‖² = Σ_pq M_pq (e_p·e_q),   F g_i = Σ_p w_p e_p,   ‖g_i‖² = −Σ_p w_p,
-  // and, with κ = det[g₀ g₁ g₂] and n = (e₁ − e₀) × (e₂ − e₀) (the opposite face's area
-  // normal, twice its area), J = det F = κ e₀·n and C g_i = ∂J/∂x_i = −κ n. The block is then
-  //   f −= V (μ(1 − r) F g_i + λ(J − α) C g_i),   r = 1/(I_C + 1)
-  //   H += V μ(1 − r)‖g_i‖² I + 2Vμ r² (F g_i)(F g_i)ᵀ + Vλκ² n nᵀ,
-  // the same as accumulate() in fewer operations (no F, no cofactor matrix) and from data
-  // read contiguously.
-  //
-  // Damped (DAMPED, k_d/h = c): with d_k = x_k − x_k^t and δ_p = d_{o_p} − d_i, δF = Σ_p δ_p g_pᵀ,
-  //   δF g_i = Σ_p w_p δ_p,   F:δF = Σ_pq M_pq (e_p·δ_q),
-  //   C:δF = κ (δ₀·(e₁×e₂) + δ₁·(e₂×e₀) + δ₂·(e₀×e₁))   (the derivative of J = κ det[e₀ e₁ e₂]),
-  // so damping()'s row K⁺_i· d = V ∂P⁺[δF] g_i is
-  //   V μ(1 − r) δF g_i + 2Vμ r² (F:δF) F g_i − Vλκ² (C:δF / κ) n,
-  // and K⁺_ii is the block above: H gets it (1 + c) times.
+  /// ---- vertex-centric form (the solver's sweep) -----------------------------------------
+  ///
+  /// One Local record per (vertex i, incident element), stored by the model next to the
+  /// vertex's other records. With the element's other vertices o_p (p = 0, 1, 2, in local
+  /// order), e_p = x_{o_p} − x_i and g_p their shape gradients, F = Σ_p e_p g_pᵀ because
+  /// Σ_k g_k = 0. So, with M_pq = g_p·g_q and w_p = g_p·g_i = −Σ_q M_pq (g_i = −Σ_p g_p):
+  ///   I_C = ‖F‖² = Σ_pq M_pq (e_p·e_q),   F g_i = Σ_p w_p e_p,   ‖g_i‖² = −Σ_p w_p,
+  /// and, with κ = det[g₀ g₁ g₂] and n = (e₁ − e₀) × (e₂ − e₀) (the opposite face's area
+  /// normal, twice its area), J = det F = κ e₀·n and C g_i = ∂J/∂x_i = −κ n. The block is then
+  ///   f −= V (μ(1 − r) F g_i + λ(J − α) C g_i),   r = 1/(I_C + 1)
+  ///   H += V μ(1 − r)‖g_i‖² I + 2Vμ r² (F g_i)(F g_i)ᵀ + Vλκ² n nᵀ,
+  /// the same as accumulate() in fewer operations (no F, no cofactor matrix) and from data
+  /// read contiguously.
+  ///
+  /// Damped (DAMPED, k_d/h = c): with d_k = x_k − x_k^t and δ_p = d_{o_p} − d_i, δF = Σ_p δ_p g_pᵀ,
+  ///   δF g_i = Σ_p w_p δ_p,   F:δF = Σ_pq M_pq (e_p·δ_q),
+  ///   C:δF = κ (δ₀·(e₁×e₂) + δ₁·(e₂×e₀) + δ₂·(e₀×e₁))   (the derivative of J = κ det[e₀ e₁ e₂]),
+  /// so damping()'s row K⁺_i· d = V ∂P⁺[δF] g_i is
+  ///   V μ(1 − r) δF g_i + 2Vμ r² (F:δF) F g_i − Vλκ² (C:δF / κ) n,
+  /// and K⁺_ii is the block above: H gets it (1 + c) times.
   struct Local {
-    Index v[3];    // the other vertices o₀, o₁, o₂
-    Real M[6];     // M₀₀, M₁₁, M₂₂, M₀₁, M₀₂, M₁₂
-    Real Vmu;      // V μ
-    Real beta;     // V λ κ²
-    Real alpha_k;  // α / κ
+    Index v[3];    ///< the other vertices o₀, o₁, o₂
+    Real M[6];     ///< M₀₀, M₁₁, M₂₂, M₀₁, M₀₂, M₁₂
+    Real Vmu;      ///< V μ
+    Real beta;     ///< V λ κ²
+    Real alpha_k;  ///< α / κ
   };
 
-  // How far ahead accumulate_local prefetches, in records (about one vertex's worth: a box
-  // vertex has ~19). The sweep reads the records in storage order, so the record this far
-  // ahead is one it needs soon. Without it the 97K-vertex box (160 MB of records in double)
-  // ran at 1.05 µs per vertex update against 0.40 with it, 1 thread; 8 and 32 measured
-  // within a few percent of 16 (bench_vertex_update --clock cpu).
+  /// How far ahead accumulate_local prefetches, in records (about one vertex's worth: a box
+  /// vertex has ~19). The sweep reads the records in storage order, so the record this far
+  /// ahead is one it needs soon. Without it the 97K-vertex box (160 MB of records in double)
+  /// ran at 1.05 µs per vertex update against 0.40 with it, 1 thread; 8 and 32 measured
+  /// within a few percent of 16 (bench_vertex_update --clock cpu).
   static constexpr std::size_t PREFETCH_RECORDS = 16;
 
-  // Rest data in double from the element's D_m⁻¹, then cast.
+  /// Rest data in double from the element's D_m⁻¹, then cast.
   static Local make_local(const Element& e, int i) {
     const Mat3d Dm_inv = cast<double>(e.Dm_inv);
     Local l{};
@@ -176,9 +177,9 @@ struct StableNeoHookeanTet {
     return l;
   }
 
-  // Adds vertex xi's block of the record's element; x holds the other vertices' positions.
-  // PSD as it stands (see the header comment), so PROJECT changes nothing. DAMPED adds the
-  // damping terms with k_d = damp.k_d[0] (see RecordDamping).
+  /// Adds vertex xi's block of the record's element; x holds the other vertices' positions.
+  /// PSD as it stands (see the header comment), so PROJECT changes nothing. DAMPED adds the
+  /// damping terms with k_d = damp.k_d[0] (see RecordDamping).
   template <bool PROJECT, bool DAMPED = false>
   VBD_HD VBD_FORCE_INLINE static void accumulate_local(const Local& l, const Vec3& xi,
                                                        const Vec3* x, Vec3& f,
@@ -208,10 +209,10 @@ struct StableNeoHookeanTet {
     }
   }
 
-  // The damped record (see "Damped" above). The same block as the undamped one, arranged to
-  // share work with the damping row: u_q = F g_q = Σ_p M_pq e_p gives I_C = Σ_q e_q·u_q,
-  // F g_i = −Σ_q u_q and F:δF = Σ_q δ_q·u_q; the face products c₀ = e₁×e₂, c₁ = e₂×e₀,
-  // c₂ = e₀×e₁ give n = c₀ + c₁ + c₂, det E = e₀·c₀ and C:δF/κ = Σ_p δ_p·c_p.
+  /// The damped record (see "Damped" above). The same block as the undamped one, arranged to
+  /// share work with the damping row: u_q = F g_q = Σ_p M_pq e_p gives I_C = Σ_q e_q·u_q,
+  /// F g_i = −Σ_q u_q and F:δF = Σ_q δ_q·u_q; the face products c₀ = e₁×e₂, c₁ = e₂×e₀,
+  /// c₂ = e₀×e₁ give n = c₀ + c₁ + c₂, det E = e₀·c₀ and C:δF/κ = Σ_p δ_p·c_p.
   VBD_HD VBD_FORCE_INLINE static void accumulate_local_damped(const Local& l, const Vec3& xi,
                                                               const Vec3* x, Vec3& f,
                                                               SymMat3T<Real>& H,

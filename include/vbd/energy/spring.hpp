@@ -1,11 +1,12 @@
-// Linear spring between two vertices.
-//
-//   E = ½ k (l − L)²,  l = ‖x₀ − x₁‖,  d = (x₀ − x₁)/l
-//   ∂E/∂x₀ = k (l − L) d = −∂E/∂x₁
-//   ∂²E/∂x₀² = k [ d dᵀ + (1 − L/l)(I − d dᵀ) ] = −∂²E/∂x₀∂x₁
-//
-// The transverse term is negative for a compressed spring (l < L); the PSD option drops it
-// (clamps 1 − L/l at 0), which is the exact projection of this block.
+/// \file
+/// Linear spring between two vertices.
+///
+///   E = ½ k (l − L)²,  l = ‖x₀ − x₁‖,  d = (x₀ − x₁)/l
+///   ∂E/∂x₀ = k (l − L) d = −∂E/∂x₁
+///   ∂²E/∂x₀² = k [ d dᵀ + (1 − L/l)(I − d dᵀ) ] = −∂²E/∂x₀∂x₁
+///
+/// The transverse term is negative for a compressed spring (l < L); the PSD option drops it
+/// (clamps 1 − L/l at 0), which is the exact projection of this block.
 #pragma once
 
 #include <cmath>
@@ -21,12 +22,12 @@ struct Spring {
   using Mat3 = Mat3T<Real>;
   static constexpr int VERTICES = 2;
   static constexpr const char* NAME = "spring";
-  static constexpr bool RIGID_INVARIANT = true;  // traits.hpp
+  static constexpr bool RIGID_INVARIANT = true;  ///< traits.hpp
 
   struct Element {
     Index v[2];
     Real rest_length;
-    Real k;  // stiffness, N/m
+    Real k;  ///< stiffness, N/m
     Real k_d;
   };
 
@@ -68,7 +69,7 @@ struct Spring {
     if (i != j) Hij = Real(-1) * Hij;
   }
 
-  // Damping matrix: the projected block (transverse term clamped at 0), PSD.
+  /// Damping matrix: the projected block (transverse term clamped at 0), PSD.
   VBD_HD VBD_FORCE_INLINE static void damping(const Element& e, const Vec3* x, int i, const Vec3* d, Vec3& Kd,
                              Mat3& Kii) {
     Kii = diagonal_block<true>(e, x);

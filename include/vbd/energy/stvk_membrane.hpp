@@ -1,33 +1,34 @@
-// Saint Venant–Kirchhoff membrane (cloth) triangle.
-//
-//   F = [x₁−x₀, x₂−x₀] D_m⁻¹  (3×2),   E = ½(FᵀF − I₂)  (2×2)
-//   Ψ(F) = μ ‖E‖² + λ/2 tr(E)²,   energy = A Ψ(F)
-//   P = F S,   S = 2μ E + λ tr(E) I₂
-//   (∂²E/∂x_i∂x_j) = A [ (g_jᵀ S g_i) I₃ + μ (F g_j)(F g_i)ᵀ + μ (g_i·g_j) F Fᵀ + λ (F g_i)(F g_j)ᵀ ]
-//
-// The continuum membrane model is the plane-stress StVK shell of e.g. Volino, Magnenat-Thalmann
-// & Faure, "A simple approach to nonlinear tensile stiffness for accurate cloth simulation",
-// ACM TOG 28(4), 2009; the discretization is the constant-strain triangle (Sifakis & Barbič,
-// "FEM simulation of 3D deformable solids", SIGGRAPH course 2012, with F 3×2 instead of 3×3:
-// the algebra of stvk_tet.hpp carries over unchanged).
-//
-// Rest data. D_m = [X₁−X₀, X₂−X₀] written in a 2D orthonormal frame of the rest triangle's own
-// plane (e₁ along X₁−X₀, e₂ = n̂ × e₁), so D_m is 2×2 upper triangular with det D_m = 2A > 0.
-// A is the rest AREA (not a volume): μ and λ must be the 2D plane-stress Lamé parameters
-// multiplied by the thickness t, i.e. in N/m:
-//   μ = t E/(2(1+ν)),   λ = t E ν/(1−ν²)          (lame_plane_stress(E, ν) times t)
-// The shape gradients g_i ∈ R² are the rows of D_m⁻¹ (i ≥ 1) and g₀ = −g₁ − g₂; F = Σ x_k g_kᵀ.
-//
-// Projection. In the diagonal block only the geometric (gᵀSg) I₃ term can be negative (the
-// other terms are PSD for μ, λ ≥ 0); accumulate<true> uses S⁺ (the PSD part of S) there,
-// which makes it the damping matrix's K⁺_ii: PSD, analytic, exact where S ⪰ 0. Note that F Fᵀ has rank 2, so even the exact block is singular in the normal
-// direction at rest (a flat membrane has no out-of-plane stiffness: bending is a separate
-// element); VBD's inertia term keeps the per-vertex system regular.
-//
-// Damping K⁺ (docs/method.md §3): the Hessian with S replaced by its PSD projection S⁺ (2×2) in the
-// geometric term, ∂P⁺ = δF S⁺ + F (2μ δE + λ tr(δE) I), δE = ½(δFᵀF + FᵀδF): PSD, zero for
-// δF = 0 (translations), equal to the Hessian where S is PSD (in particular at rest, where it
-// also vanishes on infinitesimal rotations).
+/// \file
+/// Saint Venant–Kirchhoff membrane (cloth) triangle.
+///
+///   F = [x₁−x₀, x₂−x₀] D_m⁻¹  (3×2),   E = ½(FᵀF − I₂)  (2×2)
+///   Ψ(F) = μ ‖E‖² + λ/2 tr(E)²,   energy = A Ψ(F)
+///   P = F S,   S = 2μ E + λ tr(E) I₂
+///   (∂²E/∂x_i∂x_j) = A [ (g_jᵀ S g_i) I₃ + μ (F g_j)(F g_i)ᵀ + μ (g_i·g_j) F Fᵀ + λ (F g_i)(F g_j)ᵀ ]
+///
+/// The continuum membrane model is the plane-stress StVK shell of e.g. Volino, Magnenat-Thalmann
+/// & Faure, "A simple approach to nonlinear tensile stiffness for accurate cloth simulation",
+/// ACM TOG 28(4), 2009; the discretization is the constant-strain triangle (Sifakis & Barbič,
+/// "FEM simulation of 3D deformable solids", SIGGRAPH course 2012, with F 3×2 instead of 3×3:
+/// the algebra of stvk_tet.hpp carries over unchanged).
+///
+/// Rest data. D_m = [X₁−X₀, X₂−X₀] written in a 2D orthonormal frame of the rest triangle's own
+/// plane (e₁ along X₁−X₀, e₂ = n̂ × e₁), so D_m is 2×2 upper triangular with det D_m = 2A > 0.
+/// A is the rest AREA (not a volume): μ and λ must be the 2D plane-stress Lamé parameters
+/// multiplied by the thickness t, i.e. in N/m:
+///   μ = t E/(2(1+ν)),   λ = t E ν/(1−ν²)          (lame_plane_stress(E, ν) times t)
+/// The shape gradients g_i ∈ R² are the rows of D_m⁻¹ (i ≥ 1) and g₀ = −g₁ − g₂; F = Σ x_k g_kᵀ.
+///
+/// Projection. In the diagonal block only the geometric (gᵀSg) I₃ term can be negative (the
+/// other terms are PSD for μ, λ ≥ 0); accumulate<true> uses S⁺ (the PSD part of S) there,
+/// which makes it the damping matrix's K⁺_ii: PSD, analytic, exact where S ⪰ 0. Note that F Fᵀ has rank 2, so even the exact block is singular in the normal
+/// direction at rest (a flat membrane has no out-of-plane stiffness: bending is a separate
+/// element); VBD's inertia term keeps the per-vertex system regular.
+///
+/// Damping K⁺ (docs/method.md §3): the Hessian with S replaced by its PSD projection S⁺ (2×2) in the
+/// geometric term, ∂P⁺ = δF S⁺ + F (2μ δE + λ tr(δE) I), δE = ½(δFᵀF + FᵀδF): PSD, zero for
+/// δF = 0 (translations), equal to the Hessian where S is PSD (in particular at rest, where it
+/// also vanishes on infinitesimal rotations).
 #pragma once
 
 #include <cmath>
@@ -42,7 +43,7 @@ namespace vbd {
 
 namespace detail {
 
-// Constant-strain triangle kinematics shared by the membrane energies.
+/// Constant-strain triangle kinematics shared by the membrane energies.
 template <typename Real>
 VBD_HD constexpr Mat<Real, 3, 2> membrane_deformation_gradient(const Mat2T<Real>& Dm_inv,
                                                                const Vec3T<Real>* x) {
@@ -58,8 +59,8 @@ VBD_HD constexpr Vec2T<Real> membrane_shape_gradient(const Mat2T<Real>& Dm_inv, 
   return -(Dm_inv.row(0) + Dm_inv.row(1));
 }
 
-// PSD projection of a symmetric 2×2 matrix (closed form: with eigenvalues l₁ > 0 > l₂ the
-// result is l₁ v vᵀ = l₁ (S − l₂ I)/(l₁ − l₂)).
+/// PSD projection of a symmetric 2×2 matrix (closed form: with eigenvalues l₁ > 0 > l₂ the
+/// result is l₁ v vᵀ = l₁ (S − l₂ I)/(l₁ − l₂)).
 template <typename Real>
 VBD_HD inline Mat2T<Real> membrane_project_psd2(const Mat2T<Real>& S) {
   using std::sqrt;
@@ -75,9 +76,9 @@ VBD_HD inline Mat2T<Real> membrane_project_psd2(const Mat2T<Real>& S) {
   return (l1 / (l1 - l2)) * o;
 }
 
-// Rest data of a triangle: D_m⁻¹ in the triangle's own orthonormal frame and the rest area.
-// A degenerate triangle (zero area or coincident X₀, X₁) gives D_m⁻¹ = 0 and area 0, i.e. an
-// element with zero energy and zero forces; mesh validation is expected to reject it first.
+/// Rest data of a triangle: D_m⁻¹ in the triangle's own orthonormal frame and the rest area.
+/// A degenerate triangle (zero area or coincident X₀, X₁) gives D_m⁻¹ = 0 and area 0, i.e. an
+/// element with zero energy and zero forces; mesh validation is expected to reject it first.
 struct MembraneRest {
   Mat2T<double> Dm_inv;
   double area;
@@ -114,19 +115,19 @@ struct StVKMembrane {
   using Mat32 = Mat<Real, 3, 2>;
   static constexpr int VERTICES = 3;
   static constexpr const char* NAME = "stvk_membrane";
-  static constexpr bool RIGID_INVARIANT = true;  // traits.hpp
+  static constexpr bool RIGID_INVARIANT = true;  ///< traits.hpp
   static constexpr SurfaceKind SURFACE = SurfaceKind::triangle;
 
   struct Element {
     Index v[3];
-    Mat2 Dm_inv;  // inverse rest shape matrix in the triangle's own 2D frame
-    Real area;    // rest area
-    Real mu, lambda;  // plane-stress Lamé parameters times thickness (N/m)
-    Real k_d;         // Rayleigh damping
+    Mat2 Dm_inv;  ///< inverse rest shape matrix in the triangle's own 2D frame
+    Real area;    ///< rest area
+    Real mu, lambda;  ///< plane-stress Lamé parameters times thickness (N/m)
+    Real k_d;         ///< Rayleigh damping
   };
 
-  // Rest data computed in double from the rest positions, then cast. Throws nothing: the
-  // caller validates (a degenerate triangle yields an inert element, see membrane_rest).
+  /// Rest data computed in double from the rest positions, then cast. Throws nothing: the
+  /// caller validates (a degenerate triangle yields an inert element, see membrane_rest).
   VBD_HD static Element make_element(const Vec3d& X0, const Vec3d& X1, const Vec3d& X2,
                                      Index a, Index b, Index c, double mu, double lambda,
                                      double k_d) {
@@ -187,7 +188,7 @@ struct StVKMembrane {
     Hij = e.area * Hij;
   }
 
-  // K⁺ (see the header comment): Kd = A (δF S⁺ g_i + F δS g_i) with δF built from d.
+  /// K⁺ (see the header comment): Kd = A (δF S⁺ g_i + F δS g_i) with δF built from d.
   VBD_HD VBD_FORCE_INLINE static void damping(const Element& e, const Vec3* x, int i, const Vec3* d, Vec3& Kd,
                              Mat3& Kii) {
     const Mat32 F = detail::membrane_deformation_gradient(e.Dm_inv, x);
@@ -208,20 +209,20 @@ struct StVKMembrane {
     Kii = e.area * Kii;
   }
 
-  // ---- vertex-centric form (the solver's sweep; see StableNeoHookeanTet::Local) -----------
-  //
-  // With the other vertices o_p (p = 0, 1, local order), e_p = x_{o_p} − x_i and g_p their
-  // shape gradients, F = Σ_p e_p g_pᵀ (Σ_k g_k = 0), so the columns of F are
-  // f_c = Σ_p g_p[c] e_p and F Fᵀ = f₀f₀ᵀ + f₁f₁ᵀ; g_i = −(g₀ + g₁). The block is accumulate()'s
-  // with the area folded into the Lamé parameters (A S is the stress of (Aμ, Aλ), and
-  // (A S)⁺ = A S⁺ for A >= 0).
-  //
-  // Damped (DAMPED, k_d/h = c): with δ_p = d_{o_p} − d_i, d_k = x_k − x_k^t, the columns of δF
-  // are δf_c = Σ_p g_p[c] δ_p; δE = ½(δFᵀF + FᵀδF), and damping()'s row is
-  //   K⁺_i· d = δF (A S⁺ g_i) + F (A δS g_i),   A δS = 2Aμ δE + Aλ tr(δE) I,
-  // while K⁺_ii is the projected block: H gets the block plus c times the projected block.
-  // Padded to 8 Reals (32 bytes in float, 64 in double: a power of two, so the vectorizer loads
-  // the fields of consecutive records as strided groups).
+  /// ---- vertex-centric form (the solver's sweep; see StableNeoHookeanTet::Local) -----------
+  ///
+  /// With the other vertices o_p (p = 0, 1, local order), e_p = x_{o_p} − x_i and g_p their
+  /// shape gradients, F = Σ_p e_p g_pᵀ (Σ_k g_k = 0), so the columns of F are
+  /// f_c = Σ_p g_p[c] e_p and F Fᵀ = f₀f₀ᵀ + f₁f₁ᵀ; g_i = −(g₀ + g₁). The block is accumulate()'s
+  /// with the area folded into the Lamé parameters (A S is the stress of (Aμ, Aλ), and
+  /// (A S)⁺ = A S⁺ for A >= 0).
+  ///
+  /// Damped (DAMPED, k_d/h = c): with δ_p = d_{o_p} − d_i, d_k = x_k − x_k^t, the columns of δF
+  /// are δf_c = Σ_p g_p[c] δ_p; δE = ½(δFᵀF + FᵀδF), and damping()'s row is
+  ///   K⁺_i· d = δF (A S⁺ g_i) + F (A δS g_i),   A δS = 2Aμ δE + Aλ tr(δE) I,
+  /// while K⁺_ii is the projected block: H gets the block plus c times the projected block.
+  /// Padded to 8 Reals (32 bytes in float, 64 in double: a power of two, so the vectorizer loads
+  /// the fields of consecutive records as strided groups).
   struct alignas(8 * sizeof(Real)) Local {
     Index v[2];    // the other vertices o₀, o₁
     Real G[2][2];  // G[p] = g_{o_p}
@@ -304,13 +305,13 @@ struct StVKMembrane {
     }
   }
 
-  // All of one vertex's records in one branch-free loop (the PSD part of S by selects), which
-  // the compiler vectorizes across records: the same block as accumulate_local, summed in
-  // another order. gᵀS⁺g in closed form: with the eigenvalues l₁ ≥ l₂ of S, S⁺ = S (l₂ ≥ 0),
-  // 0 (l₁ ≤ 0), else l₁/(l₁ − l₂) (S − l₂ I) (membrane_project_psd2), so
-  // gᵀS⁺g = l₁ (gᵀSg − l₂ gᵀg)/(l₁ − l₂).
-  // DAMPED: S⁺g_i = t (S g_i − s g_i) with (t, s) = (1, 0) for l₂ >= 0, (0, 0) for l₁ <= 0,
-  // else (l₁/(l₁ − l₂), l₂): the damping row above, by selects as well.
+  /// All of one vertex's records in one branch-free loop (the PSD part of S by selects), which
+  /// the compiler vectorizes across records: the same block as accumulate_local, summed in
+  /// another order. gᵀS⁺g in closed form: with the eigenvalues l₁ ≥ l₂ of S, S⁺ = S (l₂ ≥ 0),
+  /// 0 (l₁ ≤ 0), else l₁/(l₁ − l₂) (S − l₂ I) (membrane_project_psd2), so
+  /// gᵀS⁺g = l₁ (gᵀSg − l₂ gᵀg)/(l₁ − l₂).
+  /// DAMPED: S⁺g_i = t (S g_i − s g_i) with (t, s) = (1, 0) for l₂ >= 0, (0, 0) for l₁ <= 0,
+  /// else (l₁/(l₁ − l₂), l₂): the damping row above, by selects as well.
   template <bool PROJECT, bool DAMPED = false>
   VBD_HD VBD_FORCE_INLINE static void accumulate_local_all(const Local* rec, Index n,
                                                            const Vec3& xi, const Vec3* x,
@@ -377,8 +378,8 @@ struct StVKMembrane {
     add_sums(f, H, fx, fy, fz, hxx, hyy, hzz, hxy, hxz, hyz);
   }
 
-  // The damped loop of accumulate_local_all (a separate loop so that the undamped one stays
-  // as it is).
+  /// The damped loop of accumulate_local_all (a separate loop so that the undamped one stays
+  /// as it is).
   template <bool PROJECT>
   VBD_HD VBD_FORCE_INLINE static void accumulate_local_all_damped(
       const Local* rec, Index n, const Vec3& xi, const Vec3* x, Vec3& f, SymMat3T<Real>& H,

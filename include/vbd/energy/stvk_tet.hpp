@@ -1,12 +1,13 @@
-// Saint Venant–Kirchhoff tetrahedron.
-//
-//   Ψ(F) = μ ‖E‖² + λ/2 tr(E)²,   E = ½(FᵀF − I),   energy = V Ψ(F)
-//   P = F S,   S = 2μ E + λ tr(E) I
-//   (∂²E/∂x_i∂x_j) = V [ (g_jᵀ S g_i) I + μ (F g_j)(F g_i)ᵀ + μ (g_i·g_j) F Fᵀ + λ (F g_i)(F g_j)ᵀ ]
-//
-// (Sifakis & Barbič, "FEM simulation of 3D deformable solids", SIGGRAPH course 2012.)
-// The diagonal block is indefinite under compression (the first term); the PSD option clamps
-// its eigenvalues.
+/// \file
+/// Saint Venant–Kirchhoff tetrahedron.
+///
+///   Ψ(F) = μ ‖E‖² + λ/2 tr(E)²,   E = ½(FᵀF − I),   energy = V Ψ(F)
+///   P = F S,   S = 2μ E + λ tr(E) I
+///   (∂²E/∂x_i∂x_j) = V [ (g_jᵀ S g_i) I + μ (F g_j)(F g_i)ᵀ + μ (g_i·g_j) F Fᵀ + λ (F g_i)(F g_j)ᵀ ]
+///
+/// (Sifakis & Barbič, "FEM simulation of 3D deformable solids", SIGGRAPH course 2012.)
+/// The diagonal block is indefinite under compression (the first term); the PSD option clamps
+/// its eigenvalues.
 #pragma once
 
 #include "vbd/energy/tet_common.hpp"
@@ -22,17 +23,17 @@ struct StVKTet {
   using Mat3 = Mat3T<Real>;
   static constexpr int VERTICES = 4;
   static constexpr const char* NAME = "stvk_tet";
-  static constexpr bool RIGID_INVARIANT = true;  // traits.hpp
+  static constexpr bool RIGID_INVARIANT = true;  ///< traits.hpp
   static constexpr SurfaceKind SURFACE = SurfaceKind::tetrahedron;
 
   struct Element {
     Index v[4];
-    Mat3 Dm_inv;  // inverse rest shape matrix
-    Real volume;  // rest volume
+    Mat3 Dm_inv;  ///< inverse rest shape matrix
+    Real volume;  ///< rest volume
     Real mu, lambda;
-    Real k_d;  // Rayleigh damping
+    Real k_d;  ///< Rayleigh damping
   };
-  // λ/μ of the material (traits.hpp).
+  /// λ/μ of the material (traits.hpp).
   static double lame_ratio(const Element& e) {
     return e.mu > Real(0) ? double(e.lambda) / double(e.mu) : 0.0;
   }
@@ -77,9 +78,9 @@ struct StVKTet {
     Hij = e.volume * Hij;
   }
 
-  // Damping matrix K⁺: the Hessian with S replaced by its PSD projection S⁺ in the
-  // geometric term, ∂P⁺ = δF S⁺ + F (2μ δE + λ tr(δE) I), δE = ½(δFᵀF + FᵀδF). Both terms
-  // are PSD and vanish for δF = 0 (translations). Equal to the Hessian when S is PSD.
+  /// Damping matrix K⁺: the Hessian with S replaced by its PSD projection S⁺ in the
+  /// geometric term, ∂P⁺ = δF S⁺ + F (2μ δE + λ tr(δE) I), δE = ½(δFᵀF + FᵀδF). Both terms
+  /// are PSD and vanish for δF = 0 (translations). Equal to the Hessian when S is PSD.
   VBD_HD VBD_FORCE_INLINE static void damping(const Element& e, const Vec3* x, int i, const Vec3* d, Vec3& Kd,
                              Mat3& Kii) {
     const Mat3 F = detail::deformation_gradient(e.Dm_inv, x);

@@ -1,8 +1,9 @@
-// Linear tetrahedron kinematics shared by the tet energies.
-//
-// F = D_s D_m⁻¹ with D_s = [x₁−x₀, x₂−x₀, x₃−x₀]. F is linear in each vertex:
-// ∂F/∂x_i = (·) ⊗ g_i, g_i = row i−1 of D_m⁻¹ (i ≥ 1), g₀ = −(g₁+g₂+g₃). So the gradient of
-// V Ψ(F) for vertex i is V P(F) g_i, and its Hessian block (i, j) is V (∂P/∂F : (· ⊗ g_j)) g_i.
+/// \file
+/// Linear tetrahedron kinematics shared by the tet energies.
+///
+/// F = D_s D_m⁻¹ with D_s = [x₁−x₀, x₂−x₀, x₃−x₀]. F is linear in each vertex:
+/// ∂F/∂x_i = (·) ⊗ g_i, g_i = row i−1 of D_m⁻¹ (i ≥ 1), g₀ = −(g₁+g₂+g₃). So the gradient of
+/// V Ψ(F) for vertex i is V P(F) g_i, and its Hessian block (i, j) is V (∂P/∂F : (· ⊗ g_j)) g_i.
 #pragma once
 
 #include <cstddef>

@@ -1,12 +1,13 @@
-// A small, strict JSON reader (RFC 8259) for scene files: every value knows the line and
-// column where it starts, so schema errors can point at the offending text.
-//
-// Strict: no comments, no trailing commas, no NaN/Infinity literals, no duplicate keys in an
-// object, nothing but whitespace after the top-level value, strings must be valid UTF-8
-// without raw control characters. Numbers are read as doubles; one that overflows a double is
-// an error (never an Inf). Nesting is limited (JsonLimits) so hostile input cannot exhaust
-// the stack, and so are the number of values kept (JsonLimits::max_values); duplicate keys are
-// found in O(n log n). Errors are vbd::InvalidInput("NAME:LINE:COL: what was expected, what was found").
+/// \file
+/// A small, strict JSON reader (RFC 8259) for scene files: every value knows the line and
+/// column where it starts, so schema errors can point at the offending text.
+///
+/// Strict: no comments, no trailing commas, no NaN/Infinity literals, no duplicate keys in an
+/// object, nothing but whitespace after the top-level value, strings must be valid UTF-8
+/// without raw control characters. Numbers are read as doubles; one that overflows a double is
+/// an error (never an Inf). Nesting is limited (JsonLimits) so hostile input cannot exhaust
+/// the stack, and so are the number of values kept (JsonLimits::max_values); duplicate keys are
+/// found in O(n log n). Errors are vbd::InvalidInput("NAME:LINE:COL: what was expected, what was found").
 #pragma once
 
 #include <cstddef>
@@ -19,7 +20,7 @@
 
 namespace vbd {
 
-// Where a value (or an object key) starts: 1-based line and column (columns count bytes).
+/// Where a value (or an object key) starts: 1-based line and column (columns count bytes).
 struct JsonLocation {
   int line = 1;
   int column = 1;
@@ -27,18 +28,18 @@ struct JsonLocation {
 
 enum class JsonType { null, boolean, number, string, array, object };
 
-// "null", "a boolean", "a number", ... for messages.
+/// "null", "a boolean", "a number", ... for messages.
 const char* json_type_name(JsonType t);
 
 struct JsonMember;
 
-// 24 bytes: the location, a tag and one word (a bool, a double or a pointer to the string,
-// array or object on the heap), so a document of many small values costs little more than
-// its text (a std::variant of the five would take 48).
+/// 24 bytes: the location, a tag and one word (a bool, a double or a pointer to the string,
+/// array or object on the heap), so a document of many small values costs little more than
+/// its text (a std::variant of the five would take 48).
 class JsonValue {
  public:
   using Array = std::vector<JsonValue>;
-  using Object = std::vector<JsonMember>;  // in file order, keys unique
+  using Object = std::vector<JsonMember>;  ///< in file order, keys unique
 
   JsonValue() = default;
   JsonValue(const JsonValue& o);
@@ -71,17 +72,17 @@ class JsonValue {
   bool is_array() const { return type() == JsonType::array; }
   bool is_object() const { return type() == JsonType::object; }
 
-  // Accessors; the caller checks the type first (a wrong type throws std::bad_variant_access).
+  /// Accessors; the caller checks the type first (a wrong type throws std::bad_variant_access).
   bool as_bool() const { return check(JsonType::boolean).m_u.b; }
   double as_number() const { return check(JsonType::number).m_u.d; }
   const std::string& as_string() const { return *check(JsonType::string).m_u.s; }
   const Array& as_array() const { return *check(JsonType::array).m_u.a; }
   const Object& as_object() const { return *check(JsonType::object).m_u.o; }
-  // The member with this key, or nullptr (objects only; nullptr for other types).
+  /// The member with this key, or nullptr (objects only; nullptr for other types).
   const JsonValue* find(std::string_view key) const;
 
-  // Construction (used by the parser and by tests): T is std::monostate (null), bool,
-  // double, std::string, Array or Object.
+  /// Construction (used by the parser and by tests): T is std::monostate (null), bool,
+  /// double, std::string, Array or Object.
   template <typename T>
   static JsonValue make(JsonLocation at, T value);
 
@@ -155,19 +156,19 @@ JsonValue JsonValue::make(JsonLocation at, T value) {
 }
 
 struct JsonLimits {
-  int max_depth = 128;                      // nested arrays/objects
-  std::size_t max_size = 64u << 20;         // bytes of input
-  // Values in the whole document (numbers, strings, ... and the arrays and objects holding
-  // them). A scene file holds settings, not mesh data, so this stays far below what
-  // max_size bytes could spell (about 24 bytes are kept per value).
+  int max_depth = 128;                      ///< nested arrays/objects
+  std::size_t max_size = 64u << 20;         ///< bytes of input
+  /// Values in the whole document (numbers, strings, ... and the arrays and objects holding
+  /// them). A scene file holds settings, not mesh data, so this stays far below what
+  /// max_size bytes could spell (about 24 bytes are kept per value).
   std::size_t max_values = 1u << 20;
 };
 
-// Parses a whole document. `name` prefixes every error message (a file name).
+/// Parses a whole document. `name` prefixes every error message (a file name).
 JsonValue parse_json(std::string_view text, std::string_view name = "json",
                      const JsonLimits& limits = {});
 
-// "NAME:LINE:COL: " for messages about a value found in a document called NAME.
+/// "NAME:LINE:COL: " for messages about a value found in a document called NAME.
 std::string json_where(std::string_view name, JsonLocation at);
 
 }  // namespace vbd

@@ -1,15 +1,16 @@
-// JSON scene files (documented key by key in docs/scene_format.md).
-//
-//   auto desc  = vbd::read_scene("scenes/beam_sag.json");     // parse + validate
-//   auto scene = vbd::build_scene<double>(desc);               // Model, settings, contacts, ...
-//   vbd::Solver<double> solver(std::move(scene.model), scene.settings);
-//   solver.set_positions(scene.initial_positions); solver.set_velocities(scene.initial_velocities);
-//   if (scene.contacts) solver.set_contacts(scene.contacts, scene.ccd_interval);
-//
-// Reading is strict: an unknown key, a wrong type, a value out of range or non-finite is a
-// vbd::InvalidInput naming the file, line and column, the key's path (objects[2].material) and
-// what was expected. Relative mesh paths resolve against the scene file's directory; mesh
-// reader errors propagate with the mesh file's name.
+/// \file
+/// JSON scene files (documented key by key in docs/scene_format.md).
+///
+///   auto desc  = vbd::read_scene("scenes/beam_sag.json");     // parse + validate
+///   auto scene = vbd::build_scene<double>(desc);               // Model, settings, contacts, ...
+///   vbd::Solver<double> solver(std::move(scene.model), scene.settings);
+///   solver.set_positions(scene.initial_positions); solver.set_velocities(scene.initial_velocities);
+///   if (scene.contacts) solver.set_contacts(scene.contacts, scene.ccd_interval);
+///
+/// Reading is strict: an unknown key, a wrong type, a value out of range or non-finite is a
+/// vbd::InvalidInput naming the file, line and column, the key's path (objects[2].material) and
+/// what was expected. Relative mesh paths resolve against the scene file's directory; mesh
+/// reader errors propagate with the mesh file's name.
 #pragma once
 
 #include <array>
@@ -32,74 +33,74 @@ namespace vbd {
 
 // ---- the description (what the file says, validated) -------------------------------------
 
-// Vertices of one object: mesh-local indices and/or those whose placed rest position lies in
-// an axis-aligned box (inclusive). A selection that matches no vertex is an error at build.
+/// Vertices of one object: mesh-local indices and/or those whose placed rest position lies in
+/// an axis-aligned box (inclusive). A selection that matches no vertex is an error at build.
 struct SceneSelection {
   std::vector<Index> vertices;
-  std::optional<std::array<Vec3d, 2>> box;  // {min, max}, world coordinates
-  std::string where;                        // "file:line:col: objects[0].pins[1]" for errors
+  std::optional<std::array<Vec3d, 2>> box;  ///< {min, max}, world coordinates
+  std::string where;                        ///< "file:line:col: objects[0].pins[1]" for errors
 };
 
 enum class SceneObjectKind : std::uint8_t { solid, cloth, springs };
 
 enum class SceneShapeType : std::uint8_t {
-  tet_box,      // solid: make_tet_box centred at the origin
-  tet_ball,     // solid: make_tet_ball at the origin
-  tet_file,     // solid: load_tet_mesh(path)
-  cloth_grid,   // cloth: make_cloth_grid in the xz plane centred at the origin, normal +y
-  surface_file, // cloth: load_surface_mesh(path)
-  chain,        // springs: make_spring_chain from the origin
-  tet_capsule,  // solid: make_tet_capsule along y at the origin
+  tet_box,      ///< solid: make_tet_box centred at the origin
+  tet_ball,     ///< solid: make_tet_ball at the origin
+  tet_file,     ///< solid: load_tet_mesh(path)
+  cloth_grid,   ///< cloth: make_cloth_grid in the xz plane centred at the origin, normal +y
+  surface_file, ///< cloth: load_surface_mesh(path)
+  chain,        ///< springs: make_spring_chain from the origin
+  tet_capsule,  ///< solid: make_tet_capsule along y at the origin
 };
 
 struct SceneShape {
   SceneShapeType type = SceneShapeType::tet_box;
-  std::array<int, 3> cells{{1, 1, 1}};  // tet_box: nx ny nz; cloth_grid: nx ny; tet_ball,
-                                        // tet_capsule: n (across)
-  Vec3d size{{1.0, 1.0, 1.0}};          // tet_box: edge lengths; cloth_grid: size[0], size[1]
-  double radius = 0.5;                  // tet_ball, tet_capsule
-  double height = 1.0;                  // tet_capsule: between its hemispheres' centres
-  int springs = 10;                     // chain
-  double segment = 0.1;                 // chain
-  Vec3d direction{{0.0, -1.0, 0.0}};    // chain
-  std::filesystem::path path;           // files, resolved against the scene's directory
+  std::array<int, 3> cells{{1, 1, 1}};  ///< tet_box: nx ny nz; cloth_grid: nx ny; tet_ball,
+                                        ///< tet_capsule: n (across)
+  Vec3d size{{1.0, 1.0, 1.0}};          ///< tet_box: edge lengths; cloth_grid: size[0], size[1]
+  double radius = 0.5;                  ///< tet_ball, tet_capsule
+  double height = 1.0;                  ///< tet_capsule: between its hemispheres' centres
+  int springs = 10;                     ///< chain
+  double segment = 0.1;                 ///< chain
+  Vec3d direction{{0.0, -1.0, 0.0}};    ///< chain
+  std::filesystem::path path;           ///< files, resolved against the scene's directory
 };
 
-// x_world = R_n ⋯ R_1 (scale ⊙ x) + translation
+/// x_world = R_n ⋯ R_1 (scale ⊙ x) + translation
 struct SceneTransform {
   Vec3d scale{{1.0, 1.0, 1.0}};
   struct Rotation {
-    Vec3d axis;      // unit
+    Vec3d axis;      ///< unit
     double degrees;
   };
-  std::vector<Rotation> rotations;  // applied in order
+  std::vector<Rotation> rotations;  ///< applied in order
   Vec3d translation{};
   Vec3d apply(const Vec3d& x) const;
 };
 
 enum class InitialStateType : std::uint8_t {
-  rest,       // x = X
-  random,     // every free vertex uniform in the object's rest bounding box (seeded)
-  flattened,  // every free vertex projected onto the plane through the centroid ⊥ axis
-  scaled,     // x = c + scale ⊙ (X − c), c the centroid (an initial stretch or squash)
+  rest,       ///< x = X
+  random,     ///< every free vertex uniform in the object's rest bounding box (seeded)
+  flattened,  ///< every free vertex projected onto the plane through the centroid ⊥ axis
+  scaled,     ///< x = c + scale ⊙ (X − c), c the centroid (an initial stretch or squash)
 };
 
 struct SceneInitialState {
   InitialStateType type = InitialStateType::rest;
-  std::uint64_t seed = 1;     // random
-  int axis = 1;               // flattened: 0 x, 1 y, 2 z
-  Vec3d scale{{1.0, 1.0, 1.0}};  // scaled
+  std::uint64_t seed = 1;     ///< random
+  int axis = 1;               ///< flattened: 0 x, 1 y, 2 z
+  Vec3d scale{{1.0, 1.0, 1.0}};  ///< scaled
 };
 
 struct SceneAnimation {
   SceneSelection select;
-  RigidMotion motion;  // pivot in world coordinates
+  RigidMotion motion;  ///< pivot in world coordinates
 };
 
 struct SceneSprings {
-  double k = 1000.0;        // N/m
-  double k_d = 0.0;         // s
-  double vertex_mass = 0.01;  // kg
+  double k = 1000.0;        ///< N/m
+  double k_d = 0.0;         ///< s
+  double vertex_mass = 0.01;  ///< kg
 };
 
 struct SceneObject {
@@ -112,9 +113,9 @@ struct SceneObject {
   SceneTransform transform;
   std::vector<SceneSelection> pins;
   std::vector<SceneAnimation> animations;
-  Vec3d velocity{};  // initial, m/s (free vertices)
+  Vec3d velocity{};  ///< initial, m/s (free vertices)
   SceneInitialState initial_state;
-  double thickness = -1.0;  // contact thickness of the body, m; < 0: the contact d_hat
+  double thickness = -1.0;  ///< contact thickness of the body, m; < 0: the contact d_hat
   std::string where;
 };
 
@@ -122,67 +123,67 @@ enum class SceneColliderType : std::uint8_t { plane, world_box, sphere, box, mes
 
 struct SceneCollider {
   SceneColliderType type = SceneColliderType::plane;
-  Vec3d point{};                       // plane
-  Vec3d normal{{0.0, 1.0, 0.0}};       // plane (unit)
-  Vec3d min{}, max{};                  // world_box, box
-  Vec3d center{};                      // sphere
-  double radius = 0.5;                 // sphere
-  int subdivisions = 3;                // sphere: icosphere levels
-  std::filesystem::path path;          // mesh
-  SceneTransform transform;            // mesh
-  std::optional<double> k_c, mu_c;     // plane / world_box: override contact.k_c / mu_c
+  Vec3d point{};                       ///< plane
+  Vec3d normal{{0.0, 1.0, 0.0}};       ///< plane (unit)
+  Vec3d min{}, max{};                  ///< world_box, box
+  Vec3d center{};                      ///< sphere
+  double radius = 0.5;                 ///< sphere
+  int subdivisions = 3;                ///< sphere: icosphere levels
+  std::filesystem::path path;          ///< mesh
+  SceneTransform transform;            ///< mesh
+  std::optional<double> k_c, mu_c;     ///< plane / world_box: override contact.k_c / mu_c
   std::string where;
 };
 
 struct SceneContact {
-  ContactParams params;      // k_c, mu_c, eps_v, d_hat, self_contact, body_contact
-  int ccd_interval = 1;      // CCD every n sweeps, 0: DCD only
-  std::string d_hat_where;   // "file:line:col: contact.d_hat" when given, for build errors
+  ContactParams params;      ///< k_c, mu_c, eps_v, d_hat, self_contact, body_contact
+  int ccd_interval = 1;      ///< CCD every n sweeps, 0: DCD only
+  std::string d_hat_where;   ///< "file:line:col: contact.d_hat" when given, for build errors
 };
 
 struct SceneOutput {
-  std::string directory;     // empty: no frame files; relative: to the working directory
-  std::string format = "obj";  // "obj" or "ply"
+  std::string directory;     ///< empty: no frame files; relative: to the working directory
+  std::string format = "obj";  ///< "obj" or "ply"
 };
 
 struct SceneDescription {
   std::string name;
   std::string description;
-  std::filesystem::path file;  // the scene file (for messages)
+  std::filesystem::path file;  ///< the scene file (for messages)
   int frames = 120;
   double fps = 60.0;
   int substeps = 1;
-  // Which solver runs the scene: "cpu" (vbd::Solver), "cuda" (vbd::cuda::CudaSolver on a GPU)
-  // or "omp" (the device backend on Thrust's OpenMP system); empty: not set (the program's
-  // default, cpu).
+  /// Which solver runs the scene: "cpu" (vbd::Solver), "cuda" (vbd::cuda::CudaSolver on a GPU)
+  /// or "omp" (the device backend on Thrust's OpenMP system); empty: not set (the program's
+  /// default, cpu).
   std::string backend;
-  SolverSettings solver;       // gravity included
+  SolverSettings solver;       ///< gravity included
   SceneContact contact;
-  bool contact_given = false;  // a "contact" section is present
+  bool contact_given = false;  ///< a "contact" section is present
   std::vector<SceneObject> objects;
   std::vector<SceneCollider> colliders;
   SceneOutput output;
 };
 
-// Parses and validates a scene document; `name` (the file name) prefixes errors and `base`
-// resolves relative mesh paths.
+/// Parses and validates a scene document; `name` (the file name) prefixes errors and `base`
+/// resolves relative mesh paths.
 SceneDescription parse_scene(std::string_view json_text, std::string_view name,
                              const std::filesystem::path& base = {});
-// Reads the file and parses it (relative mesh paths against the file's directory).
+/// Reads the file and parses it (relative mesh paths against the file's directory).
 SceneDescription read_scene(const std::filesystem::path& path);
 
 // ---- size -------------------------------------------------------------------------------------
 
-// Caps on a whole scene (every object and collider together), so that many objects each
-// within its own cap cannot together exhaust memory. build_scene refuses a scene above them
-// before allocating its model, naming the cap.
+/// Caps on a whole scene (every object and collider together), so that many objects each
+/// within its own cap cannot together exhaust memory. build_scene refuses a scene above them
+/// before allocating its model, naming the cap.
 inline constexpr std::uint64_t max_scene_vertices = 4'000'000;
-inline constexpr std::uint64_t max_scene_elements = 16'000'000;  // tets, triangles, hinges, springs
+inline constexpr std::uint64_t max_scene_elements = 16'000'000;  ///< tets, triangles, hinges, springs
 
-// Vertices and elements a scene will have, and a rough estimate of the memory its model and
-// solver take (bytes). Built-in shapes are counted exactly (elements: an upper bound); a mesh
-// file is counted from its size (at most one vertex per 8 bytes and one element per 8 bytes
-// of text), so `exact` is false when there is one.
+/// Vertices and elements a scene will have, and a rough estimate of the memory its model and
+/// solver take (bytes). Built-in shapes are counted exactly (elements: an upper bound); a mesh
+/// file is counted from its size (at most one vertex per 8 bytes and one element per 8 bytes
+/// of text), so `exact` is false when there is one.
 struct SceneSize {
   std::uint64_t vertices = 0;
   std::uint64_t elements = 0;
@@ -190,12 +191,12 @@ struct SceneSize {
   bool exact = true;
 };
 SceneSize estimate_scene_size(const SceneDescription& description);
-// The rough bytes estimate for a model of this size.
+/// The rough bytes estimate for a model of this size.
 std::uint64_t estimate_model_bytes(std::uint64_t vertices, std::uint64_t elements);
 
 // ---- the built scene ------------------------------------------------------------------------
 
-// Where an object landed in the model, and its placed rest mesh (one of the three).
+/// Where an object landed in the model, and its placed rest mesh (one of the three).
 struct BuiltObject {
   std::string name;
   SceneObjectKind kind;
@@ -208,18 +209,18 @@ struct BuiltObject {
 
 template <typename Real>
 struct BuiltScene {
-  Model<Real> model;                            // finalized
-  SolverSettings settings;                      // the file's solver settings and gravity
-  std::shared_ptr<ContactSet<Real>> contacts;   // null: no mesh collider, no self/body contact
+  Model<Real> model;                            ///< finalized
+  SolverSettings settings;                      ///< the file's solver settings and gravity
+  std::shared_ptr<ContactSet<Real>> contacts;   ///< null: no mesh collider, no self/body contact
   int ccd_interval = 1;
   int frames = 120;
   double fps = 60.0;
   int substeps = 1;
   SceneOutput output;
-  std::vector<Vec3d> initial_positions;   // #V (rest positions unless initial_state says)
-  std::vector<Vec3d> initial_velocities;  // #V
+  std::vector<Vec3d> initial_positions;   ///< #V (rest positions unless initial_state says)
+  std::vector<Vec3d> initial_velocities;  ///< #V
   std::vector<BuiltObject> objects;
-  std::vector<TriMesh> collider_meshes;   // the ContactSet's colliders, in world coordinates
+  std::vector<TriMesh> collider_meshes;   ///< the ContactSet's colliders, in world coordinates
 };
 
 template <typename Real>

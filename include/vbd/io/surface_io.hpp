@@ -1,22 +1,23 @@
-// Surface (triangle) mesh input and output.
-//
-// load_surface_mesh reads OBJ, PLY, STL, glTF / GLB, FBX and every other format assimp knows
-// when vbd is built with VBD_WITH_ASSIMP (see <vbd/config.hpp>); without assimp it reads OBJ
-// with the built-in reader and rejects other formats with a message saying so. The built-in
-// OBJ reader (parse_obj / read_obj) is always available.
-//
-// Every mesh read goes through the same steps, in this order:
-//   1. each mesh instance of the scene is placed by its node transform (assimp) and all are
-//      merged into one TriMesh (merge_meshes), polygons fan-triangulated (triangulate);
-//   2. positions are mapped x' = transform · (scale · x) (homogeneous, row-major 4×4); a
-//      transform that mirrors (negative determinant) also flips the winding, so faces that
-//      were counter-clockwise seen from outside stay so;
-//   3. weld: vertices at identical positions are merged, then (weld_tolerance > 0) vertices
-//      closer than weld_tolerance; triangles that lose a vertex to welding are dropped;
-//   4. vertices no triangle uses are removed (the others keep their order).
-// Errors are vbd::InvalidInput naming the file (and the line, for the built-in OBJ reader):
-//   "cube.obj:12: face vertex index 9 out of range (8 vertices defined)".
-// No assimp type appears in this header.
+/// \file
+/// Surface (triangle) mesh input and output.
+///
+/// load_surface_mesh reads OBJ, PLY, STL, glTF / GLB, FBX and every other format assimp knows
+/// when vbd is built with VBD_WITH_ASSIMP (see <vbd/config.hpp>); without assimp it reads OBJ
+/// with the built-in reader and rejects other formats with a message saying so. The built-in
+/// OBJ reader (parse_obj / read_obj) is always available.
+///
+/// Every mesh read goes through the same steps, in this order:
+///   1. each mesh instance of the scene is placed by its node transform (assimp) and all are
+///      merged into one TriMesh (merge_meshes), polygons fan-triangulated (triangulate);
+///   2. positions are mapped x' = transform · (scale · x) (homogeneous, row-major 4×4); a
+///      transform that mirrors (negative determinant) also flips the winding, so faces that
+///      were counter-clockwise seen from outside stay so;
+///   3. weld: vertices at identical positions are merged, then (weld_tolerance > 0) vertices
+///      closer than weld_tolerance; triangles that lose a vertex to welding are dropped;
+///   4. vertices no triangle uses are removed (the others keep their order).
+/// Errors are vbd::InvalidInput naming the file (and the line, for the built-in OBJ reader):
+///   "cube.obj:12: face vertex index 9 out of range (8 vertices defined)".
+/// No assimp type appears in this header.
 #pragma once
 
 #include <array>
@@ -32,57 +33,57 @@
 namespace vbd {
 
 struct SurfaceReadOptions {
-  // Merge vertices at identical positions (assimp's JoinIdenticalVertices with normals,
-  // texture coordinates and colors removed first, then across meshes). STL files, which
-  // store every triangle with its own three vertices, need it to become a connected surface.
+  /// Merge vertices at identical positions (assimp's JoinIdenticalVertices with normals,
+  /// texture coordinates and colors removed first, then across meshes). STL files, which
+  /// store every triangle with its own three vertices, need it to become a connected surface.
   bool weld = true;
-  // > 0: also merge vertices closer than this distance (in output units, after scale and
-  // transform). Needs weld.
+  /// > 0: also merge vertices closer than this distance (in output units, after scale and
+  /// transform). Needs weld.
   double weld_tolerance = 0.0;
-  // Fan-triangulate polygons. false: a face with more than 3 vertices is an error.
+  /// Fan-triangulate polygons. false: a face with more than 3 vertices is an error.
   bool triangulate = true;
-  // All mesh instances of the scene, each placed by its node transform, in one TriMesh.
-  // false: only the first mesh instance (depth-first in the node graph).
+  /// All mesh instances of the scene, each placed by its node transform, in one TriMesh.
+  /// false: only the first mesh instance (depth-first in the node graph).
   bool merge_meshes = true;
-  // Unit scale applied to file coordinates first (0.01: centimetres to metres).
+  /// Unit scale applied to file coordinates first (0.01: centimetres to metres).
   double scale = 1.0;
-  // Row-major 4×4 applied after the scale: x' = T · [scale · x; 1] (last row 0 0 0 1).
+  /// Row-major 4×4 applied after the scale: x' = T · [scale · x; 1] (last row 0 0 0 1).
   std::array<double, 16> transform = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
 };
 
-// What a reader did besides returning the mesh.
+/// What a reader did besides returning the mesh.
 struct SurfaceReadInfo {
-  std::size_t meshes = 0;                 // mesh instances merged
-  std::size_t welded_vertices = 0;        // vertices removed by vbd's weld (not assimp's)
-  std::size_t dropped_triangles = 0;      // triangles repeating a vertex (after welding), removed
-  std::size_t skipped_primitives = 0;     // points and lines, ignored
-  std::size_t unreferenced_vertices = 0;  // vertices no triangle uses, removed
+  std::size_t meshes = 0;                 ///< mesh instances merged
+  std::size_t welded_vertices = 0;        ///< vertices removed by vbd's weld (not assimp's)
+  std::size_t dropped_triangles = 0;      ///< triangles repeating a vertex (after welding), removed
+  std::size_t skipped_primitives = 0;     ///< points and lines, ignored
+  std::size_t unreferenced_vertices = 0;  ///< vertices no triangle uses, removed
 };
 
-// True when load_surface_mesh goes through assimp (VBD_WITH_ASSIMP).
+/// True when load_surface_mesh goes through assimp (VBD_WITH_ASSIMP).
 bool surface_io_uses_assimp();
 
-// Built-in OBJ reader: "v x y z [w]" (extra color values allowed), "f" with "i", "i/t",
-// "i//n" or "i/t/n" items, 1-based or negative (relative) indices, polygons fan-triangulated;
-// other statements (vt, vn, l, p, o, g, s, usemtl, mtllib, ...) are ignored, lines and
-// points counted as skipped primitives. `name` is only used in messages.
+/// Built-in OBJ reader: "v x y z [w]" (extra color values allowed), "f" with "i", "i/t",
+/// "i//n" or "i/t/n" items, 1-based or negative (relative) indices, polygons fan-triangulated;
+/// other statements (vt, vn, l, p, o, g, s, usemtl, mtllib, ...) are ignored, lines and
+/// points counted as skipped primitives. `name` is only used in messages.
 TriMesh parse_obj(std::string_view content, std::string_view name,
                   const SurfaceReadOptions& options = {}, SurfaceReadInfo* info = nullptr);
 TriMesh read_obj(const std::filesystem::path& path, const SurfaceReadOptions& options = {},
                  SurfaceReadInfo* info = nullptr);
 
-// Reads any supported surface format (see the top of this file).
+/// Reads any supported surface format (see the top of this file).
 TriMesh load_surface_mesh(const std::filesystem::path& path, const SurfaceReadOptions& options = {},
                           SurfaceReadInfo* info = nullptr);
 
-// Writers. `x`: empty, or #V positions written instead of mesh.X (a frame of a simulation).
-// Doubles are written in their shortest exact form. InvalidInput for out-of-range indices, a
-// wrong-sized `x` or an output path that cannot be opened; std::runtime_error when writing
-// fails.
+/// Writers. `x`: empty, or #V positions written instead of mesh.X (a frame of a simulation).
+/// Doubles are written in their shortest exact form. InvalidInput for out-of-range indices, a
+/// wrong-sized `x` or an output path that cannot be opened; std::runtime_error when writing
+/// fails.
 void write_obj(std::ostream& out, const TriMesh& mesh, std::span<const Vec3d> x = {});
 void write_obj(const std::filesystem::path& path, const TriMesh& mesh,
                std::span<const Vec3d> x = {});
-// ASCII PLY with double vertex properties and an int vertex_indices list.
+/// ASCII PLY with double vertex properties and an int vertex_indices list.
 void write_ply(std::ostream& out, const TriMesh& mesh, std::span<const Vec3d> x = {});
 void write_ply(const std::filesystem::path& path, const TriMesh& mesh,
                std::span<const Vec3d> x = {});

@@ -1,18 +1,19 @@
-// atan2 by argument reduction and a polynomial: branch free (selects only, so a loop over it
-// vectorizes), inlinable, and within a few ulps of std::atan2 for finite arguments.
-//
-// Reduction. With a = |x|, b = |y|, t = min(a, b)/max(a, b) ∈ [0, 1]; for t > tan(π/8) the
-// identity atan t = π/4 + atan((t − 1)/(t + 1)) maps t into [−tan(π/8), tan(π/8)]. There
-//   atan t = t + t³ g(t²),
-// with g the polynomial interpolating (atan √u − √u)/u^{3/2} at Chebyshev nodes of
-// u ∈ [0, tan²(π/8)] (degree 10 for double: relative error of the reduced atan 7e-18; degree 4
-// for float: 2.3e-9; coefficients from scripts/atan_coefficients.py in 60-digit arithmetic).
-// Then atan(b/a) = π/2 − atan(a/b) when b > a, and the quadrant follows from the signs:
-// π − r for a negative sign bit of x (so x = −0 gives π like std::atan2), and the sign of y.
-//
-// Special values: atan2(±0, +0) = ±0, atan2(±0, −0) = ±π (as std::atan2); a NaN argument gives
-// NaN. Infinite arguments are not supported (atan2(∞, ∞) is NaN here, π/4 for std::atan2), nor
-// magnitudes above half the largest finite value (the reduction forms |x| + |y|).
+/// \file
+/// atan2 by argument reduction and a polynomial: branch free (selects only, so a loop over it
+/// vectorizes), inlinable, and within a few ulps of std::atan2 for finite arguments.
+///
+/// Reduction. With a = |x|, b = |y|, t = min(a, b)/max(a, b) ∈ [0, 1]; for t > tan(π/8) the
+/// identity atan t = π/4 + atan((t − 1)/(t + 1)) maps t into [−tan(π/8), tan(π/8)]. There
+///   atan t = t + t³ g(t²),
+/// with g the polynomial interpolating (atan √u − √u)/u^{3/2} at Chebyshev nodes of
+/// u ∈ [0, tan²(π/8)] (degree 10 for double: relative error of the reduced atan 7e-18; degree 4
+/// for float: 2.3e-9; coefficients from scripts/atan_coefficients.py in 60-digit arithmetic).
+/// Then atan(b/a) = π/2 − atan(a/b) when b > a, and the quadrant follows from the signs:
+/// π − r for a negative sign bit of x (so x = −0 gives π like std::atan2), and the sign of y.
+///
+/// Special values: atan2(±0, +0) = ±0, atan2(±0, −0) = ±π (as std::atan2); a NaN argument gives
+/// NaN. Infinite arguments are not supported (atan2(∞, ∞) is NaN here, π/4 for std::atan2), nor
+/// magnitudes above half the largest finite value (the reduction forms |x| + |y|).
 #pragma once
 
 #include <cmath>
@@ -29,7 +30,7 @@ struct Atan2Poly;
 template <>
 struct Atan2Poly<double> {
   static constexpr int N = 11;
-  // a function-local array: usable in CUDA device code, unlike a static data member
+  /// a function-local array: usable in CUDA device code, unlike a static data member
   VBD_HD static constexpr double coef(int k) {
     constexpr double c[N] = {-0.3333333333333333,  0.1999999999999552,
                              -0.14285714284666542, 0.11111111015256361,
@@ -50,8 +51,8 @@ struct Atan2Poly<float> {
   }
 };
 
-// Σ_k c_k u^k by Horner's rule, written out (a fold, no loop): a loop here would be an inner
-// loop of the caller's vectorized loop, which blocks its if-conversion.
+/// Σ_k c_k u^k by Horner's rule, written out (a fold, no loop): a loop here would be an inner
+/// loop of the caller's vectorized loop, which blocks its if-conversion.
 template <typename Real, std::size_t... K>
 VBD_HD VBD_FORCE_INLINE Real horner(Real u, std::index_sequence<K...>) {
   using P = Atan2Poly<Real>;

@@ -1,5 +1,6 @@
-// Small dense kernels: 2×2/3×3 determinants, adjugate solves, symmetric eigen-decomposition
-// and PSD projection. All allocation free and usable in device code.
+/// \file
+/// Small dense kernels: 2×2/3×3 determinants, adjugate solves, symmetric eigen-decomposition
+/// and PSD projection. All allocation free and usable in device code.
 #pragma once
 
 #include <cmath>
@@ -19,7 +20,7 @@ VBD_HD constexpr Real determinant(const Mat2T<Real>& a) {
   return a.m[0][0] * a.m[1][1] - a.m[0][1] * a.m[1][0];
 }
 
-// Cofactor matrix: ∂det(F)/∂F. Its columns are f1×f2, f2×f0, f0×f1 (f_k the columns of F).
+/// Cofactor matrix: ∂det(F)/∂F. Its columns are f1×f2, f2×f0, f0×f1 (f_k the columns of F).
 template <typename Real>
 VBD_HD constexpr Mat3T<Real> cofactor(const Mat3T<Real>& a) {
   Mat3T<Real> c{};
@@ -35,7 +36,7 @@ VBD_HD constexpr Mat3T<Real> cofactor(const Mat3T<Real>& a) {
   return c;
 }
 
-// Inverse through the adjugate; the caller checks the determinant first.
+/// Inverse through the adjugate; the caller checks the determinant first.
 template <typename Real>
 VBD_HD constexpr Mat3T<Real> inverse(const Mat3T<Real>& a, Real det) {
   const Mat3T<Real> c = cofactor(a);
@@ -60,12 +61,12 @@ VBD_HD constexpr Mat2T<Real> inverse(const Mat2T<Real>& a) {
   return o;
 }
 
-// Solves H dx = f with the adjugate of a symmetric 3×3 H. Returns false (dx untouched) when
-// H is numerically singular: ‖adj H‖_F <= eps ‖H‖_F² (rank <= 1) or
-// |det H| <= eps · ‖H‖_F · ‖adj H‖_F, i.e. (up to a factor of order one) when
-// |λ_min| / |λ_max| <= eps. This is the scale-free form of docs/method.md §2's
-// |det H| <= ε test; unlike |det H| <= eps ‖H‖³ it accepts well-posed but anisotropic blocks
-// (a stiff spring or contact on a light vertex: λ_max/λ_min ~ 1e6).
+/// Solves H dx = f with the adjugate of a symmetric 3×3 H. Returns false (dx untouched) when
+/// H is numerically singular: ‖adj H‖_F <= eps ‖H‖_F² (rank <= 1) or
+/// |det H| <= eps · ‖H‖_F · ‖adj H‖_F, i.e. (up to a factor of order one) when
+/// |λ_min| / |λ_max| <= eps. This is the scale-free form of docs/method.md §2's
+/// |det H| <= ε test; unlike |det H| <= eps ‖H‖³ it accepts well-posed but anisotropic blocks
+/// (a stiff spring or contact on a light vertex: λ_max/λ_min ~ 1e6).
 template <typename Real>
 VBD_HD inline bool solve_symmetric3(const Mat3T<Real>& H, const Vec3T<Real>& f, Real eps,
                                     Vec3T<Real>& dx) {
@@ -96,9 +97,9 @@ VBD_HD inline bool solve_symmetric3(const Mat3T<Real>& H, const Vec3T<Real>& f, 
   return true;
 }
 
-// Eigen-decomposition of a symmetric 3×3 matrix by cyclic Jacobi rotations:
-// A = Q diag(w) Qᵀ, columns of Q are the eigenvectors. Converges to working precision in a
-// handful of sweeps; robust for repeated eigenvalues.
+/// Eigen-decomposition of a symmetric 3×3 matrix by cyclic Jacobi rotations:
+/// A = Q diag(w) Qᵀ, columns of Q are the eigenvectors. Converges to working precision in a
+/// handful of sweeps; robust for repeated eigenvalues.
 template <typename Real>
 VBD_HD inline void symmetric_eigen3(const Mat3T<Real>& A, Vec3T<Real>& w, Mat3T<Real>& Q) {
   using std::abs;
@@ -140,8 +141,8 @@ VBD_HD inline void symmetric_eigen3(const Mat3T<Real>& A, Vec3T<Real>& w, Mat3T<
   w = Vec3T<Real>{{a.m[0][0], a.m[1][1], a.m[2][2]}};
 }
 
-// True when every principal minor of the symmetric A is >= 0, which is exactly A ⪰ 0.
-// A few multiplies: lets project_psd skip its eigen-solve for blocks that are already PSD.
+/// True when every principal minor of the symmetric A is >= 0, which is exactly A ⪰ 0.
+/// A few multiplies: lets project_psd skip its eigen-solve for blocks that are already PSD.
 template <typename Real>
 VBD_HD inline bool is_psd3(const Mat3T<Real>& A) {
   const Real m01 = A.m[0][0] * A.m[1][1] - A.m[0][1] * A.m[1][0];
@@ -151,7 +152,7 @@ VBD_HD inline bool is_psd3(const Mat3T<Real>& A) {
          m01 >= Real(0) && m02 >= Real(0) && m12 >= Real(0) && determinant(A) >= Real(0);
 }
 
-// Projects a symmetric 3×3 matrix onto the PSD cone (negative eigenvalues clamped to 0).
+/// Projects a symmetric 3×3 matrix onto the PSD cone (negative eigenvalues clamped to 0).
 template <typename Real>
 VBD_HD inline Mat3T<Real> project_psd(const Mat3T<Real>& A) {
   if (is_psd3(A)) return A;
@@ -165,9 +166,9 @@ VBD_HD inline Mat3T<Real> project_psd(const Mat3T<Real>& A) {
   return o;
 }
 
-// Symmetric 3×3 accumulator holding the six distinct entries: rank-one updates cost six
-// multiply-adds instead of nine. The vertex-centric element kernels sum an incident
-// element's block into it and the solver expands it once per vertex.
+/// Symmetric 3×3 accumulator holding the six distinct entries: rank-one updates cost six
+/// multiply-adds instead of nine. The vertex-centric element kernels sum an incident
+/// element's block into it and the solver expands it once per vertex.
 template <typename Real>
 struct SymMat3T {
   Real xx, yy, zz, xy, xz, yz;
@@ -175,7 +176,7 @@ struct SymMat3T {
     return {Real(0), Real(0), Real(0), Real(0), Real(0), Real(0)};
   }
 };
-// a += s u uᵀ
+/// a += s u uᵀ
 template <typename Real>
 VBD_HD constexpr void add_outer(SymMat3T<Real>& a, Real s, const Vec3T<Real>& u) {
   const Real s0 = s * u[0], s1 = s * u[1], s2 = s * u[2];
@@ -192,8 +193,8 @@ VBD_HD constexpr void add_diagonal(SymMat3T<Real>& a, Real s) {
   a.yy += s;
   a.zz += s;
 }
-// f += (fx, fy, fz) and a += the symmetric block (xx, yy, zz, xy, xz, yz): the scalar sums of a
-// vectorized record loop (an `omp simd` reduction takes scalars, not structs) added back.
+/// f += (fx, fy, fz) and a += the symmetric block (xx, yy, zz, xy, xz, yz): the scalar sums of a
+/// vectorized record loop (an `omp simd` reduction takes scalars, not structs) added back.
 template <typename Real>
 VBD_HD constexpr void add_sums(Vec3T<Real>& f, SymMat3T<Real>& a, Real fx, Real fy, Real fz,
                                Real xx, Real yy, Real zz, Real xy, Real xz, Real yz) {
@@ -207,7 +208,7 @@ VBD_HD constexpr void add_sums(Vec3T<Real>& f, SymMat3T<Real>& a, Real fx, Real 
   a.xz += xz;
   a.yz += yz;
 }
-// H += a (all nine entries).
+/// H += a (all nine entries).
 template <typename Real>
 VBD_HD constexpr void add_to(Mat3T<Real>& H, const SymMat3T<Real>& a) {
   H.m[0][0] += a.xx;
@@ -221,7 +222,7 @@ VBD_HD constexpr void add_to(Mat3T<Real>& H, const SymMat3T<Real>& a) {
   H.m[2][1] += a.yz;
 }
 
-// [c]× such that [c]× u = c × u.
+/// [c]× such that [c]× u = c × u.
 template <typename Real>
 VBD_HD constexpr Mat3T<Real> cross_matrix(const Vec3T<Real>& c) {
   Mat3T<Real> o{};

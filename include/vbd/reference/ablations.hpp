@@ -1,34 +1,35 @@
-// Ablations of VBD for one implicit Euler step: Jacobi VBD (every vertex block at once, no
-// coloring) and plain gradient descent on G. Both iterate on a Solver that has begun a step
-// (begin_step), so they minimize exactly the same G as its colored Gauss–Seidel sweeps and
-// the Newton reference (newton.hpp), and their iterates can be measured with error.hpp.
-//
-// API
-//   JacobiVbd<Real> j(JacobiSettings{omega});  j.iterate(solver)   one Jacobi iteration
-//   GradientDescent<Real> gd(GradientDescentSettings{});  gd.iterate(solver)   one GD step
-//   run_jacobi_vbd(solver, n, settings), run_gradient_descent(solver, n, settings)
-// Typical loop:  solver.begin_step(h); for (...) j.iterate(solver); solver.end_step();
-//
-// Jacobi VBD. From the same iterate x, every free vertex's block step of docs/method.md §2,
-//   Δx_i = H_i⁻¹ f_i      (restricted to the vertex's line / plane as in the solver),
-// then all together x ← x + ω Δx. Near x* this is damped block Jacobi on ∇²G = A with D its
-// 3×3 diagonal blocks, which converges iff ω λ_max(D⁻¹A) < 2. λ_max(D⁻¹A) <= 2 when A is block
-// diagonally dominant (inertia-dominated steps), so ω = 1 is then at the edge and fails as soon
-// as the coupling wins (stiff meshes); the default ω = 2/3 (the classic damped-Jacobi value)
-// allows λ_max up to 3. It is the ablation of the coloring: with the colors, each
-// vertex sees its neighbours' new positions (Gauss–Seidel) and needs no relaxation. Vertices
-// with a numerically singular H_i are skipped, as in the solver. The forces include damping,
-// friction and contacts exactly as in a sweep (Solver::vertex_system).
-//
-// Gradient descent. d = −∇G(x) over the free directions, and a backtracking (Armijo) line
-// search: the first α = α₀/2^k (k <= max_halvings) with G(x + α d) <= G(x) − c α ‖d‖²,
-// where α₀ is `growth` times the last accepted α (the first call of a step: h²/m_min, the
-// exact step for the lightest vertex's inertia term). Each trial costs one evaluation of G.
-// G must be the potential of the forces: Rayleigh damping and plane friction (not gradients
-// of G) are rejected with InvalidInput.
-//
-// Both are deterministic for any thread count: per-vertex work is independent and every
-// reduction runs serially in vertex order. They allocate only on the first call (workspace).
+/// \file
+/// Ablations of VBD for one implicit Euler step: Jacobi VBD (every vertex block at once, no
+/// coloring) and plain gradient descent on G. Both iterate on a Solver that has begun a step
+/// (begin_step), so they minimize exactly the same G as its colored Gauss–Seidel sweeps and
+/// the Newton reference (newton.hpp), and their iterates can be measured with error.hpp.
+///
+/// API
+///   JacobiVbd<Real> j(JacobiSettings{omega});  j.iterate(solver)   one Jacobi iteration
+///   GradientDescent<Real> gd(GradientDescentSettings{});  gd.iterate(solver)   one GD step
+///   run_jacobi_vbd(solver, n, settings), run_gradient_descent(solver, n, settings)
+/// Typical loop:  solver.begin_step(h); for (...) j.iterate(solver); solver.end_step();
+///
+/// Jacobi VBD. From the same iterate x, every free vertex's block step of docs/method.md §2,
+///   Δx_i = H_i⁻¹ f_i      (restricted to the vertex's line / plane as in the solver),
+/// then all together x ← x + ω Δx. Near x* this is damped block Jacobi on ∇²G = A with D its
+/// 3×3 diagonal blocks, which converges iff ω λ_max(D⁻¹A) < 2. λ_max(D⁻¹A) <= 2 when A is block
+/// diagonally dominant (inertia-dominated steps), so ω = 1 is then at the edge and fails as soon
+/// as the coupling wins (stiff meshes); the default ω = 2/3 (the classic damped-Jacobi value)
+/// allows λ_max up to 3. It is the ablation of the coloring: with the colors, each
+/// vertex sees its neighbours' new positions (Gauss–Seidel) and needs no relaxation. Vertices
+/// with a numerically singular H_i are skipped, as in the solver. The forces include damping,
+/// friction and contacts exactly as in a sweep (Solver::vertex_system).
+///
+/// Gradient descent. d = −∇G(x) over the free directions, and a backtracking (Armijo) line
+/// search: the first α = α₀/2^k (k <= max_halvings) with G(x + α d) <= G(x) − c α ‖d‖²,
+/// where α₀ is `growth` times the last accepted α (the first call of a step: h²/m_min, the
+/// exact step for the lightest vertex's inertia term). Each trial costs one evaluation of G.
+/// G must be the potential of the forces: Rayleigh damping and plane friction (not gradients
+/// of G) are rejected with InvalidInput.
+///
+/// Both are deterministic for any thread count: per-vertex work is independent and every
+/// reduction runs serially in vertex order. They allocate only on the first call (workspace).
 #pragma once
 
 #include <algorithm>
@@ -46,19 +47,19 @@
 namespace vbd {
 
 struct JacobiSettings {
-  double omega = 2.0 / 3.0;  // relaxation factor, in (0, 1]: x ← x + ω Δx
+  double omega = 2.0 / 3.0;  ///< relaxation factor, in (0, 1]: x ← x + ω Δx
 };
 
 struct GradientDescentSettings {
-  double armijo = 1e-4;   // sufficient-decrease constant c
-  int max_halvings = 60;  // backtracking steps per iteration before giving up
-  double growth = 2.0;    // α₀ of the next iteration = growth × the α just accepted
+  double armijo = 1e-4;   ///< sufficient-decrease constant c
+  int max_halvings = 60;  ///< backtracking steps per iteration before giving up
+  double growth = 2.0;    ///< α₀ of the next iteration = growth × the α just accepted
 };
 
 namespace detail {
 
-// Δx = H⁻¹ f restricted to the vertex's free directions: the solver's own rule
-// (kernel::solve_vertex); false for a fixed vertex or a numerically singular block.
+/// Δx = H⁻¹ f restricted to the vertex's free directions: the solver's own rule
+/// (kernel::solve_vertex); false for a fixed vertex or a numerically singular block.
 template <typename Real>
 bool solve_restricted_block(VertexConstraint c, const Vec3T<Real>& a, const Mat3T<Real>& H,
                             const Vec3T<Real>& f, Real eps, Vec3T<Real>& dx) {
@@ -66,7 +67,7 @@ bool solve_restricted_block(VertexConstraint c, const Vec3T<Real>& a, const Mat3
   return kernel::solve_vertex(c, a, H, f, eps, dx);
 }
 
-// d restricted to the free directions of a vertex.
+/// d restricted to the free directions of a vertex.
 template <typename Real>
 Vec3T<Real> project_free(VertexConstraint c, const Vec3T<Real>& a, const Vec3T<Real>& d) {
   return kernel::project_to_subspace(c, a, d);
@@ -86,8 +87,8 @@ class JacobiVbd {
                          ", expected a value in (0, 1]");
   }
 
-  // One Jacobi iteration on the step `solver` has begun. Returns false, leaving the iterate
-  // unchanged, when some Δx_i is non-finite (non_finite_vertex() then names the first).
+  /// One Jacobi iteration on the step `solver` has begun. Returns false, leaving the iterate
+  /// unchanged, when some Δx_i is non-finite (non_finite_vertex() then names the first).
   bool iterate(Solver<Real>& solver);
 
   const JacobiSettings& settings() const { return m_settings; }
@@ -98,7 +99,7 @@ class JacobiVbd {
  private:
   JacobiSettings m_settings;
   std::vector<Vec3> m_x;
-  std::vector<unsigned char> m_flag;  // 0 moved/fixed, 1 skipped, 2 non-finite
+  std::vector<unsigned char> m_flag;  ///< 0 moved/fixed, 1 skipped, 2 non-finite
   int m_iterations = 0;
   long long m_skipped = 0;
   Index m_bad = -1;
@@ -122,12 +123,12 @@ class GradientDescent {
                          ", expected a finite value >= 1");
   }
 
-  // One gradient step with backtracking on the step `solver` has begun. Returns false,
-  // leaving the iterate unchanged, when no trial decreased G enough (converged to what G can
-  // resolve, or stalled) or the gradient is zero or non-finite.
+  /// One gradient step with backtracking on the step `solver` has begun. Returns false,
+  /// leaving the iterate unchanged, when no trial decreased G enough (converged to what G can
+  /// resolve, or stalled) or the gradient is zero or non-finite.
   bool iterate(Solver<Real>& solver);
-  // Forget the step length. iterate() does it by itself when called for another solver or
-  // after the solver's time advanced (a new step).
+  /// Forget the step length. iterate() does it by itself when called for another solver or
+  /// after the solver's time advanced (a new step).
   void reset() { m_alpha = 0.0; }
 
   const GradientDescentSettings& settings() const { return m_settings; }
@@ -143,15 +144,15 @@ class GradientDescent {
   GradientDescentSettings m_settings;
   std::vector<Vec3> m_x, m_d, m_trial;
   const Model<Real>* m_checked = nullptr;
-  const Solver<Real>* m_step_solver = nullptr;  // the step the step length belongs to
+  const Solver<Real>* m_step_solver = nullptr;  ///< the step the step length belongs to
   double m_step_time = 0.0;
   double m_alpha = 0.0, m_G = 0.0, m_gnorm = 0.0;
   int m_iterations = 0;
   long long m_evals = 0;
 };
 
-// `iterations` iterations on the step `solver` has begun; returns how many succeeded (it
-// stops at the first failure).
+/// `iterations` iterations on the step `solver` has begun; returns how many succeeded (it
+/// stops at the first failure).
 template <typename Real>
 int run_jacobi_vbd(Solver<Real>& solver, int iterations, const JacobiSettings& settings = {}) {
   JacobiVbd<Real> j(settings);

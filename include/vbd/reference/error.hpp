@@ -1,22 +1,23 @@
-// The three per-step error measures of docs/method.md §11: how far an iterate x is from x*, the exact
-// minimizer of G for the same step (from NewtonReference / newton_minimize).
-//
-// API
-//   StepError measure_step_error(Solver&, x, x_star, x_init)   all three, G and ∇G by the solver
-//   double relative_residual(r, r_init)                          ‖∇G(x)‖ / ‖∇G(x_init)‖
-//   double relative_position_error(x, x_star, x_init)           ‖x − x*‖ / ‖x* − x_init‖
-//   double relative_energy_gap(G, G_star, G_init)               (G − G*) / (G_init − G*)
-//   double safe_ratio(num, den)                                 the zero-denominator rule
-//
-// Zero denominators. When x_init already is the solution (x* = x_init, G_init = G*,
-// ∇G(x_init) = 0) a relative error has no scale. The rule, the same for all three: the error
-// is 0 when its numerator is 0 (or, for the energy gap, <= 0: x is no worse than x*), and
-// +infinity otherwise (x moved away from a solution it started on). Never NaN.
-//
-// Precision. G is evaluated by Solver::objective (sums in double, result in Real): for
-// Solver<float> the energy gap is rounding noise once it is below ~1e-6 · |G| / (G_init − G*).
-// The energy gap can be slightly negative when x is closer to the true minimizer than the
-// reference's x* (or by rounding); it is returned as is.
+/// \file
+/// The three per-step error measures of docs/method.md §11: how far an iterate x is from x*, the exact
+/// minimizer of G for the same step (from NewtonReference / newton_minimize).
+///
+/// API
+///   StepError measure_step_error(Solver&, x, x_star, x_init)   all three, G and ∇G by the solver
+///   double relative_residual(r, r_init)                          ‖∇G(x)‖ / ‖∇G(x_init)‖
+///   double relative_position_error(x, x_star, x_init)           ‖x − x*‖ / ‖x* − x_init‖
+///   double relative_energy_gap(G, G_star, G_init)               (G − G*) / (G_init − G*)
+///   double safe_ratio(num, den)                                 the zero-denominator rule
+///
+/// Zero denominators. When x_init already is the solution (x* = x_init, G_init = G*,
+/// ∇G(x_init) = 0) a relative error has no scale. The rule, the same for all three: the error
+/// is 0 when its numerator is 0 (or, for the energy gap, <= 0: x is no worse than x*), and
+/// +infinity otherwise (x moved away from a solution it started on). Never NaN.
+///
+/// Precision. G is evaluated by Solver::objective (sums in double, result in Real): for
+/// Solver<float> the energy gap is rounding noise once it is below ~1e-6 · |G| / (G_init − G*).
+/// The energy gap can be slightly negative when x is closer to the true minimizer than the
+/// reference's x* (or by rounding); it is returned as is.
 #pragma once
 
 #include <cmath>
@@ -31,17 +32,17 @@
 namespace vbd {
 
 struct StepError {
-  double residual = 0.0;        // ‖∇G(x)‖ / ‖∇G(x_init)‖ (over free directions)
-  double position = 0.0;        // ‖x − x*‖ / ‖x* − x_init‖ (over all vertices)
-  double energy_gap = 0.0;      // (G(x) − G(x*)) / (G(x_init) − G(x*))
-  // The absolute values the ratios come from.
-  double gradient_norm = 0.0;       // ‖∇G(x)‖, N
-  double initial_gradient_norm = 0.0;  // ‖∇G(x_init)‖, N
-  double G = 0.0, G_star = 0.0, G_init = 0.0;  // J
+  double residual = 0.0;        ///< ‖∇G(x)‖ / ‖∇G(x_init)‖ (over free directions)
+  double position = 0.0;        ///< ‖x − x*‖ / ‖x* − x_init‖ (over all vertices)
+  double energy_gap = 0.0;      ///< (G(x) − G(x*)) / (G(x_init) − G(x*))
+  /// The absolute values the ratios come from.
+  double gradient_norm = 0.0;       ///< ‖∇G(x)‖, N
+  double initial_gradient_norm = 0.0;  ///< ‖∇G(x_init)‖, N
+  double G = 0.0, G_star = 0.0, G_init = 0.0;  ///< J
 };
 
-// num / den with the zero-denominator rule above: den == 0 (or den < 0, which only happens
-// for an energy gap whose reference is not a minimizer) gives 0 when num <= 0, +inf otherwise.
+/// num / den with the zero-denominator rule above: den == 0 (or den < 0, which only happens
+/// for an energy gap whose reference is not a minimizer) gives 0 when num <= 0, +inf otherwise.
 inline double safe_ratio(double num, double den) {
   if (den > 0) return num / den;
   return num <= 0 ? 0.0 : std::numeric_limits<double>::infinity();
@@ -72,7 +73,7 @@ double relative_position_error(std::span<const Vec3T<Real>> x, std::span<const V
 }
 }  // namespace detail
 
-// ‖x − x*‖ / ‖x* − x_init‖ over all vertices (#V each), accumulated in double.
+/// ‖x − x*‖ / ‖x* − x_init‖ over all vertices (#V each), accumulated in double.
 inline double relative_position_error(std::span<const Vec3d> x, std::span<const Vec3d> x_star,
                                       std::span<const Vec3d> x_init) {
   return detail::relative_position_error<double>(x, x_star, x_init);
@@ -82,12 +83,12 @@ inline double relative_position_error(std::span<const Vec3f> x, std::span<const 
   return detail::relative_position_error<float>(x, x_star, x_init);
 }
 
-// All three measures for the step `solver` has begun (begin_step called, end_step not yet):
-// G and ‖∇G‖ at x, x_star and x_init are those of Solver::objective and Solver::residual_norm
-// (the solver's own G, contacts included). x_init is the step's initial guess (the solver's
-// positions() right after begin_step). Fixed vertices are taken at their targets. The
-// solver's iterate is restored before returning. Each call costs three energy and two
-// residual evaluations (about five sweeps without the 3×3 solves).
+/// All three measures for the step `solver` has begun (begin_step called, end_step not yet):
+/// G and ‖∇G‖ at x, x_star and x_init are those of Solver::objective and Solver::residual_norm
+/// (the solver's own G, contacts included). x_init is the step's initial guess (the solver's
+/// positions() right after begin_step). Fixed vertices are taken at their targets. The
+/// solver's iterate is restored before returning. Each call costs three energy and two
+/// residual evaluations (about five sweeps without the 3×3 solves).
 template <typename Real>
 StepError measure_step_error(Solver<Real>& solver,
                              std::type_identity_t<std::span<const Vec3T<Real>>> x,

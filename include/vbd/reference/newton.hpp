@@ -1,14 +1,15 @@
-// Reference solver for one implicit Euler step: Newton's method on G (docs/method.md §1, §11) with a
-// sparse direct solve (Eigen SimplicialLDLT) and a backtracking (Armijo) line search.
-//
-// It gives x*, the exact minimizer of G for the step that a Solver has begun, so the VBD
-// iterate's error can be measured against it. Each iteration first tries the true Hessian
-// (quadratic convergence near x*); when that is not a descent direction it falls back to the
-// per-element PSD-projected Hessian, then to a shifted one.
-//
-// Covers: every element type, inertia, fixed / line / plane vertices, plane contacts.
-// Not covered (rejected with InvalidInput): Rayleigh damping and friction, which are not
-// gradients of G.
+/// \file
+/// Reference solver for one implicit Euler step: Newton's method on G (docs/method.md §1, §11) with a
+/// sparse direct solve (Eigen SimplicialLDLT) and a backtracking (Armijo) line search.
+///
+/// It gives x*, the exact minimizer of G for the step that a Solver has begun, so the VBD
+/// iterate's error can be measured against it. Each iteration first tries the true Hessian
+/// (quadratic convergence near x*); when that is not a descent direction it falls back to the
+/// per-element PSD-projected Hessian, then to a shifted one.
+///
+/// Covers: every element type, inertia, fixed / line / plane vertices, plane contacts.
+/// Not covered (rejected with InvalidInput): Rayleigh damping and friction, which are not
+/// gradients of G.
 #pragma once
 
 #include <algorithm>
@@ -25,7 +26,7 @@ namespace vbd {
 
 struct NewtonSettings {
   int max_iterations = 100;
-  double tolerance = 1e-11;  // stop at ‖∇G‖ <= tolerance · ‖∇G(x_init)‖
+  double tolerance = 1e-11;  ///< stop at ‖∇G‖ <= tolerance · ‖∇G(x_init)‖
   int max_line_search = 60;
 };
 
@@ -34,19 +35,19 @@ struct NewtonResult {
   std::vector<Vec3T<Real>> x;
   int iterations = 0;
   double initial_gradient = 0.0;
-  double gradient = 0.0;  // ‖∇G‖ at the result
+  double gradient = 0.0;  ///< ‖∇G‖ at the result
   double objective = 0.0;
   bool converged = false;
 };
 
 namespace detail {
 
-// Per vertex: the columns spanning its free directions (3, 2, 1 or 0 of them).
+/// Per vertex: the columns spanning its free directions (3, 2, 1 or 0 of them).
 template <typename Real>
 struct DofMap {
-  std::vector<int> first;            // first dof of each vertex, -1 if fixed
-  std::vector<int> count;            // 0..3
-  std::vector<Eigen::Matrix3d> basis;  // first `count` columns used
+  std::vector<int> first;            ///< first dof of each vertex, -1 if fixed
+  std::vector<int> count;            ///< 0..3
+  std::vector<Eigen::Matrix3d> basis;  ///< first `count` columns used
   int num_dofs = 0;
   template <typename ModelT>
   explicit DofMap(const ModelT& m) {
@@ -96,7 +97,7 @@ class NewtonReference {
         throw InvalidInput("NewtonReference: friction is not supported; use mu_c = 0");
   }
 
-  // G(x) in double.
+  /// G(x) in double.
   double objective(std::span<const Vec3> x) const {
     double g = 0.0;
     const double inv_h2 = 1.0 / (m_h * m_h);
@@ -111,8 +112,8 @@ class NewtonReference {
     return g + double(m_model.elastic_energy(x));
   }
 
-  // Reduced gradient (over the free dofs) and, when H is given, the reduced Hessian.
-  // mode: 0 exact, 1 per-element PSD projection.
+  /// Reduced gradient (over the free dofs) and, when H is given, the reduced Hessian.
+  /// mode: 0 exact, 1 per-element PSD projection.
   Eigen::VectorXd gradient(std::span<const Vec3> x, Eigen::SparseMatrix<double>* H = nullptr,
                            int mode = 0) const {
     const int nd = m_dofs.num_dofs;
@@ -159,9 +160,9 @@ class NewtonReference {
     return r;
   }
 
-  // Minimizes G from x_init.
-  // The tolerance is relative to max(‖∇G(x_init)‖, scale): a start that is already close
-  // (a solver's corrected initial guess) does not make it unreachable in double.
+  /// Minimizes G from x_init.
+  /// The tolerance is relative to max(‖∇G(x_init)‖, scale): a start that is already close
+  /// (a solver's corrected initial guess) does not make it unreachable in double.
   NewtonResult<Real> solve(std::span<const Vec3> x_init, const NewtonSettings& s = {},
                            double scale = 0.0) const {
     NewtonResult<Real> out;
@@ -283,9 +284,9 @@ class NewtonReference {
   detail::DofMap<Real> m_dofs;
 };
 
-// The minimizer of G for the step `solver` has begun (after begin_step), from its iterate
-// (the initial guess and its corrections), converged relative to ‖∇G‖ at the larger of the
-// iterate's and the inertial target y's.
+/// The minimizer of G for the step `solver` has begun (after begin_step), from its iterate
+/// (the initial guess and its corrections), converged relative to ‖∇G‖ at the larger of the
+/// iterate's and the inertial target y's.
 template <typename Real, typename Elements>
 NewtonResult<Real> newton_minimize(const Solver<Real, Elements>& solver,
                                    const NewtonSettings& s = {}) {
@@ -304,8 +305,8 @@ NewtonResult<Real> newton_minimize(const Solver<Real, Elements>& solver,
   return ref.solve(solver.positions(), s, ref.gradient(solver.inertial_target()).norm());
 }
 
-// Compiled once in the vbd::reference library (src/reference.cpp) for the default element
-// lists; other lists are instantiated where they are used.
+/// Compiled once in the vbd::reference library (src/reference.cpp) for the default element
+/// lists; other lists are instantiated where they are used.
 extern template class NewtonReference<float>;
 extern template class NewtonReference<double>;
 extern template NewtonResult<float> newton_minimize(const Solver<float>&, const NewtonSettings&);

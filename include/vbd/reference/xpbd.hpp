@@ -1,77 +1,78 @@
-// XPBD: the constraint-based method users pick instead of VBD, on the same Model and the same
-// step size (Macklin, Müller, Chentanez, "XPBD: position-based simulation of compliant
-// constrained dynamics", MIG 2016).
-//
-// API (mirrors Solver)
-//   XpbdSolver<Real> s(model, XpbdSettings{iterations, substeps, gravity});
-//   s.step(h) → StepReport;  s.positions(), s.velocities(), s.set_positions(x),
-//   s.set_velocities(v), s.set_kinematic_target(i, x), s.time()
-//   pieces of one substep: begin_step(h_sub), iterate() × n, end_step()
-//   constraint_counts(): what the model became
-//   tet_stability_number(h): how many substeps stiff tets need (see "Stability" below)
-//
-// Each substep of length h_s = h / substeps: predict x̃ = x^n + h_s v^n + h_s² g, set λ = 0,
-// then `iterations` Gauss–Seidel passes over every constraint in a fixed order (distance
-// constraints, tets, hinges, then the planes), each constraint j updating
-//   Δλ_j = (−C_j − α̃_j λ_j − γ_j ∇C_j·(x − x^n)) / ((1 + γ_j) Σ_i w_i ‖∇_i C_j‖² + α̃_j)
-//   x_i += w_i ∇_i C_j Δλ_j,       α̃ = α / h_s²,  γ = k_d / h_s,  w_i = 1/m_i
-// (Macklin et al. 2016, Eqs. 18 and 26; with damping β = k_d/α, which is the element's
-// stiffness-proportional Rayleigh damping for the constraint energy ½ C²/α, γ = α̃ h_s² β/h_s
-// reduces to k_d/h_s). Then v = (x − x^n)/h_s. One pass is serial and deterministic.
-//
-// Elements as constraints (energy ½ C²/α each, so with one substep and iterations → ∞ the
-// result is a stationary point of the step's G for that energy):
-//   spring            C = ‖x_a − x_b‖ − L, α = 1/k: the same energy as the Spring element,
-//                     so XPBD then converges to the same x* as the Newton reference.
-//   tet (either model) the stable Neo-Hookean constraints of Macklin & Müller, "A
-//                     constraint-based formulation of stable Neo-Hookean materials", MIG 2021:
-//                     deviatoric C_D = ‖F‖_F with α_D = 1/(V μ), hydrostatic C_H = det F − γ,
-//                     γ = 1 + μ/λ, α_H = 1/(V λ), solved together per tet (one 2×2 system,
-//                     which keeps the rest shape exactly at rest; solved one after the other
-//                     they fight every iteration). Energy μ/2 ‖F‖² + λ/2 (J − γ)²: expanding
-//                     at F = I + ε gives μ‖ε‖² + (λ − μ)/2 (tr ε)² + const, so μ = μ_L and
-//                     λ = λ_L + μ_L match the small-strain response of the user's (E, ν), the
-//                     same target the solver's elements are fitted to. The large-strain
-//                     response differs from the VBD tets (no log term; StVK tets become
-//                     Neo-Hookean): a different energy, as in practice.
-//   membrane (cloth)  distance constraints on the triangle edges (XPBD cloth as practised),
-//                     stiffness k_e = Σ_{T ∋ e} Y A_T / L_e² with Y = 4μ(λ+μ)/(λ+2μ) the
-//                     membrane's 2D Young's modulus (N/m): an equilateral triangulation then
-//                     has the membrane's Young's modulus (a triangular spring lattice has
-//                     Y = 2k/√3 and ν = 1/3, and k_e = √3/2 Y for an interior edge), but
-//                     always ν = 1/3 and no area preservation beyond that. Edge damping: the
-//                     largest k_d of the edge's triangles.
-//   dihedral hinge    C = θ − θ₀ (wrapped into (−π, π]), α = 1/(2 k̄): the same energy as
-//                     DihedralBending; degenerate hinges are skipped.
-// Fixed (pinned, kinematic) vertices have w = 0 and follow their targets; line / plane
-// vertices use the projected gradients P ∇_i C (a restricted inverse mass w P). Planes:
-// penetrating vertices are projected back to the plane after each pass, with the
-// position-based static / kinetic friction of Macklin, Müller, Chentanez, Kim, "Unified
-// particle physics for real-time applications", SIGGRAPH 2014, §6.1 (μ_s = μ_k = μ_c, on the
-// tangential motion of the substep).
-//
-// Stability of the tet constraints (measured). At rest the deviatoric and hydrostatic
-// multipliers are large and opposite (λ_D = −√3 V μ h_s², λ_H = +V μ h_s²): each tet pushes its
-// vertices by about n_s = h_s² V μ max_k w_k ‖g_k‖² element sizes one way and back, and a
-// Gauss–Seidel pass amplifies any misalignment of the two pushes from tet to tet once n_s is
-// a few units. Measured on a resting 2×2×2-cell cube (E = 1e6, ν = 0.45, h = 0.01, 20 passes,
-// 5 steps): n_s = 21 (1 substep) drifts by 14 % of its size, n_s = 5.2 (2 substeps) by 11 %,
-// n_s = 2.3 (3 substeps) by 4e-9 of it, n_s = 1.3 (4 substeps) not at all (1e-16 m).
-// n_s ~ (c h_s / ℓ)² with c = √(μ/ρ) the shear wave speed: stiff tets need substeps (Macklin &
-// Müller run this formulation with many small substeps). tet_stability_number(h) gives the
-// largest n_s for a step h; substeps = ⌈√n_s(h, 1 substep)⌉ keeps it below 1.
-//
-// Accuracy. XPBD's update assumes the primal residual M(x − x̃) − ∇Cᵀλ stays zero (Macklin et
-// al. 2016, Eq. 11 onwards), which holds only while the constraint gradients do not rotate
-// between passes: with rotating gradients its fixed point is close to, not at, the step's
-// minimizer (measured on a swinging spring chain: 1e-4 relative position error after 3000
-// passes; a chain moving along its axis reaches x* to rounding). The large rest multipliers of
-// the tet constraints make this bias visible in static states too: a bar stretched by 1 %
-// (E = 2e4, ν = 0.3, h = 1/30) contracts laterally by an effective ν of 0.19 at 5 substeps
-// (n_s ≈ 1), 0.294 at 20 and 0.298 at 40, where the VBD elements (Newton) give 0.300.
-//
-// Not representable (InvalidInput): a free vertex of mass 0 (w = ∞), tearing. Contacts between
-// meshes (ContactSet) are not part of the Model and are not handled here.
+/// \file
+/// XPBD: the constraint-based method users pick instead of VBD, on the same Model and the same
+/// step size (Macklin, Müller, Chentanez, "XPBD: position-based simulation of compliant
+/// constrained dynamics", MIG 2016).
+///
+/// API (mirrors Solver)
+///   XpbdSolver<Real> s(model, XpbdSettings{iterations, substeps, gravity});
+///   s.step(h) → StepReport;  s.positions(), s.velocities(), s.set_positions(x),
+///   s.set_velocities(v), s.set_kinematic_target(i, x), s.time()
+///   pieces of one substep: begin_step(h_sub), iterate() × n, end_step()
+///   constraint_counts(): what the model became
+///   tet_stability_number(h): how many substeps stiff tets need (see "Stability" below)
+///
+/// Each substep of length h_s = h / substeps: predict x̃ = x^n + h_s v^n + h_s² g, set λ = 0,
+/// then `iterations` Gauss–Seidel passes over every constraint in a fixed order (distance
+/// constraints, tets, hinges, then the planes), each constraint j updating
+///   Δλ_j = (−C_j − α̃_j λ_j − γ_j ∇C_j·(x − x^n)) / ((1 + γ_j) Σ_i w_i ‖∇_i C_j‖² + α̃_j)
+///   x_i += w_i ∇_i C_j Δλ_j,       α̃ = α / h_s²,  γ = k_d / h_s,  w_i = 1/m_i
+/// (Macklin et al. 2016, Eqs. 18 and 26; with damping β = k_d/α, which is the element's
+/// stiffness-proportional Rayleigh damping for the constraint energy ½ C²/α, γ = α̃ h_s² β/h_s
+/// reduces to k_d/h_s). Then v = (x − x^n)/h_s. One pass is serial and deterministic.
+///
+/// Elements as constraints (energy ½ C²/α each, so with one substep and iterations → ∞ the
+/// result is a stationary point of the step's G for that energy):
+///   spring            C = ‖x_a − x_b‖ − L, α = 1/k: the same energy as the Spring element,
+///                     so XPBD then converges to the same x* as the Newton reference.
+///   tet (either model) the stable Neo-Hookean constraints of Macklin & Müller, "A
+///                     constraint-based formulation of stable Neo-Hookean materials", MIG 2021:
+///                     deviatoric C_D = ‖F‖_F with α_D = 1/(V μ), hydrostatic C_H = det F − γ,
+///                     γ = 1 + μ/λ, α_H = 1/(V λ), solved together per tet (one 2×2 system,
+///                     which keeps the rest shape exactly at rest; solved one after the other
+///                     they fight every iteration). Energy μ/2 ‖F‖² + λ/2 (J − γ)²: expanding
+///                     at F = I + ε gives μ‖ε‖² + (λ − μ)/2 (tr ε)² + const, so μ = μ_L and
+///                     λ = λ_L + μ_L match the small-strain response of the user's (E, ν), the
+///                     same target the solver's elements are fitted to. The large-strain
+///                     response differs from the VBD tets (no log term; StVK tets become
+///                     Neo-Hookean): a different energy, as in practice.
+///   membrane (cloth)  distance constraints on the triangle edges (XPBD cloth as practised),
+///                     stiffness k_e = Σ_{T ∋ e} Y A_T / L_e² with Y = 4μ(λ+μ)/(λ+2μ) the
+///                     membrane's 2D Young's modulus (N/m): an equilateral triangulation then
+///                     has the membrane's Young's modulus (a triangular spring lattice has
+///                     Y = 2k/√3 and ν = 1/3, and k_e = √3/2 Y for an interior edge), but
+///                     always ν = 1/3 and no area preservation beyond that. Edge damping: the
+///                     largest k_d of the edge's triangles.
+///   dihedral hinge    C = θ − θ₀ (wrapped into (−π, π]), α = 1/(2 k̄): the same energy as
+///                     DihedralBending; degenerate hinges are skipped.
+/// Fixed (pinned, kinematic) vertices have w = 0 and follow their targets; line / plane
+/// vertices use the projected gradients P ∇_i C (a restricted inverse mass w P). Planes:
+/// penetrating vertices are projected back to the plane after each pass, with the
+/// position-based static / kinetic friction of Macklin, Müller, Chentanez, Kim, "Unified
+/// particle physics for real-time applications", SIGGRAPH 2014, §6.1 (μ_s = μ_k = μ_c, on the
+/// tangential motion of the substep).
+///
+/// Stability of the tet constraints (measured). At rest the deviatoric and hydrostatic
+/// multipliers are large and opposite (λ_D = −√3 V μ h_s², λ_H = +V μ h_s²): each tet pushes its
+/// vertices by about n_s = h_s² V μ max_k w_k ‖g_k‖² element sizes one way and back, and a
+/// Gauss–Seidel pass amplifies any misalignment of the two pushes from tet to tet once n_s is
+/// a few units. Measured on a resting 2×2×2-cell cube (E = 1e6, ν = 0.45, h = 0.01, 20 passes,
+/// 5 steps): n_s = 21 (1 substep) drifts by 14 % of its size, n_s = 5.2 (2 substeps) by 11 %,
+/// n_s = 2.3 (3 substeps) by 4e-9 of it, n_s = 1.3 (4 substeps) not at all (1e-16 m).
+/// n_s ~ (c h_s / ℓ)² with c = √(μ/ρ) the shear wave speed: stiff tets need substeps (Macklin &
+/// Müller run this formulation with many small substeps). tet_stability_number(h) gives the
+/// largest n_s for a step h; substeps = ⌈√n_s(h, 1 substep)⌉ keeps it below 1.
+///
+/// Accuracy. XPBD's update assumes the primal residual M(x − x̃) − ∇Cᵀλ stays zero (Macklin et
+/// al. 2016, Eq. 11 onwards), which holds only while the constraint gradients do not rotate
+/// between passes: with rotating gradients its fixed point is close to, not at, the step's
+/// minimizer (measured on a swinging spring chain: 1e-4 relative position error after 3000
+/// passes; a chain moving along its axis reaches x* to rounding). The large rest multipliers of
+/// the tet constraints make this bias visible in static states too: a bar stretched by 1 %
+/// (E = 2e4, ν = 0.3, h = 1/30) contracts laterally by an effective ν of 0.19 at 5 substeps
+/// (n_s ≈ 1), 0.294 at 20 and 0.298 at 40, where the VBD elements (Newton) give 0.300.
+///
+/// Not representable (InvalidInput): a free vertex of mass 0 (w = ∞), tearing. Contacts between
+/// meshes (ContactSet) are not part of the Model and are not handled here.
 #pragma once
 
 #include <algorithm>
@@ -91,19 +92,19 @@
 namespace vbd {
 
 struct XpbdSettings {
-  int iterations = 20;  // Gauss–Seidel passes over all constraints per substep (>= 0)
-  int substeps = 1;     // substeps per step (>= 1); each of length h / substeps
-  Vec3d gravity{{0.0, -9.81, 0.0}};  // external acceleration, m/s²
-  bool bending = true;  // dihedral hinges as bending constraints (false: drop them); read
-                        // once, by the constructor
+  int iterations = 20;  ///< Gauss–Seidel passes over all constraints per substep (>= 0)
+  int substeps = 1;     ///< substeps per step (>= 1); each of length h / substeps
+  Vec3d gravity{{0.0, -9.81, 0.0}};  ///< external acceleration, m/s²
+  bool bending = true;  ///< dihedral hinges as bending constraints (false: drop them); read
+                        ///< once, by the constructor
 };
 
-// What the model's elements became.
+/// What the model's elements became.
 struct XpbdConstraintCounts {
-  Index springs = 0;         // distance constraints from springs
-  Index membrane_edges = 0;  // distance constraints from membrane triangle edges
-  Index tets = 0;            // tets (a deviatoric + a hydrostatic constraint each)
-  Index hinges = 0;          // bending constraints
+  Index springs = 0;         ///< distance constraints from springs
+  Index membrane_edges = 0;  ///< distance constraints from membrane triangle edges
+  Index tets = 0;            ///< tets (a deviatoric + a hydrostatic constraint each)
+  Index hinges = 0;          ///< bending constraints
 };
 
 template <typename RealT>
@@ -118,37 +119,37 @@ class XpbdSolver {
   explicit XpbdSolver(ModelType model, const XpbdSettings& settings = {})
       : XpbdSolver(std::make_shared<const ModelType>(std::move(model)), settings) {}
 
-  // ---- state (as in Solver) -------------------------------------------------------------
+  /// ---- state (as in Solver) -------------------------------------------------------------
   const ModelType& model() const { return *m_model; }
   XpbdSettings& settings() { return m_settings; }
   const XpbdSettings& settings() const { return m_settings; }
   std::span<const Vec3> positions() const { return m_x; }
   std::span<const Vec3> velocities() const { return m_v; }
-  // All positions (#V); fixed vertices take them as their targets too.
+  /// All positions (#V); fixed vertices take them as their targets too.
   void set_positions(std::span<const Vec3> x);
   void set_velocities(std::span<const Vec3> v);
-  // Target a fixed vertex reaches at the next substep and keeps (kinematic groups: their
-  // motion instead).
+  /// Target a fixed vertex reaches at the next substep and keeps (kinematic groups: their
+  /// motion instead).
   void set_kinematic_target(Index v, const Vec3& x);
   double time() const { return m_time; }
   XpbdConstraintCounts constraint_counts() const { return m_counts; }
-  // max over tets of n_s = (h/substeps)² V μ max_k w_k ‖g_k‖² for a step h (see the header
-  // comment: the passes are stable at rest below about 1); 0 without tets.
+  /// max over tets of n_s = (h/substeps)² V μ max_k w_k ‖g_k‖² for a step h (see the header
+  /// comment: the passes are stable at rest below about 1); 0 without tets.
   double tet_stability_number(double h) const;
 
-  // ---- stepping -------------------------------------------------------------------------
-  // `substeps` substeps of h / substeps, `iterations` passes each. On a non-finite value the
-  // state is restored to the start of the step and the report says which vertex.
-  // iterations in the report: passes done in total (substeps × iterations when ok).
+  /// ---- stepping -------------------------------------------------------------------------
+  /// `substeps` substeps of h / substeps, `iterations` passes each. On a non-finite value the
+  /// state is restored to the start of the step and the report says which vertex.
+  /// iterations in the report: passes done in total (substeps × iterations when ok).
   StepReport step(double h);
 
-  // One substep of length h: begin_step(h), then iterate() as often as wanted, then
-  // end_step(). iterate() returns false when a position became non-finite (the state is then
-  // restored to the substep's start and end_step() must not be called).
+  /// One substep of length h: begin_step(h), then iterate() as often as wanted, then
+  /// end_step(). iterate() returns false when a position became non-finite (the state is then
+  /// restored to the substep's start and end_step() must not be called).
   void begin_step(double h);
   bool iterate();
   StepReport end_step();
-  // Predicted positions x̃ and x^n of the current substep.
+  /// Predicted positions x̃ and x^n of the current substep.
   std::span<const Vec3> inertial_target() const { return m_y; }
   std::span<const Vec3> step_start_positions() const { return m_x_prev; }
 
@@ -179,12 +180,12 @@ class XpbdSolver {
   std::vector<Distance> m_dist;
   std::vector<Tet> m_tets;
   std::vector<Hinge> m_hinges;
-  std::vector<Real> m_lambda_dist, m_lambda_tet, m_lambda_hinge;  // tets: 2 each
-  std::vector<Real> m_w;  // inverse masses (0: fixed)
+  std::vector<Real> m_lambda_dist, m_lambda_tet, m_lambda_hinge;  ///< tets: 2 each
+  std::vector<Real> m_w;  ///< inverse masses (0: fixed)
   XpbdConstraintCounts m_counts;
 
   std::vector<Vec3> m_x, m_v, m_x_prev, m_v_start, m_y, m_target;
-  std::vector<Vec3> m_x_step, m_v_step;  // start of step() (restored on failure)
+  std::vector<Vec3> m_x_step, m_v_step;  ///< start of step() (restored on failure)
   std::vector<unsigned char> m_in_contact;
   Real m_h = Real(0);
   double m_time = 0.0;

@@ -1,7 +1,8 @@
-// The two-level correction of the long-wavelength deformation (docs/method.md §16): the
-// definitions of Solver::coarse_active, forces_into, assemble_coarse and correct_coarse.
-// Included by solver.hpp; the declarations are in the Solver class, the coarse grid and its
-// dense factorization in coarse_space.hpp.
+/// \file
+/// The two-level correction of the long-wavelength deformation (docs/method.md §16): the
+/// definitions of Solver::coarse_active, forces_into, assemble_coarse and correct_coarse.
+/// Included by solver.hpp; the declarations are in the Solver class, the coarse grid and its
+/// dense factorization in coarse_space.hpp.
 #pragma once
 
 #include "vbd/solver/solver.hpp"
@@ -35,10 +36,10 @@ void Solver<Real, Elements>::forces_into(std::vector<Vec3>& f) const {
   });
 }
 
-// The coarse matrix Pᵀ H P at the current iterate: inertia M/h² and every element's exact
-// Hessian blocks (times 1 + k_d/h for a damped element, the damping force being (k_d/h) times
-// a PSD part of it), restricted to the coarse fields. Serial
-// and in element order, so it is the same for every thread count.
+/// The coarse matrix Pᵀ H P at the current iterate: inertia M/h² and every element's exact
+/// Hessian blocks (times 1 + k_d/h for a damped element, the damping force being (k_d/h) times
+/// a PSD part of it), restricted to the coarse fields. Serial
+/// and in element order, so it is the same for every thread count.
 template <typename Real, typename Elements>
 void Solver<Real, Elements>::assemble_coarse() {
   if (m_coarse_built_cells != m_settings.coarse_cells ||
@@ -157,10 +158,10 @@ void Solver<Real, Elements>::assemble_coarse() {
   }
 }
 
-// One coarse correction: d = P c with (Pᵀ H P) c = Pᵀ f, f = −∇G at x (all of the step's
-// forces, damping and lagged friction included), then x += α d with α = 1 when G still falls
-// at the end of d (f(x + d)·d ≥ 0), else the secant minimizer of G along d
-// α = f(x)·d / (f(x)·d − f(x + d)·d). Sums run in vertex order.
+/// One coarse correction: d = P c with (Pᵀ H P) c = Pᵀ f, f = −∇G at x (all of the step's
+/// forces, damping and lagged friction included), then x += α d with α = 1 when G still falls
+/// at the end of d (f(x + d)·d ≥ 0), else the secant minimizer of G along d
+/// α = f(x)·d / (f(x)·d − f(x + d)·d). Sums run in vertex order.
 template <typename Real, typename Elements>
 void Solver<Real, Elements>::correct_coarse(bool history) {
   m_coarse_at_sweep = m_sweeps;

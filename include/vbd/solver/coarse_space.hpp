@@ -1,10 +1,11 @@
-// Coarse space of the two-level correction (docs/method.md §16): trilinear hat functions of a
-// regular grid laid over the rest shape. Each vertex in the space lies in one grid cell and
-// moves by Σ_a φ_a(X_i) c_a, the 8 corners a of its cell weighted by its trilinear
-// coordinates in it; fixed and line / plane constrained vertices are outside the space (a
-// coarse correction leaves them where they are). The grid is plain data (a cell index and
-// three weights per vertex, a compact index per grid node), so another backend can use it as
-// it is.
+/// \file
+/// Coarse space of the two-level correction (docs/method.md §16): trilinear hat functions of a
+/// regular grid laid over the rest shape. Each vertex in the space lies in one grid cell and
+/// moves by Σ_a φ_a(X_i) c_a, the 8 corners a of its cell weighted by its trilinear
+/// coordinates in it; fixed and line / plane constrained vertices are outside the space (a
+/// coarse correction leaves them where they are). The grid is plain data (a cell index and
+/// three weights per vertex, a compact index per grid node), so another backend can use it as
+/// it is.
 #pragma once
 
 #include <algorithm>
@@ -20,20 +21,20 @@
 namespace vbd {
 
 struct CoarseSpace {
-  int cells[3] = {0, 0, 0};  // grid cells along x, y, z
-  // per vertex: the linear index of its cell, −1 outside the space
+  int cells[3] = {0, 0, 0};  ///< grid cells along x, y, z
+  /// per vertex: the linear index of its cell, −1 outside the space
   std::vector<std::int32_t> cell;
-  // per vertex: its trilinear coordinates in its cell, in [0, 1]
+  /// per vertex: its trilinear coordinates in its cell, in [0, 1]
   std::vector<std::array<double, 3>> weight;
-  // per grid node ((cells+1) per axis, x fastest): its coarse node index, −1 when no vertex
-  // of the space uses it
+  /// per grid node ((cells+1) per axis, x fastest): its coarse node index, −1 when no vertex
+  /// of the space uses it
   std::vector<std::int32_t> node;
-  int num_nodes = 0;  // coarse nodes used (3 unknowns each)
+  int num_nodes = 0;  ///< coarse nodes used (3 unknowns each)
 
   bool empty() const { return num_nodes == 0; }
 
-  // The 8 corners of vertex v's cell (coarse node indices, −1 for a corner of weight 0 that
-  // no vertex uses) and their weights φ_a(X_v).
+  /// The 8 corners of vertex v's cell (coarse node indices, −1 for a corner of weight 0 that
+  /// no vertex uses) and their weights φ_a(X_v).
   void corners(Index v, int out_node[8], double out_phi[8]) const {
     const std::int32_t c = cell[std::size_t(v)];
     const int nx = cells[0], ny = cells[1];
@@ -50,9 +51,9 @@ struct CoarseSpace {
   }
 };
 
-// The coarse space of a model: `cells_long` cells along the longest side of the rest
-// bounding box of the free vertices, proportionally fewer (at least 1) along the others.
-// `in_space[v]` says which vertices it moves. Empty when no vertex is in the space.
+/// The coarse space of a model: `cells_long` cells along the longest side of the rest
+/// bounding box of the free vertices, proportionally fewer (at least 1) along the others.
+/// `in_space[v]` says which vertices it moves. Empty when no vertex is in the space.
 template <typename Real, typename Elements>
 CoarseSpace make_coarse_space(const Model<Real, Elements>& model, std::span<const unsigned char> in_space,
                               int cells_long) {
@@ -110,9 +111,9 @@ CoarseSpace make_coarse_space(const Model<Real, Elements>& model, std::span<cons
   return s;
 }
 
-// In-place Cholesky factorization A = L Lᵀ of a dense symmetric n×n matrix (row-major; the
-// lower triangle is read and overwritten by L). False when A is not numerically positive
-// definite.
+/// In-place Cholesky factorization A = L Lᵀ of a dense symmetric n×n matrix (row-major; the
+/// lower triangle is read and overwritten by L). False when A is not numerically positive
+/// definite.
 inline bool cholesky_factor(std::vector<double>& A, int n) {
   for (int j = 0; j < n; ++j) {
     double* rj = A.data() + std::size_t(j) * std::size_t(n);
@@ -132,7 +133,7 @@ inline bool cholesky_factor(std::vector<double>& A, int n) {
   return true;
 }
 
-// Solves L Lᵀ x = b in place (b becomes x), L from cholesky_factor.
+/// Solves L Lᵀ x = b in place (b becomes x), L from cholesky_factor.
 inline void cholesky_solve(const std::vector<double>& L, int n, std::vector<double>& b) {
   for (int i = 0; i < n; ++i) {
     const double* ri = L.data() + std::size_t(i) * std::size_t(n);

@@ -1,5 +1,6 @@
-// Vertex graph coloring (docs/method.md §8): two vertices are adjacent when they share a force
-// element; vertices of one color have disjoint element sets and update in parallel.
+/// \file
+/// Vertex graph coloring (docs/method.md §8): two vertices are adjacent when they share a force
+/// element; vertices of one color have disjoint element sets and update in parallel.
 #pragma once
 
 #include <cstdint>
@@ -11,16 +12,16 @@
 
 namespace vbd {
 
-// Undirected graph in CSR form: the neighbours of v are adj[offsets[v] .. offsets[v+1]),
-// sorted, without v itself and without repeats.
+/// Undirected graph in CSR form: the neighbours of v are adj[offsets[v] .. offsets[v+1]),
+/// sorted, without v itself and without repeats.
 struct Graph {
-  std::vector<Index> offsets;  // #vertices + 1
+  std::vector<Index> offsets;  ///< #vertices + 1
   std::vector<Index> adj;
   Index num_vertices() const { return offsets.empty() ? 0 : Index(offsets.size() - 1); }
 };
 
-// Adds the clique of every element to a graph over `num_vertices` vertices.
-// `elements` holds `arity` vertex indices per element, back to back.
+/// Adds the clique of every element to a graph over `num_vertices` vertices.
+/// `elements` holds `arity` vertex indices per element, back to back.
 class GraphBuilder {
  public:
   explicit GraphBuilder(Index num_vertices);
@@ -30,25 +31,25 @@ class GraphBuilder {
 
  private:
   Index m_n;
-  std::vector<std::uint64_t> m_edges;  // (min << 32) | max
+  std::vector<std::uint64_t> m_edges;  ///< (min << 32) | max
 };
 
 enum class ColoringOrder : std::uint8_t {
-  largest_first,   // greedy in order of decreasing degree
-  smallest_last,   // Matula–Beck degeneracy order (fewest colors on meshes, the default)
-  natural,         // vertex index order
+  largest_first,   ///< greedy in order of decreasing degree
+  smallest_last,   ///< Matula–Beck degeneracy order (fewest colors on meshes, the default)
+  natural,         ///< vertex index order
 };
 
 struct ColoringSettings {
   ColoringOrder order = ColoringOrder::smallest_last;
-  bool balance = true;          // move vertices from large to small colors afterwards
-  double balance_target = 1.1;  // stop when largest color <= target * smallest
+  bool balance = true;          ///< move vertices from large to small colors afterwards
+  double balance_target = 1.1;  ///< stop when largest color <= target * smallest
   int balance_passes = 8;
 };
 
 struct Coloring {
-  std::vector<std::int32_t> color;  // per vertex, in [0, num_colors)
-  // Vertices of color c are vertices[offsets[c] .. offsets[c+1]), ascending.
+  std::vector<std::int32_t> color;  ///< per vertex, in [0, num_colors)
+  /// Vertices of color c are vertices[offsets[c] .. offsets[c+1]), ascending.
   std::vector<Index> offsets;
   std::vector<Index> vertices;
 
@@ -57,14 +58,14 @@ struct Coloring {
   std::span<const Index> group(int c) const {
     return {vertices.data() + offsets[c], std::size_t(offsets[c + 1] - offsets[c])};
   }
-  // largest color size / smallest color size (1 for a single color)
+  /// largest color size / smallest color size (1 for a single color)
   double balance_ratio() const;
 };
 
 Coloring color_graph(const Graph& g, const ColoringSettings& settings = {});
 
-// True when no edge joins two vertices of one color and the groups agree with `color`.
-// On failure, *why (if given) names the offending vertices.
+/// True when no edge joins two vertices of one color and the groups agree with `color`.
+/// On failure, *why (if given) names the offending vertices.
 bool is_valid_coloring(const Graph& g, const Coloring& c, std::string* why = nullptr);
 
 }  // namespace vbd

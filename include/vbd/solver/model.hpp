@@ -1,9 +1,10 @@
-// The model: everything about a scene that does not change during a step (rest data).
-//
-// Vertices with masses and constraints, one block of force elements per element type in
-// use (elements + vertex → (element, local index) incidence in CSR form), static planes, and
-// the vertex coloring. Built with the add_* calls, then finalize(); a Solver then holds the
-// per-instance state. A Model can be shared (read only) by several solvers.
+/// \file
+/// The model: everything about a scene that does not change during a step (rest data).
+///
+/// Vertices with masses and constraints, one block of force elements per element type in
+/// use (elements + vertex → (element, local index) incidence in CSR form), static planes, and
+/// the vertex coloring. Built with the add_* calls, then finalize(); a Solver then holds the
+/// per-instance state. A Model can be shared (read only) by several solvers.
 #pragma once
 
 #include <algorithm>
@@ -35,39 +36,39 @@
 
 namespace vbd {
 
-// The built-in element types: the default list of Model and Solver. A type of your own goes
-// into a list of your own instead (docs/extending.md); no edit of the library is needed.
+/// The built-in element types: the default list of Model and Solver. A type of your own goes
+/// into a list of your own instead (docs/extending.md); no edit of the library is needed.
 template <typename Real>
 using ElementTypes = std::tuple<Spring<Real>, StVKTet<Real>, StableNeoHookeanTet<Real>,
                                 StVKMembrane<Real>, NeoHookeanMembrane<Real>,
                                 DihedralBending<Real>>;
 
-// The elements of one type and their vertex → (element, local index) incidence: the
-// entries of vertex v are entries[first[v] .. last[v]). Ranges (rather than one offsets
-// array) let topology changes remove entries and append vertices in place.
+/// The elements of one type and their vertex → (element, local index) incidence: the
+/// entries of vertex v are entries[first[v] .. last[v]). Ranges (rather than one offsets
+/// array) let topology changes remove entries and append vertices in place.
 template <typename E>
 struct ElementBlock {
   using Type = E;
   std::vector<typename E::Element> elements;
-  std::vector<Index> first, last;  // #vertices each (after finalize)
+  std::vector<Index> first, last;  ///< #vertices each (after finalize)
   std::vector<Incidence> entries;
-  // Largest principal stretch each element survives (tearing); empty: none tears.
+  /// Largest principal stretch each element survives (tearing); empty: none tears.
   std::vector<typename E::Real> tear_stretch;
-  // Vertex-centric copies of the rest data (finalize), one record per incidence, stored in
-  // the order the sweep visits the vertices (color by color, ascending within a color):
-  // vertex v's records are local[local_range[v].begin .. local_range[v].end). Empty when the type
-  // has no such form: the sweep then reads `elements`. Built by finalize() (edit elements
-  // before it) and rebuilt after tearing.
+  /// Vertex-centric copies of the rest data (finalize), one record per incidence, stored in
+  /// the order the sweep visits the vertices (color by color, ascending within a color):
+  /// vertex v's records are local[local_range[v].begin .. local_range[v].end). Empty when the type
+  /// has no such form: the sweep then reads `elements`. Built by finalize() (edit elements
+  /// before it) and rebuilt after tearing.
   std::vector<typename detail::LocalRecordOf<E>::type> local;
   std::vector<IndexRange> local_range;
-  // k_d of each record's element, aligned with `local`; empty when no element of the block is
-  // damped, so that the sweep runs the undamped record loops (records/RecordDamping).
+  /// k_d of each record's element, aligned with `local`; empty when no element of the block is
+  /// damped, so that the sweep runs the undamped record loops (records/RecordDamping).
   std::vector<typename E::Real> local_k_d;
   bool empty() const { return elements.empty(); }
   std::span<const Incidence> incident(Index v) const {
     return {entries.data() + first[v], std::size_t(last[v] - first[v])};
   }
-  // The plain view the vertex kernel reads (vertex_kernel.hpp); valid until the block changes.
+  /// The plain view the vertex kernel reads (vertex_kernel.hpp); valid until the block changes.
   kernel::BlockView<E> view() const {
     kernel::BlockView<E> b;
     b.elements = elements.data();
@@ -107,14 +108,14 @@ struct SystemViewOf<Real, std::tuple<E...>> {
 };
 }  // namespace detail
 
-// Scripted rigid motion of a group of fixed vertices (docs/method.md §4, animated pins):
-//   x(t) = pivot + t·linear_velocity + R(axis, t·angular_velocity) (X − pivot)
-// with X the vertex's rest position and R the rotation about the unit `axis` (Rodrigues).
+/// Scripted rigid motion of a group of fixed vertices (docs/method.md §4, animated pins):
+///   x(t) = pivot + t·linear_velocity + R(axis, t·angular_velocity) (X − pivot)
+/// with X the vertex's rest position and R the rotation about the unit `axis` (Rodrigues).
 struct RigidMotion {
   Vec3d pivot{};
   Vec3d linear_velocity{};
   Vec3d axis{{0.0, 1.0, 0.0}};
-  double angular_velocity = 0.0;  // rad/s
+  double angular_velocity = 0.0;  ///< rad/s
   Vec3d at(const Vec3d& X, double t) const {
     const double n = norm(axis);
     const Vec3d k = n > 0 ? (1.0 / n) * axis : Vec3d{{0.0, 1.0, 0.0}};
@@ -130,9 +131,9 @@ struct KinematicGroup {
   RigidMotion motion;
 };
 
-// ElementsT: the element types of the model, a std::tuple of energies (energy/concept.hpp);
-// ElementTypes<Real> (the built-in six) by default. A list with a user-defined type gets that
-// type's elements through add_elements<E>() and the same solver (docs/extending.md).
+/// ElementsT: the element types of the model, a std::tuple of energies (energy/concept.hpp);
+/// ElementTypes<Real> (the built-in six) by default. A list with a user-defined type gets that
+/// type's elements through add_elements<E>() and the same solver (docs/extending.md).
 template <typename RealT, typename ElementsT = ElementTypes<RealT>>
 class Model {
  public:
@@ -141,81 +142,81 @@ class Model {
   using Vec3 = Vec3T<Real>;
   using Mat3 = Mat3T<Real>;
   using Blocks = typename detail::BlocksOf<Elements>::type;
-  // What the vertex kernel reads of a model of these element types and a state.
+  /// What the vertex kernel reads of a model of these element types and a state.
   using SystemView = typename detail::SystemViewOf<Real, Elements>::type;
-  // Whether E is one of the model's element types.
+  /// Whether E is one of the model's element types.
   template <typename E>
   static constexpr bool has_type = detail::TupleHas<E, Elements>::value;
-  // Tearing (tear()) splits the built-in membranes and their hinges: a list without them
-  // never tears.
+  /// Tearing (tear()) splits the built-in membranes and their hinges: a list without them
+  /// never tears.
   static constexpr bool can_tear = has_type<StVKMembrane<Real>> &&
                                    has_type<NeoHookeanMembrane<Real>> &&
                                    has_type<DihedralBending<Real>>;
 
-  // ---- building -----------------------------------------------------------------------
-  // Appends vertices at rest positions X with masses (kg, >= 0) as a new body named `name`
-  // (see bodies()). Returns the first index.
+  /// ---- building -----------------------------------------------------------------------
+  /// Appends vertices at rest positions X with masses (kg, >= 0) as a new body named `name`
+  /// (see bodies()). Returns the first index.
   Index add_vertices(std::span<const Vec3d> X, std::span<const double> mass,
                      const std::string& name = "vertices");
 
-  // Appends a tet mesh's vertices and elements; masses lumped from density (¼ of each
-  // tet's mass per vertex). Returns the index of the mesh's first vertex in the model.
+  /// Appends a tet mesh's vertices and elements; masses lumped from density (¼ of each
+  /// tet's mass per vertex). Returns the index of the mesh's first vertex in the model.
   Index add_tet_mesh(const TetMesh& mesh, const SolidMaterial& material,
                      const std::string& name = "tet mesh");
 
-  // Appends springs between existing vertices (model indices); rest lengths from the rest
-  // positions. k in N/m, k_d the Rayleigh damping in seconds.
+  /// Appends springs between existing vertices (model indices); rest lengths from the rest
+  /// positions. k in N/m, k_d the Rayleigh damping in seconds.
   void add_springs(std::span<const std::array<Index, 2>> edges, double k, double k_d = 0.0,
                    const std::string& name = "springs");
 
-  // Appends a spring mesh: vertices of mass `vertex_mass` each and its springs.
+  /// Appends a spring mesh: vertices of mass `vertex_mass` each and its springs.
   Index add_spring_mesh(const SpringMesh& mesh, double vertex_mass, double k, double k_d = 0.0,
                         const std::string& name = "spring mesh");
 
-  // Appends a cloth: vertices (masses lumped from the areal density, ⅓ of each triangle's
-  // mass per vertex), one membrane element per triangle (plane-stress Lamé parameters times
-  // the thickness), and one dihedral bending element per interior edge (rest angle from the
-  // rest shape unless material.flat_rest). Returns the index of the mesh's first vertex.
+  /// Appends a cloth: vertices (masses lumped from the areal density, ⅓ of each triangle's
+  /// mass per vertex), one membrane element per triangle (plane-stress Lamé parameters times
+  /// the thickness), and one dihedral bending element per interior edge (rest angle from the
+  /// rest shape unless material.flat_rest). Returns the index of the mesh's first vertex.
   Index add_cloth(const TriMesh& mesh, const ClothMaterial& material,
                   const std::string& name = "cloth");
 
-  // Appends bending hinges between existing vertices (model indices, {v0, v1, v2, v3} as in
-  // DihedralBending) with a stiffness k (N·m) and rest angle (rad) per hinge. Hinges with
-  // k = 0 are validated and dropped (no energy, no work).
+  /// Appends bending hinges between existing vertices (model indices, {v0, v1, v2, v3} as in
+  /// DihedralBending) with a stiffness k (N·m) and rest angle (rad) per hinge. Hinges with
+  /// k = 0 are validated and dropped (no energy, no work).
   void add_bending_hinges(std::span<const std::array<Index, 4>> hinges,
                           std::span<const double> k, std::span<const double> rest_angle,
                           double k_d = 0.0, const std::string& name = "hinges");
 
-  // Appends elements of type E, one of the model's element types (a user-defined one, say:
-  // docs/extending.md). Each element's vertices must exist and be distinct; when E has
-  // `static const char* check(const Element&)`, a non-null answer names what is wrong with
-  // the element's parameters and is reported with the element's index.
+  /// Appends elements of type E, one of the model's element types (a user-defined one, say:
+  /// docs/extending.md). Each element's vertices must exist and be distinct; when E has
+  /// `static const char* check(const Element&)`, a non-null answer names what is wrong with
+  /// the element's parameters and is reported with the element's index.
   template <typename E>
   void add_elements(std::span<const typename E::Element> elements, const std::string& name = E::NAME);
 
   void fix_vertex(Index v);
-  // Fixes the vertices and drives them by `motion` from their rest positions at t = 0.
-  // Returns the group's index.
+  /// Fixes the vertices and drives them by `motion` from their rest positions at t = 0.
+  /// Returns the group's index.
   Index add_kinematic_group(std::span<const Index> vertices, const RigidMotion& motion);
   void constrain_to_line(Index v, const Vec3d& direction);
   void constrain_to_plane(Index v, const Vec3d& normal);
 
-  // Static half space; see Plane. Returns its index.
+  /// Static half space; see Plane. Returns its index.
   Index add_plane(const Vec3d& point, const Vec3d& normal, double k_c = 1e6, double mu_c = 0.0,
                   double eps_v = 1e-3);
-  // Axis-aligned world box [lo, hi]: six inward-facing planes.
+  /// Axis-aligned world box [lo, hi]: six inward-facing planes.
   void add_world_box(const Vec3d& lo, const Vec3d& hi, double k_c = 1e6, double mu_c = 0.0,
                      double eps_v = 1e-3);
 
-  // Builds the incidence and the coloring. Must be called after the last add_*.
+  /// Builds the incidence and the coloring. Must be called after the last add_*.
   void finalize(const ColoringSettings& coloring = {});
 
-  // ---- reading ------------------------------------------------------------------------
+  /// ---- reading ------------------------------------------------------------------------
   Index num_vertices() const { return Index(m_X.size()); }
-  // The bodies: one per add_vertices, add_tet_mesh, add_spring_mesh or add_cloth call, in
-  // that order (the Index those return is its first vertex). A body's vertices are
-  // [first_vertex, first_vertex + num_vertices) as added, plus the vertices tearing splits
-  // off it later (appended at the end of the model: body_of_vertex() names their body).
+  /// The bodies: one per add_vertices, add_tet_mesh, add_spring_mesh or add_cloth call, in
+  /// that order (the Index those return is its first vertex). A body's vertices are
+  /// [first_vertex, first_vertex + num_vertices) as added, plus the vertices tearing splits
+  /// off it later (appended at the end of the model: body_of_vertex() names their body).
   struct Body {
     std::string name;
     Index first_vertex = 0;
@@ -223,7 +224,7 @@ class Model {
   };
   Index num_bodies() const { return Index(m_bodies.size()); }
   const std::vector<Body>& bodies() const { return m_bodies; }
-  // The body of every vertex (#num_vertices).
+  /// The body of every vertex (#num_vertices).
   const std::vector<Index>& body_of_vertex() const { return m_vertex_body; }
   const std::vector<Vec3>& rest_positions() const { return m_X; }
   const std::vector<Real>& masses() const { return m_mass; }
@@ -232,8 +233,8 @@ class Model {
   const std::vector<Plane<Real>>& planes() const { return m_planes; }
   const std::vector<KinematicGroup>& kinematic_groups() const { return m_groups; }
   const Blocks& blocks() const { return m_blocks; }
-  // The vertex kernel's views of every block, in ElementTypes order (valid until the model
-  // changes).
+  /// The vertex kernel's views of every block, in ElementTypes order (valid until the model
+  /// changes).
   decltype(SystemView::blocks) block_views() const {
     decltype(SystemView::blocks) out;
     [&]<std::size_t... I>(std::index_sequence<I...>) {
@@ -244,34 +245,34 @@ class Model {
   Blocks& blocks() { return m_blocks; }
   template <typename E>
   const ElementBlock<E>& block() const { return std::get<ElementBlock<E>>(m_blocks); }
-  // The vertex graph the coloring was built on (finalize), kept up to date by tear().
+  /// The vertex graph the coloring was built on (finalize), kept up to date by tear().
   const Graph& vertex_graph() const { return m_graph; }
-  // The vertex graph of the current elements.
+  /// The vertex graph of the current elements.
   Graph build_vertex_graph() const;
   const Coloring& coloring() const { return m_coloring; }
   bool finalized() const { return m_finalized; }
   std::size_t num_elements() const;
 
-  // Elastic energy of all elements at positions x (#V).
+  /// Elastic energy of all elements at positions x (#V).
   Real elastic_energy(std::span<const Vec3> x) const;
 
-  // ---- topology changes (tearing, docs/method.md §8) ---------------------------------------------
-  // True when some membrane element has a tear threshold.
+  /// ---- topology changes (tearing, docs/method.md §8) ---------------------------------------------
+  /// True when some membrane element has a tear threshold.
   bool has_tearing() const;
   struct TearResult {
-    Index torn_elements = 0;   // membrane triangles removed
-    Index removed_hinges = 0;  // bending hinges that lost a triangle
-    Index new_vertices = 0;    // duplicates created by vertex splits
+    Index torn_elements = 0;   ///< membrane triangles removed
+    Index removed_hinges = 0;  ///< bending hinges that lost a triangle
+    Index new_vertices = 0;    ///< duplicates created by vertex splits
   };
-  // Removes every membrane triangle whose largest principal stretch at positions x exceeds
-  // its threshold, the hinges that used it, and splits each vertex whose remaining
-  // triangles form several edge-connected fans: every fan but the first moves to a new
-  // vertex appended at the end, which inherits the original's color (no recoloring: its
-  // neighbours are a subset of the original's), rest position, constraint and kinematic
-  // group, and the fan's share of its mass (by rest area: mass is conserved). Springs and
-  // tets stay on the original. Incidence is edited in place. x is read only before the first
-  // on_split call (the caller may grow it there). on_split(original, duplicate)
-  // is called for each new vertex so owners of per-vertex state can grow it.
+  /// Removes every membrane triangle whose largest principal stretch at positions x exceeds
+  /// its threshold, the hinges that used it, and splits each vertex whose remaining
+  /// triangles form several edge-connected fans: every fan but the first moves to a new
+  /// vertex appended at the end, which inherits the original's color (no recoloring: its
+  /// neighbours are a subset of the original's), rest position, constraint and kinematic
+  /// group, and the fan's share of its mass (by rest area: mass is conserved). Springs and
+  /// tets stay on the original. Incidence is edited in place. x is read only before the first
+  /// on_split call (the caller may grow it there). on_split(original, duplicate)
+  /// is called for each new vertex so owners of per-vertex state can grow it.
   template <typename OnSplit>
   TearResult tear(std::span<const Vec3> x, OnSplit&& on_split);
 

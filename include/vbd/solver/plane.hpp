@@ -1,4 +1,5 @@
-// A static half space of the scene (ground, walls, the world box).
+/// \file
+/// A static half space of the scene (ground, walls, the world box).
 #pragma once
 
 #include <cmath>
@@ -8,24 +9,24 @@
 
 namespace vbd {
 
-// A static half space {x : (x − point)·normal >= 0}, as a penalty contact (docs/method.md §5):
-//   E = ½ k_c d², d = max(0, (point − x)·normal), with optional lagged friction μ_c.
+/// A static half space {x : (x − point)·normal >= 0}, as a penalty contact (docs/method.md §5):
+///   E = ½ k_c d², d = max(0, (point − x)·normal), with optional lagged friction μ_c.
 template <typename Real>
 struct Plane {
   Vec3T<Real> point;
-  Vec3T<Real> normal;  // unit
-  Real k_c;            // contact stiffness, N/m
-  Real mu_c;           // friction coefficient (0: no friction work at all)
-  Real eps_v;          // friction smoothing velocity, m/s
-  // How far the plane moved along its normal in this step ((point − point at t)·normal,
-  // Solver::set_plane; 0 for a plane at rest): the lagged normal force of friction is taken
-  // at x^t against the plane where it was at t, d_t = (point − x^t)·normal − shift.
+  Vec3T<Real> normal;  ///< unit
+  Real k_c;            ///< contact stiffness, N/m
+  Real mu_c;           ///< friction coefficient (0: no friction work at all)
+  Real eps_v;          ///< friction smoothing velocity, m/s
+  /// How far the plane moved along its normal in this step ((point − point at t)·normal,
+  /// Solver::set_plane; 0 for a plane at rest): the lagged normal force of friction is taken
+  /// at x^t against the plane where it was at t, d_t = (point − x^t)·normal − shift.
   Real shift = Real(0);
 };
 
-// Energy of a half space at x: ½ k_c d² (d = (point − x)·normal, when positive) plus the
-// lagged friction potential μ_c λ f0(‖u‖), with λ = k_c d_t taken at the step's start x_t
-// (when positive) and u the tangential motion x − x_t.
+/// Energy of a half space at x: ½ k_c d² (d = (point − x)·normal, when positive) plus the
+/// lagged friction potential μ_c λ f0(‖u‖), with λ = k_c d_t taken at the step's start x_t
+/// (when positive) and u the tangential motion x − x_t.
 template <typename Real>
 VBD_HD inline Real plane_energy(const Plane<Real>& p, const Vec3T<Real>& x, const Vec3T<Real>& x_t,
                                 Real h) {

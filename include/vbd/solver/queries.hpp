@@ -1,19 +1,20 @@
-// What an engine reads of a simulation between steps: mechanical energy, momentum, bounding
-// boxes (whole model or one body, Model::bodies()) and the list of contacts with their
-// forces. Free functions over a model and the positions and velocities, so that they work on
-// Solver's state (no copy) and on a downloaded device state alike; Solver has members that
-// call them with its own state, planes and contacts.
-//
-// Definitions (docs/method.md §1, §5):
-//   kinetic   ½ Σ m_i ‖v_i‖²
-//   elastic   Σ_e E_e(x) over the elements (membranes, bending, springs, tets, user types)
-//   gravity   −Σ m_i a_ext · x_i (zero at the origin)
-//   planes    Σ_i Σ_k ½ k_c max(0, (p_k − x_i)·n_k)²
-//   contact   Σ_c ½ k_c d_c² over the uncovered mesh contacts, d_c = max(0, τ_c − n_c·(x_a − x_b))
-// Friction and damping are dissipative and have no energy. Fixed vertices count with their
-// mass and their velocity (the motion of their last step). For one body, an element or a
-// contact counts when one of its vertices is the body's (a contact between two bodies counts
-// in both), the planes' terms of its vertices only.
+/// \file
+/// What an engine reads of a simulation between steps: mechanical energy, momentum, bounding
+/// boxes (whole model or one body, Model::bodies()) and the list of contacts with their
+/// forces. Free functions over a model and the positions and velocities, so that they work on
+/// Solver's state (no copy) and on a downloaded device state alike; Solver has members that
+/// call them with its own state, planes and contacts.
+///
+/// Definitions (docs/method.md §1, §5):
+///   kinetic   ½ Σ m_i ‖v_i‖²
+///   elastic   Σ_e E_e(x) over the elements (membranes, bending, springs, tets, user types)
+///   gravity   −Σ m_i a_ext · x_i (zero at the origin)
+///   planes    Σ_i Σ_k ½ k_c max(0, (p_k − x_i)·n_k)²
+///   contact   Σ_c ½ k_c d_c² over the uncovered mesh contacts, d_c = max(0, τ_c − n_c·(x_a − x_b))
+/// Friction and damping are dissipative and have no energy. Fixed vertices count with their
+/// mass and their velocity (the motion of their last step). For one body, an element or a
+/// contact counts when one of its vertices is the body's (a contact between two bodies counts
+/// in both), the planes' terms of its vertices only.
 #pragma once
 
 #include <array>
@@ -35,10 +36,10 @@ struct MechanicalEnergy {
 
 struct Momentum {
   double mass = 0.0;
-  Vec3d center_of_mass{};  // the origin for a massless set
-  Vec3d linear{};          // Σ m_i v_i, kg·m/s
-  Vec3d angular{};         // Σ m_i (x_i − c) × v_i about the center of mass c, kg·m²/s
-  // The angular momentum about another point p.
+  Vec3d center_of_mass{};  ///< the origin for a massless set
+  Vec3d linear{};          ///< Σ m_i v_i, kg·m/s
+  Vec3d angular{};         ///< Σ m_i (x_i − c) × v_i about the center of mass c, kg·m²/s
+  /// The angular momentum about another point p.
   Vec3d angular_about(const Vec3d& p) const { return angular + cross(center_of_mass - p, linear); }
 };
 
@@ -50,19 +51,19 @@ struct BoundingBox {
   bool empty() const { return !(lo[0] <= hi[0]); }
 };
 
-// One mesh contact as the step left it (ContactSet, docs/method.md §5).
+/// One mesh contact as the step left it (ContactSet, docs/method.md §5).
 struct ContactInfo {
   ContactKind kind = ContactKind::vertex_triangle;
-  // VT: p, a, b, c; EE: p0, p1, q0, q1 (Contact::v: model vertices below the model's
-  // vertex count, collider vertices above it).
+  /// VT: p, a, b, c; EE: p0, p1, q0, q1 (Contact::v: model vertices below the model's
+  /// vertex count, collider vertices above it).
   std::array<Index, 4> vertices{};
-  // The two sides' body (Model::bodies()) or −1 − collider id: VT vertex then triangle, EE
-  // first edge then second.
+  /// The two sides' body (Model::bodies()) or −1 − collider id: VT vertex then triangle, EE
+  /// first edge then second.
   std::array<Index, 2> owners{};
-  Vec3d normal{};            // unit, from the second side towards the first
-  double distance = 0.0;     // n · (x_a − x_b), m
-  double penetration = 0.0;  // max(0, τ − distance), m: how far inside the contact distance τ
-  double force = 0.0;        // k_c · penetration, N: the normal force on the first side (along n)
+  Vec3d normal{};            ///< unit, from the second side towards the first
+  double distance = 0.0;     ///< n · (x_a − x_b), m
+  double penetration = 0.0;  ///< max(0, τ − distance), m: how far inside the contact distance τ
+  double force = 0.0;        ///< k_c · penetration, N: the normal force on the first side (along n)
 };
 
 namespace detail {
@@ -98,8 +99,8 @@ Vec3T<Real> contact_position(const ContactSet<Real>& cs, std::span<const Vec3T<R
 
 }  // namespace detail
 
-// The contacts of `contacts` at x (#num_vertices), uncovered ones only, into `out` (cleared;
-// reuse it across frames to avoid allocations).
+/// The contacts of `contacts` at x (#num_vertices), uncovered ones only, into `out` (cleared;
+/// reuse it across frames to avoid allocations).
 template <typename Real, typename Elements>
 void contact_infos(const Model<Real, Elements>& model, const ContactSet<Real>& contacts,
                    std::span<const Vec3T<Real>> x, std::vector<ContactInfo>& out) {
@@ -131,9 +132,9 @@ void contact_infos(const Model<Real, Elements>& model, const ContactSet<Real>& c
   }
 }
 
-// Mechanical energy of the model (or one body) at x, v (#num_vertices each) with gravity
-// a_ext, half spaces `planes` and optional mesh contacts (their energy at x, colliders at
-// t + h).
+/// Mechanical energy of the model (or one body) at x, v (#num_vertices each) with gravity
+/// a_ext, half spaces `planes` and optional mesh contacts (their energy at x, colliders at
+/// t + h).
 template <typename Real, typename Elements>
 MechanicalEnergy mechanical_energy(const Model<Real, Elements>& model, std::span<const Vec3T<Real>> x,
                                    std::span<const Vec3T<Real>> v, const Vec3d& gravity,
@@ -188,7 +189,7 @@ MechanicalEnergy mechanical_energy(const Model<Real, Elements>& model, std::span
   return e;
 }
 
-// Mass, center of mass, linear and angular momentum of the model (or one body).
+/// Mass, center of mass, linear and angular momentum of the model (or one body).
 template <typename Real, typename Elements>
 Momentum momentum(const Model<Real, Elements>& model, std::span<const Vec3T<Real>> x,
                   std::span<const Vec3T<Real>> v, Index body = all_bodies) {
@@ -211,7 +212,7 @@ Momentum momentum(const Model<Real, Elements>& model, std::span<const Vec3T<Real
   return p;
 }
 
-// The axis-aligned box of the model's (or one body's) vertices at x; empty() for none.
+/// The axis-aligned box of the model's (or one body's) vertices at x; empty() for none.
 template <typename Real, typename Elements>
 BoundingBox bounding_box(const Model<Real, Elements>& model, std::span<const Vec3T<Real>> x,
                          Index body = all_bodies) {

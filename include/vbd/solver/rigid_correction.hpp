@@ -1,27 +1,28 @@
-// Rigid-mode correction of free bodies (docs/method.md, "Coarse correction of the rigid
-// modes").
-//
-// A Gauss–Seidel sweep moves a vertex against its neighbours only, so the modes that move
-// a whole body (translation, rotation) are the slowest it resolves: a stiff cube at 20
-// sweeps falls and slides far too slowly. The correction minimizes G over the rigid motions
-// of each free body B (a connected component of the vertex graph with no fixed or
-// constrained vertex):
-//
-//   x_i ← c + R (x_i − c) + t,   i ∈ B,   c the body's centre of mass,
-//
-// with Gauss–Newton steps on q = (t, θ) ∈ R⁶ (δx_i = J_i q, J_i = [I₃, −[x_i − c]×]):
-//
-//   g_q = Σ_i J_iᵀ ∇_i G,   H_q = Σ_i J_iᵀ ∇²_ii G J_i,   q = −H_q⁻¹ g_q,   R = exp([θ]×).
-//
-// Elastic energies are invariant under rigid motions, so their terms cancel in g_q and
-// contribute nothing to the change of G: only the inertia m_i/(2h²)‖x_i − y_i‖² and the
-// half-space penalties (with their lagged friction) enter. The step is applied as a finite
-// rotation and accepted only when it lowers G (halving otherwise), so it is a descent step of
-// G like every vertex update; the solution of a step (∇G = 0) is left as it is. Free of
-// elastic work, one correction costs a few passes over the body's vertices.
-//
-// The functions work on plain arrays (pointers and sizes) and the per-body ones are VBD_HD, so
-// a device backend runs the very same correction (one thread per body).
+/// \file
+/// Rigid-mode correction of free bodies (docs/method.md, "Coarse correction of the rigid
+/// modes").
+///
+/// A Gauss–Seidel sweep moves a vertex against its neighbours only, so the modes that move
+/// a whole body (translation, rotation) are the slowest it resolves: a stiff cube at 20
+/// sweeps falls and slides far too slowly. The correction minimizes G over the rigid motions
+/// of each free body B (a connected component of the vertex graph with no fixed or
+/// constrained vertex):
+///
+///   x_i ← c + R (x_i − c) + t,   i ∈ B,   c the body's centre of mass,
+///
+/// with Gauss–Newton steps on q = (t, θ) ∈ R⁶ (δx_i = J_i q, J_i = [I₃, −[x_i − c]×]):
+///
+///   g_q = Σ_i J_iᵀ ∇_i G,   H_q = Σ_i J_iᵀ ∇²_ii G J_i,   q = −H_q⁻¹ g_q,   R = exp([θ]×).
+///
+/// Elastic energies are invariant under rigid motions, so their terms cancel in g_q and
+/// contribute nothing to the change of G: only the inertia m_i/(2h²)‖x_i − y_i‖² and the
+/// half-space penalties (with their lagged friction) enter. The step is applied as a finite
+/// rotation and accepted only when it lowers G (halving otherwise), so it is a descent step of
+/// G like every vertex update; the solution of a step (∇G = 0) is left as it is. Free of
+/// elastic work, one correction costs a few passes over the body's vertices.
+///
+/// The functions work on plain arrays (pointers and sizes) and the per-body ones are VBD_HD, so
+/// a device backend runs the very same correction (one thread per body).
 #pragma once
 
 #include <algorithm>
@@ -37,7 +38,7 @@
 
 namespace vbd {
 
-// Free bodies: vertices[offsets[b] .. offsets[b + 1]) are body b's, ascending.
+/// Free bodies: vertices[offsets[b] .. offsets[b + 1]) are body b's, ascending.
 struct BodyPartition {
   std::vector<Index> offsets{0};
   std::vector<Index> vertices;
@@ -47,8 +48,8 @@ struct BodyPartition {
   }
 };
 
-// The connected components of `graph` in which every vertex is free (free_vertex(v)) and
-// whose total mass is positive.
+/// The connected components of `graph` in which every vertex is free (free_vertex(v)) and
+/// whose total mass is positive.
 template <typename IsFree, typename Real>
 BodyPartition free_bodies(const Graph& graph, IsFree&& free_vertex, std::span<const Real> mass) {
   BodyPartition out;
@@ -81,8 +82,8 @@ BodyPartition free_bodies(const Graph& graph, IsFree&& free_vertex, std::span<co
   return out;
 }
 
-// What the correction reads of a step: x (#V, updated in place), the inertial target y, x^t
-// (friction), the lumped masses, the half spaces, 1/h² and h.
+/// What the correction reads of a step: x (#V, updated in place), the inertial target y, x^t
+/// (friction), the lumped masses, the half spaces, 1/h² and h.
 template <typename Real>
 struct RigidStepView {
   Vec3T<Real>* x = nullptr;
@@ -97,10 +98,10 @@ struct RigidStepView {
 
 namespace detail {
 
-// Solves the symmetric 6×6 system A z = b by an LDLᵀ factorization, A given by its lower
-// triangle packed row by row (A(i, j), j <= i, at i(i+1)/2 + j); a pivot below 1e-13 of the
-// largest diagonal entry marks a direction G does not see (a one-vertex body has no rotational
-// inertia): its component is set to zero.
+/// Solves the symmetric 6×6 system A z = b by an LDLᵀ factorization, A given by its lower
+/// triangle packed row by row (A(i, j), j <= i, at i(i+1)/2 + j); a pivot below 1e-13 of the
+/// largest diagonal entry marks a direction G does not see (a one-vertex body has no rotational
+/// inertia): its component is set to zero.
 VBD_HD inline void solve_sym6(const double* A, const double b[6], double z[6]) {
   using std::abs;
   auto at = [A](int i, int j) { return A[i * (i + 1) / 2 + j]; };
@@ -137,7 +138,7 @@ VBD_HD inline void solve_sym6(const double* A, const double b[6], double z[6]) {
   }
 }
 
-// R = exp([θ]×) (Rodrigues), in double.
+/// R = exp([θ]×) (Rodrigues), in double.
 VBD_HD inline Mat3d rotation_of(const Vec3d& th) {
   using std::cos;
   using std::sin;
@@ -166,7 +167,7 @@ VBD_HD inline Mat3d rotation_of(const Vec3d& th) {
 
 inline constexpr Index RIGID_CHUNK = 1024;
 
-// Mass and first moment about x0 of one vertex: {m, m (x − x0)}.
+/// Mass and first moment about x0 of one vertex: {m, m (x − x0)}.
 struct RigidMass {
   double m = 0.0;
   Vec3d moment = Vec3d::zero();
@@ -177,8 +178,8 @@ struct RigidMass {
   }
 };
 
-// g_q = Σ J_iᵀ ∇_i G (6) and the lower triangle of H_q = Σ J_iᵀ ∇²_ii G J_i (21, packed as
-// solve_sym6 reads it).
+/// g_q = Σ J_iᵀ ∇_i G (6) and the lower triangle of H_q = Σ J_iᵀ ∇²_ii G J_i (21, packed as
+/// solve_sym6 reads it).
 struct RigidSystem {
   double g[6] = {};
   double A[21] = {};
@@ -197,9 +198,9 @@ VBD_HD inline RigidMass rigid_mass_term(const RigidStepView<Real>& s, Index i, c
   return r;
 }
 
-// Vertex i's part of the G that a rigid motion changes, with the vertex at
-// z = c + R (x_i − c) + t (x_i the current iterate): inertia, the half spaces, and their
-// friction with λ = k_c d lagged at x^t, as in the vertex update.
+/// Vertex i's part of the G that a rigid motion changes, with the vertex at
+/// z = c + R (x_i − c) + t (x_i the current iterate): inertia, the half spaces, and their
+/// friction with λ = k_c d lagged at x^t, as in the vertex update.
 template <typename Real>
 VBD_HD inline double rigid_energy_term(const RigidStepView<Real>& s, Index i, const Vec3d& c,
                                        const Mat3d& R, const Vec3d& t) {
@@ -223,7 +224,7 @@ VBD_HD inline double rigid_energy_term(const RigidStepView<Real>& s, Index i, co
   return e;
 }
 
-// Vertex i's J_iᵀ ∇_i G and J_iᵀ ∇²_ii G J_i (lower triangle), J_i = [I₃, −[x_i − c]×].
+/// Vertex i's J_iᵀ ∇_i G and J_iᵀ ∇²_ii G J_i (lower triangle), J_i = [I₃, −[x_i − c]×].
 template <typename Real>
 VBD_HD inline RigidSystem rigid_system_term(const RigidStepView<Real>& s, Index i, const Vec3d& c) {
   const Vec3d xi = cast<double>(s.x[i]);
@@ -284,7 +285,7 @@ VBD_HD inline RigidSystem rigid_system_term(const RigidStepView<Real>& s, Index 
   return out;
 }
 
-// A rigid motion z = c + R (x − c) + t applied to arr[i].
+/// A rigid motion z = c + R (x − c) + t applied to arr[i].
 template <typename Real>
 VBD_HD inline void rigid_move(Vec3T<Real>* arr, Index i, const Vec3d& c, const Mat3d& R,
                               const Vec3d& t) {
@@ -348,14 +349,14 @@ VBD_HD double rigid_correct(Body& body, int iterations) {
   return decrease;
 }
 
-// A body's sums in one thread: vertices verts[0..n), in chunks of RIGID_CHUNK.
+/// A body's sums in one thread: vertices verts[0..n), in chunks of RIGID_CHUNK.
 template <typename Real, typename Allowed>
 struct SerialBody {
   const RigidStepView<Real>& s;
   const Index* verts;
   Index n;
   const Allowed& allow;
-  Vec3T<Real>* const* extra;  // num_extra arrays moved along with x
+  Vec3T<Real>* const* extra;  ///< num_extra arrays moved along with x
   int num_extra;
 
   template <typename T, typename Term>
@@ -394,11 +395,11 @@ struct SerialBody {
   }
 };
 
-// The rigid-mode correction of one body (vertices verts[0..n)) in one thread. `allowed(i, z)`
-// says whether vertex i may move to z (a contact displacement bound; return true when there is
-// none); a step that moves a vertex where it may not is halved like one that raises G. Each
-// accepted motion is applied to x and to the `extra` position arrays (e.g. an acceleration's
-// history, so it sees no jump). Returns the decrease of G (>= 0).
+/// The rigid-mode correction of one body (vertices verts[0..n)) in one thread. `allowed(i, z)`
+/// says whether vertex i may move to z (a contact displacement bound; return true when there is
+/// none); a step that moves a vertex where it may not is halved like one that raises G. Each
+/// accepted motion is applied to x and to the `extra` position arrays (e.g. an acceleration's
+/// history, so it sees no jump). Returns the decrease of G (>= 0).
 template <typename Real, typename Allowed>
 VBD_HD double rigid_correct_body(const RigidStepView<Real>& s, const Index* verts, Index n,
                                  int iterations, const Allowed& allowed,
@@ -408,7 +409,7 @@ VBD_HD double rigid_correct_body(const RigidStepView<Real>& s, const Index* vert
   return rigid_correct(body, iterations);
 }
 
-// Host form: the extra arrays as a span.
+/// Host form: the extra arrays as a span.
 template <typename Real, typename Allowed>
 double rigid_correct_body(const RigidStepView<Real>& s, const Index* verts, Index n,
                           int iterations, Allowed&& allowed,

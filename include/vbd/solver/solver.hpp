@@ -1,33 +1,34 @@
-// The colored Vertex Block Descent solver (docs/method.md §2–§9). A step, stage by stage
-// (each stage is one member function of that name):
-//
-//   step(h) = begin_step(h); sweep() × iterations (early stop: check_early_stop); end_step()
-//
-//   begin_step(h)
-//     start_step            check h and the settings; x^t, v^t kept; report and flags reset
-//     move_targets          kinematic groups' targets at t + h
-//     predict               y ← x^t + h v^t + h² a_ext; x ← initial guess (adaptive by default)
-//     guard_initial_guess   the energy guard on the adaptive guess (§6)
-//     measure_initial_residual, correct_rigid_modes, begin_coarse_correction (§13, §16)
-//     detect_contacts       mesh contacts on x^t, the displacement bound (§5, §14)
-//     start_acceleration    Chebyshev history (§7)
-//   sweep()
-//     update_contacts       CCD / snapshot, bound refresh
-//     sweep_colors          for each color (in sequence), for each of its vertices (in parallel
-//                           chunks through the executor): kernel::update_vertex
-//                           (vertex_kernel.hpp: f_i, H_i from inertia, elements, damping,
-//                           planes and friction, + mesh contacts; Δx_i = H_i⁻¹ f_i,
-//                           restricted for constrained vertices; optional line search)
-//     accelerate            Chebyshev extrapolation with its G guard
-//     correct_low_modes     rigid-mode and coarse corrections at their intervals
-//   end_step()              last corrections, residual and status (§15), v ← (x − x^t)/h,
-//                           tearing
-//
-// A NaN or Inf found in a vertex update aborts the step, restores the state and reports the
-// vertex and the element. Results are bit-identical for any executor and thread count:
-// vertices of one color touch disjoint data and each update is the same whatever the chunk
-// it falls in; partial sums use chunks that depend on the loop only, combined in chunk order;
-// per-chunk flags are merged by min, sum and or.
+/// \file
+/// The colored Vertex Block Descent solver (docs/method.md §2–§9). A step, stage by stage
+/// (each stage is one member function of that name):
+///
+///   step(h) = begin_step(h); sweep() × iterations (early stop: check_early_stop); end_step()
+///
+///   begin_step(h)
+///     start_step            check h and the settings; x^t, v^t kept; report and flags reset
+///     move_targets          kinematic groups' targets at t + h
+///     predict               y ← x^t + h v^t + h² a_ext; x ← initial guess (adaptive by default)
+///     guard_initial_guess   the energy guard on the adaptive guess (§6)
+///     measure_initial_residual, correct_rigid_modes, begin_coarse_correction (§13, §16)
+///     detect_contacts       mesh contacts on x^t, the displacement bound (§5, §14)
+///     start_acceleration    Chebyshev history (§7)
+///   sweep()
+///     update_contacts       CCD / snapshot, bound refresh
+///     sweep_colors          for each color (in sequence), for each of its vertices (in parallel
+///                           chunks through the executor): kernel::update_vertex
+///                           (vertex_kernel.hpp: f_i, H_i from inertia, elements, damping,
+///                           planes and friction, + mesh contacts; Δx_i = H_i⁻¹ f_i,
+///                           restricted for constrained vertices; optional line search)
+///     accelerate            Chebyshev extrapolation with its G guard
+///     correct_low_modes     rigid-mode and coarse corrections at their intervals
+///   end_step()              last corrections, residual and status (§15), v ← (x − x^t)/h,
+///                           tearing
+///
+/// A NaN or Inf found in a vertex update aborts the step, restores the state and reports the
+/// vertex and the element. Results are bit-identical for any executor and thread count:
+/// vertices of one color touch disjoint data and each update is the same whatever the chunk
+/// it falls in; partial sums use chunks that depend on the loop only, combined in chunk order;
+/// per-chunk flags are merged by min, sum and or.
 #pragma once
 
 #include <algorithm>
@@ -50,29 +51,29 @@
 namespace vbd {
 
 namespace detail {
-// What the vertex updates of one chunk of a parallel loop found. Each chunk writes its own
-// slot and the slots are merged in chunk order after the loop: no atomics, and the same
-// counts for any executor.
+/// What the vertex updates of one chunk of a parallel loop found. Each chunk writes its own
+/// slot and the slots are merged in chunk order after the loop: no atomics, and the same
+/// counts for any executor.
 struct alignas(64) ChunkFlags {
   Index bad_vertex = std::numeric_limits<Index>::max();  // lowest vertex with a non-finite update
   long long skipped = 0;                                 // singular updates skipped
   bool clamped = false;                                  // a vertex was clamped to the bound
 };
 
-// The step context: the flags and counters of the current step (merged from the chunks).
+/// The step context: the flags and counters of the current step (merged from the chunks).
 struct StepFlags {
   Index bad_vertex = std::numeric_limits<Index>::max();
   long long skipped = 0;
-  bool clamped = false;  // a vertex was clamped since the displacement bound's last refresh
+  bool clamped = false;  ///< a vertex was clamped since the displacement bound's last refresh
   void merge(const ChunkFlags& c) {
     if (c.bad_vertex < bad_vertex) bad_vertex = c.bad_vertex;
     skipped += c.skipped;
     clamped = clamped || c.clamped;
   }
 };
-// What a non-finite vertex update met, for StepReport::message: vertex i of `model` at the
-// positions x, and the incident elements whose force or Hessian is not finite (every backend
-// reports it the same way).
+/// What a non-finite vertex update met, for StepReport::message: vertex i of `model` at the
+/// positions x, and the incident elements whose force or Hessian is not finite (every backend
+/// reports it the same way).
 template <typename Real, typename Elements>
 std::string describe_non_finite(const Model<Real, Elements>& model, const Vec3T<Real>* x, Index i) {
   using Vec3 = Vec3T<Real>;
@@ -106,8 +107,8 @@ std::string describe_non_finite(const Model<Real, Elements>& model, const Vec3T<
   return msg;
 }
 
-// The free vertices of each color (colors without one left out), in the model's coloring order:
-// the sweep's groups.
+/// The free vertices of each color (colors without one left out), in the model's coloring order:
+/// the sweep's groups.
 template <typename Real, typename Elements>
 std::vector<std::vector<Index>> free_color_groups(const Model<Real, Elements>& model,
                                                   std::span<const VertexConstraint> cons) {
@@ -122,9 +123,9 @@ std::vector<std::vector<Index>> free_color_groups(const Model<Real, Elements>& m
   return groups;
 }
 
-// The free bodies of the rigid-mode correction (docs/method.md §13): connected components of free
-// vertices. A body with an element whose energy a rigid motion changes (a tether to the world,
-// say: energy/traits.hpp) is not free, since the correction leaves elements out.
+/// The free bodies of the rigid-mode correction (docs/method.md §13): connected components of free
+/// vertices. A body with an element whose energy a rigid motion changes (a tether to the world,
+/// say: energy/traits.hpp) is not free, since the correction leaves elements out.
 template <typename Real, typename Elements>
 BodyPartition rigid_free_bodies(const Model<Real, Elements>& model,
                                 std::span<const VertexConstraint> cons) {
@@ -152,7 +153,7 @@ BodyPartition rigid_free_bodies(const Model<Real, Elements>& model,
       std::span<const Real>(model.masses()));
 }
 
-// The largest λ/μ (Lamé) of the element types that state one (energy/traits.hpp), 0 without.
+/// The largest λ/μ (Lamé) of the element types that state one (energy/traits.hpp), 0 without.
 template <typename Real, typename Elements>
 double max_lame_ratio(const Model<Real, Elements>& model) {
   double r = 0.0;
@@ -170,13 +171,13 @@ double max_lame_ratio(const Model<Real, Elements>& model) {
   return r;
 }
 
-// The failure checks at the end of a step (every backend's): no_progress when every attempted
-// update (sweeps × free vertices) was skipped or the residual is not finite (false, with the
-// report's status and message set), the stalled flag when the residual did not fall.
+/// The failure checks at the end of a step (every backend's): no_progress when every attempted
+/// update (sweeps × free vertices) was skipped or the residual is not finite (false, with the
+/// report's status and message set), the stalled flag when the residual did not fall.
 bool check_step_progress(StepReport& report, const SolverSettings& settings, int sweeps,
                          Index num_free, long long skipped, double force_scale);
 
-// ω of the n-th Chebyshev sweep (docs/method.md §7), from the previous ω.
+/// ω of the n-th Chebyshev sweep (docs/method.md §7), from the previous ω.
 inline double chebyshev_omega(int n, double rho, double previous) {
   const double rho2 = rho * rho;
   if (n <= 1) return 1.0;
@@ -185,7 +186,7 @@ inline double chebyshev_omega(int n, double rho, double previous) {
 }
 }  // namespace detail
 
-// ElementsT: the model's element types (Model's second parameter; the built-in six by default).
+/// ElementsT: the model's element types (Model's second parameter; the built-in six by default).
 template <typename RealT, typename ElementsT = ElementTypes<RealT>>
 class Solver {
  public:
@@ -198,62 +199,62 @@ class Solver {
   explicit Solver(std::shared_ptr<const ModelType> model, const SolverSettings& settings = {});
   explicit Solver(ModelType model, const SolverSettings& settings = {})
       : Solver(std::make_shared<const ModelType>(std::move(model)), settings) {}
-  // Movable (solvers can be kept in a std::vector); not copyable, since a ContactSet is
-  // shared by pointer and a copy would step it twice.
+  /// Movable (solvers can be kept in a std::vector); not copyable, since a ContactSet is
+  /// shared by pointer and a copy would step it twice.
   Solver(Solver&&) noexcept = default;
   Solver& operator=(Solver&&) noexcept = default;
   Solver(const Solver&) = delete;
   Solver& operator=(const Solver&) = delete;
 
-  // ---- state --------------------------------------------------------------------------
+  /// ---- state --------------------------------------------------------------------------
   const ModelType& model() const { return *m_model; }
-  // Largest λ/μ (Lamé) of the element types that state one (energy/traits.hpp: the tets), 0
-  // without them (StepReport::near_incompressible).
+  /// Largest λ/μ (Lamé) of the element types that state one (energy/traits.hpp: the tets), 0
+  /// without them (StepReport::near_incompressible).
   double max_lame_ratio() const { return m_max_lame_ratio; }
   SolverSettings& settings() { return m_settings; }
   const SolverSettings& settings() const { return m_settings; }
   std::span<const Vec3> positions() const { return m_x; }
   std::span<const Vec3> velocities() const { return m_v; }
-  // Sets all positions (#V). Fixed vertices take the given position as their target too.
+  /// Sets all positions (#V). Fixed vertices take the given position as their target too.
   void set_positions(std::span<const Vec3> x);
   void set_velocities(std::span<const Vec3> v);
-  // Position a fixed (pinned / kinematic) vertex reaches at the end of the next step, and
-  // keeps until set again. Vertices of a Model kinematic group are driven by its motion
-  // instead (their targets are recomputed every step).
+  /// Position a fixed (pinned / kinematic) vertex reaches at the end of the next step, and
+  /// keeps until set again. Vertices of a Model kinematic group are driven by its motion
+  /// instead (their targets are recomputed every step).
   void set_kinematic_target(Index v, const Vec3& x);
-  // Simulated time: the sum of the steps taken (kinematic groups are evaluated at it).
+  /// Simulated time: the sum of the steps taken (kinematic groups are evaluated at it).
   double time() const { return m_time; }
 
-  // ---- run-time constraints (docs/method.md §4) -----------------------------------------
-  // The constraints are state: they start as the Model's and change between steps. A fixed
-  // vertex is never updated and reaches its target at the end of each step (set by
-  // set_kinematic_target, or by its Model kinematic group while it is fixed); a released one
-  // resumes dynamics with the velocity of its last motion. A vertex of a Model kinematic
-  // group follows the group's motion while fixed (a target given here is overwritten at the
-  // next step). Free bodies (the rigid-mode
-  // correction) and the color groups follow at the next step. Calling these during a step
-  // (between begin_step and end_step) throws.
-  void fix_vertex(Index v);                     // pinned where it is now
-  void fix_vertex(Index v, const Vec3& target); // pinned, moving to `target` in the next step
-  void release_vertex(Index v);                 // free again
+  /// ---- run-time constraints (docs/method.md §4) -----------------------------------------
+  /// The constraints are state: they start as the Model's and change between steps. A fixed
+  /// vertex is never updated and reaches its target at the end of each step (set by
+  /// set_kinematic_target, or by its Model kinematic group while it is fixed); a released one
+  /// resumes dynamics with the velocity of its last motion. A vertex of a Model kinematic
+  /// group follows the group's motion while fixed (a target given here is overwritten at the
+  /// next step). Free bodies (the rigid-mode
+  /// correction) and the color groups follow at the next step. Calling these during a step
+  /// (between begin_step and end_step) throws.
+  void fix_vertex(Index v);                     ///< pinned where it is now
+  void fix_vertex(Index v, const Vec3& target); ///< pinned, moving to `target` in the next step
+  void release_vertex(Index v);                 ///< free again
   void constrain_to_line(Index v, const Vec3d& direction);
   void constrain_to_plane(Index v, const Vec3d& normal);
   std::span<const VertexConstraint> constraints() const { return m_cons; }
   std::span<const Vec3> constraint_axes() const { return m_axis; }  // unit line/plane axes
 
-  // ---- moving half spaces ---------------------------------------------------------------
-  // The Model's planes (add_plane, add_world_box) are state too: set_plane moves plane k
-  // (a point on it and its normal, any length > 0) between steps; the step then solves with
-  // the plane where it is at t + h. Friction is measured against the plane at rest: a plane
-  // that slides along itself does not drag what rests on it. Throws for an out-of-range k, a
-  // non-finite point or a zero or non-finite normal, or during a step.
+  /// ---- moving half spaces ---------------------------------------------------------------
+  /// The Model's planes (add_plane, add_world_box) are state too: set_plane moves plane k
+  /// (a point on it and its normal, any length > 0) between steps; the step then solves with
+  /// the plane where it is at t + h. Friction is measured against the plane at rest: a plane
+  /// that slides along itself does not drag what rests on it. Throws for an out-of-range k, a
+  /// non-finite point or a zero or non-finite normal, or during a step.
   void set_plane(Index k, const Vec3d& point, const Vec3d& normal);
   std::span<const Plane<Real>> planes() const { return m_planes; }
 
-  // ---- save / restore ---------------------------------------------------------------------
-  // Everything a step reads besides the Model, settings and contacts: stepping from a restored
-  // state gives the same bits as stepping from the state when it was saved. A state is tied to
-  // the vertex count it was saved with (tearing grows it).
+  /// ---- save / restore ---------------------------------------------------------------------
+  /// Everything a step reads besides the Model, settings and contacts: stepping from a restored
+  /// state gives the same bits as stepping from the state when it was saved. A state is tied to
+  /// the vertex count it was saved with (tearing grows it).
   struct State {
     std::vector<Vec3> x, v, v_prev, target, axis;
     std::vector<VertexConstraint> constraints;
@@ -267,63 +268,63 @@ class Solver {
   State save_state() const;
   void restore_state(const State& s);
 
-  // ---- threads ------------------------------------------------------------------------
-  // The executor that runs the parallel loops (core/parallel.hpp), also those of the attached
-  // ContactSet: OpenMP by default, serial, or a host engine's task system. Any executor and
-  // any number of threads give the same bits.
+  /// ---- threads ------------------------------------------------------------------------
+  /// The executor that runs the parallel loops (core/parallel.hpp), also those of the attached
+  /// ContactSet: OpenMP by default, serial, or a host engine's task system. Any executor and
+  /// any number of threads give the same bits.
   void set_executor(const Executor& e) {
     m_exec = e;
     if (m_contacts) m_contacts->set_executor(e);
   }
   const Executor& executor() const { return m_exec; }
 
-  // ---- contacts -----------------------------------------------------------------------
-  // Vertex–triangle and edge–edge contacts (docs/method.md §5) through a ContactSet over this model's
-  // vertices, configured by the caller (set_surface — see collision_surface() —, params,
-  // colliders). Each step runs DCD on x^t; with ccd_interval = n > 0, CCD on the iterate
-  // every n sweeps (Algorithm 1, line 5). When the set keeps a displacement bound
-  // (ContactSet::bounds_active(), Chen et al. 2024 §4) every vertex update, the initial guess
-  // and the Chebyshev extrapolation of the free vertices are clamped to it, and a sweep that
-  // follows a clamp refreshes the bound at its start: the surfaces of the free vertices then
-  // stay intersection-free, the step's end positions included (no detection after the last
-  // sweep is needed). nullptr turns contacts off (the default: no detection work at all).
-  // Not combinable with tearing (the vertex count must not change).
+  /// ---- contacts -----------------------------------------------------------------------
+  /// Vertex–triangle and edge–edge contacts (docs/method.md §5) through a ContactSet over this model's
+  /// vertices, configured by the caller (set_surface — see collision_surface() —, params,
+  /// colliders). Each step runs DCD on x^t; with ccd_interval = n > 0, CCD on the iterate
+  /// every n sweeps (Algorithm 1, line 5). When the set keeps a displacement bound
+  /// (ContactSet::bounds_active(), Chen et al. 2024 §4) every vertex update, the initial guess
+  /// and the Chebyshev extrapolation of the free vertices are clamped to it, and a sweep that
+  /// follows a clamp refreshes the bound at its start: the surfaces of the free vertices then
+  /// stay intersection-free, the step's end positions included (no detection after the last
+  /// sweep is needed). nullptr turns contacts off (the default: no detection work at all).
+  /// Not combinable with tearing (the vertex count must not change).
   void set_contacts(std::shared_ptr<ContactSet<Real>> contacts, int ccd_interval = 1);
   const ContactSet<Real>* contacts() const { return m_contacts.get(); }
 
-  // ---- the vertex kernel (vertex_kernel.hpp) -----------------------------------------------
-  // The plain view of the model and this state that the kernel's free functions read, and the
-  // update parameters of the current settings: what the sweep hands to kernel::update_vertex.
-  // A host engine may drive updates itself with them (no mesh contacts: those are not in the
-  // view). Valid until the model, the constraints or the number of vertices change; the
-  // kernel writes the iterate through it.
+  /// ---- the vertex kernel (vertex_kernel.hpp) -----------------------------------------------
+  /// The plain view of the model and this state that the kernel's free functions read, and the
+  /// update parameters of the current settings: what the sweep hands to kernel::update_vertex.
+  /// A host engine may drive updates itself with them (no mesh contacts: those are not in the
+  /// view). Valid until the model, the constraints or the number of vertices change; the
+  /// kernel writes the iterate through it.
   using View = typename ModelType::SystemView;
   View kernel_view() const;
   kernel::UpdateParams<Real> update_params() const;
 
-  // ---- stepping -----------------------------------------------------------------------
+  /// ---- stepping -----------------------------------------------------------------------
   StepReport step(double h);
 
-  // The pieces of step(), for custom loops and tests: begin_step, then sweep() until done,
-  // then end_step(). sweep() returns false when it found a non-finite value (the state is
-  // then already restored and end_step() must not be called).
+  /// The pieces of step(), for custom loops and tests: begin_step, then sweep() until done,
+  /// then end_step(). sweep() returns false when it found a non-finite value (the state is
+  /// then already restored and end_step() must not be called).
   void begin_step(double h);
   bool sweep();
   StepReport end_step();
   const StepReport& report() const { return m_report; }
 
-  // One vertex block update at the current positions (serial; for tests and tools).
-  // Returns whether the vertex moved.
+  /// One vertex block update at the current positions (serial; for tests and tools).
+  /// Returns whether the vertex moved.
   bool update_vertex(Index i);
 
-  // G(x) of the current step (docs/method.md §1), its local part for vertex i with x_i replaced by xi,
-  // and ‖∇G(x)‖ over the free directions.
+  /// G(x) of the current step (docs/method.md §1), its local part for vertex i with x_i replaced by xi,
+  /// and ‖∇G(x)‖ over the free directions.
   Real objective() const;
 
-  // ---- what an engine reads (solver/queries.hpp) -----------------------------------------
-  // Mechanical energy, momentum and bounding box of the model or of one body
-  // (Model::bodies()) at the current state, with this solver's gravity, planes and contacts;
-  // and the mesh contacts of the last step with their forces (none without a ContactSet).
+  /// ---- what an engine reads (solver/queries.hpp) -----------------------------------------
+  /// Mechanical energy, momentum and bounding box of the model or of one body
+  /// (Model::bodies()) at the current state, with this solver's gravity, planes and contacts;
+  /// and the mesh contacts of the last step with their forces (none without a ContactSet).
   MechanicalEnergy energy(Index body = all_bodies) const {
     return mechanical_energy(*m_model, std::span<const Vec3>(m_x), std::span<const Vec3>(m_v),
                              m_settings.gravity, std::span<const Plane<Real>>(m_planes),
@@ -341,42 +342,42 @@ class Solver {
   }
   Real local_objective(Index i, const Vec3& xi) const;
   double residual_norm() const;
-  // Inertial target y of the current step.
+  /// Inertial target y of the current step.
   std::span<const Vec3> inertial_target() const { return m_y; }
-  // Step size of the current (or last) step.
+  /// Step size of the current (or last) step.
   double step_size() const { return double(m_h); }
-  // x^t of the current step.
+  /// x^t of the current step.
   std::span<const Vec3> step_start_positions() const { return m_x_prev; }
 
-  // Vertex i's local system at the current iterate (docs/method.md §2): f = f_i (−∂G_i/∂x_i, plus
-  // damping, friction and contacts as in a sweep) and H = H_i (element blocks PSD-projected
-  // when settings().psd_projection). Contacts read the other vertices from the iterate
-  // itself, not a sweep snapshot. For reference iterations (Jacobi, gradient descent).
+  /// Vertex i's local system at the current iterate (docs/method.md §2): f = f_i (−∂G_i/∂x_i, plus
+  /// damping, friction and contacts as in a sweep) and H = H_i (element blocks PSD-projected
+  /// when settings().psd_projection). Contacts read the other vertices from the iterate
+  /// itself, not a sweep snapshot. For reference iterations (Jacobi, gradient descent).
   void vertex_system(Index i, Vec3& f, Mat3& H) const;
-  // Replaces the iterate x of the step begun by begin_step (#V entries), for reference
-  // iterations and error measures. Fixed vertices keep their targets (their entries in x
-  // are ignored); x^t, y, the velocities and the targets are untouched.
+  /// Replaces the iterate x of the step begun by begin_step (#V entries), for reference
+  /// iterations and error measures. Fixed vertices keep their targets (their entries in x
+  /// are ignored); x^t, y, the velocities and the targets are untouched.
   void set_iterate(std::span<const Vec3> x);
 
  private:
-  // sweeping: contacts read same-color partners from the ContactSet's snapshot (a sweep);
-  // otherwise from x directly (residuals, nothing moving).
-  // The mesh contacts as the vertex kernel's extra term (vertex_kernel.hpp: Extra).
+  /// sweeping: contacts read same-color partners from the ContactSet's snapshot (a sweep);
+  /// otherwise from x directly (residuals, nothing moving).
+  /// The mesh contacts as the vertex kernel's extra term (vertex_kernel.hpp: Extra).
   struct ContactTerm;
-  // f_i, H_i of G at the iterate: the kernel's terms plus the mesh contacts.
+  /// f_i, H_i of G at the iterate: the kernel's terms plus the mesh contacts.
   template <bool PROJECT>
   void accumulate_vertex(const View& s, Index i, Vec3& f, Mat3& H, bool& in_contact) const;
   template <bool PROJECT, bool CONTACTS>
   bool update_vertex_impl(const View& s, const kernel::UpdateParams<Real>& p, Index i,
                           detail::ChunkFlags& flags);
-  // the stages of begin_step()
+  /// the stages of begin_step()
   void start_step(double h);
   void move_targets(double h);
   void predict();
   void begin_coarse_correction(double h);
   void detect_contacts();
   void start_acceleration();
-  // the stages of sweep()
+  /// the stages of sweep()
   void update_contacts();
   bool sweep_colors();
   void accelerate();
@@ -391,87 +392,87 @@ class Solver {
   template <typename F>
   double chunked_sum(std::size_t n, F&& term) const;
 
-  // Rigid-mode correction of the free bodies (SolverSettings::rigid_correction); with
-  // `history` the Chebyshev history moves along. Returns the decrease of G.
+  /// Rigid-mode correction of the free bodies (SolverSettings::rigid_correction); with
+  /// `history` the Chebyshev history moves along. Returns the decrease of G.
   double correct_rigid_modes(bool history);
-  // Two-level correction (SolverSettings::coarse_correction, docs/method.md §16): whether it
-  // runs this step, the coarse matrix at the current iterate (every
-  // coarse_reassembly_interval steps) and one
-  // correction (a Newton step on the coarse fields with a secant line search along it).
+  /// Two-level correction (SolverSettings::coarse_correction, docs/method.md §16): whether it
+  /// runs this step, the coarse matrix at the current iterate (every
+  /// coarse_reassembly_interval steps) and one
+  /// correction (a Newton step on the coarse fields with a secant line search along it).
   bool coarse_active() const;
   void assemble_coarse();
-  void correct_coarse(bool history);  // history: move the Chebyshev history along
-  void forces_into(std::vector<Vec3>& f) const;  // −∇G per vertex, 0 outside the coarse space
-  // Failure checks of end_step: no_progress when every update was skipped or the residual is
-  // not finite, the stalled flag when the residual did not fall.
+  void correct_coarse(bool history);  ///< history: move the Chebyshev history along
+  void forces_into(std::vector<Vec3>& f) const;  ///< −∇G per vertex, 0 outside the coarse space
+  /// Failure checks of end_step: no_progress when every update was skipped or the residual is
+  /// not finite, the stalled flag when the residual did not fall.
   bool check_progress();
-  // Line / plane constraint of vertex v between steps (constrain_to_line / _plane).
+  /// Line / plane constraint of vertex v between steps (constrain_to_line / _plane).
   void constrain(Index v, const Vec3d& axis, VertexConstraint kind, const char* what,
                  const char* axis_name);
-  // ‖∇G(x_init)‖ and the force scale of the stall test (when residuals are measured).
+  /// ‖∇G(x_init)‖ and the force scale of the stall test (when residuals are measured).
   void measure_initial_residual();
 
   void build_groups();
   void tear();
 
   std::shared_ptr<const ModelType> m_model;
-  std::shared_ptr<ModelType> m_owned_model;  // set once tearing made a private copy
+  std::shared_ptr<ModelType> m_owned_model;  ///< set once tearing made a private copy
   std::shared_ptr<ContactSet<Real>> m_contacts;
   int m_ccd_interval = 1;
-  bool m_bounded = false;  // m_contacts keeps a displacement bound this step
+  bool m_bounded = false;  ///< m_contacts keeps a displacement bound this step
   SolverSettings m_settings;
-  std::vector<std::vector<Index>> m_groups;  // free vertices of each color
-  Index m_num_free = 0;                      // free vertices (all colors)
-  BodyPartition m_bodies;                    // free bodies (rigid correction)
-  std::vector<double> m_body_scratch;        // per-body decrease of G
-  int m_rigid_at_sweep = -1;                 // sweep count of the last correction
-  double m_force_scale = 0.0;                // max(‖m a_ext‖, ‖M (x_init − y)‖/h²) (stall test)
-  double m_max_lame_ratio = 0.0;             // largest λ/μ of the tets (max_lame_ratio)
-  CoarseSpace m_coarse;                      // coarse grid (built when first needed)
-  int m_coarse_built_cells = 0;              // coarse_cells it was built with (0: not built)
-  std::vector<double> m_coarse_l;            // Cholesky factor of this step's coarse matrix
-  std::vector<double> m_coarse_a;            // the matrix itself (for a shifted retry)
-  bool m_coarse_ok = false;                  // the coarse correction runs in this step
-  bool m_coarse_factored = false;            // m_coarse_l holds a factorization
-  int m_coarse_age = -1;                     // steps since it was assembled (−1: reassemble)
-  double m_coarse_h = 0.0;                   // the step size it was assembled with
-  double m_coarse_inv_h2 = 0.0;              // and the inertia weight (drag changes it)
-  int m_coarse_at_sweep = -1;                // sweep count of the last coarse correction
-  std::vector<Vec3> m_coarse_f, m_coarse_d;  // forces, correction (per vertex)
-  std::vector<double> m_coarse_b;            // coarse right-hand side / solution
+  std::vector<std::vector<Index>> m_groups;  ///< free vertices of each color
+  Index m_num_free = 0;                      ///< free vertices (all colors)
+  BodyPartition m_bodies;                    ///< free bodies (rigid correction)
+  std::vector<double> m_body_scratch;        ///< per-body decrease of G
+  int m_rigid_at_sweep = -1;                 ///< sweep count of the last correction
+  double m_force_scale = 0.0;                ///< max(‖m a_ext‖, ‖M (x_init − y)‖/h²) (stall test)
+  double m_max_lame_ratio = 0.0;             ///< largest λ/μ of the tets (max_lame_ratio)
+  CoarseSpace m_coarse;                      ///< coarse grid (built when first needed)
+  int m_coarse_built_cells = 0;              ///< coarse_cells it was built with (0: not built)
+  std::vector<double> m_coarse_l;            ///< Cholesky factor of this step's coarse matrix
+  std::vector<double> m_coarse_a;            ///< the matrix itself (for a shifted retry)
+  bool m_coarse_ok = false;                  ///< the coarse correction runs in this step
+  bool m_coarse_factored = false;            ///< m_coarse_l holds a factorization
+  int m_coarse_age = -1;                     ///< steps since it was assembled (−1: reassemble)
+  double m_coarse_h = 0.0;                   ///< the step size it was assembled with
+  double m_coarse_inv_h2 = 0.0;              ///< and the inertia weight (drag changes it)
+  int m_coarse_at_sweep = -1;                ///< sweep count of the last coarse correction
+  std::vector<Vec3> m_coarse_f, m_coarse_d;  ///< forces, correction (per vertex)
+  std::vector<double> m_coarse_b;            ///< coarse right-hand side / solution
 
   std::vector<Vec3> m_x, m_v;
-  std::vector<Vec3> m_x_prev, m_v_prev;  // x^t, v^{t-1}
-  std::vector<Vec3> m_v_start;           // v^t (restored on failure)
+  std::vector<Vec3> m_x_prev, m_v_prev;  ///< x^t, v^{t-1}
+  std::vector<Vec3> m_v_start;           ///< v^t (restored on failure)
   std::vector<Vec3> m_y;
-  std::vector<Vec3> m_target;            // fixed vertices' targets
-  std::vector<VertexConstraint> m_cons;  // run-time constraints (from the Model at the start)
-  std::vector<Vec3> m_axis;              // their axes (line direction / plane normal)
-  bool m_groups_dirty = false;           // constraints changed: rebuild groups and bodies
+  std::vector<Vec3> m_target;            ///< fixed vertices' targets
+  std::vector<VertexConstraint> m_cons;  ///< run-time constraints (from the Model at the start)
+  std::vector<Vec3> m_axis;              ///< their axes (line direction / plane normal)
+  bool m_groups_dirty = false;           ///< constraints changed: rebuild groups and bodies
   std::vector<unsigned char> m_in_contact;
-  // Chebyshev history: x^{(n-1)}, x^{(n-2)} and the un-extrapolated sweep result.
+  /// Chebyshev history: x^{(n-1)}, x^{(n-2)} and the un-extrapolated sweep result.
   std::vector<Vec3> m_cheb_prev1, m_cheb_prev2, m_cheb_xbar;
   mutable std::vector<double> m_chunk_scratch;
 
-  Real m_h = Real(0), m_inv_h2 = Real(0);  // m_inv_h2: the inertia weight (1 + c h)/h²
-  Real m_drag = Real(1);                    // 1/(1 + c h), c = SolverSettings::drag
-  std::vector<Plane<Real>> m_planes;  // the Model's, moved by set_plane
-  std::vector<Vec3d> m_plane_start;   // each plane's point at the step's start (its shift)
+  Real m_h = Real(0), m_inv_h2 = Real(0);  ///< m_inv_h2: the inertia weight (1 + c h)/h²
+  Real m_drag = Real(1);                    ///< 1/(1 + c h), c = SolverSettings::drag
+  std::vector<Plane<Real>> m_planes;  ///< the Model's, moved by set_plane
+  std::vector<Vec3d> m_plane_start;   ///< each plane's point at the step's start (its shift)
   double m_time = 0.0;
   int m_sweeps = 0;
   int m_cheb_n = 0;
   double m_omega = 1.0;
   double m_prev_objective = 0.0;
-  detail::StepFlags m_flags;                     // this step's flags and counters
-  std::vector<detail::ChunkFlags> m_chunk_flags;  // one slot per chunk of a parallel loop
-  Executor m_exec;                                // runs the parallel loops
+  detail::StepFlags m_flags;                     ///< this step's flags and counters
+  std::vector<detail::ChunkFlags> m_chunk_flags;  ///< one slot per chunk of a parallel loop
+  Executor m_exec;                                ///< runs the parallel loops
   bool m_in_step = false;
-  // Energy guard (guard_initial_guess): the start energy of the last begun step.
+  /// Energy guard (guard_initial_guess): the start energy of the last begun step.
   double m_guard_energy = 0.0;
   bool m_guard_energy_valid = false;
   Vec3d m_guard_gravity = Vec3d::zero();
   std::size_t m_guard_vertices = 0;
-  bool m_targets_moved = false;  // this step moves a fixed vertex
+  bool m_targets_moved = false;  ///< this step moves a fixed vertex
   StepReport m_report;
 };
 
@@ -766,8 +767,8 @@ void Solver<Real, Elements>::begin_step(double h) {
   start_acceleration();
 }
 
-// Step stage: check h and the settings, rebuild what changed constraints invalidate, reset
-// the step's report and flags, keep x^t and v^t (restored on failure).
+/// Step stage: check h and the settings, rebuild what changed constraints invalidate, reset
+/// the step's report and flags, keep x^t and v^t (restored on failure).
 template <typename Real, typename Elements>
 void Solver<Real, Elements>::start_step(double h) {
   if (!(h > 0) || !std::isfinite(h))
@@ -798,7 +799,7 @@ void Solver<Real, Elements>::start_step(double h) {
   m_v_start = m_v;
 }
 
-// Step stage: the kinematic groups' targets at t + h.
+/// Step stage: the kinematic groups' targets at t + h.
 template <typename Real, typename Elements>
 void Solver<Real, Elements>::move_targets(double h) {
   const auto& X = m_model->rest_positions();
@@ -808,8 +809,8 @@ void Solver<Real, Elements>::move_targets(double h) {
         m_target[v] = cast<Real>(group.motion.at(cast<double>(X[v]), m_time + h));
 }
 
-// Step stage: the inertial target y = x^t + h v^t + h² a_ext and the initial guess (§6), both
-// projected onto each constrained vertex's subspace (§4); fixed vertices at their targets.
+/// Step stage: the inertial target y = x^t + h v^t + h² a_ext and the initial guess (§6), both
+/// projected onto each constrained vertex's subspace (§4); fixed vertices at their targets.
 template <typename Real, typename Elements>
 void Solver<Real, Elements>::predict() {
   const Index n = m_model->num_vertices();
@@ -858,7 +859,7 @@ void Solver<Real, Elements>::predict() {
   }
 }
 
-// Step stage: the coarse matrix (reassembled when due) and the correction of the guess (§16).
+/// Step stage: the coarse matrix (reassembled when due) and the correction of the guess (§16).
 template <typename Real, typename Elements>
 void Solver<Real, Elements>::begin_coarse_correction(double h) {
   if (!coarse_active()) return;
@@ -874,7 +875,7 @@ void Solver<Real, Elements>::begin_coarse_correction(double h) {
   correct_coarse(false);
 }
 
-// Step stage: contact detection on x^t for the step (§5) with its displacement bound (§14).
+/// Step stage: contact detection on x^t for the step (§5) with its displacement bound (§14).
 template <typename Real, typename Elements>
 void Solver<Real, Elements>::detect_contacts() {
   if (!m_contacts) {
@@ -925,7 +926,7 @@ void Solver<Real, Elements>::detect_contacts() {
   m_contacts->snapshot(m_x);
 }
 
-// Step stage: the Chebyshev history and the guard's G at the start of the sweeps (§7).
+/// Step stage: the Chebyshev history and the guard's G at the start of the sweeps (§7).
 template <typename Real, typename Elements>
 void Solver<Real, Elements>::start_acceleration() {
   if (!m_settings.chebyshev) return;
@@ -936,38 +937,38 @@ void Solver<Real, Elements>::start_acceleration() {
   if (m_settings.chebyshev_guard) m_prev_objective = double(objective());
 }
 
-// Energy guard on the adaptive initial guess (SolverSettings::initial_guess_energy_guard).
-//
-// The adaptive guess x^t + h v^t + h² ã (docs/method.md §6; Chen et al. 2024, "initialization")
-// extrapolates the last step: its momentum h v^t and its acceleration, ã from
-// (v^t − v^{t−1})/h along a_ext. Both are read off the iterate the last step stopped at.
-// After few sweeps that iterate is far from the step's minimizer x*: one sweep undoes only a
-// part of the guess's own h² ã, so the next estimate largely echoes the ã that was added
-// (a^t ≈ (1 − κ) ã + κ a*, κ the fraction of the correction a sweep achieves), and the
-// estimate acts as a delayed integrator on the acceleration. Together with elastic forces that
-// enter at a fraction of their strength (the slow, bending modes are the ones a Gauss–Seidel
-// sweep resolves worst) the motion gains energy from step to step. Measured: a clamped beam at
-// h = 1/30 with 1 sweep per step goes from 0 J at rest to 8e3 J, and to 1e2 J with 5 sweeps;
-// a one-mode model x ← x_init + κ (x* − x_init) shows the same for any κ ≤ 0.5, while the
-// guesses x^t and x^t + h v^t stay bounded.
-//
-// The rule: implicit Euler (docs/method.md §1) dissipates (for convex potentials its exact step ends
-// with at most the mechanical energy it starts with), so a step that ended with more
-// energy than it started with did not converge far enough for its velocity change to be read
-// as an acceleration, nor its velocity as momentum to extrapolate. The next step then starts
-// from x^t, which extrapolates nothing, instead of the adaptive guess. A converged step does
-// not trigger it (a rise within rounding does not count), so the default is unchanged where
-// steps converge.
-//
-// Energy: E = Σ_free ½ m_i ‖v_i‖² − m_i a_ext·(x_i − X_i) + planes, + elastic energy of all
-// elements. Not with a ContactSet: its contact and collider energies are not measured at the
-// two instants the rule compares (the contacts are detected after the guess is chosen), and
-// counting them from the last step's set made a cloth draped on a sphere collider penetrate
-// it (ContactScenes.ClothDrapesOnASphereCollider); the guard is off there. E is measured at
-// x^t when a step begins: once with the fixed vertices where the last step left them (the
-// end energy of the last step) and once at their new targets (the start energy of this step,
-// for the next comparison: work done by moving fixed vertices does not count as a gain). Cost: one
-// pass of element energies (elements with a moved fixed vertex twice), O(#V) besides.
+/// Energy guard on the adaptive initial guess (SolverSettings::initial_guess_energy_guard).
+///
+/// The adaptive guess x^t + h v^t + h² ã (docs/method.md §6; Chen et al. 2024, "initialization")
+/// extrapolates the last step: its momentum h v^t and its acceleration, ã from
+/// (v^t − v^{t−1})/h along a_ext. Both are read off the iterate the last step stopped at.
+/// After few sweeps that iterate is far from the step's minimizer x*: one sweep undoes only a
+/// part of the guess's own h² ã, so the next estimate largely echoes the ã that was added
+/// (a^t ≈ (1 − κ) ã + κ a*, κ the fraction of the correction a sweep achieves), and the
+/// estimate acts as a delayed integrator on the acceleration. Together with elastic forces that
+/// enter at a fraction of their strength (the slow, bending modes are the ones a Gauss–Seidel
+/// sweep resolves worst) the motion gains energy from step to step. Measured: a clamped beam at
+/// h = 1/30 with 1 sweep per step goes from 0 J at rest to 8e3 J, and to 1e2 J with 5 sweeps;
+/// a one-mode model x ← x_init + κ (x* − x_init) shows the same for any κ ≤ 0.5, while the
+/// guesses x^t and x^t + h v^t stay bounded.
+///
+/// The rule: implicit Euler (docs/method.md §1) dissipates (for convex potentials its exact step ends
+/// with at most the mechanical energy it starts with), so a step that ended with more
+/// energy than it started with did not converge far enough for its velocity change to be read
+/// as an acceleration, nor its velocity as momentum to extrapolate. The next step then starts
+/// from x^t, which extrapolates nothing, instead of the adaptive guess. A converged step does
+/// not trigger it (a rise within rounding does not count), so the default is unchanged where
+/// steps converge.
+///
+/// Energy: E = Σ_free ½ m_i ‖v_i‖² − m_i a_ext·(x_i − X_i) + planes, + elastic energy of all
+/// elements. Not with a ContactSet: its contact and collider energies are not measured at the
+/// two instants the rule compares (the contacts are detected after the guess is chosen), and
+/// counting them from the last step's set made a cloth draped on a sphere collider penetrate
+/// it (ContactScenes.ClothDrapesOnASphereCollider); the guard is off there. E is measured at
+/// x^t when a step begins: once with the fixed vertices where the last step left them (the
+/// end energy of the last step) and once at their new targets (the start energy of this step,
+/// for the next comparison: work done by moving fixed vertices does not count as a gain). Cost: one
+/// pass of element energies (elements with a moved fixed vertex twice), O(#V) besides.
 template <typename Real, typename Elements>
 void Solver<Real, Elements>::guard_initial_guess() {
   const auto& cons = m_cons;
@@ -1081,8 +1082,8 @@ kernel::UpdateParams<Real> Solver<Real, Elements>::update_params() const {
   return p;
 }
 
-// The mesh contacts (contact_set.hpp) in the kernel's update: their forces and blocks, their
-// energy in the line search, and the displacement bound's clamp after a move.
+/// The mesh contacts (contact_set.hpp) in the kernel's update: their forces and blocks, their
+/// energy in the line search, and the displacement bound's clamp after a move.
 template <typename Real, typename Elements>
 struct Solver<Real, Elements>::ContactTerm {
   Solver* s;
@@ -1253,8 +1254,8 @@ bool Solver<Real, Elements>::sweep() {
   return true;
 }
 
-// Sweep stage: the contacts of this sweep. CCD on the iterate every ccd_interval sweeps (else
-// a snapshot of x), and a new displacement bound around x once a vertex was clamped to it.
+/// Sweep stage: the contacts of this sweep. CCD on the iterate every ccd_interval sweeps (else
+/// a snapshot of x), and a new displacement bound around x once a vertex was clamped to it.
 template <typename Real, typename Elements>
 void Solver<Real, Elements>::update_contacts() {
   if (!m_contacts) return;
@@ -1268,8 +1269,8 @@ void Solver<Real, Elements>::update_contacts() {
   }
 }
 
-// Sweep stage: the colors in sequence, the vertices of a color in parallel chunks, each one
-// kernel::update_vertex. False (and the step restored) when an update met a NaN or Inf.
+/// Sweep stage: the colors in sequence, the vertices of a color in parallel chunks, each one
+/// kernel::update_vertex. False (and the step restored) when an update met a NaN or Inf.
 template <typename Real, typename Elements>
 bool Solver<Real, Elements>::sweep_colors() {
   const bool project = m_settings.psd_projection;
@@ -1314,9 +1315,9 @@ bool Solver<Real, Elements>::sweep_colors() {
   return true;
 }
 
-// Sweep stage: Chebyshev extrapolation of the sweep's result (docs/method.md §7)
-//   x^{(n)} = ω_n (x̄^{(n)} − x^{(n−2)}) + x^{(n−2)},
-// skipping fixed vertices and those in contact, with its guard on G.
+/// Sweep stage: Chebyshev extrapolation of the sweep's result (docs/method.md §7)
+///   x^{(n)} = ω_n (x̄^{(n)} − x^{(n−2)}) + x^{(n−2)},
+/// skipping fixed vertices and those in contact, with its guard on G.
 template <typename Real, typename Elements>
 void Solver<Real, Elements>::accelerate() {
   ++m_cheb_n;
@@ -1361,8 +1362,8 @@ void Solver<Real, Elements>::accelerate() {
   m_cheb_prev1 = m_x;                     // x^{(n-1)} ← x^{(n)}
 }
 
-// Sweep stage: the corrections of the slow modes at their intervals, the rigid modes of free
-// bodies (§13) and the coarse grid's fields (§16).
+/// Sweep stage: the corrections of the slow modes at their intervals, the rigid modes of free
+/// bodies (§13) and the coarse grid's fields (§16).
 template <typename Real, typename Elements>
 void Solver<Real, Elements>::correct_low_modes() {
   const int every = m_settings.rigid_correction_interval;
@@ -1505,9 +1506,9 @@ StepReport Solver<Real, Elements>::step(double h) {
   return end_step();
 }
 
-// The collidable surface of a model for ContactSet::set_surface: every membrane triangle and
-// every boundary face of the tets (faces used by one tet, outward), and a body id per vertex
-// (connected components of the vertex graph).
+/// The collidable surface of a model for ContactSet::set_surface: every membrane triangle and
+/// every boundary face of the tets (faces used by one tet, outward), and a body id per vertex
+/// (connected components of the vertex graph).
 template <typename Real, typename Elements>
 void collision_surface(const Model<Real, Elements>& model, std::vector<std::array<Index, 3>>& triangles,
                        std::vector<Index>& body_of_vertex) {

@@ -1,10 +1,11 @@
-// Tearing (docs/method.md §8): the definitions of Model::has_tearing, Model::tear and the
-// topology edits it makes (remove an element, move an incidence entry, duplicate a vertex).
-// Included by model.hpp; the declarations are in the Model class.
-//
-// Tearing removes over-stretched membrane triangles (and the hinges that lose a wing) and
-// splits vertices whose remaining triangles fall into several fans; a duplicate inherits its
-// original's color, so the coloring stays valid without recoloring.
+/// \file
+/// Tearing (docs/method.md §8): the definitions of Model::has_tearing, Model::tear and the
+/// topology edits it makes (remove an element, move an incidence entry, duplicate a vertex).
+/// Included by model.hpp; the declarations are in the Model class.
+///
+/// Tearing removes over-stretched membrane triangles (and the hinges that lose a wing) and
+/// splits vertices whose remaining triangles fall into several fans; a duplicate inherits its
+/// original's color, so the coloring stays valid without recoloring.
 #pragma once
 
 #include "vbd/solver/model.hpp"
@@ -26,8 +27,8 @@ bool Model<Real, Elements>::has_tearing() const {
   }
 }
 
-// Swap-remove of element idx: its entries leave its vertices' ranges, the last element moves
-// into its slot and its entries are renumbered.
+/// Swap-remove of element idx: its entries leave its vertices' ranges, the last element moves
+/// into its slot and its entries are renumbered.
 template <typename Real, typename Elements>
 template <typename B>
 void Model<Real, Elements>::remove_element(B& b, Index idx) {
@@ -55,8 +56,8 @@ void Model<Real, Elements>::remove_element(B& b, Index idx) {
   if (!b.tear_stretch.empty()) b.tear_stretch.pop_back();
 }
 
-// Moves element's entry from vertex `from` to vertex `to` (whose range must be the last in
-// the entries array, so it can grow in place) and relabels the element.
+/// Moves element's entry from vertex `from` to vertex `to` (whose range must be the last in
+/// the entries array, so it can grow in place) and relabels the element.
 template <typename Real, typename Elements>
 template <typename B>
 void Model<Real, Elements>::move_entry(B& b, Index from, Index to, Index element) {

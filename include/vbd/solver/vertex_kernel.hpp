@@ -1,21 +1,22 @@
-// The vertex kernel: one Vertex Block Descent update of one vertex (docs/method.md §2), as
-// free VBD_HD functions over plain views of the rest data and the run-time state.
-//
-// Nothing here owns memory, allocates, throws or calls anything virtual: the views are raw
-// pointers and sizes, the element types are a compile-time list, and every function is
-// callable from host and device code. The CPU solver (solver.hpp) calls these very functions
-// from its sweep; a device backend calls them from a kernel, one thread per vertex of a color.
-//
-//   accumulate_vertex   f_i = −∇_i G, H_i = ∇²_i G of the step objective G (docs/method.md §1):
-//                       inertia + every incident element (+ its Rayleigh damping, §3)
-//                       + the half spaces and their lagged friction (§5)
-//   solve_vertex        Δx_i = H_i⁻¹ f_i, restricted to the vertex's line or plane (§4)
-//   local_objective     G restricted to vertex i (the line search's objective, §2)
-//   update_vertex       the whole update: accumulate, solve, optional backtracking line search
-//
-// Terms the kernel does not own (the mesh contacts of contact_set.hpp on the CPU) enter
-// through an `Extra` hook: accumulate(i, x_i, f, H) → touching, energy(i, x_i) and
-// after_update(i, x_i); NoExtra adds nothing.
+/// \file
+/// The vertex kernel: one Vertex Block Descent update of one vertex (docs/method.md §2), as
+/// free VBD_HD functions over plain views of the rest data and the run-time state.
+///
+/// Nothing here owns memory, allocates, throws or calls anything virtual: the views are raw
+/// pointers and sizes, the element types are a compile-time list, and every function is
+/// callable from host and device code. The CPU solver (solver.hpp) calls these very functions
+/// from its sweep; a device backend calls them from a kernel, one thread per vertex of a color.
+///
+///   accumulate_vertex   f_i = −∇_i G, H_i = ∇²_i G of the step objective G (docs/method.md §1):
+///                       inertia + every incident element (+ its Rayleigh damping, §3)
+///                       + the half spaces and their lagged friction (§5)
+///   solve_vertex        Δx_i = H_i⁻¹ f_i, restricted to the vertex's line or plane (§4)
+///   local_objective     G restricted to vertex i (the line search's objective, §2)
+///   update_vertex       the whole update: accumulate, solve, optional backtracking line search
+///
+/// Terms the kernel does not own (the mesh contacts of contact_set.hpp on the CPU) enter
+/// through an `Extra` hook: accumulate(i, x_i, f, H) → touching, energy(i, x_i) and
+/// after_update(i, x_i); NoExtra adds nothing.
 #pragma once
 
 #include "vbd/core/macros.hpp"
@@ -27,10 +28,10 @@
 
 namespace vbd::kernel {
 
-// The rest data of one element type: its elements, the vertex → element incidence
-// (entries[first[v] .. last[v])) and, where the type has them, its vertex-centric records
-// in sweep order (vertex v's are local[local_range[v].begin .. local_range[v].end)) with the
-// elements' k_d aligned with them (null when no element is damped).
+/// The rest data of one element type: its elements, the vertex → element incidence
+/// (entries[first[v] .. last[v])) and, where the type has them, its vertex-centric records
+/// in sweep order (vertex v's are local[local_range[v].begin .. local_range[v].end)) with the
+/// elements' k_d aligned with them (null when no element is damped).
 template <typename E>
 struct BlockView {
   using Type = E;
@@ -41,12 +42,12 @@ struct BlockView {
   const Index* first = nullptr;
   const Index* last = nullptr;
   const Incidence* entries = nullptr;
-  const Local* local = nullptr;        // null: no records (the incidence path runs)
-  const IndexRange* local_range = nullptr;  // one per vertex
-  const Real* local_k_d = nullptr;     // null: no element of the block is damped
+  const Local* local = nullptr;        ///< null: no records (the incidence path runs)
+  const IndexRange* local_range = nullptr;  ///< one per vertex
+  const Real* local_k_d = nullptr;     ///< null: no element of the block is damped
 };
 
-// One BlockView per element type, as a recursive list (device code has no std::tuple).
+/// One BlockView per element type, as a recursive list (device code has no std::tuple).
 template <typename... E>
 struct BlockViews {};
 template <typename E, typename... Rest>
@@ -55,47 +56,47 @@ struct BlockViews<E, Rest...> {
   BlockViews<Rest...> tail;
 };
 
-// The I-th view of the list (the I-th element type).
+/// The I-th view of the list (the I-th element type).
 template <int I, typename E, typename... Rest>
 VBD_HD constexpr auto& get(BlockViews<E, Rest...>& b) {
   if constexpr (I == 0) return b.head;
   else return get<I - 1>(b.tail);
 }
 
-// Everything the update of vertex i reads, and the iterate it writes.
+/// Everything the update of vertex i reads, and the iterate it writes.
 template <typename Real, typename... E>
 struct SystemView {
   using Vec3 = Vec3T<Real>;
   Index num_vertices = 0;
   const Real* mass = nullptr;
-  Vec3* x = nullptr;             // the iterate (the update writes x[i])
-  const Vec3* x_t = nullptr;     // x^t, the step's start positions
-  const Vec3* y = nullptr;       // inertial target x^t + (h v^t + h² a_ext)/(1 + c h) (drag c)
+  Vec3* x = nullptr;             ///< the iterate (the update writes x[i])
+  const Vec3* x_t = nullptr;     ///< x^t, the step's start positions
+  const Vec3* y = nullptr;       ///< inertial target x^t + (h v^t + h² a_ext)/(1 + c h) (drag c)
   const VertexConstraint* constraint = nullptr;
-  const Vec3* axis = nullptr;    // unit line direction / plane normal of constrained vertices
+  const Vec3* axis = nullptr;    ///< unit line direction / plane normal of constrained vertices
   const Plane<Real>* planes = nullptr;
   int num_planes = 0;
-  // inv_h2: the inertia weight per unit mass, (1 + c h)/h² (1/h² without drag; docs/method.md §1)
+  /// inv_h2: the inertia weight per unit mass, (1 + c h)/h² (1/h² without drag; docs/method.md §1)
   Real h = Real(0), inv_h = Real(0), inv_h2 = Real(0);
   BlockViews<E...> blocks;
 };
 
-// How update_vertex solves and accepts a step.
+/// How update_vertex solves and accepts a step.
 template <typename Real>
 struct UpdateParams {
-  // Relative singularity threshold of the block solve (solve_symmetric3); 0 where H_i is known
-  // positive definite (every block PSD-projected, no indefinite extra terms, m_i > 0).
+  /// Relative singularity threshold of the block solve (solve_symmetric3); 0 where H_i is known
+  /// positive definite (every block PSD-projected, no indefinite extra terms, m_i > 0).
   Real singular_epsilon = Real(0);
-  bool definite_when_massive = false;  // use 0 for vertices with m_i > 0
+  bool definite_when_massive = false;  ///< use 0 for vertices with m_i > 0
   bool line_search = false;
   int line_search_max_halvings = 0;
 };
 
 enum class UpdateOutcome : unsigned char {
-  moved,       // x_i changed
-  rejected,    // the line search found no decrease, or the vertex is fixed: x_i unchanged
-  singular,    // H_i singular to the threshold: skipped
-  non_finite,  // f_i, H_i or Δx_i not finite: x_i unchanged
+  moved,       ///< x_i changed
+  rejected,    ///< the line search found no decrease, or the vertex is fixed: x_i unchanged
+  singular,    ///< H_i singular to the threshold: skipped
+  non_finite,  ///< f_i, H_i or Δx_i not finite: x_i unchanged
 };
 
 struct NoExtra {
@@ -113,7 +114,7 @@ struct NoExtra {
 
 // ---- the terms of f_i and H_i -------------------------------------------------------------
 
-// Inertia: f = −(m/h²)(x_i − y_i), H = (m/h²) I (docs/method.md §1). Sets f and H.
+/// Inertia: f = −(m/h²)(x_i − y_i), H = (m/h²) I (docs/method.md §1). Sets f and H.
 template <typename Real, typename... E>
 VBD_HD VBD_FORCE_INLINE void accumulate_inertia(const SystemView<Real, E...>& s, Index i,
                                                 Vec3T<Real>& f, Mat3T<Real>& H) {
@@ -123,13 +124,13 @@ VBD_HD VBD_FORCE_INLINE void accumulate_inertia(const SystemView<Real, E...>& s,
   add_diagonal(H, mh);
 }
 
-// The elements of one type incident to vertex i, with their Rayleigh damping (§3):
-//   f −= (k_d/h) Σ_j K⁺_ij (x_j − x_j^t)  (the whole row: a rigid translation is not damped),
-//   H += (k_d/h) K⁺_ii.
-// The vertex-centric records when the type has them, else the elements through the incidence.
-// Not forced inline: one element type's loop stays a function of its own, small enough for
-// the compiler to inline the small-matrix algebra into it (measured: forcing it into the
-// update left dot() and cross() as calls and doubled the cost of a tet vertex update).
+/// The elements of one type incident to vertex i, with their Rayleigh damping (§3):
+///   f −= (k_d/h) Σ_j K⁺_ij (x_j − x_j^t)  (the whole row: a rigid translation is not damped),
+///   H += (k_d/h) K⁺_ii.
+/// The vertex-centric records when the type has them, else the elements through the incidence.
+/// Not forced inline: one element type's loop stays a function of its own, small enough for
+/// the compiler to inline the small-matrix algebra into it (measured: forcing it into the
+/// update left dot() and cross() as calls and doubled the cost of a tet vertex update).
 template <bool PROJECT, typename E, typename Real, typename... All>
 VBD_HD inline void accumulate_block(const BlockView<E>& b,
                                               const SystemView<Real, All...>& s, Index i,
@@ -185,18 +186,18 @@ VBD_HD VBD_FORCE_INLINE void accumulate_blocks(const BlockViews<E, Rest...>& b,
   accumulate_blocks<PROJECT>(b.tail, s, i, xi, f, H);
 }
 
-// Every element incident to vertex i (all types), at the positions s.x.
+/// Every element incident to vertex i (all types), at the positions s.x.
 template <bool PROJECT, typename Real, typename... E>
 VBD_HD VBD_FORCE_INLINE void accumulate_elements(const SystemView<Real, E...>& s, Index i,
                                                  Vec3T<Real>& f, Mat3T<Real>& H) {
   accumulate_blocks<PROJECT>(s.blocks, s, i, s.x[i], f, H);
 }
 
-// The half spaces (§5): penalty ½ k_c d², d = (p − x)·n when positive, and the lagged,
-// smoothed friction μ_c λ f0(‖u‖) with λ = k_c d(x^t) held for the step and u the tangential
-// motion of this step; it is the gradient of plane_energy, the potential G and the line
-// search see (its block leaves out the derivative through ‖u‖, which keeps it PSD, §5).
-// Returns whether vertex i penetrates a half space.
+/// The half spaces (§5): penalty ½ k_c d², d = (p − x)·n when positive, and the lagged,
+/// smoothed friction μ_c λ f0(‖u‖) with λ = k_c d(x^t) held for the step and u the tangential
+/// motion of this step; it is the gradient of plane_energy, the potential G and the line
+/// search see (its block leaves out the derivative through ‖u‖, which keeps it PSD, §5).
+/// Returns whether vertex i penetrates a half space.
 template <typename Real, typename... E>
 VBD_HD VBD_FORCE_INLINE bool accumulate_planes(const SystemView<Real, E...>& s, Index i,
                                                Vec3T<Real>& f, Mat3T<Real>& H) {
@@ -226,9 +227,9 @@ VBD_HD VBD_FORCE_INLINE bool accumulate_planes(const SystemView<Real, E...>& s, 
   return touching;
 }
 
-// f_i = −∇_i G and H_i (the exact block of ∇²_i G, or its PSD form with PROJECT) at the
-// positions s.x: inertia, elements, half spaces. Sets f and H; returns whether vertex i
-// penetrates a half space.
+/// f_i = −∇_i G and H_i (the exact block of ∇²_i G, or its PSD form with PROJECT) at the
+/// positions s.x: inertia, elements, half spaces. Sets f and H; returns whether vertex i
+/// penetrates a half space.
 template <bool PROJECT, typename Real, typename... E>
 VBD_HD VBD_FORCE_INLINE bool accumulate_vertex(const SystemView<Real, E...>& s, Index i,
                                                Vec3T<Real>& f, Mat3T<Real>& H) {
@@ -239,7 +240,7 @@ VBD_HD VBD_FORCE_INLINE bool accumulate_vertex(const SystemView<Real, E...>& s, 
 
 // ---- the block solve ------------------------------------------------------------------------
 
-// d restricted to the vertex's subspace: its line, its plane, nothing (fixed) or all of R³.
+/// d restricted to the vertex's subspace: its line, its plane, nothing (fixed) or all of R³.
 template <typename Real>
 VBD_HD inline Vec3T<Real> project_to_subspace(VertexConstraint c, const Vec3T<Real>& a,
                                               const Vec3T<Real>& d) {
@@ -251,9 +252,9 @@ VBD_HD inline Vec3T<Real> project_to_subspace(VertexConstraint c, const Vec3T<Re
   }
 }
 
-// Δx = H⁻¹ f, or restricted to the constraint's subspace (§4): on a line a (aᵀHa)⁻¹ aᵀf, on
-// a plane P (PᵀHP)⁻¹ Pᵀf with P an orthonormal basis of the plane; Δx = 0 for a fixed vertex.
-// False when the (reduced) system is singular relative to ‖H‖ at threshold eps, or not finite.
+/// Δx = H⁻¹ f, or restricted to the constraint's subspace (§4): on a line a (aᵀHa)⁻¹ aᵀf, on
+/// a plane P (PᵀHP)⁻¹ Pᵀf with P an orthonormal basis of the plane; Δx = 0 for a fixed vertex.
+/// False when the (reduced) system is singular relative to ‖H‖ at threshold eps, or not finite.
 template <typename Real>
 VBD_HD inline bool solve_vertex(VertexConstraint c, const Vec3T<Real>& a, const Mat3T<Real>& H,
                                 const Vec3T<Real>& f, Real eps, Vec3T<Real>& dx) {
@@ -310,8 +311,8 @@ VBD_HD inline void add_block_energies(const BlockViews<E, Rest...>& b,
   add_block_energies(b.tail, s, i, xi, g);
 }
 
-// The terms of G that depend on x_i, at x_i = xi: ½ (m_i/h²)‖xi − y_i‖² + the incident
-// elements' energies + the half spaces' potentials (friction included).
+/// The terms of G that depend on x_i, at x_i = xi: ½ (m_i/h²)‖xi − y_i‖² + the incident
+/// elements' energies + the half spaces' potentials (friction included).
 template <typename Real, typename... E>
 VBD_HD inline Real local_objective(const SystemView<Real, E...>& s, Index i, const Vec3T<Real>& xi) {
   Real g = Real(0.5) * s.mass[i] * s.inv_h2 * squared_norm(xi - s.y[i]);
@@ -322,8 +323,8 @@ VBD_HD inline Real local_objective(const SystemView<Real, E...>& s, Index i, con
 
 // ---- the update -----------------------------------------------------------------------------
 
-// One VBD update of vertex i in place in s.x; a fixed vertex stays where it is (rejected).
-// in_contact reports a half space or an extra term touching the vertex.
+/// One VBD update of vertex i in place in s.x; a fixed vertex stays where it is (rejected).
+/// in_contact reports a half space or an extra term touching the vertex.
 template <bool PROJECT, typename Real, typename... E, typename Extra>
 VBD_HD VBD_FORCE_INLINE UpdateOutcome update_vertex(const SystemView<Real, E...>& s, Index i,
                                                     const UpdateParams<Real>& p, Extra& extra,

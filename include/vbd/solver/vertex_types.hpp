@@ -1,6 +1,7 @@
-// The small vertex-level types the model, the solver and the vertex kernel share: a vertex's
-// run-time constraint, an entry of the vertex → element incidence, and which element types
-// carry vertex-centric records. Plain data only, usable in host and device code.
+/// \file
+/// The small vertex-level types the model, the solver and the vertex kernel share: a vertex's
+/// run-time constraint, an entry of the vertex → element incidence, and which element types
+/// carry vertex-centric records. Plain data only, usable in host and device code.
 #pragma once
 
 #include <cstdint>
@@ -10,32 +11,32 @@
 namespace vbd {
 
 enum class VertexConstraint : std::uint8_t {
-  free,   // updated by the solver
-  fixed,  // pinned or kinematic: never updated, follows set_kinematic_target
-  line,   // moves along `axis` only (docs/method.md §4, bilateral linear subspace)
-  plane,  // moves in the plane orthogonal to `axis` only
+  free,   ///< updated by the solver
+  fixed,  ///< pinned or kinematic: never updated, follows set_kinematic_target
+  line,   ///< moves along `axis` only (docs/method.md §4, bilateral linear subspace)
+  plane,  ///< moves in the plane orthogonal to `axis` only
 };
 
 struct Incidence {
-  Index element;  // index into the block's elements
-  Index local;    // which of the element's vertices this vertex is
+  Index element;  ///< index into the block's elements
+  Index local;    ///< which of the element's vertices this vertex is
 };
 
-// A half-open range [begin, end) of indices (a vertex's records in a block).
+/// A half-open range [begin, end) of indices (a vertex's records in a block).
 struct IndexRange {
   Index begin;
   Index end;
 };
 
-// Element types with a vertex-centric form (E::Local records, E::make_local and
-// E::accumulate_local, see neo_hookean_tet.hpp) that the sweep uses when it can.
+/// Element types with a vertex-centric form (E::Local records, E::make_local and
+/// E::accumulate_local, see neo_hookean_tet.hpp) that the sweep uses when it can.
 template <typename E>
 concept HasVertexLocal = requires { typename E::Local; };
 
 namespace detail {
 template <typename E>
 struct LocalRecordOf {
-  using type = Incidence;  // unused placeholder for types without a vertex-centric form
+  using type = Incidence;  ///< unused placeholder for types without a vertex-centric form
 };
 template <HasVertexLocal E>
 struct LocalRecordOf<E> {
