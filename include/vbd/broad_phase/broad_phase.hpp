@@ -31,17 +31,24 @@ namespace vbd {
 /// Closed axis-aligned box [lo, hi]: boxes that touch overlap (FCL's convention too). A box
 /// with a non-finite coordinate is stored as empty and overlaps nothing.
 struct Aabb {
+  /// Lower and upper corners, m (lo ≤ hi per axis for a non-empty box).
+  ///@{
   Vec3d lo, hi;
+  ///@}
 };
 
+/// Whether the closed boxes share a point (touching counts). Expects finite boxes with lo ≤ hi
+/// or the empty box [+inf, −inf], which overlaps nothing (a NaN coordinate reads as overlap).
 inline bool overlaps(const Aabb& a, const Aabb& b) {
   for (int k = 0; k < 3; ++k)
     if (a.lo[k] > b.hi[k] || b.lo[k] > a.hi[k]) return false;
   return true;
 }
 
+/// A candidate pair of primitive indices: (i, j) into one set, or into two sets.
 using IndexPair = std::array<Index, 2>;
 
+/// A broad-phase implementation (see the top of this file).
 enum class BroadPhaseKind : std::uint8_t {
   automatic,        ///< fcl when vbd was built with VBD_WITH_FCL, sweep_and_prune otherwise
   brute_force,      ///< every pair tested: O(n m)
@@ -49,8 +56,12 @@ enum class BroadPhaseKind : std::uint8_t {
   fcl,              ///< FCL dynamic AABB tree (VBD_WITH_FCL only)
 };
 
+/// The enumerator's name: "automatic", "brute_force", "sweep_and_prune" or "fcl"
+/// ("unknown" for any other value).
 const char* to_string(BroadPhaseKind kind);
 
+/// The candidate pairs of one primitive set: boxes set once per detection, then queried
+/// against themselves or another set of the same kind. Made by make_broad_phase.
 class BroadPhase {
  public:
   virtual ~BroadPhase() = default;
@@ -62,6 +73,7 @@ class BroadPhase {
   /// the structure is updated in place (FCL: refit and incremental rebalance); otherwise it
   /// is rebuilt.
   virtual void set_boxes(std::span<const Aabb> boxes) = 0;
+  /// Number of boxes of the last set_boxes call (0 before any).
   virtual std::size_t size() const = 0;
 
   /// Appends (i, j), i < j, for every pair of overlapping boxes of this set.

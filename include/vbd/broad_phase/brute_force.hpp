@@ -28,6 +28,8 @@ inline Aabb sanitized_box(const Aabb& b) {
 
 }  // namespace detail
 
+/// BroadPhaseKind::brute_force: tests every pair of boxes; pairs_with only against another
+/// BruteForceBroadPhase.
 class BruteForceBroadPhase final : public BroadPhase {
  public:
   BroadPhaseKind kind() const override { return BroadPhaseKind::brute_force; }
@@ -37,6 +39,7 @@ class BruteForceBroadPhase final : public BroadPhase {
     for (std::size_t i = 0; i < boxes.size(); ++i) m_boxes[i] = detail::sanitized_box(boxes[i]);
   }
   std::size_t size() const override { return m_boxes.size(); }
+  /// The stored boxes (a non-finite one as the empty box); valid until the next set_boxes.
   std::span<const Aabb> boxes() const { return m_boxes; }
 
   void self_pairs(std::vector<IndexPair>& out) const override {

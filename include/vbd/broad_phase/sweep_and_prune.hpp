@@ -13,6 +13,8 @@
 
 namespace vbd {
 
+/// BroadPhaseKind::sweep_and_prune: set_boxes sorts on lo.x (O(n log n)), the queries sweep
+/// the x-intervals and test y and z; pairs_with only against another SweepAndPruneBroadPhase.
 class SweepAndPruneBroadPhase final : public BroadPhase {
  public:
   BroadPhaseKind kind() const override { return BroadPhaseKind::sweep_and_prune; }

@@ -46,8 +46,11 @@
 
 namespace vbd {
 
+/// Default `max_iterations` of point_triangle_ccd and edge_edge_ccd: distance evaluations
+/// before the search stops with `capped` set.
 inline constexpr int ACCD_DEFAULT_MAX_ITERATIONS = 10000;
 
+/// Outcome of point_triangle_ccd / edge_edge_ccd, times as fractions of the motion over [0, 1].
 template <typename Real>
 struct CcdResult {
   Real toi;        ///< ∈ [0, t_max]: earliest time the pair may come within d_min, conservatively;

@@ -3,7 +3,7 @@
 /// detection (DCD on x^t, CCD over x^t → x), the penalty and friction response per vertex, and
 /// the per-vertex incidence the VBD solver reads (docs/method.md §5, §8, §9).
 ///
-/// ---- what a contact is ------------------------------------------------------------------
+// ---- what a contact is ------------------------------------------------------------------
 /// A vertex–triangle (VT) or edge–edge (EE) pair of primitives whose distance is, or may come,
 /// below the pair's contact distance τ = τ(body of the first) + τ(body of the second) (each
 /// body's and collider's thickness τ defaults to d_hat / 2). At detection the pair's contact
@@ -55,13 +55,13 @@
 ///     the list at most as far (a segment comes closest to a face's plane at an endpoint).
 /// Neither rule drops a pair that is not held by another one of the list.
 ///
-/// ---- filtering ----------------------------------------------------------------------------
+// ---- filtering ----------------------------------------------------------------------------
 /// Primitives that share a vertex never collide. Pairs within one body need self_contact,
 /// pairs of two deformable bodies body_contact; collider–collider pairs are never formed.
 /// empty() is true when no pair can ever form (no deformable triangle, or no collider and
 /// neither self nor body–body contact possible): then detection does nothing.
 ///
-/// ---- broad phase ----------------------------------------------------------------------------
+// ---- broad phase ----------------------------------------------------------------------------
 /// Six box sets (surface vertices, edges, triangles; deformable and collider), each a
 /// BroadPhase (FCL's dynamic AABB tree by default when built with FCL, refitted every call).
 /// Boxes: DCD the primitive at x^t, CCD the primitive's start and end positions; inflated by
@@ -73,7 +73,7 @@
 /// collider sets are left untouched, and when no deformable pair can form either (no self
 /// or body contact) detection stops there, with the same empty result as the full one.
 ///
-/// ---- the per-vertex query and the same-color coupling (docs/method.md §8) ------------------------------
+// ---- the per-vertex query and the same-color coupling (docs/method.md §8) ------------------------------
 /// Contacts are not in the coloring: two vertices of one color can share a contact. Reading
 /// each other's position while both are updated in parallel would be a data race (and make
 /// the result depend on the thread schedule). So accumulate() reads the vertex being updated
@@ -84,7 +84,7 @@
 /// contact partners (a Jacobi update for that pair). The snapshot is written only between
 /// colors, never while a color runs: race free and bit-identical for any thread count.
 ///
-/// ---- displacement bound (Chen et al. 2024, §4) -------------------------------------------
+// ---- displacement bound (Chen et al. 2024, §4) -------------------------------------------
 /// Penalty contacts alone do not keep a surface from passing through itself: a pair farther
 /// than τ at a detection is not in the list, and a vertex squeezed by other contacts can cross
 /// it before the next detection. So DCD, and every refresh_bounds (the solver calls it at a
@@ -121,7 +121,7 @@
 /// fraction of the pairs on a surface whose nearest neighbours are much closer than r. The distances are computed in fixed
 /// chunks and reduced by min (order-independent).
 ///
-/// ---- how a solver calls it (docs/method.md §9) -------------------------------------------------------
+// ---- how a solver calls it (docs/method.md §9) -------------------------------------------------------
 ///   once        set_surface, set_params, set_thickness, add_collider; skip it all if empty()
 ///   each step   set_collider_pose(id, X(t), X(t + h)) for the moving colliders
 ///               detect_dcd(x^t, h)
@@ -185,14 +185,16 @@ struct ContactParams {
   double bound_radius = 0.0;  ///< m (>= 0)
 };
 
+/// The primitives of a contact: vertex–triangle (VT) or edge–edge (EE).
 enum class ContactKind : std::uint8_t { vertex_triangle, edge_edge };
 
 /// One contact (see the top of this file). Vertex indices below ContactSet::num_vertices()
 /// are model vertices; the others are collider vertices (ContactSet::collider_vertex_offset).
 template <typename Real>
 struct Contact {
+  /// A 3-vector of Real.
   using Vec3 = Vec3T<Real>;
-  ContactKind kind;
+  ContactKind kind;    ///< VT or EE: the meaning of primitive and v
   Index primitive[2];  ///< VT: (vertex, triangle); EE: (edge, edge), ContactSet numbering
   Index v[4];          ///< VT: p, a, b, c; EE: p0, p1, q0, q1
   Real w[4];           ///< signed weights: x_a − x_b = Σ w_k x_k
@@ -203,45 +205,62 @@ struct Contact {
   Real toi;            ///< CCD: the frame's time in [0, 1] of x^t → x; DCD: 0
   bool covered;        ///< held by a closer pair of the list: no force (see the top of the file)
 };
+/// \var Contact::t1
+/// The first of the tangent basis t1, t2: unit, ⊥ n and t2 (zero when μ_c = 0).
 
 /// Counters of the last detection.
 struct ContactStats {
-  std::size_t vt_candidates = 0;  ///< broad-phase pairs after filtering
-  std::size_t ee_candidates = 0;
-  std::size_t vt_contacts = 0;
-  std::size_t ee_contacts = 0;
+  std::size_t vt_candidates = 0;  ///< vertex–triangle broad-phase pairs after filtering
+  std::size_t ee_candidates = 0;  ///< edge–edge broad-phase pairs after filtering
+  std::size_t vt_contacts = 0;    ///< vertex–triangle contacts in the list, covered ones included
+  std::size_t ee_contacts = 0;    ///< edge–edge contacts in the list, covered ones included
   std::size_t ccd_capped = 0;  ///< CCD queries stopped by ccd_max_iterations (kept, conservative)
   std::size_t friction_contacts = 0;  ///< uncovered contacts with friction (λ > 0; 0 at μ_c = 0)
   std::size_t covered = 0;  ///< contacts held by a closer pair (no force; in vt/ee_contacts)
   bool ccd = false;            ///< the last detection was CCD
-  /// Wall-clock time of its phases, ms (for benchmarks; not deterministic).
+  /// Wall-clock times of its phases, ms (for benchmarks; not deterministic). boxes_ms: the
+  /// boxes, with the broad phase's refit; broad_phase_ms: the broad-phase queries;
+  /// narrow_phase_ms: the narrow phase, with the covering and the incidence; total_ms: all.
+  ///@{
   double boxes_ms = 0, broad_phase_ms = 0, narrow_phase_ms = 0, total_ms = 0;
+  ///@}
 };
 
+/// The contacts of the deformable surfaces with each other and with the colliders: detection,
+/// the per-vertex response, the snapshot and the displacement bound (see the top of this file).
+/// RealT is float or double. Not thread safe, except the const members marked so.
 template <typename RealT>
 class ContactSet {
  public:
+  /// The scalar type of positions, weights and energies: float or double.
   using Real = RealT;
+  /// A 3-vector of Real.
   using Vec3 = Vec3T<Real>;
+  /// A 3×3 matrix of Real.
   using Mat3 = Mat3T<Real>;
+  /// One contact of the list.
   using ContactType = Contact<Real>;
+  /// Three vertex indices of a triangle.
   using Triangle = std::array<Index, 3>;
+  /// Two vertex indices of an edge, smaller first.
   using Edge = std::array<Index, 2>;
 
   /// Index into the contact list and the contact's local vertex (0..3) that is the vertex.
   struct Incidence {
-    Index contact;
-    Index local;
+    Index contact;  ///< into contacts()
+    Index local;    ///< 0..3: the vertex is the contact's v[local]
   };
 
+  /// No surface, no colliders, default ContactParams, and broad phases of the given kind
+  /// (throws InvalidInput for a kind this build lacks).
   explicit ContactSet(BroadPhaseKind broad_phase = BroadPhaseKind::automatic);
   ContactSet(const ContactSet&) = delete;
   ContactSet& operator=(const ContactSet&) = delete;
-  ContactSet(ContactSet&&) noexcept = default;
-  ContactSet& operator=(ContactSet&&) noexcept = default;
+  ContactSet(ContactSet&&) noexcept = default;             ///< movable, not copyable
+  ContactSet& operator=(ContactSet&&) noexcept = default;  ///< movable, not copyable
   ~ContactSet() = default;
 
-  /// ---- setup --------------------------------------------------------------------------
+  // ---- setup --------------------------------------------------------------------------
   /// The collidable surface of the deformable bodies in model vertex indices: triangles
   /// (#T, cloth triangles and tet boundary triangles), and the body of every model vertex
   /// (#num_vertices, >= 0). A triangle's three vertices must be distinct and of one body.
@@ -249,10 +268,14 @@ class ContactSet {
   /// vertices. Replaces any previous surface; drops the contacts.
   void set_surface(Index num_vertices, std::span<const Triangle> triangles,
                    std::span<const Index> body_of_vertex);
+  /// Checks and sets the parameters; throws InvalidInput for one out of its range (see
+  /// ContactParams). k_c and μ_c apply at once, the others from the next detection or refresh.
   void set_params(const ContactParams& params);
   /// The executor of its parallel loops (core/parallel.hpp); a Solver hands it its own.
   void set_executor(const Executor& e) { m_exec = e; }
+  /// The executor set by set_executor (OpenMP by default).
   const Executor& executor() const { return m_exec; }
+  /// The parameters set last (the defaults before any set_params).
   const ContactParams& params() const { return m_params; }
   /// Thickness τ of a deformable body (m, >= 0): the distance its surface keeps; a pair's
   /// contact distance is the sum of its two primitives' thicknesses. Default d_hat / 2.
@@ -264,6 +287,7 @@ class ContactSet {
   /// The collider's vertex positions at the step's start (t) and end (t + h), #V_c each;
   /// a static collider passes the same positions (or uses the one-argument form).
   void set_collider_pose(Index id, std::span<const Vec3d> x_start, std::span<const Vec3d> x_end);
+  /// The same with x at both t and t + h (a collider at rest over the step).
   void set_collider_pose(Index id, std::span<const Vec3d> x) { set_collider_pose(id, x, x); }
   void set_collider_thickness(Index id, double thickness);  ///< default d_hat / 2
   /// A collider moved as a rigid body: its vertices are pose.apply(V_k) of the vertices V_k
@@ -272,6 +296,7 @@ class ContactSet {
   /// for a rotation: keep the rotation per step small, a few degrees, for fast spins). Throws
   /// for an out-of-range id or an invalid pose (vbd/core/pose.hpp).
   void set_collider_transform(Index id, const Pose& at_start, const Pose& at_end);
+  /// The same with one pose at both t and t + h (a collider at rest over the step).
   void set_collider_transform(Index id, const Pose& pose) { set_collider_transform(id, pose, pose); }
   /// The same from the pose at t and the collider's velocities over the step:
   /// at_end = pose.advanced(linear_velocity, angular_velocity, h).
@@ -280,11 +305,14 @@ class ContactSet {
   /// A disabled collider forms no contacts (detection skips its pairs) until enabled again;
   /// its id and vertex numbering stay valid. This is how a collider is removed between steps.
   void set_collider_enabled(Index id, bool enabled);
+  /// Whether collider `id` forms contacts (true from add_collider on). Throws InvalidInput
+  /// for an out-of-range id.
   bool collider_enabled(Index id) const;
   /// The collider's vertex positions at t + h (#V_c), as the contacts read them.
   std::span<const Vec3> collider_positions(Index id) const;
   /// The collider of vertex u of Contact::v (u >= num_vertices()), or −1 for a model vertex.
   Index collider_of_vertex(Index u) const;
+  /// Number of colliders added, enabled or not: their ids are [0, num_colliders()).
   Index num_colliders() const { return Index(m_colliders.size()); }
   /// Collider vertex k of collider `id` is vertex collider_vertex_offset(id) + k in Contact::v.
   Index collider_vertex_offset(Index id) const;
@@ -292,7 +320,7 @@ class ContactSet {
   /// True when no contact can ever form: detection does nothing.
   bool empty() const;
 
-  /// ---- detection ----------------------------------------------------------------------
+  // ---- detection ----------------------------------------------------------------------
   /// Replace the contact list (and the incidence) by the pairs found. x_t (#num_vertices) are
   /// the positions at the start of the step, x the current iterate, h the step (for ε_v h).
   ///   detect_dcd: pairs closer than τ at x^t (colliders at t); frame and λ at x^t.
@@ -302,10 +330,11 @@ class ContactSet {
   /// Both end with snapshot() of the positions they were given (x^t for DCD, x for CCD);
   /// detect_dcd then refreshes the displacement bound at x^t (refresh_bounds).
   void detect_dcd(std::span<const Vec3> x_t, Real h);
+  /// CCD over x^t → x (one position per model vertex each), as above; ends with snapshot(x).
   void detect_ccd(std::span<const Vec3> x_t, std::span<const Vec3> x, Real h);
   void clear();  ///< drops the contacts
 
-  /// ---- displacement bound (see the top of this file) ----------------------------------
+  // ---- displacement bound (see the top of this file) ----------------------------------
   /// Whether a bound is kept: γ_p > 0, r > 0 and deformable pairs can collide. When false,
   /// refresh_bounds does nothing and clamp never moves a vertex.
   bool bounds_active() const;
@@ -327,6 +356,7 @@ class ContactSet {
   /// The bound b_v (+∞ off the surface) and x^det, #num_vertices each (empty before the
   /// first refresh, or when inactive).
   std::span<const Real> bounds() const { return m_bound; }
+  /// x^det, the anchors of the bounds: one per model vertex, empty when bounds() is.
   std::span<const Vec3> bound_anchor() const { return m_bound_x; }
   /// Moves every anchor x_i^det by the same T (a uniform translation keeps every distance
   /// between deformable primitives, so the argument above holds for the shifted anchors): the
@@ -348,14 +378,16 @@ class ContactSet {
     return true;
   }
 
-  /// ---- snapshot (see the top of this file) --------------------------------------------
+  // ---- snapshot (see the top of this file) --------------------------------------------
   /// Copies x (#num_vertices) of every model vertex in a contact into the snapshot.
   void snapshot(std::span<const Vec3> x);
   /// The same restricted to `vertices` (e.g. the color just updated).
   void snapshot(std::span<const Vec3> x, std::span<const Index> vertices);
+  /// The snapshot the contacts' other vertices are read from, one position per model vertex;
+  /// only those of the model vertices in a contact are kept current.
   std::span<const Vec3> snapshot_positions() const { return m_snap; }
 
-  /// ---- response -----------------------------------------------------------------------
+  // ---- response -----------------------------------------------------------------------
   /// Adds to f the contact and friction force on model vertex i, −∂(E_c + D)/∂x_i, and to H
   /// their Hessian block, over every contact incident to i: x_i from x[i], the contact's
   /// other model vertices from the snapshot, colliders at t + h; x_t (#num_vertices) for the
@@ -373,6 +405,7 @@ class ContactSet {
   /// x_others): the contact part of G_i for a line search.
   Real local_energy(Index i, const Vec3& xi, std::span<const Vec3> x_others,
                     std::span<const Vec3> x_t) const;
+  /// The same with the other vertices from the snapshot, as accumulate reads them in a sweep.
   Real local_energy(Index i, const Vec3& xi, std::span<const Vec3> x_t) const {
     return local_energy(i, xi, m_snap, x_t);
   }
@@ -383,18 +416,28 @@ class ContactSet {
   /// Σ_c μ_c λ_c f₀(‖u_c‖), the lagged friction potential (0 when μ_c = 0).
   Real friction_energy(std::span<const Vec3> x, std::span<const Vec3> x_t) const;
 
-  /// ---- reading ------------------------------------------------------------------------
+  // ---- reading ------------------------------------------------------------------------
+  /// Number of contacts in the list, covered ones included.
   std::size_t size() const { return m_contacts.size(); }
+  /// The contact list of the last detection, covered ones included: VT (by vertex, triangle),
+  /// then EE (by edge, edge). Valid until the next detection or clear().
   std::span<const ContactType> contacts() const { return m_contacts; }
+  /// The entries of model vertex i (in [0, num_vertices())), in contact order: its uncovered
+  /// contacts in which its weight is not zero. Valid until the next detection or clear().
   std::span<const Incidence> incident(Index i) const {
     return {m_inc.data() + m_inc_first[i], std::size_t(m_inc_first[i + 1] - m_inc_first[i])};
   }
+  /// Counters and timings of the last detection (zero after clear()).
   const ContactStats& stats() const { return m_stats; }
+  /// Number of model vertices of set_surface (0 before it).
   Index num_vertices() const { return m_nv; }
+  /// The broad-phase implementation in use (never `automatic`).
   BroadPhaseKind broad_phase_kind() const { return m_bp[0]->kind(); }
   /// The primitives, in the numbering of Contact::primitive: triangles and edges, deformable
-  /// ones first, then those of the colliders, in vertex numbering of Contact::v.
+  /// ones first, then those of the colliders, in vertex numbering of Contact::v. Rebuilt by
+  /// the first detection or refresh_bounds after set_surface or add_collider.
   std::span<const Triangle> triangles() const { return m_tris; }
+  /// The same for the edges: unique, derived from the triangles.
   std::span<const Edge> edges() const { return m_edges; }
 
  private:

@@ -92,6 +92,7 @@ inline constexpr int VERTEX_B = 1;  ///< t = 1
 inline constexpr int INTERIOR = 2;  ///< 0 < t < 1
 }  // namespace edge_region
 
+/// Result of point_edge_closest.
 template <typename Real>
 struct PointEdgeClosest {
   Vec3T<Real> point;      ///< closest point on the segment, a + t (b − a)
@@ -133,15 +134,16 @@ VBD_HD inline PointEdgeClosest<Real> point_edge_closest(const Vec3T<Real>& p, co
 
 // The 7 Voronoi regions of a triangle (a, b, c): where its closest point to p lies.
 namespace triangle_region {
-inline constexpr int VERTEX_A = 0;
-inline constexpr int VERTEX_B = 1;
-inline constexpr int VERTEX_C = 2;
-inline constexpr int EDGE_AB = 3;
-inline constexpr int EDGE_BC = 4;
-inline constexpr int EDGE_CA = 5;
-inline constexpr int FACE = 6;
+inline constexpr int VERTEX_A = 0;  ///< the vertex a: bary = (1, 0, 0)
+inline constexpr int VERTEX_B = 1;  ///< the vertex b: bary = (0, 1, 0)
+inline constexpr int VERTEX_C = 2;  ///< the vertex c: bary = (0, 0, 1)
+inline constexpr int EDGE_AB = 3;   ///< interior of edge ab: bary[2] = 0
+inline constexpr int EDGE_BC = 4;   ///< interior of edge bc: bary[0] = 0
+inline constexpr int EDGE_CA = 5;   ///< interior of edge ca: bary[1] = 0
+inline constexpr int FACE = 6;      ///< interior of the triangle: all three weights > 0
 }  // namespace triangle_region
 
+/// Result of point_triangle_closest.
 template <typename Real>
 struct PointTriangleClosest {
   Vec3T<Real> point;      ///< closest point, bary[0] a + bary[1] b + bary[2] c
@@ -267,6 +269,7 @@ VBD_HD inline Real point_triangle_squared_distance(const Vec3T<Real>& p, const V
 
 // ---- segment–segment --------------------------------------------------------------------
 
+/// Result of edge_edge_closest.
 template <typename Real>
 struct EdgeEdgeClosest {
   Real s;                 ///< parameter on [p0, p1], ∈ [0, 1]: pa = p0 + s (p1 − p0)

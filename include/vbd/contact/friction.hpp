@@ -13,11 +13,15 @@
 
 namespace vbd {
 
+/// f0(s) above: the friction potential per unit μ λ for a tangential motion of length s ≥ 0
+/// (m); eps = ε_v h > 0 (m) is the length below which the friction is smoothed. Result in m.
 template <typename Real>
 VBD_HD inline Real friction_f0(Real s, Real eps) {
   return s < eps ? -s * s * s / (Real(3) * eps * eps) + s * s / eps + eps / Real(3) : s;
 }
 
+/// f1(s)/s = f0'(s)/s, 1/m: 2/ε − s/ε² for s < ε, 1/s otherwise; finite (2/ε) at s = 0. The
+/// friction force is −μ λ (f1(s)/s) u.
 template <typename Real>
 VBD_HD inline Real friction_f1_over_s(Real s, Real eps) {
   return s < eps ? Real(2) / eps - s / (eps * eps) : Real(1) / s;

@@ -18,6 +18,9 @@
 
 namespace vbd {
 
+/// Runs the chunks of a loop: on OpenMP threads, on the calling thread, or through a host
+/// engine's task system (see the top of this file). Cheap to copy; a callback executor keeps
+/// `user` as a plain pointer, which the caller keeps valid while the executor is in use.
 class Executor {
  public:
   /// Runs chunk k of a loop.
@@ -26,10 +29,14 @@ class Executor {
   /// and on any of its threads, and return when all of those calls have returned.
   using Run = void (*)(void* user, std::size_t count, Task task, void* ctx);
 
+  /// Which executor: openmp(), serial() or callback().
   enum class Kind : unsigned char { openmp, serial, callback };
 
   Executor() = default;  ///< OpenMP
+  /// OpenMP threads, the default. Serial in a build without OpenMP, with one OpenMP thread,
+  /// and when called inside an OpenMP parallel region.
   static Executor openmp() { return Executor(); }
+  /// The calling thread, chunk after chunk in order.
   static Executor serial() {
     Executor e;
     e.m_kind = Kind::serial;
@@ -39,6 +46,7 @@ class Executor {
   /// of the vertex sweeps (more, smaller chunks for more workers) and never changes a result.
   static Executor callback(Run run, void* user, int concurrency);
 
+  /// Which executor this is.
   Kind kind() const { return m_kind; }
   /// Workers that run chunks at once: OpenMP's thread count, 1, or the callback's concurrency.
   int concurrency() const;
@@ -52,11 +60,15 @@ class Executor {
   int m_concurrency = 1;
 };
 
-/// Calls fn(ctx, begin, end) over [0, n) split in chunks of at most `grain` items, through ex.
+/// One chunk of a loop: processes items [begin, end); ctx is the caller's state.
 using ChunkFn = void (*)(void* ctx, std::size_t begin, std::size_t end);
+/// Calls fn(ctx, begin, end) over [0, n) split in chunks of at most `grain` items, through ex.
+/// A grain of 0 counts as 1. Returns when every chunk is done.
 void parallel_for_chunks(const Executor& ex, std::size_t n, std::size_t grain, ChunkFn fn,
                          void* ctx);
 
+/// The same for a callable: body(begin, end) for each chunk, run concurrently on distinct
+/// chunks (so body must be safe to call from several threads at once); body is not copied.
 template <typename Body>
 void parallel_for(const Executor& ex, std::size_t n, std::size_t grain, Body&& body) {
   using B = std::remove_reference_t<Body>;
@@ -73,7 +85,7 @@ void parallel_for(std::size_t n, std::size_t grain, Body&& body) {
 
 /// Number of worker threads OpenMP uses (1 without OpenMP).
 int max_threads();
-/// Sets the number of OpenMP worker threads (ignored without OpenMP).
+/// Sets the number of OpenMP worker threads (ignored for n < 1 and without OpenMP).
 void set_num_threads(int n);
 
 }  // namespace vbd

@@ -28,10 +28,12 @@ inline Mat3d rotation_from_vector(const Vec3d& theta) {
   return R;
 }
 
+/// A rigid transform x = R X + t (the identity by default); validate() checks one.
 struct Pose {
-  Mat3d rotation = Mat3d::identity();
-  Vec3d translation{};
+  Mat3d rotation = Mat3d::identity();  ///< R: orthonormal, det R = 1
+  Vec3d translation{};                 ///< t, m
 
+  /// The world position x = R X + t of the point X given in the frame (m).
   Vec3d apply(const Vec3d& X) const { return rotation * X + translation; }
 
   /// The pose after h seconds of motion at `linear_velocity` (of the frame's origin, m/s) and
@@ -43,6 +45,7 @@ struct Pose {
     return p;
   }
 
+  /// The translation by t (m), with no rotation.
   static Pose translated(const Vec3d& t) {
     Pose p;
     p.translation = t;

@@ -12,6 +12,7 @@
 
 namespace vbd {
 
+/// Appends byte c to out as the four characters `\xHH` (lowercase hex digits).
 inline void append_escaped_byte(std::string& out, unsigned char c) {
   static constexpr char HEX[] = "0123456789abcdef";
   out += "\\x";
@@ -42,6 +43,8 @@ inline std::size_t printable_utf8_length(std::string_view s, std::size_t i) {
   return 0;
 }
 
+/// A copy of s that is safe to echo on a terminal: printable ASCII and valid UTF-8 other than
+/// C1 kept, every other byte and each backslash written as `\xHH` (see the top of this file).
 inline std::string printable(std::string_view s) {
   std::string out;
   out.reserve(s.size());

@@ -47,57 +47,77 @@ bool device_available();
 /// compares.
 long long device_allocations();
 
+/// The CPU Solver's step and between-step API, run on a device, for a Model of the built-in
+/// element types; RealT is float or double. Movable, not copyable. What it supports: the
+/// comment of vbd/cuda/solver.hpp.
 template <typename RealT>
 class CudaSolver {
  public:
-  using Real = RealT;
-  using Vec3 = Vec3T<Real>;
-  using ModelType = Model<Real>;
+  using Real = RealT;             ///< scalar of the model and the device state
+  using Vec3 = Vec3T<Real>;       ///< position / velocity vector
+  using ModelType = Model<Real>;  ///< the model type, built-in element types only
 
   /// Copies the model's rest data and the initial state to the device. Throws InvalidInput
   /// for a model it cannot run (not finalized, tearing) and when no device is available.
   explicit CudaSolver(std::shared_ptr<const ModelType> model, const SolverSettings& settings = {});
+  /// Takes the model by value (moved into a shared pointer); otherwise as above.
   explicit CudaSolver(ModelType model, const SolverSettings& settings = {})
       : CudaSolver(std::make_shared<const ModelType>(std::move(model)), settings) {}
   ~CudaSolver();
+  /// Moves the device state; the moved-from solver holds none and may only be destroyed or
+  /// assigned to.
+  ///@{
   CudaSolver(CudaSolver&&) noexcept;
   CudaSolver& operator=(CudaSolver&&) noexcept;
+  ///@}
   CudaSolver(const CudaSolver&) = delete;
   CudaSolver& operator=(const CudaSolver&) = delete;
 
+  /// The model (host side, shared, immutable).
   const ModelType& model() const;
+  /// The settings, changeable between steps (checked at the next step).
+  ///@{
   SolverSettings& settings();
   const SolverSettings& settings() const;
+  ///@}
+  /// Simulated time, s: the sum of the steps taken (kinematic groups are evaluated at it).
   double time() const;
+  /// Largest λ/μ (Lamé) of the element types that state one, 0 without them (as
+  /// Solver::max_lame_ratio; StepReport::near_incompressible).
   double max_lame_ratio() const;
 
   /// One implicit Euler step of size h (the CPU Solver::step). Settings are checked at each
   /// step; coarse_correction = true is refused here.
   StepReport step(double h);
 
-  /// ---- state (host ↔ device) --------------------------------------------------------------
+  // ---- state (host ↔ device) --------------------------------------------------------------
   void download_positions(std::span<Vec3> out) const;   ///< #V
   void download_velocities(std::span<Vec3> out) const;  ///< #V
   std::vector<Vec3> positions() const;                  ///< a downloaded copy
-  std::vector<Vec3> velocities() const;
+  std::vector<Vec3> velocities() const;                 ///< a downloaded copy
   void set_positions(std::span<const Vec3> x);   ///< fixed vertices take them as targets too
-  void set_velocities(std::span<const Vec3> v);
+  void set_velocities(std::span<const Vec3> v);  ///< one per vertex, m/s
 
-  /// ---- run-time constraints, as Solver's (between steps) -----------------------------------
+  // ---- run-time constraints, as Solver's (between steps) -----------------------------------
+  /// Position a fixed vertex reaches at the end of the next step (as Solver's).
   void set_kinematic_target(Index v, const Vec3& x);
-  void fix_vertex(Index v);
-  void fix_vertex(Index v, const Vec3& target);
-  void release_vertex(Index v);
+  void fix_vertex(Index v);                      ///< pinned where it is now
+  void fix_vertex(Index v, const Vec3& target);  ///< pinned, moving to `target` in the next step
+  void release_vertex(Index v);                  ///< free again
+  /// Lets vertex v move only along `direction` (finite, non-zero), docs/method.md §4.
   void constrain_to_line(Index v, const Vec3d& direction);
+  /// Lets vertex v move only within the plane of `normal` (finite, non-zero), docs/method.md §4.
   void constrain_to_plane(Index v, const Vec3d& normal);
   /// Moves the Model's plane k between steps, as Solver::set_plane.
   void set_plane(Index k, const Vec3d& point, const Vec3d& normal);
 
-  /// ---- queries ----------------------------------------------------------------------------
+  // ---- queries ----------------------------------------------------------------------------
   /// G at the current iterate and ‖∇G‖ over the free vertices (Solver::objective,
   /// Solver::residual_norm), computed on the device.
+  ///@{
   double objective() const;
   double residual_norm() const;
+  ///@}
   /// Device memory held: rest data, state and scratch.
   std::size_t device_bytes() const;
 

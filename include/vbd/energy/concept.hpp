@@ -37,6 +37,7 @@
 
 namespace vbd {
 
+/// The required part of the interface above, checked at compile time.
 template <typename E>
 concept ForceElement = requires(const typename E::Element& e, const Vec3T<typename E::Real>* x,
                                 Vec3T<typename E::Real>* g, Vec3T<typename E::Real>& f,

@@ -63,18 +63,20 @@
 
 namespace vbd {
 
+/// Dihedral-angle bending element of a hinge (see the header comment); RealT is float or double.
 template <typename RealT>
 struct DihedralBending {
-  using Real = RealT;
-  using Vec3 = Vec3T<Real>;
-  using Mat3 = Mat3T<Real>;
-  static constexpr int VERTICES = 4;
-  static constexpr const char* NAME = "dihedral_bending";
+  using Real = RealT;                                       ///< scalar type
+  using Vec3 = Vec3T<Real>;                                 ///< 3-vector of Real
+  using Mat3 = Mat3T<Real>;                                 ///< 3×3 matrix of Real
+  static constexpr int VERTICES = 4;                        ///< vertices per element
+  static constexpr const char* NAME = "dihedral_bending";   ///< type name in messages
   static constexpr bool RIGID_INVARIANT = true;  ///< traits.hpp
-  static constexpr Real PI = Real(3.14159265358979323846);
+  static constexpr Real PI = Real(3.14159265358979323846);  ///< π, the bound of θ and δ
   /// Relative triangle height (height/‖e‖) below which the hinge is treated as degenerate.
   static constexpr Real DEGENERATE = sizeof(Real) <= 4 ? Real(1e-5) : Real(1e-12);
 
+  /// One hinge: vertices, rest angle, stiffness and damping (make_element() fills it).
   struct Element {
     Index v[4];       ///< shared edge v0–v1, opposite vertices v2 (of v0 v1 v2) and v3 (of v1 v0 v3)
     Real rest_angle;  ///< θ₀ in (−π, π]
@@ -82,7 +84,9 @@ struct DihedralBending {
     Real k_d;         ///< Rayleigh damping
   };
 
-  /// ---- rest data (double) -------------------------------------------------------------------
+  // ---- rest data (double) -------------------------------------------------------------------
+  /// θ of the hinge at rest positions X0..X3 (the vertex order of Element), radians in
+  /// (−π, π]; 0 for a degenerate hinge.
   VBD_HD static double rest_dihedral_angle(const Vec3d& X0, const Vec3d& X1, const Vec3d& X2,
                                            const Vec3d& X3) {
     using std::sqrt;
@@ -117,15 +121,20 @@ struct DihedralBending {
     return el;
   }
 
-  /// ---- geometry -----------------------------------------------------------------------------
+  // ---- geometry -----------------------------------------------------------------------------
+  /// The hinge at x: its edge, the two wings' normals, the angle and the angle's gradient
+  /// coefficients (shared by energy, gradient and Hessian).
   struct Geometry {
-    Vec3 e, eh;       ///< edge x₁ − x₀ and its direction
+    /// edge x₁ − x₀ and its direction
+    ///@{
+    Vec3 e, eh;
+    ///@}
     Real le;          ///< ‖e‖
     Vec3 N[2];        ///< triangle normals (unnormalized)
     Real nsq[2];      ///< ‖N_T‖²
     Vec3 w[2];        ///< N_T/‖N_T‖²
     Real c[4][2];     ///< ∇_kθ = Σ_T c[k][T] w[T]
-    Real theta;
+    Real theta;       ///< θ ∈ (−π, π]
   };
 
   /// False for a degenerate hinge (see the header comment); g is then incomplete.
@@ -155,6 +164,7 @@ struct DihedralBending {
     return true;
   }
 
+  /// ∇_kθ = Σ_T c[k][T] w[T] (k < 4) from a complete (non-degenerate) g.
   VBD_HD static Vec3 angle_gradient(const Geometry& g, int k) {
     return g.c[k][0] * g.w[0] + g.c[k][1] * g.w[1];
   }
@@ -213,6 +223,7 @@ struct DihedralBending {
     return H;
   }
 
+  /// δ = θ − θ₀ wrapped into (−π, π], for θ and θ₀ in [−π, π].
   VBD_HD static Real wrapped_delta(const Element& el, Real theta) {
     Real d = theta - el.rest_angle;
     if (d > PI) d -= Real(2) * PI;
@@ -220,7 +231,8 @@ struct DihedralBending {
     return d;
   }
 
-  /// ---- ForceElement interface ---------------------------------------------------------------
+  // ---- ForceElement interface ---------------------------------------------------------------
+  /// E = k̄ δ², δ = θ − θ₀ wrapped into (−π, π]; 0 for a degenerate hinge.
   VBD_HD static Real energy(const Element& el, const Vec3* x) {
     Geometry g;
     if (!geometry(x, g)) return Real(0);
@@ -228,6 +240,7 @@ struct DihedralBending {
     return el.stiffness * d * d;
   }
 
+  /// grad[k] = 2k̄ δ ∇_kθ; all zero for a degenerate hinge.
   VBD_HD static void gradient(const Element& el, const Vec3* x, Vec3* grad) {
     Geometry g;
     if (!geometry(x, g)) {
@@ -238,6 +251,7 @@ struct DihedralBending {
     for (int k = 0; k < 4; ++k) grad[k] = s * angle_gradient(g, k);
   }
 
+  /// Hij = 2k̄ (∇_iθ ∇_jθᵀ + δ ∂²θ/∂x_i∂x_j), exact; zero for a degenerate hinge.
   VBD_HD static void hessian_block(const Element& el, const Vec3* x, int i, int j, Mat3& Hij) {
     Geometry g;
     Hij = Mat3::zero();
@@ -248,6 +262,8 @@ struct DihedralBending {
     Hij += (k2 * d) * angle_hessian(g, x, i, j);
   }
 
+  /// Damping matrix K⁺ = 2k̄ ∇θ ∇θᵀ (see the header comment): Kd = 2k̄ (Σ_j ∇_jθ·d_j) ∇_iθ,
+  /// Kii = 2k̄ ∇_iθ ∇_iθᵀ; both zero for a degenerate hinge.
   VBD_HD VBD_FORCE_INLINE static void damping(const Element& el, const Vec3* x, int i, const Vec3* d, Vec3& Kd,
                              Mat3& Kii) {
     Geometry g;
@@ -262,7 +278,7 @@ struct DihedralBending {
     add_outer(Kii, k2, gi, gi);
   }
 
-  /// ---- vertex-centric form (the solver's sweep; see StableNeoHookeanTet::Local) -----------
+  // ---- vertex-centric form (the solver's sweep; see StableNeoHookeanTet::Local) -----------
   ///
   /// The record is the hinge seen from one of its vertices, stored so that the vertex is v[0]
   /// (an edge vertex) or v[2] (an opposite vertex): a vertex at v[1] or v[3] is brought to v[0]
@@ -287,15 +303,19 @@ struct DihedralBending {
   /// of consecutive records as strided groups); the role is the sign of the last index: v3 holds
   /// x₃'s index for a v[0] record and its complement ~index (negative) for a v[2] record.
   struct alignas(32) Local {
-    Index v[3];
-    Index v3;  // index of v[3], or ~index when the vertex is v[2]
-    Real rest_angle;
-    Real k2;  // 2 k̄
+    Index v[3];       ///< the hinge's v0, v1, v2 in the record's order (model numbering)
+    Index v3;         ///< index of v[3], or ~index when the vertex is v[2]
+    Real rest_angle;  ///< θ₀
+    Real k2;          ///< 2 k̄
+    /// True when the record's vertex is v[2] (an opposite vertex), false for v[0].
     VBD_HD bool opposite() const { return v3 < 0; }
+    /// Index of the hinge's v3 (model numbering), the role sign removed.
     VBD_HD Index vertex3() const { return v3 < 0 ? ~v3 : v3; }
   };
   static_assert(sizeof(Local) == 32);
 
+  /// The record of e's vertex i (0…3): for i = 1 or 3 the vertices are swapped (v0 ↔ v1,
+  /// v2 ↔ v3) so that the vertex is v[0] or v[2].
   static Local make_local(const Element& e, int i) {
     Local l{};
     const bool swap = i == 1 || i == 3;
@@ -447,6 +467,8 @@ struct DihedralBending {
     accumulate_local_all<PROJECT, DAMPED>(&l, 1, xi, x, f, H, damp);
   }
 
+  /// Adds −2k̄ δ ∇_iθ to f and 2k̄ ∇_iθ ∇_iθᵀ to H, plus 2k̄ δ ∂²θ/∂x_i² unless PROJECT;
+  /// nothing for a degenerate hinge.
   template <bool PROJECT>
   VBD_HD VBD_FORCE_INLINE static void accumulate(const Element& el, const Vec3* x, int i, Vec3& f, Mat3& H) {
     Geometry g;

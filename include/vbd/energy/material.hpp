@@ -10,9 +10,10 @@
 
 namespace vbd {
 
+/// Lamé parameters of an isotropic material, Pa.
 struct Lame {
-  double mu;
-  double lambda;
+  double mu;      ///< shear modulus μ
+  double lambda;  ///< first Lamé parameter λ
 };
 
 /// 3D Lamé parameters: μ = E/(2(1+ν)), λ = Eν/((1+ν)(1−2ν)).
@@ -25,16 +26,21 @@ inline Lame lame_plane_stress(double E, double nu) {
   return {E / (2.0 * (1.0 + nu)), E * nu / (1.0 - nu * nu)};
 }
 
+/// Elastic energy of a solid's tetrahedra: StableNeoHookeanTet (stable_neo_hookean) or
+/// StVKTet (stvk).
 enum class SolidModel { stable_neo_hookean, stvk };
 
+/// Solid (tetrahedral mesh) material; validate() checks it.
 struct SolidMaterial {
   double youngs_modulus = 1.0e6;  ///< Pa
   double poisson_ratio = 0.3;     ///< in [0, 0.5)
   double density = 1000.0;        ///< kg/m³
   double damping = 0.0;           ///< Rayleigh stiffness-proportional k_d, seconds
-  SolidModel model = SolidModel::stable_neo_hookean;
+  SolidModel model = SolidModel::stable_neo_hookean;  ///< energy of the tetrahedra
 };
 
+/// In-plane (membrane) energy of a cloth's triangles: StVKMembrane (stvk) or
+/// NeoHookeanMembrane (neo_hookean).
 enum class MembraneModel { stvk, neo_hookean };
 
 /// Cloth / thin shell material.
@@ -44,7 +50,7 @@ struct ClothMaterial {
   double thickness = 1.0e-3;      ///< m
   double areal_density = 0.1;     ///< kg/m²
   double damping = 0.0;           ///< Rayleigh k_d, seconds (membranes and bending)
-  MembraneModel model = MembraneModel::stvk;
+  MembraneModel model = MembraneModel::stvk;  ///< membrane energy of the triangles
   /// Stiffness k of the dihedral bending elements, N·m. Negative: from the plate bending
   /// modulus, k = D/2 with D = E t³/(12(1−ν²)) (reproduces cylindrical bending, see
   /// dihedral_bending.hpp). 0: no bending elements at all.
@@ -53,6 +59,8 @@ struct ClothMaterial {
   double tear_stretch = 0.0;  ///< largest principal stretch a triangle survives; 0: never tears
 };
 
+/// The hinge stiffness k the cloth's bending elements get, N·m: m.bending_stiffness when it is
+/// ≥ 0 (0: no bending elements), else D/2 = E t³/(24(1−ν²)).
 inline double bending_stiffness_of(const ClothMaterial& m) {
   if (m.bending_stiffness >= 0) return m.bending_stiffness;
   const double t = m.thickness, nu = m.poisson_ratio;
@@ -77,6 +85,9 @@ inline void validate_positive(double v, const char* what, const std::string& whe
 }
 }  // namespace detail
 
+/// Throws InvalidInput, its message prefixed by `where`, unless E > 0, ν ∈ [0, 0.5), damping
+/// ≥ 0, thickness > 0 and areal density > 0 (all finite), bending_stiffness is finite and
+/// tear_stretch is 0 or > 1.
 inline void validate(const ClothMaterial& m, const std::string& where) {
   detail::validate_elastic(m.youngs_modulus, m.poisson_ratio, m.damping, where);
   detail::validate_positive(m.thickness, "thickness", where);
@@ -88,6 +99,8 @@ inline void validate(const ClothMaterial& m, const std::string& where) {
     detail::bad_material(where, "tear_stretch", m.tear_stretch, "0 (never) or a stretch > 1");
 }
 
+/// Throws InvalidInput, its message prefixed by `where`, unless E > 0, ν ∈ [0, 0.5),
+/// damping ≥ 0 and density > 0 (all finite).
 inline void validate(const SolidMaterial& m, const std::string& where) {
   detail::validate_elastic(m.youngs_modulus, m.poisson_ratio, m.damping, where);
   detail::validate_positive(m.density, "density", where);

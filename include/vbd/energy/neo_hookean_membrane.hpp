@@ -59,30 +59,38 @@
 
 namespace vbd {
 
+/// Compressible Neo-Hookean membrane triangle element (see the header comment); RealT is float
+/// or double.
 template <typename RealT>
 struct NeoHookeanMembrane {
-  using Real = RealT;
-  using Vec2 = Vec2T<Real>;
-  using Vec3 = Vec3T<Real>;
-  using Mat2 = Mat2T<Real>;
-  using Mat3 = Mat3T<Real>;
-  using Mat32 = Mat<Real, 3, 2>;
-  static constexpr int VERTICES = 3;
-  static constexpr const char* NAME = "neo_hookean_membrane";
+  using Real = RealT;                 ///< scalar type
+  using Vec2 = Vec2T<Real>;           ///< 2-vector of Real (shape gradients)
+  using Vec3 = Vec3T<Real>;           ///< 3-vector of Real
+  using Mat2 = Mat2T<Real>;           ///< 2×2 matrix of Real (D_m⁻¹, C, stress)
+  using Mat3 = Mat3T<Real>;           ///< 3×3 matrix of Real
+  using Mat32 = Mat<Real, 3, 2>;      ///< 3×2 matrix of Real (the deformation gradient F)
+  static constexpr int VERTICES = 3;  ///< vertices per element
+  static constexpr const char* NAME = "neo_hookean_membrane";    ///< type name in messages
   static constexpr bool RIGID_INVARIANT = true;  ///< traits.hpp
-  static constexpr SurfaceKind SURFACE = SurfaceKind::triangle;
+  static constexpr SurfaceKind SURFACE = SurfaceKind::triangle;  ///< traits.hpp
   /// Area ratio below which log J is extended quadratically (in s = J²), see above.
   static constexpr Real J_MIN = Real(1e-3);
-  static constexpr Real S_MIN = J_MIN * J_MIN;
+  static constexpr Real S_MIN = J_MIN * J_MIN;  ///< s_min = J_MIN², where the extension starts
 
+  /// One triangle: vertices, rest data and material (make_element() fills it).
   struct Element {
-    Index v[3];
+    Index v[3];       ///< vertices x₀, x₁, x₂ (model numbering)
     Mat2 Dm_inv;      ///< inverse rest shape matrix in the triangle's own 2D frame
     Real area;        ///< rest area
-    Real mu, lambda;  ///< plane-stress Lamé parameters times thickness (N/m)
+    /// Plane-stress Lamé parameters μ, λ times thickness (N/m)
+    ///@{
+    Real mu, lambda;
+    ///@}
     Real k_d;         ///< Rayleigh damping
   };
 
+  /// Rest data computed in double from the rest positions, then cast, as
+  /// StVKMembrane::make_element (a degenerate triangle yields an inert element).
   VBD_HD static Element make_element(const Vec3d& X0, const Vec3d& X1, const Vec3d& X2,
                                      Index a, Index b, Index c, double mu, double lambda,
                                      double k_d) {
@@ -101,12 +109,17 @@ struct NeoHookeanMembrane {
 
   /// Everything the derivatives need at one state.
   struct State {
-    Mat32 F;
-    Mat2 C;
+    Mat32 F;                 ///< deformation gradient, columns f₀, f₁
+    Mat2 C;                  ///< C = FᵀF
     Real s;                  ///< det C = ‖f₀ × f₁‖²
-    Real phi, dphi, d2phi;  ///< φ(s), φ'(s), φ''(s) (extended below S_MIN)
+    /// φ(s), φ'(s), φ''(s) (extended below S_MIN)
+    ///@{
+    Real phi, dphi, d2phi;
+    ///@}
   };
 
+  /// φ(s), φ'(s) and φ''(s) of the area term, replaced below S_MIN by the second-order Taylor
+  /// expansion at S_MIN (see the header comment).
   VBD_HD static void area_terms(const Element& e, Real s, Real& phi, Real& dphi, Real& d2phi) {
     using std::log;
     const Real se = s > S_MIN ? s : S_MIN;
@@ -121,6 +134,7 @@ struct NeoHookeanMembrane {
     }
   }
 
+  /// The State at the element's vertex positions x.
   VBD_HD static State state(const Element& e, const Vec3* x) {
     State st;
     st.F = detail::membrane_deformation_gradient(e.Dm_inv, x);
@@ -198,6 +212,7 @@ struct NeoHookeanMembrane {
     return H;
   }
 
+  /// A Ψ, J; zero at rest.
   VBD_HD static Real energy(const Element& e, const Vec3* x) {
     const Mat32 F = detail::membrane_deformation_gradient(e.Dm_inv, x);
     const Real s = squared_norm(cross(F.col(0), F.col(1)));
@@ -215,6 +230,7 @@ struct NeoHookeanMembrane {
     }
   }
 
+  /// Hij = ∂²E/∂x_i∂x_j, exact (the second form in the header comment).
   VBD_HD static void hessian_block(const Element& e, const Vec3* x, int i, int j, Mat3& Hij) {
     const State st = state(e, x);
     const Mat2 S = stress(e, st);
@@ -254,6 +270,8 @@ struct NeoHookeanMembrane {
     Kii = e.area * Kii;
   }
 
+  /// Adds −A (μ F g_i + φ' q_i) to f and the diagonal block (i, i) to H; PROJECT clamps its
+  /// eigenvalues unless the leading-minor test shows it positive definite.
   template <bool PROJECT>
   VBD_HD VBD_FORCE_INLINE static void accumulate(const Element& e, const Vec3* x, int i, Vec3& f, Mat3& H) {
     const State st = state(e, x);

@@ -28,23 +28,28 @@
 
 namespace vbd {
 
+/// Stable Neo-Hookean tetrahedron element (see the header comment); RealT is float or double.
 template <typename RealT>
 struct StableNeoHookeanTet {
-  using Real = RealT;
-  using Vec3 = Vec3T<Real>;
-  using Mat3 = Mat3T<Real>;
-  static constexpr int VERTICES = 4;
-  static constexpr const char* NAME = "stable_neo_hookean_tet";
+  using Real = RealT;                                               ///< scalar type
+  using Vec3 = Vec3T<Real>;                                         ///< 3-vector of Real
+  using Mat3 = Mat3T<Real>;                                         ///< 3×3 matrix of Real
+  static constexpr int VERTICES = 4;                                ///< vertices per element
+  static constexpr const char* NAME = "stable_neo_hookean_tet";     ///< type name in messages
   static constexpr bool RIGID_INVARIANT = true;  ///< traits.hpp
-  static constexpr SurfaceKind SURFACE = SurfaceKind::tetrahedron;
+  static constexpr SurfaceKind SURFACE = SurfaceKind::tetrahedron;  ///< traits.hpp
 
+  /// One tetrahedron: vertices, rest data and material (set_material() fills the latter).
   struct Element {
-    Index v[4];
-    Mat3 Dm_inv;
-    Real volume;
-    Real mu, lambda;  ///< Smith et al.'s re-fitted parameters (see above)
+    Index v[4];   ///< vertices x₀…x₃ (model numbering)
+    Mat3 Dm_inv;  ///< inverse rest shape matrix D_m⁻¹
+    Real volume;  ///< rest volume V, m³
+    /// Smith et al.'s re-fitted parameters μ = 4/3 μ_L, λ = λ_L + 5/6 μ_L, Pa
+    ///@{
+    Real mu, lambda;
+    ///@}
     Real alpha;       ///< 1 + 3μ/(4λ)
-    Real k_d;
+    Real k_d;         ///< Rayleigh damping, s
   };
   /// λ/μ of the material: the element keeps Smith et al.'s μ' = 4/3 μ, λ' = λ + 5/6 μ, so
   /// λ/μ = λ'/(3/4 μ') − 5/6.
@@ -59,6 +64,7 @@ struct StableNeoHookeanTet {
     e.alpha = Real(1) + Real(0.75) * e.mu / e.lambda;
   }
 
+  /// V Ψ(F), J; zero at rest.
   VBD_HD static Real energy(const Element& e, const Vec3* x) {
     using std::log;
     const Mat3 F = detail::deformation_gradient(e.Dm_inv, x);
@@ -71,6 +77,7 @@ struct StableNeoHookeanTet {
                        Real(0.5) * e.mu * log(Ic + Real(1)) - rest);
   }
 
+  /// g[k] = V P g_k for the four vertices.
   VBD_HD static void gradient(const Element& e, const Vec3* x, Vec3* g) {
     const Mat3 F = detail::deformation_gradient(e.Dm_inv, x);
     const Real Ic = frobenius_dot(F, F);
@@ -80,6 +87,7 @@ struct StableNeoHookeanTet {
     for (int k = 0; k < 4; ++k) g[k] = e.volume * (P * detail::shape_gradient(e.Dm_inv, k));
   }
 
+  /// Hij = ∂²E/∂x_i∂x_j, exact (the formula in the header comment).
   VBD_HD static void hessian_block(const Element& e, const Vec3* x, int i, int j, Mat3& Hij) {
     const Mat3 F = detail::deformation_gradient(e.Dm_inv, x);
     const Real Ic = frobenius_dot(F, F);
@@ -119,7 +127,7 @@ struct StableNeoHookeanTet {
     add_outer(Kii, V * e.lambda, Cg, Cg);
   }
 
-  /// ---- vertex-centric form (the solver's sweep) -----------------------------------------
+  // ---- vertex-centric form (the solver's sweep) -----------------------------------------
   ///
   /// One Local record per (vertex i, incident element), stored by the model next to the
   /// vertex's other records. With the element's other vertices o_p (p = 0, 1, 2, in local
@@ -250,6 +258,8 @@ struct StableNeoHookeanTet {
     add_outer(H, s * l.beta, n);
   }
 
+  /// Adds −V P g_i to f and the diagonal block (i, i) to H: PSD as it stands, so PROJECT
+  /// changes nothing.
   template <bool PROJECT>
   VBD_HD VBD_FORCE_INLINE static void accumulate(const Element& e, const Vec3* x, int i, Vec3& f, Mat3& H) {
     const Mat3 F = detail::deformation_gradient(e.Dm_inv, x);

@@ -15,27 +15,31 @@
 
 namespace vbd {
 
+/// Linear spring element (see the header comment); RealT is float or double.
 template <typename RealT>
 struct Spring {
-  using Real = RealT;
-  using Vec3 = Vec3T<Real>;
-  using Mat3 = Mat3T<Real>;
-  static constexpr int VERTICES = 2;
-  static constexpr const char* NAME = "spring";
+  using Real = RealT;                            ///< scalar type
+  using Vec3 = Vec3T<Real>;                      ///< 3-vector of Real
+  using Mat3 = Mat3T<Real>;                      ///< 3×3 matrix of Real
+  static constexpr int VERTICES = 2;             ///< vertices per element
+  static constexpr const char* NAME = "spring";  ///< type name in messages
   static constexpr bool RIGID_INVARIANT = true;  ///< traits.hpp
 
+  /// One spring.
   struct Element {
-    Index v[2];
-    Real rest_length;
+    Index v[2];        ///< the two end vertices (model numbering)
+    Real rest_length;  ///< L, m
     Real k;  ///< stiffness, N/m
-    Real k_d;
+    Real k_d;          ///< Rayleigh damping, s
   };
 
+  /// ½ k (l − L)², J.
   VBD_HD static Real energy(const Element& e, const Vec3* x) {
     const Real s = norm(x[0] - x[1]) - e.rest_length;
     return Real(0.5) * e.k * s * s;
   }
 
+  /// g[0] = k (l − L) d = −g[1], N; both zero for coincident ends.
   VBD_HD static void gradient(const Element& e, const Vec3* x, Vec3* g) {
     const Vec3 d = x[0] - x[1];
     const Real l = norm(d);
@@ -44,6 +48,7 @@ struct Spring {
     g[1] = -(c * d);
   }
 
+  /// ∂²E/∂x₀² (= ∂²E/∂x₁²), N/m; PROJECT clamps 1 − L/l at 0 (PSD). Coincident ends give k I.
   template <bool PROJECT = false>
   VBD_HD static Mat3 diagonal_block(const Element& e, const Vec3* x) {
     const Vec3 d = x[0] - x[1];
@@ -64,6 +69,7 @@ struct Spring {
     return H;
   }
 
+  /// Hij = ∂²E/∂x_i∂x_j, exact: the diagonal block for i = j, its negative for i ≠ j.
   VBD_HD static void hessian_block(const Element& e, const Vec3* x, int i, int j, Mat3& Hij) {
     Hij = diagonal_block<false>(e, x);
     if (i != j) Hij = Real(-1) * Hij;
@@ -77,6 +83,7 @@ struct Spring {
     Kd = i == 0 ? r : -r;
   }
 
+  /// Adds −∂E/∂x_i to f and diagonal_block<PROJECT>() to H.
   template <bool PROJECT>
   VBD_HD VBD_FORCE_INLINE static void accumulate(const Element& e, const Vec3* x, int i, Vec3& f, Mat3& H) {
     const Vec3 d = x[0] - x[1];

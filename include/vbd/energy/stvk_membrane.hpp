@@ -105,24 +105,30 @@ VBD_HD inline MembraneRest membrane_rest(const Vec3d& X0, const Vec3d& X1, const
 
 }  // namespace detail
 
+/// Saint Venant–Kirchhoff membrane triangle element (see the header comment); RealT is float
+/// or double.
 template <typename RealT>
 struct StVKMembrane {
-  using Real = RealT;
-  using Vec2 = Vec2T<Real>;
-  using Vec3 = Vec3T<Real>;
-  using Mat2 = Mat2T<Real>;
-  using Mat3 = Mat3T<Real>;
-  using Mat32 = Mat<Real, 3, 2>;
-  static constexpr int VERTICES = 3;
-  static constexpr const char* NAME = "stvk_membrane";
+  using Real = RealT;                 ///< scalar type
+  using Vec2 = Vec2T<Real>;           ///< 2-vector of Real (shape gradients)
+  using Vec3 = Vec3T<Real>;           ///< 3-vector of Real
+  using Mat2 = Mat2T<Real>;           ///< 2×2 matrix of Real (D_m⁻¹, strain, stress)
+  using Mat3 = Mat3T<Real>;           ///< 3×3 matrix of Real
+  using Mat32 = Mat<Real, 3, 2>;      ///< 3×2 matrix of Real (the deformation gradient F)
+  static constexpr int VERTICES = 3;  ///< vertices per element
+  static constexpr const char* NAME = "stvk_membrane";           ///< type name in messages
   static constexpr bool RIGID_INVARIANT = true;  ///< traits.hpp
-  static constexpr SurfaceKind SURFACE = SurfaceKind::triangle;
+  static constexpr SurfaceKind SURFACE = SurfaceKind::triangle;  ///< traits.hpp
 
+  /// One triangle: vertices, rest data and material (make_element() fills it).
   struct Element {
-    Index v[3];
+    Index v[3];   ///< vertices x₀, x₁, x₂ (model numbering)
     Mat2 Dm_inv;  ///< inverse rest shape matrix in the triangle's own 2D frame
     Real area;    ///< rest area
-    Real mu, lambda;  ///< plane-stress Lamé parameters times thickness (N/m)
+    /// Plane-stress Lamé parameters μ, λ times thickness (N/m)
+    ///@{
+    Real mu, lambda;
+    ///@}
     Real k_d;         ///< Rayleigh damping
   };
 
@@ -144,12 +150,14 @@ struct StVKMembrane {
     return e;
   }
 
+  /// Green strain E = ½(FᵀF − I₂) of the 3×2 deformation gradient F.
   VBD_HD static void strain(const Mat32& F, Mat2& E) {
     E = transpose(F) * F;
     add_diagonal(E, Real(-1));
     E = Real(0.5) * E;
   }
 
+  /// Second Piola–Kirchhoff stress S = 2μ E + λ tr(E) I₂ of F, N/m.
   VBD_HD static void stress(const Element& e, const Mat32& F, Mat2& S) {
     Mat2 E;
     strain(F, E);
@@ -157,6 +165,7 @@ struct StVKMembrane {
     add_diagonal(S, e.lambda * trace(E));
   }
 
+  /// A (μ ‖E‖² + λ/2 tr(E)²), J.
   VBD_HD static Real energy(const Element& e, const Vec3* x) {
     const Mat32 F = detail::membrane_deformation_gradient(e.Dm_inv, x);
     Mat2 E;
@@ -165,6 +174,7 @@ struct StVKMembrane {
     return e.area * (e.mu * frobenius_dot(E, E) + Real(0.5) * e.lambda * tr * tr);
   }
 
+  /// g[k] = A P g_k, P = F S, for the three vertices.
   VBD_HD static void gradient(const Element& e, const Vec3* x, Vec3* g) {
     const Mat32 F = detail::membrane_deformation_gradient(e.Dm_inv, x);
     Mat2 S;
@@ -173,6 +183,7 @@ struct StVKMembrane {
     for (int k = 0; k < 3; ++k) g[k] = e.area * (P * detail::membrane_shape_gradient(e.Dm_inv, k));
   }
 
+  /// Hij = ∂²E/∂x_i∂x_j, exact (the formula in the header comment).
   VBD_HD static void hessian_block(const Element& e, const Vec3* x, int i, int j, Mat3& Hij) {
     const Mat32 F = detail::membrane_deformation_gradient(e.Dm_inv, x);
     Mat2 S;
@@ -209,7 +220,7 @@ struct StVKMembrane {
     Kii = e.area * Kii;
   }
 
-  /// ---- vertex-centric form (the solver's sweep; see StableNeoHookeanTet::Local) -----------
+  // ---- vertex-centric form (the solver's sweep; see StableNeoHookeanTet::Local) -----------
   ///
   /// With the other vertices o_p (p = 0, 1, local order), e_p = x_{o_p} − x_i and g_p their
   /// shape gradients, F = Σ_p e_p g_pᵀ (Σ_k g_k = 0), so the columns of F are
@@ -224,11 +235,15 @@ struct StVKMembrane {
   /// Padded to 8 Reals (32 bytes in float, 64 in double: a power of two, so the vectorizer loads
   /// the fields of consecutive records as strided groups).
   struct alignas(8 * sizeof(Real)) Local {
-    Index v[2];    // the other vertices o₀, o₁
-    Real G[2][2];  // G[p] = g_{o_p}
+    Index v[2];    ///< the other vertices o₀, o₁
+    Real G[2][2];  ///< G[p] = g_{o_p}, the shape gradient of o_p
+    /// A μ and A λ, N·m
+    ///@{
     Real Amu, Alambda;
+    ///@}
   };
 
+  /// The record of e's vertex i (0, 1 or 2); rest data in double from D_m⁻¹, then cast.
   static Local make_local(const Element& e, int i) {
     const Mat2T<double> Dm_inv = cast<double>(e.Dm_inv);
     Local l{};
@@ -246,6 +261,9 @@ struct StVKMembrane {
     return l;
   }
 
+  /// Adds vertex xi's block of the record's element, the same as accumulate(); x holds all
+  /// vertex positions (model numbering). DAMPED adds the damping terms with k_d = damp.k_d[0]
+  /// (see RecordDamping).
   template <bool PROJECT, bool DAMPED = false>
   VBD_HD VBD_FORCE_INLINE static void accumulate_local(const Local& l, const Vec3& xi,
                                                        const Vec3* x, Vec3& f,
@@ -466,6 +484,8 @@ struct StVKMembrane {
     add_sums(f, H, fx, fy, fz, hxx, hyy, hzz, hxy, hxz, hyz);
   }
 
+  /// Adds −A P g_i to f and the diagonal block (i, i) to H; PROJECT uses S⁺ in the geometric
+  /// term (see the header comment).
   template <bool PROJECT>
   VBD_HD VBD_FORCE_INLINE static void accumulate(const Element& e, const Vec3* x, int i, Vec3& f, Mat3& H) {
     const Mat32 F = detail::membrane_deformation_gradient(e.Dm_inv, x);

@@ -16,21 +16,27 @@
 
 namespace vbd {
 
+/// Saint Venant–Kirchhoff tetrahedron element (see the header comment); RealT is float or
+/// double.
 template <typename RealT>
 struct StVKTet {
-  using Real = RealT;
-  using Vec3 = Vec3T<Real>;
-  using Mat3 = Mat3T<Real>;
-  static constexpr int VERTICES = 4;
-  static constexpr const char* NAME = "stvk_tet";
+  using Real = RealT;                                               ///< scalar type
+  using Vec3 = Vec3T<Real>;                                         ///< 3-vector of Real
+  using Mat3 = Mat3T<Real>;                                         ///< 3×3 matrix of Real
+  static constexpr int VERTICES = 4;                                ///< vertices per element
+  static constexpr const char* NAME = "stvk_tet";                   ///< type name in messages
   static constexpr bool RIGID_INVARIANT = true;  ///< traits.hpp
-  static constexpr SurfaceKind SURFACE = SurfaceKind::tetrahedron;
+  static constexpr SurfaceKind SURFACE = SurfaceKind::tetrahedron;  ///< traits.hpp
 
+  /// One tetrahedron: vertices, rest data and material.
   struct Element {
-    Index v[4];
+    Index v[4];   ///< vertices x₀…x₃ (model numbering)
     Mat3 Dm_inv;  ///< inverse rest shape matrix
     Real volume;  ///< rest volume
+    /// 3D Lamé parameters μ, λ (lame_from_young_poisson), Pa
+    ///@{
     Real mu, lambda;
+    ///@}
     Real k_d;  ///< Rayleigh damping
   };
   /// λ/μ of the material (traits.hpp).
@@ -38,6 +44,7 @@ struct StVKTet {
     return e.mu > Real(0) ? double(e.lambda) / double(e.mu) : 0.0;
   }
 
+  /// Second Piola–Kirchhoff stress S = 2μ E + λ tr(E) I of the deformation gradient F, Pa.
   VBD_HD static void stress(const Element& e, const Mat3& F, Mat3& S) {
     Mat3 E = transpose(F) * F;
     add_diagonal(E, Real(-1));
@@ -46,6 +53,7 @@ struct StVKTet {
     add_diagonal(S, e.lambda * trace(E));
   }
 
+  /// V (μ ‖E‖² + λ/2 tr(E)²), J.
   VBD_HD static Real energy(const Element& e, const Vec3* x) {
     const Mat3 F = detail::deformation_gradient(e.Dm_inv, x);
     Mat3 E = transpose(F) * F;
@@ -55,6 +63,7 @@ struct StVKTet {
     return e.volume * (e.mu * frobenius_dot(E, E) + Real(0.5) * e.lambda * tr * tr);
   }
 
+  /// g[k] = V P g_k, P = F S, for the four vertices.
   VBD_HD static void gradient(const Element& e, const Vec3* x, Vec3* g) {
     const Mat3 F = detail::deformation_gradient(e.Dm_inv, x);
     Mat3 S;
@@ -63,6 +72,7 @@ struct StVKTet {
     for (int k = 0; k < 4; ++k) g[k] = e.volume * (P * detail::shape_gradient(e.Dm_inv, k));
   }
 
+  /// Hij = ∂²E/∂x_i∂x_j, exact (the formula in the header comment).
   VBD_HD static void hessian_block(const Element& e, const Vec3* x, int i, int j, Mat3& Hij) {
     const Mat3 F = detail::deformation_gradient(e.Dm_inv, x);
     Mat3 S;
@@ -101,6 +111,8 @@ struct StVKTet {
     Kii = e.volume * Kii;
   }
 
+  /// Adds −V P g_i to f and the diagonal block (i, i) to H; PROJECT clamps its eigenvalues
+  /// when g_iᵀ S g_i < 0, the only case it can be indefinite.
   template <bool PROJECT>
   VBD_HD VBD_FORCE_INLINE static void accumulate(const Element& e, const Vec3* x, int i, Vec3& f, Mat3& H) {
     const Mat3 F = detail::deformation_gradient(e.Dm_inv, x);

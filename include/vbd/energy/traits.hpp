@@ -19,20 +19,25 @@
 
 namespace vbd {
 
+/// What an element type's elements are of a body's collidable surface (the SURFACE trait):
+/// nothing, one triangle each, or the unshared faces of the tetrahedra.
 enum class SurfaceKind { none, triangle, tetrahedron };
 
+/// E::SURFACE where E states it, else SurfaceKind::none.
 template <typename E>
 constexpr SurfaceKind surface_kind() {
   if constexpr (requires { E::SURFACE; }) return E::SURFACE;
   else return SurfaceKind::none;
 }
 
+/// E::RIGID_INVARIANT where E states it, else false.
 template <typename E>
 constexpr bool rigid_invariant() {
   if constexpr (requires { E::RIGID_INVARIANT; }) return E::RIGID_INVARIANT;
   else return false;
 }
 
+/// E states lame_ratio(const Element&) (the file comment).
 template <typename E>
 concept HasLameRatio = requires(const typename E::Element& e) {
   { E::lame_ratio(e) };

@@ -22,10 +22,11 @@ namespace vbd {
 
 /// Where a value (or an object key) starts: 1-based line and column (columns count bytes).
 struct JsonLocation {
-  int line = 1;
-  int column = 1;
+  int line = 1;    ///< 1-based line
+  int column = 1;  ///< 1-based byte offset within the line
 };
 
+/// The type of a JSON value (`true` and `false` are both boolean).
 enum class JsonType { null, boolean, number, string, array, object };
 
 /// "null", "a boolean", "a number", ... for messages.
@@ -38,18 +39,22 @@ struct JsonMember;
 /// its text (a std::variant of the five would take 48).
 class JsonValue {
  public:
-  using Array = std::vector<JsonValue>;
+  using Array = std::vector<JsonValue>;   ///< in file order
   using Object = std::vector<JsonMember>;  ///< in file order, keys unique
 
   JsonValue() = default;
+  /// Deep copy: the string, array or object is duplicated on the heap.
   JsonValue(const JsonValue& o);
+  /// Takes over `o`'s heap data; `o` is left null.
   JsonValue(JsonValue&& o) noexcept : m_location(o.m_location), m_type(o.m_type), m_u(o.m_u) {
     o.m_type = JsonType::null;
   }
+  /// Deep copy; this value's old data is released (unchanged if the copy throws).
   JsonValue& operator=(const JsonValue& o) {
     if (this != &o) *this = JsonValue(o);
     return *this;
   }
+  /// Releases this value's data and takes over `o`'s; `o` is left null.
   JsonValue& operator=(JsonValue&& o) noexcept {
     if (this != &o) {
       release();
@@ -62,22 +67,30 @@ class JsonValue {
   }
   ~JsonValue() { release(); }
 
+  /// The type of this value (null for a default-constructed or moved-from value).
   JsonType type() const { return m_type; }
+  /// Where the value starts in the document (its first character).
   JsonLocation location() const { return m_location; }
 
+  /// True when type() is the type in the name.
+  ///@{
   bool is_null() const { return type() == JsonType::null; }
   bool is_bool() const { return type() == JsonType::boolean; }
   bool is_number() const { return type() == JsonType::number; }
   bool is_string() const { return type() == JsonType::string; }
   bool is_array() const { return type() == JsonType::array; }
   bool is_object() const { return type() == JsonType::object; }
+  ///@}
 
   /// Accessors; the caller checks the type first (a wrong type throws std::bad_variant_access).
+  /// The references returned stay valid while this value is neither assigned nor destroyed.
+  ///@{
   bool as_bool() const { return check(JsonType::boolean).m_u.b; }
   double as_number() const { return check(JsonType::number).m_u.d; }
   const std::string& as_string() const { return *check(JsonType::string).m_u.s; }
   const Array& as_array() const { return *check(JsonType::array).m_u.a; }
   const Object& as_object() const { return *check(JsonType::object).m_u.o; }
+  ///@}
   /// The member with this key, or nullptr (objects only; nullptr for other types).
   const JsonValue* find(std::string_view key) const;
 
@@ -104,10 +117,11 @@ class JsonValue {
   } m_u{};
 };
 
+/// One key and its value in a JSON object.
 struct JsonMember {
-  std::string key;
-  JsonLocation key_location;
-  JsonValue value;
+  std::string key;            ///< unescaped, UTF-8
+  JsonLocation key_location;  ///< the key's opening quote
+  JsonValue value;            ///< the value after the ':'
 };
 
 inline void JsonValue::release() noexcept {
@@ -155,6 +169,8 @@ JsonValue JsonValue::make(JsonLocation at, T value) {
   return v;
 }
 
+/// Caps parse_json enforces, so hostile input cannot exhaust the stack or memory; exceeding
+/// one is an InvalidInput.
 struct JsonLimits {
   int max_depth = 128;                      ///< nested arrays/objects
   std::size_t max_size = 64u << 20;         ///< bytes of input

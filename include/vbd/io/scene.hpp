@@ -36,13 +36,15 @@ namespace vbd {
 /// Vertices of one object: mesh-local indices and/or those whose placed rest position lies in
 /// an axis-aligned box (inclusive). A selection that matches no vertex is an error at build.
 struct SceneSelection {
-  std::vector<Index> vertices;
+  std::vector<Index> vertices;  ///< mesh-local; one out of range is an error at build
   std::optional<std::array<Vec3d, 2>> box;  ///< {min, max}, world coordinates
   std::string where;                        ///< "file:line:col: objects[0].pins[1]" for errors
 };
 
+/// What an object is made of: a tet solid, a cloth (triangles) or springs; its shape decides.
 enum class SceneObjectKind : std::uint8_t { solid, cloth, springs };
 
+/// The "shape" of an object: a built-in mesh or a mesh file, of the kind given per value.
 enum class SceneShapeType : std::uint8_t {
   tet_box,      ///< solid: make_tet_box centred at the origin
   tet_ball,     ///< solid: make_tet_ball at the origin
@@ -53,8 +55,10 @@ enum class SceneShapeType : std::uint8_t {
   tet_capsule,  ///< solid: make_tet_capsule along y at the origin
 };
 
+/// An object's rest mesh, before its transform (lengths in m). Only the fields of `type` are
+/// read from the file; the others keep their defaults.
 struct SceneShape {
-  SceneShapeType type = SceneShapeType::tet_box;
+  SceneShapeType type = SceneShapeType::tet_box;  ///< also decides the object's kind
   std::array<int, 3> cells{{1, 1, 1}};  ///< tet_box: nx ny nz; cloth_grid: nx ny; tet_ball,
                                         ///< tet_capsule: n (across)
   Vec3d size{{1.0, 1.0, 1.0}};          ///< tet_box: edge lengths; cloth_grid: size[0], size[1]
@@ -68,16 +72,20 @@ struct SceneShape {
 
 /// x_world = R_n ⋯ R_1 (scale ⊙ x) + translation
 struct SceneTransform {
-  Vec3d scale{{1.0, 1.0, 1.0}};
+  Vec3d scale{{1.0, 1.0, 1.0}};  ///< per axis, each > 0 (a mirror would invert elements)
+  /// A right-handed rotation about an axis through the origin.
   struct Rotation {
     Vec3d axis;      ///< unit
-    double degrees;
+    double degrees;  ///< angle; positive turns counter-clockwise seen from the axis' tip
   };
   std::vector<Rotation> rotations;  ///< applied in order
-  Vec3d translation{};
+  Vec3d translation{};  ///< m
+  /// x_world of the mesh-local point `x`.
   Vec3d apply(const Vec3d& x) const;
 };
 
+/// Where an object's free vertices start (X: placed rest positions); pinned and animated
+/// vertices always start at rest.
 enum class InitialStateType : std::uint8_t {
   rest,       ///< x = X
   random,     ///< every free vertex uniform in the object's rest bounding box (seeded)
@@ -85,84 +93,100 @@ enum class InitialStateType : std::uint8_t {
   scaled,     ///< x = c + scale ⊙ (X − c), c the centroid (an initial stretch or squash)
 };
 
+/// An object's "initial_state"; each field below `type` may be given only for its type.
 struct SceneInitialState {
-  InitialStateType type = InitialStateType::rest;
+  InitialStateType type = InitialStateType::rest;  ///< rest: the fields below are unused
   std::uint64_t seed = 1;     ///< random
   int axis = 1;               ///< flattened: 0 x, 1 y, 2 z
   Vec3d scale{{1.0, 1.0, 1.0}};  ///< scaled
 };
 
+/// Vertices of an object fixed and driven by a rigid motion from their placed rest positions
+/// at t = 0 (Model::add_kinematic_group).
 struct SceneAnimation {
-  SceneSelection select;
+  SceneSelection select;  ///< the driven vertices
   RigidMotion motion;  ///< pivot in world coordinates
 };
 
+/// Material of a springs object: every spring has the same stiffness, every vertex the same mass.
 struct SceneSprings {
   double k = 1000.0;        ///< N/m
   double k_d = 0.0;         ///< s
   double vertex_mass = 0.01;  ///< kg
 };
 
+/// One body of the scene (an entry of "objects"). Of solid, cloth and springs only the
+/// material of its kind is read; the other two keep their defaults.
 struct SceneObject {
-  std::string name;
-  SceneObjectKind kind = SceneObjectKind::solid;
-  SceneShape shape;
-  SolidMaterial solid;
-  ClothMaterial cloth;
-  SceneSprings springs;
-  SceneTransform transform;
-  std::vector<SceneSelection> pins;
-  std::vector<SceneAnimation> animations;
+  std::string name;  ///< default: its key path, "objects[2]"
+  SceneObjectKind kind = SceneObjectKind::solid;  ///< set by the shape's type
+  SceneShape shape;  ///< the rest mesh before the transform
+  SolidMaterial solid;  ///< kind solid
+  ClothMaterial cloth;  ///< kind cloth
+  SceneSprings springs;  ///< kind springs
+  SceneTransform transform;  ///< mesh-local to world placement of the rest mesh
+  std::vector<SceneSelection> pins;  ///< vertices fixed at their placed rest positions
+  std::vector<SceneAnimation> animations;  ///< vertex groups driven by rigid motions
   Vec3d velocity{};  ///< initial, m/s (free vertices)
-  SceneInitialState initial_state;
+  SceneInitialState initial_state;  ///< where the free vertices start
   double thickness = -1.0;  ///< contact thickness of the body, m; < 0: the contact d_hat
-  std::string where;
+  std::string where;  ///< "file:line:col: objects[0]" for errors
 };
 
+/// plane and world_box (six inward-facing planes) become penalty planes of the Model; sphere,
+/// box and mesh become static triangle surfaces of the ContactSet.
 enum class SceneColliderType : std::uint8_t { plane, world_box, sphere, box, mesh };
 
+/// A static obstacle (an entry of "colliders"), in world coordinates, m (a mesh file is placed
+/// by `transform`); only the fields of `type` are read from the file.
 struct SceneCollider {
-  SceneColliderType type = SceneColliderType::plane;
+  SceneColliderType type = SceneColliderType::plane;  ///< decides which fields apply
   Vec3d point{};                       ///< plane
   Vec3d normal{{0.0, 1.0, 0.0}};       ///< plane (unit)
+  /// world_box, box: the lower corner, m (min < max in every coordinate)
   Vec3d min{}, max{};                  ///< world_box, box
   Vec3d center{};                      ///< sphere
   double radius = 0.5;                 ///< sphere
   int subdivisions = 3;                ///< sphere: icosphere levels
   std::filesystem::path path;          ///< mesh
   SceneTransform transform;            ///< mesh
+  /// plane / world_box: overrides contact.k_c (N/m) when given
   std::optional<double> k_c, mu_c;     ///< plane / world_box: override contact.k_c / mu_c
-  std::string where;
+  std::string where;  ///< "file:line:col: colliders[0]" for errors
 };
 
+/// The "contact" section: penalty contact and friction (docs/method.md §5) and the CCD schedule.
 struct SceneContact {
   ContactParams params;      ///< k_c, mu_c, eps_v, d_hat, self_contact, body_contact
   int ccd_interval = 1;      ///< CCD every n sweeps, 0: DCD only
   std::string d_hat_where;   ///< "file:line:col: contact.d_hat" when given, for build errors
 };
 
+/// The "output" section: where the app writes the frames.
 struct SceneOutput {
   std::string directory;     ///< empty: no frame files; relative: to the working directory
   std::string format = "obj";  ///< "obj" or "ply"
 };
 
+/// A whole scene file, parsed and validated (parse_scene, read_scene); build_scene turns it
+/// into a model. Lengths in m, times in s.
 struct SceneDescription {
-  std::string name;
-  std::string description;
+  std::string name;  ///< default: the file's stem
+  std::string description;  ///< free text, may be empty
   std::filesystem::path file;  ///< the scene file (for messages)
-  int frames = 120;
-  double fps = 60.0;
-  int substeps = 1;
+  int frames = 120;  ///< frames to simulate, >= 1
+  double fps = 60.0;  ///< frames per second, 1/s
+  int substeps = 1;  ///< time steps per frame: h = 1 / (fps · substeps)
   /// Which solver runs the scene: "cpu" (vbd::Solver), "cuda" (vbd::cuda::CudaSolver on a GPU)
   /// or "omp" (the device backend on Thrust's OpenMP system); empty: not set (the program's
   /// default, cpu).
   std::string backend;
   SolverSettings solver;       ///< gravity included
-  SceneContact contact;
+  SceneContact contact;  ///< without a "contact" section: self and body contact off
   bool contact_given = false;  ///< a "contact" section is present
-  std::vector<SceneObject> objects;
-  std::vector<SceneCollider> colliders;
-  SceneOutput output;
+  std::vector<SceneObject> objects;  ///< at least one, in file order (the model's order)
+  std::vector<SceneCollider> colliders;  ///< in file order, may be empty
+  SceneOutput output;  ///< frame files
 };
 
 /// Parses and validates a scene document; `name` (the file name) prefixes errors and `base`
@@ -185,11 +209,13 @@ inline constexpr std::uint64_t max_scene_elements = 16'000'000;  ///< tets, tria
 /// file is counted from its size (at most one vertex per 8 bytes and one element per 8 bytes
 /// of text), so `exact` is false when there is one.
 struct SceneSize {
-  std::uint64_t vertices = 0;
-  std::uint64_t elements = 0;
-  std::uint64_t bytes = 0;
-  bool exact = true;
+  std::uint64_t vertices = 0;  ///< model vertices of all objects
+  std::uint64_t elements = 0;  ///< tets, cloth triangles and hinges, springs
+  std::uint64_t bytes = 0;     ///< estimate_model_bytes(vertices, elements)
+  bool exact = true;           ///< false: a mesh file was counted from its size
 };
+/// The size of the scene's objects (mesh colliders are not counted), without building it:
+/// mesh files are not read, only their sizes looked up (a missing file counts as none).
 SceneSize estimate_scene_size(const SceneDescription& description);
 /// The rough bytes estimate for a model of this size.
 std::uint64_t estimate_model_bytes(std::uint64_t vertices, std::uint64_t elements);
@@ -198,35 +224,46 @@ std::uint64_t estimate_model_bytes(std::uint64_t vertices, std::uint64_t element
 
 /// Where an object landed in the model, and its placed rest mesh (one of the three).
 struct BuiltObject {
-  std::string name;
-  SceneObjectKind kind;
-  Index first_vertex;
-  Index num_vertices;
-  TetMesh tets;
-  TriMesh cloth;
-  SpringMesh springs;
+  std::string name;  ///< SceneObject::name
+  SceneObjectKind kind;  ///< which of tets, cloth and springs holds the mesh
+  Index first_vertex;  ///< the model index of its vertex 0
+  Index num_vertices;  ///< its vertices are first_vertex .. first_vertex + num_vertices − 1
+  TetMesh tets;  ///< kind solid (else empty)
+  TriMesh cloth;  ///< kind cloth (else empty)
+  SpringMesh springs;  ///< kind springs (else empty)
 };
 
+/// What build_scene makes of a description: a finalized model with its solver settings,
+/// contacts, initial state and frame schedule, ready for `Solver<Real>` (see the top of this file).
 template <typename Real>
 struct BuiltScene {
   Model<Real> model;                            ///< finalized
   SolverSettings settings;                      ///< the file's solver settings and gravity
   std::shared_ptr<ContactSet<Real>> contacts;   ///< null: no mesh collider, no self/body contact
-  int ccd_interval = 1;
-  int frames = 120;
-  double fps = 60.0;
-  int substeps = 1;
-  SceneOutput output;
+  int ccd_interval = 1;  ///< SceneContact::ccd_interval, for Solver::set_contacts
+  int frames = 120;  ///< SceneDescription::frames
+  double fps = 60.0;  ///< SceneDescription::fps, 1/s
+  int substeps = 1;  ///< SceneDescription::substeps
+  SceneOutput output;  ///< SceneDescription::output
   std::vector<Vec3d> initial_positions;   ///< #V (rest positions unless initial_state says)
   std::vector<Vec3d> initial_velocities;  ///< #V
-  std::vector<BuiltObject> objects;
+  std::vector<BuiltObject> objects;  ///< one per SceneObject, in order
   std::vector<TriMesh> collider_meshes;   ///< the ContactSet's colliders, in world coordinates
 };
 
+/// Makes or loads each object's mesh, places it, adds it to the model with its pins and
+/// animations, adds the colliders and finalizes the model; contacts are set up when there is a
+/// mesh collider, self contact, or body contact between two or more objects. Refuses a scene
+/// above the caps, a contact.d_hat above a quarter of the scene's extent, and contacts together
+/// with tearing. Errors are InvalidInput naming the file (and the position and key path of the
+/// object, collider or key at fault).
 template <typename Real>
 BuiltScene<Real> build_scene(const SceneDescription& description);
 
+/// The instantiations compiled into the library.
+///@{
 extern template BuiltScene<float> build_scene<float>(const SceneDescription&);
 extern template BuiltScene<double> build_scene<double>(const SceneDescription&);
+///@}
 
 }  // namespace vbd

@@ -41,15 +41,16 @@ struct TetReadInfo {
   std::size_t unreferenced_vertices = 0;  ///< vertices no tet uses (kept)
 };
 
-/// ---- Gmsh .msh, ASCII, format versions 2.0–2.2 and 4.1 -----------------------------------
+// ---- Gmsh .msh, ASCII, format versions 2.0–2.2 and 4.1 -----------------------------------
 /// Nodes may carry any positive tags, in any order and not contiguous (remapped to 0..#V-1 in
 /// file order; duplicate tags are an error). Only element type 4 (4-node tetrahedron) is kept.
 /// Sections other than $MeshFormat, $Nodes and $Elements ($PhysicalNames, $Entities,
 /// $NodeData, ...) are skipped. Binary .msh files are rejected with a message saying so.
 TetMesh parse_msh(std::string_view content, std::string_view name, TetReadInfo* info = nullptr);
+/// Reads the file (regular files up to max_mesh_file_bytes) and parses it as parse_msh does.
 TetMesh read_msh(const std::filesystem::path& path, TetReadInfo* info = nullptr);
 
-/// ---- TetGen .node + .ele -------------------------------------------------------------------
+// ---- TetGen .node + .ele -------------------------------------------------------------------
 /// .node: "<#points> 3 <#attributes> <0|1 boundary markers>", then "<i> <x> <y> <z> [attributes]
 /// [marker]"; .ele: "<#tets> <4|10 nodes per tet> <#attributes>", then "<j> <n0> ... [attributes]"
 /// (of a 10-node tet the four corners are kept). Numbering starts at the first point's number
@@ -61,11 +62,12 @@ TetMesh parse_tetgen(std::string_view node_content, std::string_view node_name,
 /// replacing the extension.
 TetMesh read_tetgen(const std::filesystem::path& path, TetReadInfo* info = nullptr);
 
-/// ---- Legacy VTK .vtk, ASCII, DATASET UNSTRUCTURED_GRID -----------------------------------
+// ---- Legacy VTK .vtk, ASCII, DATASET UNSTRUCTURED_GRID -----------------------------------
 /// POINTS, CELLS (both the classic "<n> i0 ... i(n-1)" layout and the 5.1 OFFSETS /
 /// CONNECTIVITY layout) and CELL_TYPES; cells of type 10 (VTK_TETRA) are kept, others skipped.
 /// FIELD and METADATA blocks are skipped; reading stops at POINT_DATA / CELL_DATA.
 TetMesh parse_vtk(std::string_view content, std::string_view name, TetReadInfo* info = nullptr);
+/// Reads the file (regular files up to max_mesh_file_bytes) and parses it as parse_vtk does.
 TetMesh read_vtk(const std::filesystem::path& path, TetReadInfo* info = nullptr);
 
 /// Reads a tet mesh choosing the reader from the extension (case-insensitive): .msh, .node or
@@ -73,9 +75,10 @@ TetMesh read_vtk(const std::filesystem::path& path, TetReadInfo* info = nullptr)
 /// listing the supported ones.
 TetMesh load_tet_mesh(const std::filesystem::path& path, TetReadInfo* info = nullptr);
 
-/// ---- Writers -------------------------------------------------------------------------------
+// ---- Writers -------------------------------------------------------------------------------
 /// Gmsh 4.1 ASCII: one volume entity, node tags 1..#V, element tags 1..#T of type 4.
 void write_msh(std::ostream& out, const TetMesh& mesh);
+/// Writes the file at `path` (created or truncated); the same text as the stream overload.
 void write_msh(const std::filesystem::path& path, const TetMesh& mesh);
 
 /// TetGen, 1-based numbering, no attributes or markers.
@@ -85,6 +88,7 @@ void write_tetgen(const std::filesystem::path& path, const TetMesh& mesh);
 
 /// Legacy VTK 3.0 ASCII UNSTRUCTURED_GRID with VTK_TETRA cells.
 void write_vtk(std::ostream& out, const TetMesh& mesh);
+/// Writes the file at `path` (created or truncated); the same text as the stream overload.
 void write_vtk(const std::filesystem::path& path, const TetMesh& mesh);
 
 /// VTK XML UnstructuredGrid (.vtu), ASCII, one frame of a simulation.
@@ -93,18 +97,21 @@ void write_vtk(const std::filesystem::path& path, const TetMesh& mesh);
 ///   v    empty, or #V velocities written as the point data vector "velocity"
 void write_vtu(std::ostream& out, std::span<const Vec3d> x,
                std::span<const std::array<Index, 4>> tets, std::span<const Vec3d> v = {});
+/// Writes the file at `path` (created or truncated); the same text as the stream overload.
 void write_vtu(const std::filesystem::path& path, std::span<const Vec3d> x,
                std::span<const std::array<Index, 4>> tets, std::span<const Vec3d> v = {});
+/// The rest mesh (mesh.X, mesh.tets) as one frame, without velocities.
 inline void write_vtu(const std::filesystem::path& path, const TetMesh& mesh) {
   write_vtu(path, mesh.X, mesh.tets);
 }
 
 /// A ParaView collection (.pvd) listing frames written with write_vtu, so that a simulation
-/// opens as one time series. `files` are written as given (relative to the .pvd is usual).
+/// opens as one time series. Each entry's `file` is written as given (relative to the .pvd is usual).
 struct PvdEntry {
-  double time = 0.0;
-  std::filesystem::path file;
+  double time = 0.0;           ///< the frame's simulation time, s
+  std::filesystem::path file;  ///< the frame's .vtu file, written with '/' separators
 };
+/// Writes the collection of `frames`, in the given order, to `path` (created or truncated).
 void write_pvd(const std::filesystem::path& path, std::span<const PvdEntry> frames);
 
 }  // namespace vbd

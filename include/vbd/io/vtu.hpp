@@ -21,6 +21,8 @@
 
 namespace vbd::io {
 
+/// One frame to write: non-owning views, which must stay valid during the call. Any of the
+/// three cell lists may be empty.
 struct VtuCells {
   std::span<const Vec3d> x;                          ///< #V positions
   std::span<const std::array<Index, 4>> tets;        ///< into x

@@ -62,6 +62,8 @@ VBD_HD VBD_FORCE_INLINE Real horner(Real u, std::index_sequence<K...>) {
 }
 }  // namespace detail
 
+/// atan2(y, x) in [−π, π] for Real = float or double, within a few ulps of std::atan2; finite
+/// arguments of magnitude up to half the largest finite value only (see the top of this file).
 template <typename Real>
 VBD_HD VBD_FORCE_INLINE Real atan2_poly(Real y, Real x) {
   using std::abs;

@@ -9,12 +9,14 @@
 
 namespace vbd {
 
+/// det a of a 3×3 matrix.
 template <typename Real>
 VBD_HD constexpr Real determinant(const Mat3T<Real>& a) {
   return a.m[0][0] * (a.m[1][1] * a.m[2][2] - a.m[1][2] * a.m[2][1]) -
          a.m[0][1] * (a.m[1][0] * a.m[2][2] - a.m[1][2] * a.m[2][0]) +
          a.m[0][2] * (a.m[1][0] * a.m[2][1] - a.m[1][1] * a.m[2][0]);
 }
+/// det a of a 2×2 matrix.
 template <typename Real>
 VBD_HD constexpr Real determinant(const Mat2T<Real>& a) {
   return a.m[0][0] * a.m[1][1] - a.m[0][1] * a.m[1][0];
@@ -46,10 +48,12 @@ VBD_HD constexpr Mat3T<Real> inverse(const Mat3T<Real>& a, Real det) {
     for (int k = 0; k < 3; ++k) o.m[r][k] = s * c.m[k][r];
   return o;
 }
+/// The same with det a computed here. Unchecked: a singular a gives infinities or NaN.
 template <typename Real>
 VBD_HD constexpr Mat3T<Real> inverse(const Mat3T<Real>& a) {
   return inverse(a, determinant(a));
 }
+/// The 2×2 inverse through the adjugate. Unchecked: a singular a gives infinities or NaN.
 template <typename Real>
 VBD_HD constexpr Mat2T<Real> inverse(const Mat2T<Real>& a) {
   const Real s = Real(1) / determinant(a);
@@ -171,7 +175,11 @@ VBD_HD inline Mat3T<Real> project_psd(const Mat3T<Real>& A) {
 /// element's block into it and the solver expands it once per vertex.
 template <typename Real>
 struct SymMat3T {
+  /// The entries: diagonal xx, yy, zz and off-diagonal xy = yx, xz = zx, yz = zy.
+  ///@{
   Real xx, yy, zz, xy, xz, yz;
+  ///@}
+  /// The zero matrix.
   VBD_HD static constexpr SymMat3T zero() {
     return {Real(0), Real(0), Real(0), Real(0), Real(0), Real(0)};
   }
@@ -187,6 +195,7 @@ VBD_HD constexpr void add_outer(SymMat3T<Real>& a, Real s, const Vec3T<Real>& u)
   a.xz += s0 * u[2];
   a.yz += s1 * u[2];
 }
+/// a += s I.
 template <typename Real>
 VBD_HD constexpr void add_diagonal(SymMat3T<Real>& a, Real s) {
   a.xx += s;

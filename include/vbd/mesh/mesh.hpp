@@ -32,7 +32,10 @@ struct SpringMesh {
 /// Throws InvalidInput naming the element, e.g. "tet 12: vertex index 500 out of range
 /// [0, 400)". `name` prefixes the message (a file name or a body name).
 void validate(const TetMesh& m, const std::string& name = "tet mesh");
+/// The same checks for a triangle mesh, and each triangle's area above 1e-12 · (mean edge)².
 void validate(const TriMesh& m, const std::string& name = "triangle mesh");
+/// The same checks for springs, and each rest length above 1e-12 · the vertices' bounding-box
+/// diagonal.
 void validate(const SpringMesh& m, const std::string& name = "spring mesh");
 
 /// Boundary triangles of a tet mesh (faces used by one tet), oriented outwards, indexing the

@@ -46,10 +46,12 @@
 
 namespace vbd {
 
+/// Settings of JacobiVbd.
 struct JacobiSettings {
   double omega = 2.0 / 3.0;  ///< relaxation factor, in (0, 1]: x ← x + ω Δx
 };
 
+/// Settings of GradientDescent's line search (see the top of this file).
 struct GradientDescentSettings {
   double armijo = 1e-4;   ///< sufficient-decrease constant c
   int max_halvings = 60;  ///< backtracking steps per iteration before giving up
@@ -75,12 +77,18 @@ Vec3T<Real> project_free(VertexConstraint c, const Vec3T<Real>& a, const Vec3T<R
 
 }  // namespace detail
 
+/// Jacobi VBD (see the top of this file): every free vertex's block step from the same iterate,
+/// applied together with relaxation ω. Keeps a workspace and counters, no reference to a solver.
 template <typename Real>
 class JacobiVbd {
  public:
+  /// Vector and 3×3 matrix of the solver's scalar type.
+  ///@{
   using Vec3 = Vec3T<Real>;
   using Mat3 = Mat3T<Real>;
+  ///@}
 
+  /// Throws InvalidInput unless omega ∈ (0, 1].
   explicit JacobiVbd(const JacobiSettings& settings = {}) : m_settings(settings) {
     if (!(settings.omega > 0.0 && settings.omega <= 1.0))
       throw InvalidInput("JacobiSettings: omega = " + std::to_string(settings.omega) +
@@ -91,10 +99,10 @@ class JacobiVbd {
   /// unchanged, when some Δx_i is non-finite (non_finite_vertex() then names the first).
   bool iterate(Solver<Real>& solver);
 
-  const JacobiSettings& settings() const { return m_settings; }
-  int iterations() const { return m_iterations; }      // successful calls so far
-  long long skipped() const { return m_skipped; }      // vertex updates skipped (singular H_i)
-  Index non_finite_vertex() const { return m_bad; }    // -1 when none
+  const JacobiSettings& settings() const { return m_settings; }  ///< as constructed
+  int iterations() const { return m_iterations; }      ///< successful calls so far
+  long long skipped() const { return m_skipped; }      ///< vertex updates skipped (singular H_i)
+  Index non_finite_vertex() const { return m_bad; }    ///< -1 when none
 
  private:
   JacobiSettings m_settings;
@@ -105,12 +113,19 @@ class JacobiVbd {
   Index m_bad = -1;
 };
 
+/// Gradient descent on G with a backtracking line search (see the top of this file). Keeps the
+/// step length between calls of one step, a workspace and counters.
 template <typename Real>
 class GradientDescent {
  public:
+  /// Vector and 3×3 matrix of the solver's scalar type.
+  ///@{
   using Vec3 = Vec3T<Real>;
   using Mat3 = Mat3T<Real>;
+  ///@}
 
+  /// Throws InvalidInput unless armijo ∈ (0, 1), max_halvings >= 0 and growth is finite and
+  /// >= 1.
   explicit GradientDescent(const GradientDescentSettings& settings = {}) : m_settings(settings) {
     if (!(settings.armijo > 0.0 && settings.armijo < 1.0))
       throw InvalidInput("GradientDescentSettings: armijo = " + std::to_string(settings.armijo) +
@@ -131,12 +146,12 @@ class GradientDescent {
   /// after the solver's time advanced (a new step).
   void reset() { m_alpha = 0.0; }
 
-  const GradientDescentSettings& settings() const { return m_settings; }
-  double step_length() const { return m_alpha; }        // last accepted α, m/N
-  double objective() const { return m_G; }             // G after the last call
-  double gradient_norm() const { return m_gnorm; }     // ‖∇G‖ at the start of the last call
-  int iterations() const { return m_iterations; }      // accepted steps so far
-  long long evaluations() const { return m_evals; }    // evaluations of G so far
+  const GradientDescentSettings& settings() const { return m_settings; }  ///< as constructed
+  double step_length() const { return m_alpha; }        ///< last accepted α, m/N
+  double objective() const { return m_G; }             ///< G after the last call, J
+  double gradient_norm() const { return m_gnorm; }     ///< ‖∇G‖ at the start of the last call, N
+  int iterations() const { return m_iterations; }      ///< accepted steps so far
+  long long evaluations() const { return m_evals; }    ///< evaluations of G so far
 
  private:
   void check_model(const Model<Real>& model);
@@ -161,6 +176,8 @@ int run_jacobi_vbd(Solver<Real>& solver, int iterations, const JacobiSettings& s
   return done;
 }
 
+/// `iterations` gradient steps on the step `solver` has begun; returns how many succeeded (it
+/// stops at the first failure).
 template <typename Real>
 int run_gradient_descent(Solver<Real>& solver, int iterations,
                          const GradientDescentSettings& settings = {}) {

@@ -31,6 +31,8 @@
 
 namespace vbd {
 
+/// The three error measures of one iterate x against the step's minimizer x*, as returned by
+/// measure_step_error: ratios first, then the absolute values they come from.
 struct StepError {
   double residual = 0.0;        ///< ‖∇G(x)‖ / ‖∇G(x_init)‖ (over free directions)
   double position = 0.0;        ///< ‖x − x*‖ / ‖x* − x_init‖ (over all vertices)
@@ -38,7 +40,10 @@ struct StepError {
   /// The absolute values the ratios come from.
   double gradient_norm = 0.0;       ///< ‖∇G(x)‖, N
   double initial_gradient_norm = 0.0;  ///< ‖∇G(x_init)‖, N
-  double G = 0.0, G_star = 0.0, G_init = 0.0;  ///< J
+  /// G(x), G(x*) and G(x_init), J.
+  ///@{
+  double G = 0.0, G_star = 0.0, G_init = 0.0;
+  ///@}
 };
 
 /// num / den with the zero-denominator rule above: den == 0 (or den < 0, which only happens
@@ -48,10 +53,13 @@ inline double safe_ratio(double num, double den) {
   return num <= 0 ? 0.0 : std::numeric_limits<double>::infinity();
 }
 
+/// ‖∇G(x)‖ / ‖∇G(x_init)‖, both norms ≥ 0 (N), with the zero-denominator rule.
 inline double relative_residual(double gradient_norm, double initial_gradient_norm) {
   return safe_ratio(gradient_norm, initial_gradient_norm);
 }
 
+/// (G − G*) / (G_init − G*) from the three energies (J), with the zero-denominator rule; may be
+/// slightly negative (see the top of this file).
 inline double relative_energy_gap(double G, double G_star, double G_init) {
   return safe_ratio(G - G_star, G_init - G_star);
 }
@@ -73,7 +81,9 @@ double relative_position_error(std::span<const Vec3T<Real>> x, std::span<const V
 }
 }  // namespace detail
 
-/// ‖x − x*‖ / ‖x* − x_init‖ over all vertices (#V each), accumulated in double.
+/// ‖x − x*‖ / ‖x* − x_init‖ over all vertices (#V each), accumulated in double, with the
+/// zero-denominator rule. Throws InvalidInput when the sizes differ.
+///@{
 inline double relative_position_error(std::span<const Vec3d> x, std::span<const Vec3d> x_star,
                                       std::span<const Vec3d> x_init) {
   return detail::relative_position_error<double>(x, x_star, x_init);
@@ -82,6 +92,7 @@ inline double relative_position_error(std::span<const Vec3f> x, std::span<const 
                                       std::span<const Vec3f> x_init) {
   return detail::relative_position_error<float>(x, x_star, x_init);
 }
+///@}
 
 /// All three measures for the step `solver` has begun (begin_step called, end_step not yet):
 /// G and ‖∇G‖ at x, x_star and x_init are those of Solver::objective and Solver::residual_norm

@@ -24,20 +24,23 @@
 
 namespace vbd {
 
+/// Stopping rules of NewtonReference::solve and newton_minimize.
 struct NewtonSettings {
-  int max_iterations = 100;
+  int max_iterations = 100;  ///< Newton iterations at most
   double tolerance = 1e-11;  ///< stop at ‖∇G‖ <= tolerance · ‖∇G(x_init)‖
-  int max_line_search = 60;
+  int max_line_search = 60;  ///< line-search trials per iteration: α = 1, 1/2, 1/4, ...
 };
 
+/// Result of NewtonReference::solve and newton_minimize. Gradient norms are over the free
+/// directions of the vertices.
 template <typename Real>
 struct NewtonResult {
-  std::vector<Vec3T<Real>> x;
-  int iterations = 0;
-  double initial_gradient = 0.0;
+  std::vector<Vec3T<Real>> x;     ///< positions at the result (#V; fixed vertices as in x_init), m
+  int iterations = 0;             ///< iterations run (one whose line search failed included)
+  double initial_gradient = 0.0;  ///< ‖∇G(x_init)‖, N
   double gradient = 0.0;  ///< ‖∇G‖ at the result
-  double objective = 0.0;
-  bool converged = false;
+  double objective = 0.0;  ///< G at the result (in double), J
+  bool converged = false;  ///< ‖∇G‖ <= tolerance · max(‖∇G(x_init)‖, scale) reached
 };
 
 namespace detail {
@@ -81,10 +84,15 @@ struct DofMap {
 
 }  // namespace detail
 
+/// Newton's method on the G of one implicit Euler step, given the model, the inertial target y
+/// and the step size h: the reference minimizer x* (see the top of this file).
 template <typename Real, typename Elements = ElementTypes<Real>>
 class NewtonReference {
  public:
-  using Vec3 = Vec3T<Real>;
+  using Vec3 = Vec3T<Real>;  ///< position vector of the model's scalar type
+  /// G for `model` (kept by reference: it must outlive this object), the inertial target y
+  /// (#V, copied; m) and the step size h > 0 (s). Throws InvalidInput for an element with
+  /// Rayleigh damping (k_d ≠ 0) or a plane with friction (mu_c > 0).
   NewtonReference(const Model<Real, Elements>& model, std::span<const Vec3> y, double h)
       : m_model(model), m_y(y.begin(), y.end()), m_h(h), m_dofs(model) {
     bool damped = false;
@@ -309,8 +317,11 @@ NewtonResult<Real> newton_minimize(const Solver<Real, Elements>& solver,
 /// lists; other lists are instantiated where they are used.
 extern template class NewtonReference<float>;
 extern template class NewtonReference<double>;
+/// newton_minimize for the default element lists, compiled into the vbd::reference library.
+///@{
 extern template NewtonResult<float> newton_minimize(const Solver<float>&, const NewtonSettings&);
 extern template NewtonResult<double> newton_minimize(const Solver<double>&,
                                                       const NewtonSettings&);
+///@}
 
 }  // namespace vbd

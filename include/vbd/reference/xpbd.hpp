@@ -91,6 +91,7 @@
 
 namespace vbd {
 
+/// Settings of XpbdSolver; iterations, substeps and gravity are read at every step.
 struct XpbdSettings {
   int iterations = 20;  ///< Gauss–Seidel passes over all constraints per substep (>= 0)
   int substeps = 1;     ///< substeps per step (>= 1); each of length h / substeps
@@ -107,37 +108,55 @@ struct XpbdConstraintCounts {
   Index hinges = 0;          ///< bending constraints
 };
 
+/// XPBD on a finalized Model (see the top of this file), with the stepping interface of Solver.
+/// RealT: float or double.
 template <typename RealT>
 class XpbdSolver {
  public:
-  using Real = RealT;
-  using Vec3 = Vec3T<Real>;
-  using Mat3 = Mat3T<Real>;
-  using ModelType = Model<Real>;
+  using Real = RealT;              ///< scalar type
+  using Vec3 = Vec3T<Real>;        ///< position / velocity vector
+  using Mat3 = Mat3T<Real>;        ///< 3×3 matrix
+  using ModelType = Model<Real>;   ///< the model type (default element lists)
 
+  /// Shares `model` and builds the constraints from its elements; starts at the rest
+  /// positions with zero velocities, time 0. Throws InvalidInput for a null or unfinalized
+  /// model, tearing, an element type without constraint form, a free vertex of mass 0 or
+  /// invalid settings.
   explicit XpbdSolver(std::shared_ptr<const ModelType> model, const XpbdSettings& settings = {});
+  /// Takes `model` by value (moved into a shared model); as above.
   explicit XpbdSolver(ModelType model, const XpbdSettings& settings = {})
       : XpbdSolver(std::make_shared<const ModelType>(std::move(model)), settings) {}
 
-  /// ---- state (as in Solver) -------------------------------------------------------------
+  // ---- state (as in Solver) -------------------------------------------------------------
+  /// The model this solver runs (shared, immutable).
   const ModelType& model() const { return *m_model; }
+  /// The settings, changeable between steps (XpbdSettings::bending has no effect after the
+  /// constructor).
+  ///@{
   XpbdSettings& settings() { return m_settings; }
   const XpbdSettings& settings() const { return m_settings; }
+  ///@}
+  /// Current positions (#V), m; during a substep, the iterate.
   std::span<const Vec3> positions() const { return m_x; }
+  /// Current velocities (#V), m/s: (x − x^n)/h_s after a substep, or as set.
   std::span<const Vec3> velocities() const { return m_v; }
   /// All positions (#V); fixed vertices take them as their targets too.
   void set_positions(std::span<const Vec3> x);
+  /// All velocities (#V), m/s; fixed vertices ignore theirs. Throws InvalidInput for a wrong
+  /// count or a non-finite value.
   void set_velocities(std::span<const Vec3> v);
   /// Target a fixed vertex reaches at the next substep and keeps (kinematic groups: their
   /// motion instead).
   void set_kinematic_target(Index v, const Vec3& x);
+  /// Simulated time, s: the sum of the steps (and substeps) taken.
   double time() const { return m_time; }
+  /// What the model's elements became, fixed at construction.
   XpbdConstraintCounts constraint_counts() const { return m_counts; }
   /// max over tets of n_s = (h/substeps)² V μ max_k w_k ‖g_k‖² for a step h (see the header
   /// comment: the passes are stable at rest below about 1); 0 without tets.
   double tet_stability_number(double h) const;
 
-  /// ---- stepping -------------------------------------------------------------------------
+  // ---- stepping -------------------------------------------------------------------------
   /// `substeps` substeps of h / substeps, `iterations` passes each. On a non-finite value the
   /// state is restored to the start of the step and the report says which vertex.
   /// iterations in the report: passes done in total (substeps × iterations when ok).
@@ -147,10 +166,15 @@ class XpbdSolver {
   /// end_step(). iterate() returns false when a position became non-finite (the state is then
   /// restored to the substep's start and end_step() must not be called).
   void begin_step(double h);
+  /// One pass: every constraint once, then the planes; false on a non-finite position (see
+  /// above). Throws InvalidInput outside begin_step / end_step.
   bool iterate();
+  /// Ends the substep: v = (x − x^n)/h, time advanced by h. The report has the passes done and
+  /// the number of vertices that touched a plane. Throws InvalidInput without a begun substep.
   StepReport end_step();
-  /// Predicted positions x̃ and x^n of the current substep.
+  /// Predicted positions x̃ (#V) of the current substep, m.
   std::span<const Vec3> inertial_target() const { return m_y; }
+  /// Positions x^n (#V) at the start of the current substep, m.
   std::span<const Vec3> step_start_positions() const { return m_x_prev; }
 
  private:

@@ -20,6 +20,8 @@
 
 namespace vbd {
 
+/// The grid of the coarse space (make_coarse_space): a cell and trilinear weights per vertex,
+/// a compact coarse index per grid node in use.
 struct CoarseSpace {
   int cells[3] = {0, 0, 0};  ///< grid cells along x, y, z
   /// per vertex: the linear index of its cell, −1 outside the space
@@ -31,6 +33,7 @@ struct CoarseSpace {
   std::vector<std::int32_t> node;
   int num_nodes = 0;  ///< coarse nodes used (3 unknowns each)
 
+  /// Whether no vertex is in the space (no coarse node, nothing to correct).
   bool empty() const { return num_nodes == 0; }
 
   /// The 8 corners of vertex v's cell (coarse node indices, −1 for a corner of weight 0 that

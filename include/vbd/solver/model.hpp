@@ -48,9 +48,12 @@ using ElementTypes = std::tuple<Spring<Real>, StVKTet<Real>, StableNeoHookeanTet
 /// array) let topology changes remove entries and append vertices in place.
 template <typename E>
 struct ElementBlock {
-  using Type = E;
+  using Type = E;  ///< the element type
+  /// The elements, in the order added (tearing swap-removes torn ones).
   std::vector<typename E::Element> elements;
+  /// Vertex v's range [first[v], last[v]) in `entries`.
   std::vector<Index> first, last;  ///< #vertices each (after finalize)
+  /// The incidence entries, vertex by vertex (slots outside every range are unused).
   std::vector<Incidence> entries;
   /// Largest principal stretch each element survives (tearing); empty: none tears.
   std::vector<typename E::Real> tear_stretch;
@@ -60,11 +63,14 @@ struct ElementBlock {
   /// has no such form: the sweep then reads `elements`. Built by finalize() (edit elements
   /// before it) and rebuilt after tearing.
   std::vector<typename detail::LocalRecordOf<E>::type> local;
+  /// Per vertex (#vertices): its records' range in `local`.
   std::vector<IndexRange> local_range;
   /// k_d of each record's element, aligned with `local`; empty when no element of the block is
   /// damped, so that the sweep runs the undamped record loops (records/RecordDamping).
   std::vector<typename E::Real> local_k_d;
+  /// Whether the block has no element.
   bool empty() const { return elements.empty(); }
+  /// Vertex v's incidence entries (after finalize); valid until the block changes.
   std::span<const Incidence> incident(Index v) const {
     return {entries.data() + first[v], std::size_t(last[v] - first[v])};
   }
@@ -112,10 +118,14 @@ struct SystemViewOf<Real, std::tuple<E...>> {
 ///   x(t) = pivot + t·linear_velocity + R(axis, t·angular_velocity) (X − pivot)
 /// with X the vertex's rest position and R the rotation about the unit `axis` (Rodrigues).
 struct RigidMotion {
+  /// Center of the rotation at t = 0 (it moves with linear_velocity), m.
   Vec3d pivot{};
+  /// Velocity of the translation, m/s.
   Vec3d linear_velocity{};
+  /// Rotation axis, any length > 0 (normalized here); +y by default.
   Vec3d axis{{0.0, 1.0, 0.0}};
   double angular_velocity = 0.0;  ///< rad/s
+  /// x(t) of the vertex with rest position X at time t (s), by the formula above.
   Vec3d at(const Vec3d& X, double t) const {
     const double n = norm(axis);
     const Vec3d k = n > 0 ? (1.0 / n) * axis : Vec3d{{0.0, 1.0, 0.0}};
@@ -126,9 +136,10 @@ struct RigidMotion {
   }
 };
 
+/// Fixed vertices driven together by a scripted motion (Model::add_kinematic_group).
 struct KinematicGroup {
-  std::vector<Index> vertices;
-  RigidMotion motion;
+  std::vector<Index> vertices;  ///< model vertex indices
+  RigidMotion motion;           ///< applied to their rest positions
 };
 
 /// ElementsT: the element types of the model, a std::tuple of energies (energy/concept.hpp);
@@ -137,11 +148,11 @@ struct KinematicGroup {
 template <typename RealT, typename ElementsT = ElementTypes<RealT>>
 class Model {
  public:
-  using Real = RealT;
-  using Elements = ElementsT;
-  using Vec3 = Vec3T<Real>;
-  using Mat3 = Mat3T<Real>;
-  using Blocks = typename detail::BlocksOf<Elements>::type;
+  using Real = RealT;                                        ///< scalar type (float or double)
+  using Elements = ElementsT;                                ///< the element types (std::tuple)
+  using Vec3 = Vec3T<Real>;                                  ///< 3-vector of Real
+  using Mat3 = Mat3T<Real>;                                  ///< 3×3 matrix of Real
+  using Blocks = typename detail::BlocksOf<Elements>::type;  ///< an ElementBlock per type
   /// What the vertex kernel reads of a model of these element types and a state.
   using SystemView = typename detail::SystemViewOf<Real, Elements>::type;
   /// Whether E is one of the model's element types.
@@ -153,7 +164,7 @@ class Model {
                                    has_type<NeoHookeanMembrane<Real>> &&
                                    has_type<DihedralBending<Real>>;
 
-  /// ---- building -----------------------------------------------------------------------
+  // ---- building -----------------------------------------------------------------------
   /// Appends vertices at rest positions X with masses (kg, >= 0) as a new body named `name`
   /// (see bodies()). Returns the first index.
   Index add_vertices(std::span<const Vec3d> X, std::span<const double> mass,
@@ -194,11 +205,14 @@ class Model {
   template <typename E>
   void add_elements(std::span<const typename E::Element> elements, const std::string& name = E::NAME);
 
+  /// Pins vertex v at its rest position (a Solver may give it another target).
   void fix_vertex(Index v);
   /// Fixes the vertices and drives them by `motion` from their rest positions at t = 0.
   /// Returns the group's index.
   Index add_kinematic_group(std::span<const Index> vertices, const RigidMotion& motion);
+  /// Constrains vertex v to move along `direction` only (any length > 0; docs/method.md §4).
   void constrain_to_line(Index v, const Vec3d& direction);
+  /// Constrains vertex v to move orthogonally to `normal` only (any length > 0).
   void constrain_to_plane(Index v, const Vec3d& normal);
 
   /// Static half space; see Plane. Returns its index.
@@ -211,27 +225,38 @@ class Model {
   /// Builds the incidence and the coloring. Must be called after the last add_*.
   void finalize(const ColoringSettings& coloring = {});
 
-  /// ---- reading ------------------------------------------------------------------------
+  // ---- reading ------------------------------------------------------------------------
+  /// Number of vertices (all bodies).
   Index num_vertices() const { return Index(m_X.size()); }
   /// The bodies: one per add_vertices, add_tet_mesh, add_spring_mesh or add_cloth call, in
   /// that order (the Index those return is its first vertex). A body's vertices are
   /// [first_vertex, first_vertex + num_vertices) as added, plus the vertices tearing splits
   /// off it later (appended at the end of the model: body_of_vertex() names their body).
   struct Body {
-    std::string name;
-    Index first_vertex = 0;
-    Index num_vertices = 0;
+    std::string name;        ///< the name given to the add_* call
+    Index first_vertex = 0;  ///< its first vertex
+    Index num_vertices = 0;  ///< vertices as added (split-off ones not counted)
   };
+  /// Number of bodies.
   Index num_bodies() const { return Index(m_bodies.size()); }
+  /// The bodies, in the order added (a body's index is its position here).
   const std::vector<Body>& bodies() const { return m_bodies; }
   /// The body of every vertex (#num_vertices).
   const std::vector<Index>& body_of_vertex() const { return m_vertex_body; }
+  /// Rest positions X (#num_vertices), m.
   const std::vector<Vec3>& rest_positions() const { return m_X; }
+  /// Vertex masses (#num_vertices), kg, >= 0.
   const std::vector<Real>& masses() const { return m_mass; }
+  /// The constraint of every vertex as built (a Solver starts from these).
   const std::vector<VertexConstraint>& constraints() const { return m_constraint; }
+  /// Unit direction / normal of each line / plane constrained vertex (#num_vertices; zero for
+  /// a vertex never constrained so).
   const std::vector<Vec3>& constraint_axes() const { return m_axis; }
+  /// The half spaces (add_plane, add_world_box), in the order added.
   const std::vector<Plane<Real>>& planes() const { return m_planes; }
+  /// The kinematic groups, by the index add_kinematic_group returned.
   const std::vector<KinematicGroup>& kinematic_groups() const { return m_groups; }
+  /// One ElementBlock per element type, in Elements order.
   const Blocks& blocks() const { return m_blocks; }
   /// The vertex kernel's views of every block, in ElementTypes order (valid until the model
   /// changes).
@@ -242,23 +267,30 @@ class Model {
     }(std::make_index_sequence<std::tuple_size_v<Blocks>>{});
     return out;
   }
+  /// The blocks, to edit element data in place. After finalize() nothing is rebuilt: keep
+  /// each element's vertices, and clear `local` where rest data changed.
   Blocks& blocks() { return m_blocks; }
+  /// The block of element type E (one of Elements).
   template <typename E>
   const ElementBlock<E>& block() const { return std::get<ElementBlock<E>>(m_blocks); }
   /// The vertex graph the coloring was built on (finalize), kept up to date by tear().
   const Graph& vertex_graph() const { return m_graph; }
   /// The vertex graph of the current elements.
   Graph build_vertex_graph() const;
+  /// The vertex coloring (finalize); split vertices inherit their original's color.
   const Coloring& coloring() const { return m_coloring; }
+  /// Whether finalize() was called (no add_* after it; a Solver needs it).
   bool finalized() const { return m_finalized; }
+  /// Number of elements of all types.
   std::size_t num_elements() const;
 
   /// Elastic energy of all elements at positions x (#V).
   Real elastic_energy(std::span<const Vec3> x) const;
 
-  /// ---- topology changes (tearing, docs/method.md §8) ---------------------------------------------
+  // ---- topology changes (tearing, docs/method.md §8) ---------------------------------------------
   /// True when some membrane element has a tear threshold.
   bool has_tearing() const;
+  /// What one tear() call changed.
   struct TearResult {
     Index torn_elements = 0;   ///< membrane triangles removed
     Index removed_hinges = 0;  ///< bending hinges that lost a triangle

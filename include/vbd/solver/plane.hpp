@@ -13,7 +13,7 @@ namespace vbd {
 ///   E = ½ k_c d², d = max(0, (point − x)·normal), with optional lagged friction μ_c.
 template <typename Real>
 struct Plane {
-  Vec3T<Real> point;
+  Vec3T<Real> point;   ///< a point on the boundary plane, m
   Vec3T<Real> normal;  ///< unit
   Real k_c;            ///< contact stiffness, N/m
   Real mu_c;           ///< friction coefficient (0: no friction work at all)

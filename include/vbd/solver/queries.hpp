@@ -27,15 +27,23 @@
 
 namespace vbd {
 
+/// The `body` argument of the queries that selects the whole model instead of one body.
 inline constexpr Index all_bodies = -1;
 
+/// Mechanical energy of the model or one body (mechanical_energy()), in the terms defined at
+/// the top of this file.
 struct MechanicalEnergy {
+  /// One term each, J.
+  ///@{
   double kinetic = 0.0, elastic = 0.0, gravity = 0.0, planes = 0.0, contact = 0.0;
+  ///@}
+  /// The sum of the five terms, J.
   double total() const { return kinetic + elastic + gravity + planes + contact; }
 };
 
+/// Mass and momentum of the model or one body (momentum()).
 struct Momentum {
-  double mass = 0.0;
+  double mass = 0.0;       ///< Σ m_i, kg
   Vec3d center_of_mass{};  ///< the origin for a massless set
   Vec3d linear{};          ///< Σ m_i v_i, kg·m/s
   Vec3d angular{};         ///< Σ m_i (x_i − c) × v_i about the center of mass c, kg·m²/s
@@ -43,17 +51,21 @@ struct Momentum {
   Vec3d angular_about(const Vec3d& p) const { return angular + cross(center_of_mass - p, linear); }
 };
 
+/// Axis-aligned box of a set of vertices (bounding_box()), m.
 struct BoundingBox {
+  /// Lower corner, m.
   Vec3d lo{{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
             std::numeric_limits<double>::infinity()}};
+  /// Upper corner, m.
   Vec3d hi{{-std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
             -std::numeric_limits<double>::infinity()}};
+  /// True for a box of no vertex (the default, lo = +∞ and hi = −∞).
   bool empty() const { return !(lo[0] <= hi[0]); }
 };
 
 /// One mesh contact as the step left it (ContactSet, docs/method.md §5).
 struct ContactInfo {
-  ContactKind kind = ContactKind::vertex_triangle;
+  ContactKind kind = ContactKind::vertex_triangle;  ///< VT (vertex–triangle) or EE (edge–edge)
   /// VT: p, a, b, c; EE: p0, p1, q0, q1 (Contact::v: model vertices below the model's
   /// vertex count, collider vertices above it).
   std::array<Index, 4> vertices{};

@@ -40,9 +40,11 @@ namespace vbd {
 
 /// Free bodies: vertices[offsets[b] .. offsets[b + 1]) are body b's, ascending.
 struct BodyPartition {
-  std::vector<Index> offsets{0};
-  std::vector<Index> vertices;
+  std::vector<Index> offsets{0};  ///< number of bodies + 1, offsets[0] = 0
+  std::vector<Index> vertices;    ///< the bodies' vertices, body after body
+  /// Number of bodies (0 for the default partition).
   Index num_bodies() const { return Index(offsets.size()) - 1; }
+  /// Body b's vertices, ascending, 0 <= b < num_bodies(); a view into `vertices`.
   std::span<const Index> body(Index b) const {
     return {vertices.data() + offsets[b], std::size_t(offsets[b + 1] - offsets[b])};
   }
@@ -83,17 +85,18 @@ BodyPartition free_bodies(const Graph& graph, IsFree&& free_vertex, std::span<co
 }
 
 /// What the correction reads of a step: x (#V, updated in place), the inertial target y, x^t
-/// (friction), the lumped masses, the half spaces, 1/h² and h.
+/// (friction), the lumped masses, the half spaces, the inertia weight (1/h², or (1 + c h)/h²
+/// with drag c) and h.
 template <typename Real>
 struct RigidStepView {
-  Vec3T<Real>* x = nullptr;
-  const Vec3T<Real>* y = nullptr;
-  const Vec3T<Real>* x_t = nullptr;
-  const Real* mass = nullptr;
-  const Plane<Real>* planes = nullptr;
-  int num_planes = 0;
-  double inv_h2 = 0.0;
-  double h = 0.0;
+  Vec3T<Real>* x = nullptr;             ///< current iterate per vertex, m; the correction moves it
+  const Vec3T<Real>* y = nullptr;       ///< inertial target y per vertex, m
+  const Vec3T<Real>* x_t = nullptr;     ///< x^t, the positions at the step's start, m
+  const Real* mass = nullptr;           ///< lumped mass per vertex, kg
+  const Plane<Real>* planes = nullptr;  ///< the half spaces (`num_planes`)
+  int num_planes = 0;                   ///< number of half spaces, >= 0
+  double inv_h2 = 0.0;                  ///< inertia weight per unit mass, 1/s² (SystemView)
+  double h = 0.0;                       ///< step size, s (friction's ε_v h)
 };
 
 namespace detail {
@@ -165,12 +168,14 @@ VBD_HD inline Mat3d rotation_of(const Vec3d& th) {
 // correction below and a device backend's parallel one (a reduction per chunk) add the same
 // numbers in the same order, so they agree bit for bit.
 
+/// Vertices per chunk of every sum of the correction.
 inline constexpr Index RIGID_CHUNK = 1024;
 
 /// Mass and first moment about x0 of one vertex: {m, m (x − x0)}.
 struct RigidMass {
-  double m = 0.0;
-  Vec3d moment = Vec3d::zero();
+  double m = 0.0;                ///< mass, kg
+  Vec3d moment = Vec3d::zero();  ///< first moment about x0, kg·m
+  /// Adds another term (a sum of terms about the same x0).
   VBD_HD RigidMass& operator+=(const RigidMass& o) {
     m += o.m;
     moment += o.moment;
@@ -181,8 +186,9 @@ struct RigidMass {
 /// g_q = Σ J_iᵀ ∇_i G (6) and the lower triangle of H_q = Σ J_iᵀ ∇²_ii G J_i (21, packed as
 /// solve_sym6 reads it).
 struct RigidSystem {
-  double g[6] = {};
-  double A[21] = {};
+  double g[6] = {};   ///< g_q: ∂G/∂t (0..2), then ∂G/∂θ about c (3..5)
+  double A[21] = {};  ///< H_q's lower triangle, A(i, j), j <= i, at i(i+1)/2 + j
+  /// Adds another term (about the same c).
   VBD_HD RigidSystem& operator+=(const RigidSystem& o) {
     for (int k = 0; k < 6; ++k) g[k] += o.g[k];
     for (int k = 0; k < 21; ++k) A[k] += o.A[k];
@@ -190,6 +196,7 @@ struct RigidSystem {
   }
 };
 
+/// Vertex i's mass and first moment about x0 (the sum over a body gives its centre of mass).
 template <typename Real>
 VBD_HD inline RigidMass rigid_mass_term(const RigidStepView<Real>& s, Index i, const Vec3d& x0) {
   RigidMass r;
@@ -306,6 +313,9 @@ VBD_HD inline void rigid_move(Vec3T<Real>* arr, Index i, const Vec3d& c, const M
 #if defined(__CUDACC__)
 #pragma nv_exec_check_disable  // a host-only Body (a backend's launches) is fine on the host
 #endif
+/// Up to `iterations` accepted Gauss–Newton steps of the rigid motion of `body`, which provides
+/// first, mass, system, energy, allowed and move as SerialBody does (docs/method.md §13).
+/// Returns the decrease of G (>= 0).
 template <typename Body>
 VBD_HD double rigid_correct(Body& body, int iterations) {
   using std::abs;
@@ -352,13 +362,15 @@ VBD_HD double rigid_correct(Body& body, int iterations) {
 /// A body's sums in one thread: vertices verts[0..n), in chunks of RIGID_CHUNK.
 template <typename Real, typename Allowed>
 struct SerialBody {
-  const RigidStepView<Real>& s;
-  const Index* verts;
-  Index n;
-  const Allowed& allow;
+  const RigidStepView<Real>& s;  ///< the step (referenced, must outlive the body)
+  const Index* verts;            ///< the body's vertex indices
+  Index n;                       ///< number of vertices, > 0
+  const Allowed& allow;          ///< `allow(i, z)`: whether vertex i may move to z
   Vec3T<Real>* const* extra;  ///< num_extra arrays moved along with x
-  int num_extra;
+  int num_extra;              ///< number of `extra` arrays, >= 0
 
+  /// Σ term(i) over the body's vertices i, in chunks of RIGID_CHUNK (each in order, then the
+  /// chunk sums in order).
   template <typename T, typename Term>
   VBD_HD T chunked(const Term& term) const {
     T total{};
@@ -370,16 +382,21 @@ struct SerialBody {
     }
     return total;
   }
+  /// x of the body's first vertex, m (the reference point of mass()).
   VBD_HD Vec3d first() const { return cast<double>(s.x[verts[0]]); }
+  /// Σ rigid_mass_term about x0.
   VBD_HD RigidMass mass(const Vec3d& x0) const {
     return chunked<RigidMass>([&](Index i) { return rigid_mass_term(s, i, x0); });
   }
+  /// Σ rigid_system_term about the centre of mass c.
   VBD_HD RigidSystem system(const Vec3d& c) const {
     return chunked<RigidSystem>([&](Index i) { return rigid_system_term(s, i, c); });
   }
+  /// Σ rigid_energy_term after the motion (c, R, t), J.
   VBD_HD double energy(const Vec3d& c, const Mat3d& R, const Vec3d& t) const {
     return chunked<double>([&](Index i) { return rigid_energy_term(s, i, c, R, t); });
   }
+  /// Whether `allow` accepts every vertex at its place after the motion (c, R, t).
   VBD_HD bool allowed(const Vec3d& c, const Mat3d& R, const Vec3d& t) const {
     for (Index k = 0; k < n; ++k) {
       const Index i = verts[k];
@@ -387,6 +404,7 @@ struct SerialBody {
     }
     return true;
   }
+  /// Applies the motion (c, R, t) to the body's vertices in x and in the `extra` arrays.
   VBD_HD void move(const Vec3d& c, const Mat3d& R, const Vec3d& t) const {
     for (int a = -1; a < num_extra; ++a) {
       Vec3T<Real>* arr = a < 0 ? s.x : extra[a];

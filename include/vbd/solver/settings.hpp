@@ -19,6 +19,9 @@ enum class Initialization : std::uint8_t {
   adaptive,           ///< (d) x = x^t + h v^t + h² ã, ã from last step's acceleration (default)
 };
 
+/// How a Solver steps: sweeps and early stop, initial guess, accelerations, low-mode
+/// corrections and numerical safeguards. Read at every step (Solver::settings() may change
+/// them between steps); validate() checks the ranges.
 struct SolverSettings {
   /// Gauss–Seidel sweeps per step (an upper bound when residual_tolerance > 0).
   int iterations = 20;
@@ -40,6 +43,7 @@ struct SolverSettings {
   /// y_i' = x^t_i + (y_i − x^t_i)/(1 + c h) (docs/method.md §1), so it costs nothing per
   /// vertex update. 0 (the default) leaves every result as without it, bit for bit.
   double drag = 0.0;
+  /// Initial guess of x^{t+1} (docs/method.md §6).
   Initialization initialization = Initialization::adaptive;
   /// Energy guard on the adaptive guess: a step begins at x^t instead when the last step
   /// ended with more mechanical energy (kinetic + elastic + gravity + planes; work of moving
@@ -64,6 +68,7 @@ struct SolverSettings {
   /// Per-vertex backtracking line search: accept x_i + αΔx_i only if G_i decreases
   /// (α halved up to line_search_max_halvings times, then the vertex stays put).
   bool line_search = false;
+  /// Halvings of α the line search tries before it keeps the vertex where it is, in [0, 64].
   int line_search_max_halvings = 8;
 
   /// Chebyshev semi-iterative acceleration across sweeps (docs/method.md §7).
@@ -123,8 +128,9 @@ struct SolverSettings {
 /// between steps is checked too. `where` prefixes the message (e.g. a scene file's key path).
 void validate(const SolverSettings& s, const std::string& where = "SolverSettings");
 
+/// Outcome of a step (StepReport::status, docs/method.md §15).
 enum class StepStatus : std::uint8_t {
-  ok,
+  ok,           ///< the step ran and its result was kept (see also the report's warnings)
   non_finite,   ///< a NaN or Inf appeared; the state was restored to the start of the step
   no_progress,  ///< every free vertex update of the step was skipped (H_i numerically
                 ///< singular everywhere, e.g. overflowing stiffness), or the step's final
@@ -142,7 +148,11 @@ inline const char* to_string(StepStatus s) {
   return "unknown";
 }
 
+/// What a step did (Solver::step, Solver::end_step; docs/method.md §15): its status, the sweeps
+/// and residuals, the contacts and topology changes, and two warnings (stalled,
+/// near_incompressible) that keep the state.
 struct StepReport {
+  /// ok, or why the step failed (its state is then restored to the start of the step).
   StepStatus status = StepStatus::ok;
   int iterations = 0;                ///< sweeps done
   double initial_residual = 0.0;     ///< ‖∇G(x_init)‖ (absolute, N), when measured
@@ -172,6 +182,7 @@ struct StepReport {
   /// sweeps). A warning: the state is kept.
   bool near_incompressible = false;
   std::string message;               ///< non_finite / no_progress: what failed, where
+  /// Whether status is StepStatus::ok (the warnings `stalled` and `near_incompressible` aside).
   bool ok() const { return status == StepStatus::ok; }
 };
 

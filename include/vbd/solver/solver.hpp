@@ -190,33 +190,47 @@ inline double chebyshev_omega(int n, double rho, double previous) {
 template <typename RealT, typename ElementsT = ElementTypes<RealT>>
 class Solver {
  public:
-  using Real = RealT;
-  using Elements = ElementsT;
-  using Vec3 = Vec3T<Real>;
-  using Mat3 = Mat3T<Real>;
-  using ModelType = Model<Real, Elements>;
+  using Real = RealT;                       ///< scalar type (float or double)
+  using Elements = ElementsT;               ///< the element types (std::tuple)
+  using Vec3 = Vec3T<Real>;                 ///< 3-vector of Real
+  using Mat3 = Mat3T<Real>;                 ///< 3×3 matrix of Real
+  using ModelType = Model<Real, Elements>;  ///< the model this solver steps
 
+  /// A solver at rest on a finalized model, shared read only (tearing makes a private copy):
+  /// x = X, v = 0, the Model's constraints and planes. Throws InvalidInput for a null or not
+  /// finalized model; the settings are checked at each step (validate()).
   explicit Solver(std::shared_ptr<const ModelType> model, const SolverSettings& settings = {});
+  /// The same with a model of its own (moved in).
   explicit Solver(ModelType model, const SolverSettings& settings = {})
       : Solver(std::make_shared<const ModelType>(std::move(model)), settings) {}
   /// Movable (solvers can be kept in a std::vector); not copyable, since a ContactSet is
   /// shared by pointer and a copy would step it twice.
   Solver(Solver&&) noexcept = default;
+  /// Move assignment, as the move constructor.
   Solver& operator=(Solver&&) noexcept = default;
   Solver(const Solver&) = delete;
   Solver& operator=(const Solver&) = delete;
 
-  /// ---- state --------------------------------------------------------------------------
+  // ---- state --------------------------------------------------------------------------
+  /// The model this solver runs (shared, immutable).
   const ModelType& model() const { return *m_model; }
   /// Largest λ/μ (Lamé) of the element types that state one (energy/traits.hpp: the tets), 0
   /// without them (StepReport::near_incompressible).
   double max_lame_ratio() const { return m_max_lame_ratio; }
+  /// The settings: read at every step, so they may be changed between steps.
+  ///@{
   SolverSettings& settings() { return m_settings; }
   const SolverSettings& settings() const { return m_settings; }
+  ///@}
+  /// Positions x (#V), m: the iterate during a step, x^{t+1} after it. Invalidated when
+  /// tearing adds vertices.
   std::span<const Vec3> positions() const { return m_x; }
+  /// Velocities (#V), m/s: v = (x^{t+1} − x^t)/h after a step. Invalidated as positions().
   std::span<const Vec3> velocities() const { return m_v; }
   /// Sets all positions (#V). Fixed vertices take the given position as their target too.
   void set_positions(std::span<const Vec3> x);
+  /// Sets all velocities (#V, finite), m/s. The adaptive guess then extrapolates no
+  /// acceleration at the next step, and the energy guard compares nothing.
   void set_velocities(std::span<const Vec3> v);
   /// Position a fixed (pinned / kinematic) vertex reaches at the end of the next step, and
   /// keeps until set again. Vertices of a Model kinematic group are driven by its motion
@@ -225,7 +239,7 @@ class Solver {
   /// Simulated time: the sum of the steps taken (kinematic groups are evaluated at it).
   double time() const { return m_time; }
 
-  /// ---- run-time constraints (docs/method.md §4) -----------------------------------------
+  // ---- run-time constraints (docs/method.md §4) -----------------------------------------
   /// The constraints are state: they start as the Model's and change between steps. A fixed
   /// vertex is never updated and reaches its target at the end of each step (set by
   /// set_kinematic_target, or by its Model kinematic group while it is fixed); a released one
@@ -237,38 +251,49 @@ class Solver {
   void fix_vertex(Index v);                     ///< pinned where it is now
   void fix_vertex(Index v, const Vec3& target); ///< pinned, moving to `target` in the next step
   void release_vertex(Index v);                 ///< free again
+  /// Moves only along `direction` (any length > 0) from the next step on.
   void constrain_to_line(Index v, const Vec3d& direction);
+  /// Moves only orthogonally to `normal` (any length > 0) from the next step on.
   void constrain_to_plane(Index v, const Vec3d& normal);
+  /// The run-time constraint of every vertex (#V).
   std::span<const VertexConstraint> constraints() const { return m_cons; }
-  std::span<const Vec3> constraint_axes() const { return m_axis; }  // unit line/plane axes
+  std::span<const Vec3> constraint_axes() const { return m_axis; }  ///< unit line/plane axes
 
-  /// ---- moving half spaces ---------------------------------------------------------------
+  // ---- moving half spaces ---------------------------------------------------------------
   /// The Model's planes (add_plane, add_world_box) are state too: set_plane moves plane k
   /// (a point on it and its normal, any length > 0) between steps; the step then solves with
   /// the plane where it is at t + h. Friction is measured against the plane at rest: a plane
   /// that slides along itself does not drag what rests on it. Throws for an out-of-range k, a
   /// non-finite point or a zero or non-finite normal, or during a step.
   void set_plane(Index k, const Vec3d& point, const Vec3d& normal);
+  /// The half spaces where they are now (the Model's, moved by set_plane).
   std::span<const Plane<Real>> planes() const { return m_planes; }
 
-  /// ---- save / restore ---------------------------------------------------------------------
+  // ---- save / restore ---------------------------------------------------------------------
   /// Everything a step reads besides the Model, settings and contacts: stepping from a restored
   /// state gives the same bits as stepping from the state when it was saved. A state is tied to
   /// the vertex count it was saved with (tearing grows it).
   struct State {
+    /// Per vertex (#V): positions, velocities v^t and v^{t−1}, fixed vertices' targets and the
+    /// line / plane constraint axes.
+    ///@{
     std::vector<Vec3> x, v, v_prev, target, axis;
-    std::vector<VertexConstraint> constraints;
-    std::vector<Plane<Real>> planes;
-    double time = 0.0;
-    double guard_energy = 0.0;
-    bool guard_energy_valid = false;
-    Vec3d guard_gravity = Vec3d::zero();
-    std::size_t guard_vertices = 0;
+    ///@}
+    std::vector<VertexConstraint> constraints;  ///< run-time constraints (#V)
+    std::vector<Plane<Real>> planes;            ///< the half spaces, as moved by set_plane
+    double time = 0.0;                          ///< simulated time, s
+    double guard_energy = 0.0;                  ///< energy guard: last begun step's start, J
+    bool guard_energy_valid = false;            ///< whether guard_energy may be compared
+    Vec3d guard_gravity = Vec3d::zero();        ///< the gravity guard_energy was taken with
+    std::size_t guard_vertices = 0;             ///< the vertex count it was taken with
   };
+  /// The current state. Throws InvalidInput during a step.
   State save_state() const;
+  /// Returns to a saved state. Throws InvalidInput during a step, or for a state of another
+  /// vertex or plane count or with a non-finite value.
   void restore_state(const State& s);
 
-  /// ---- threads ------------------------------------------------------------------------
+  // ---- threads ------------------------------------------------------------------------
   /// The executor that runs the parallel loops (core/parallel.hpp), also those of the attached
   /// ContactSet: OpenMP by default, serial, or a host engine's task system. Any executor and
   /// any number of threads give the same bits.
@@ -276,9 +301,10 @@ class Solver {
     m_exec = e;
     if (m_contacts) m_contacts->set_executor(e);
   }
+  /// The executor in use (set_executor).
   const Executor& executor() const { return m_exec; }
 
-  /// ---- contacts -----------------------------------------------------------------------
+  // ---- contacts -----------------------------------------------------------------------
   /// Vertex–triangle and edge–edge contacts (docs/method.md §5) through a ContactSet over this model's
   /// vertices, configured by the caller (set_surface — see collision_surface() —, params,
   /// colliders). Each step runs DCD on x^t; with ccd_interval = n > 0, CCD on the iterate
@@ -290,38 +316,50 @@ class Solver {
   /// sweep is needed). nullptr turns contacts off (the default: no detection work at all).
   /// Not combinable with tearing (the vertex count must not change).
   void set_contacts(std::shared_ptr<ContactSet<Real>> contacts, int ccd_interval = 1);
+  /// The attached ContactSet, nullptr without one.
   const ContactSet<Real>* contacts() const { return m_contacts.get(); }
 
-  /// ---- the vertex kernel (vertex_kernel.hpp) -----------------------------------------------
+  // ---- the vertex kernel (vertex_kernel.hpp) -----------------------------------------------
   /// The plain view of the model and this state that the kernel's free functions read, and the
   /// update parameters of the current settings: what the sweep hands to kernel::update_vertex.
   /// A host engine may drive updates itself with them (no mesh contacts: those are not in the
   /// view). Valid until the model, the constraints or the number of vertices change; the
   /// kernel writes the iterate through it.
   using View = typename ModelType::SystemView;
+  /// The view of the model and of the current state (see View).
   View kernel_view() const;
+  /// The update parameters of the current settings (see View).
   kernel::UpdateParams<Real> update_params() const;
 
-  /// ---- stepping -----------------------------------------------------------------------
+  // ---- stepping -----------------------------------------------------------------------
+  /// Advances the state by one implicit-Euler step of h seconds (> 0, finite):
+  /// begin_step, sweeps until the settings' count or tolerance, end_step. The report says
+  /// how it went; a failed step leaves the state at the step's start.
   StepReport step(double h);
 
   /// The pieces of step(), for custom loops and tests: begin_step, then sweep() until done,
   /// then end_step(). sweep() returns false when it found a non-finite value (the state is
   /// then already restored and end_step() must not be called).
   void begin_step(double h);
+  /// One sweep over the colors, then the Chebyshev extrapolation and the corrections due;
+  /// false when an update was non-finite (the step is then restored). Throws InvalidInput
+  /// outside a step.
   bool sweep();
+  /// Ends the step: last corrections, residual and status, v ← (x − x^t)/h, time += h and
+  /// tearing (a failed status restores the step's start instead). Throws InvalidInput outside
+  /// a step.
   StepReport end_step();
+  /// The report of the current or last step.
   const StepReport& report() const { return m_report; }
 
   /// One vertex block update at the current positions (serial; for tests and tools).
   /// Returns whether the vertex moved.
   bool update_vertex(Index i);
 
-  /// G(x) of the current step (docs/method.md §1), its local part for vertex i with x_i replaced by xi,
-  /// and ‖∇G(x)‖ over the free directions.
+  /// G(x) of the current step (docs/method.md §1).
   Real objective() const;
 
-  /// ---- what an engine reads (solver/queries.hpp) -----------------------------------------
+  // ---- what an engine reads (solver/queries.hpp) -----------------------------------------
   /// Mechanical energy, momentum and bounding box of the model or of one body
   /// (Model::bodies()) at the current state, with this solver's gravity, planes and contacts;
   /// and the mesh contacts of the last step with their forces (none without a ContactSet).
@@ -330,17 +368,25 @@ class Solver {
                              m_settings.gravity, std::span<const Plane<Real>>(m_planes),
                              m_contacts.get(), body);
   }
+  /// Mass, center of mass, linear and angular momentum (model or body).
   Momentum momentum(Index body = all_bodies) const {
     return vbd::momentum(*m_model, std::span<const Vec3>(m_x), std::span<const Vec3>(m_v), body);
   }
+  /// Axis-aligned box of the current positions (model or body).
   BoundingBox bounds(Index body = all_bodies) const {
     return bounding_box(*m_model, std::span<const Vec3>(m_x), body);
   }
+  /// Replaces `out` with the mesh contacts of the last step and their forces (empty without a
+  /// ContactSet).
   void contact_list(std::vector<ContactInfo>& out) const {
     out.clear();
     if (m_contacts) contact_infos(*m_model, *m_contacts, std::span<const Vec3>(m_x), out);
   }
+  /// G_i: the terms of G (objective()) that depend on x_i, with x_i = xi, the other vertices
+  /// at the current iterate (mesh contacts: from the ContactSet's snapshot).
   Real local_objective(Index i, const Vec3& xi) const;
+  /// ‖∇G(x)‖ at the current iterate over the free directions (fixed vertices left out, line /
+  /// plane ones projected), N.
   double residual_norm() const;
   /// Inertial target y of the current step.
   std::span<const Vec3> inertial_target() const { return m_y; }
@@ -360,8 +406,6 @@ class Solver {
   void set_iterate(std::span<const Vec3> x);
 
  private:
-  /// sweeping: contacts read same-color partners from the ContactSet's snapshot (a sweep);
-  /// otherwise from x directly (residuals, nothing moving).
   /// The mesh contacts as the vertex kernel's extra term (vertex_kernel.hpp: Extra).
   struct ContactTerm;
   /// f_i, H_i of G at the iterate: the kernel's terms plus the mesh contacts.
@@ -1086,14 +1130,18 @@ kernel::UpdateParams<Real> Solver<Real, Elements>::update_params() const {
 /// energy in the line search, and the displacement bound's clamp after a move.
 template <typename Real, typename Elements>
 struct Solver<Real, Elements>::ContactTerm {
-  Solver* s;
-  detail::ChunkFlags* flags;
+  Solver* s;                  ///< the solver (contacts, iterate, bound)
+  detail::ChunkFlags* flags;  ///< the chunk's flags (a clamp is recorded here)
+  /// Adds the contacts' force and Hessian block of vertex i (x_i from the iterate, the others
+  /// from the snapshot); whether a contact pushes or rubs on i.
   bool accumulate(Index i, const Vec3&, Vec3& f, Mat3& H) const {
     return s->m_contacts->accumulate(i, s->m_x, s->m_x_prev, f, H);
   }
+  /// The contacts' part of G_i at x_i = xi (the line search's objective).
   Real energy(Index i, const Vec3& xi) const {
     return s->m_contacts->local_energy(i, xi, s->m_x_prev);
   }
+  /// Clamps the updated xi to the displacement bound, when one is kept this step.
   void after_update(Index i, Vec3& xi) const {
     if (s->m_bounded && s->m_contacts->clamp(i, xi)) flags->clamped = true;
   }

@@ -34,14 +34,14 @@ namespace vbd::kernel {
 /// elements' k_d aligned with them (null when no element is damped).
 template <typename E>
 struct BlockView {
-  using Type = E;
-  using Real = typename E::Real;
-  using Local = typename detail::LocalRecordOf<E>::type;
-  const typename E::Element* elements = nullptr;
-  Index num_elements = 0;
-  const Index* first = nullptr;
-  const Index* last = nullptr;
-  const Incidence* entries = nullptr;
+  using Type = E;                                         ///< the element type
+  using Real = typename E::Real;                          ///< its scalar
+  using Local = typename detail::LocalRecordOf<E>::type;  ///< its vertex-centric record type
+  const typename E::Element* elements = nullptr;  ///< the elements (`num_elements`)
+  Index num_elements = 0;                         ///< 0: the type is not in the scene
+  const Index* first = nullptr;        ///< per vertex: its first entry in `entries`
+  const Index* last = nullptr;         ///< per vertex: one past its last entry in `entries`
+  const Incidence* entries = nullptr;  ///< (element, local vertex) pairs, grouped by vertex
   const Local* local = nullptr;        ///< null: no records (the incidence path runs)
   const IndexRange* local_range = nullptr;  ///< one per vertex
   const Real* local_k_d = nullptr;     ///< null: no element of the block is damped
@@ -50,10 +50,11 @@ struct BlockView {
 /// One BlockView per element type, as a recursive list (device code has no std::tuple).
 template <typename... E>
 struct BlockViews {};
+/// A non-empty list: the first type's view and the list of the others.
 template <typename E, typename... Rest>
 struct BlockViews<E, Rest...> {
-  BlockView<E> head;
-  BlockViews<Rest...> tail;
+  BlockView<E> head;         ///< the view of E
+  BlockViews<Rest...> tail;  ///< the views of Rest...
 };
 
 /// The I-th view of the list (the I-th element type).
@@ -66,19 +67,22 @@ VBD_HD constexpr auto& get(BlockViews<E, Rest...>& b) {
 /// Everything the update of vertex i reads, and the iterate it writes.
 template <typename Real, typename... E>
 struct SystemView {
-  using Vec3 = Vec3T<Real>;
-  Index num_vertices = 0;
-  const Real* mass = nullptr;
+  using Vec3 = Vec3T<Real>;      ///< position / force vector
+  Index num_vertices = 0;        ///< length of every per-vertex array
+  const Real* mass = nullptr;    ///< lumped mass per vertex, kg
   Vec3* x = nullptr;             ///< the iterate (the update writes x[i])
   const Vec3* x_t = nullptr;     ///< x^t, the step's start positions
   const Vec3* y = nullptr;       ///< inertial target x^t + (h v^t + h² a_ext)/(1 + c h) (drag c)
-  const VertexConstraint* constraint = nullptr;
+  const VertexConstraint* constraint = nullptr;  ///< per vertex: free, fixed, line or plane
   const Vec3* axis = nullptr;    ///< unit line direction / plane normal of constrained vertices
-  const Plane<Real>* planes = nullptr;
-  int num_planes = 0;
-  /// inv_h2: the inertia weight per unit mass, (1 + c h)/h² (1/h² without drag; docs/method.md §1)
+  const Plane<Real>* planes = nullptr;  ///< the half spaces at t + h (`num_planes`)
+  int num_planes = 0;                   ///< number of half spaces, >= 0
+  /// h: the step size, s; inv_h = 1/h (damping); inv_h2: the inertia weight per unit mass,
+  /// (1 + c h)/h² (1/h² without drag; docs/method.md §1)
+  ///@{
   Real h = Real(0), inv_h = Real(0), inv_h2 = Real(0);
-  BlockViews<E...> blocks;
+  ///@}
+  BlockViews<E...> blocks;  ///< the rest data, one view per element type
 };
 
 /// How update_vertex solves and accepts a step.
@@ -88,10 +92,11 @@ struct UpdateParams {
   /// positive definite (every block PSD-projected, no indefinite extra terms, m_i > 0).
   Real singular_epsilon = Real(0);
   bool definite_when_massive = false;  ///< use 0 for vertices with m_i > 0
-  bool line_search = false;
-  int line_search_max_halvings = 0;
+  bool line_search = false;            ///< backtracking line search on G_i (docs/method.md §2)
+  int line_search_max_halvings = 0;    ///< α = 1, ½, …: at most this many halvings, then rejected
 };
 
+/// What update_vertex did with the vertex.
 enum class UpdateOutcome : unsigned char {
   moved,       ///< x_i changed
   rejected,    ///< the line search found no decrease, or the vertex is fixed: x_i unchanged
@@ -99,15 +104,19 @@ enum class UpdateOutcome : unsigned char {
   non_finite,  ///< f_i, H_i or Δx_i not finite: x_i unchanged
 };
 
+/// The `Extra` hook of update_vertex that adds no term.
 struct NoExtra {
+  /// Adds nothing to f and H; returns false (no contact).
   template <typename Real>
   VBD_HD bool accumulate(Index, const Vec3T<Real>&, Vec3T<Real>&, Mat3T<Real>&) const {
     return false;
   }
+  /// No energy: 0.
   template <typename Real>
   VBD_HD Real energy(Index, const Vec3T<Real>&) const {
     return Real(0);
   }
+  /// Does nothing after an accepted update.
   template <typename Real>
   VBD_HD void after_update(Index, Vec3T<Real>&) const {}
 };
@@ -173,6 +182,9 @@ VBD_HD inline void accumulate_block(const BlockView<E>& b,
   }
 }
 
+/// accumulate_block for every element type of the list b, in list order (nothing for the
+/// empty list); xi is s.x[i].
+///@{
 template <bool PROJECT, typename Real, typename... All>
 VBD_HD VBD_FORCE_INLINE void accumulate_blocks(const BlockViews<>&, const SystemView<Real, All...>&,
                                                Index, const Vec3T<Real>&, Vec3T<Real>&,
@@ -185,6 +197,7 @@ VBD_HD VBD_FORCE_INLINE void accumulate_blocks(const BlockViews<E, Rest...>& b,
   accumulate_block<PROJECT>(b.head, s, i, xi, f, H);
   accumulate_blocks<PROJECT>(b.tail, s, i, xi, f, H);
 }
+///@}
 
 /// Every element incident to vertex i (all types), at the positions s.x.
 template <bool PROJECT, typename Real, typename... E>
@@ -290,6 +303,9 @@ VBD_HD inline bool solve_vertex(VertexConstraint c, const Vec3T<Real>& a, const 
 
 // ---- the line-search objective --------------------------------------------------------------
 
+/// Adds to g the energies of the elements of the list b incident to vertex i, with x_i
+/// replaced by xi (all types, through the incidence; nothing for the empty list).
+///@{
 template <typename Real, typename... All>
 VBD_HD inline void add_block_energies(const BlockViews<>&, const SystemView<Real, All...>&, Index,
                                       const Vec3T<Real>&, Real&) {}
@@ -310,6 +326,7 @@ VBD_HD inline void add_block_energies(const BlockViews<E, Rest...>& b,
   }
   add_block_energies(b.tail, s, i, xi, g);
 }
+///@}
 
 /// The terms of G that depend on x_i, at x_i = xi: ½ (m_i/h²)‖xi − y_i‖² + the incident
 /// elements' energies + the half spaces' potentials (friction included).

@@ -10,6 +10,8 @@
 
 namespace vbd {
 
+/// A vertex's constraint (docs/method.md §4): the Model's, then run-time state of the Solver.
+/// `axis` is the vertex's unit line direction or plane normal (constraint_axes()).
 enum class VertexConstraint : std::uint8_t {
   free,   ///< updated by the solver
   fixed,  ///< pinned or kinematic: never updated, follows set_kinematic_target
@@ -17,6 +19,7 @@ enum class VertexConstraint : std::uint8_t {
   plane,  ///< moves in the plane orthogonal to `axis` only
 };
 
+/// One entry of the vertex → element incidence of an ElementBlock: an element the vertex is in.
 struct Incidence {
   Index element;  ///< index into the block's elements
   Index local;    ///< which of the element's vertices this vertex is
@@ -24,8 +27,8 @@ struct Incidence {
 
 /// A half-open range [begin, end) of indices (a vertex's records in a block).
 struct IndexRange {
-  Index begin;
-  Index end;
+  Index begin;  ///< first index of the range
+  Index end;    ///< one past the last index (begin == end: empty)
 };
 
 /// Element types with a vertex-centric form (E::Local records, E::make_local and
