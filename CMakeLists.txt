@@ -82,6 +82,7 @@ add_library(vbd_io
   src/io_msh.cpp
   src/io_tetgen.cpp
   src/io_vtk.cpp
+  src/io_frame.cpp
   src/io_obj.cpp
   src/io_surface.cpp
   src/io_vtu.cpp

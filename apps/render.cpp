@@ -15,7 +15,6 @@
 
 #include "vbd/core/error.hpp"
 #include "vbd/core/printable.hpp"
-#include "vbd/io/input_file.hpp"
 #include "vbd/io/surface_io.hpp"
 
 namespace vbd::app {
@@ -35,11 +34,7 @@ Vec3d unit(const Vec3d& v) {
   return n > 0 ? (1.0 / n) * v : v;
 }
 
-// ---- frame file readers ---------------------------------------------------------------------
-
-[[noreturn]] void fail_at(const std::filesystem::path& path, std::size_t line, const std::string& what) {
-  throw InvalidInput(path.string() + ":" + std::to_string(line) + ": " + what);
-}
+// ---- option values -------------------------------------------------------------------------
 
 bool parse_double(std::string_view s, double& v) {
   const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
@@ -49,200 +44,6 @@ bool parse_double(std::string_view s, double& v) {
 bool parse_long(std::string_view s, long long& v) {
   const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
   return r.ec == std::errc() && r.ptr == s.data() + s.size();
-}
-
-std::vector<std::string_view> split(std::string_view line) {
-  std::vector<std::string_view> t;
-  std::size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
-    const std::size_t b = i;
-    while (i < line.size() && line[i] != ' ' && line[i] != '\t' && line[i] != '\r') ++i;
-    if (i > b) t.push_back(line.substr(b, i - b));
-  }
-  return t;
-}
-
-std::string read_text(const std::filesystem::path& path) {
-  return read_input_file(path);  // regular files only, size checked before reading
-}
-
-// Index checks are done once at the end (OBJ may refer forward).
-void check_indices(const std::filesystem::path& path, const RenderMesh& m) {
-  const auto n = Index(m.x.size());
-  for (std::size_t f = 0; f < m.triangles.size(); ++f)
-    for (Index v : m.triangles[f])
-      if (v < 0 || v >= n)
-        throw InvalidInput(path.string() + ": triangle " + std::to_string(f) + ": vertex " +
-                           std::to_string(v) + " out of range [0, " + std::to_string(n) + ")");
-  for (std::size_t l = 0; l < m.lines.size(); ++l)
-    for (Index v : m.lines[l])
-      if (v < 0 || v >= n)
-        throw InvalidInput(path.string() + ": line " + std::to_string(l) + ": vertex " +
-                           std::to_string(v) + " out of range [0, " + std::to_string(n) + ")");
-}
-
-RenderMesh read_obj_frame(const std::filesystem::path& path) {
-  const std::string text = read_text(path);
-  RenderMesh m;
-  std::size_t line_no = 0, at = 0;
-  std::vector<Index> poly;
-  while (at < text.size()) {
-    const std::size_t end = std::min(text.find('\n', at), text.size());
-    std::string_view line(text.data() + at, end - at);
-    at = end + 1;
-    ++line_no;
-    if (const std::size_t hash = line.find('#'); hash != std::string_view::npos)
-      line = line.substr(0, hash);
-    const auto tok = split(line);
-    if (tok.empty()) continue;
-    if (tok[0] == "v") {
-      if (tok.size() < 4) fail_at(path, line_no, "vertex needs 3 coordinates");
-      Vec3d p;
-      for (int k = 0; k < 3; ++k)
-        if (!parse_double(tok[std::size_t(k) + 1], p[k]))
-          fail_at(path, line_no, "coordinate '" + std::string(tok[std::size_t(k) + 1]) +
-                                     "' is not a finite number");
-      m.x.push_back(p);
-    } else if (tok[0] == "f" || tok[0] == "l") {
-      poly.clear();
-      for (std::size_t k = 1; k < tok.size(); ++k) {
-        const std::string_view item = tok[k].substr(0, tok[k].find('/'));
-        long long i = 0;
-        if (!parse_long(item, i) || i == 0)
-          fail_at(path, line_no, "vertex index '" + std::string(tok[k]) + "' is not a non-zero integer");
-        // 1-based, or negative: relative to the vertices so far.
-        const long long idx = i > 0 ? i - 1 : static_cast<long long>(m.x.size()) + i;
-        if (idx < 0 || idx > std::numeric_limits<Index>::max())
-          fail_at(path, line_no, "vertex index " + std::to_string(i) + " out of range");
-        poly.push_back(Index(idx));
-      }
-      if (tok[0] == "f") {
-        if (poly.size() < 3) fail_at(path, line_no, "face needs at least 3 vertices");
-        for (std::size_t k = 1; k + 1 < poly.size(); ++k)
-          m.triangles.push_back({poly[0], poly[k], poly[k + 1]});
-      } else {
-        if (poly.size() < 2) fail_at(path, line_no, "line needs at least 2 vertices");
-        for (std::size_t k = 0; k + 1 < poly.size(); ++k) m.lines.push_back({poly[k], poly[k + 1]});
-      }
-    }
-  }
-  check_indices(path, m);
-  return m;
-}
-
-// ASCII PLY with the elements the frame writer uses; nullopt for binary PLY.
-std::optional<RenderMesh> read_ply_frame(const std::filesystem::path& path) {
-  const std::string text = read_text(path);
-  struct Property {
-    std::string name;
-    bool list = false;
-  };
-  struct Element {
-    std::string name;
-    long long count = 0;
-    std::vector<Property> props;
-  };
-  std::vector<Element> elements;
-  std::size_t at = 0, line_no = 0;
-  auto next_line = [&]() -> std::optional<std::string_view> {
-    if (at >= text.size()) return std::nullopt;
-    const std::size_t end = std::min(text.find('\n', at), text.size());
-    std::string_view line(text.data() + at, end - at);
-    at = end + 1;
-    ++line_no;
-    return line;
-  };
-  auto first = next_line();
-  if (!first || split(*first).empty() || split(*first)[0] != "ply")
-    fail_at(path, 1, "not a PLY file (expected 'ply')");
-  bool header_done = false;
-  while (auto line = next_line()) {
-    const auto tok = split(*line);
-    if (tok.empty()) continue;
-    if (tok[0] == "format") {
-      if (tok.size() < 2) fail_at(path, line_no, "format line needs a format");
-      if (tok[1] != "ascii") return std::nullopt;
-    } else if (tok[0] == "element") {
-      Element e;
-      if (tok.size() < 3 || !parse_long(tok[2], e.count) || e.count < 0)
-        fail_at(path, line_no, "element line needs a name and a count");
-      e.name = std::string(tok[1]);
-      elements.push_back(e);
-    } else if (tok[0] == "property") {
-      if (elements.empty()) fail_at(path, line_no, "property before any element");
-      Property p;
-      p.list = tok.size() >= 2 && tok[1] == "list";
-      if (tok.size() < (p.list ? 5U : 3U)) fail_at(path, line_no, "incomplete property line");
-      p.name = std::string(tok.back());
-      elements.back().props.push_back(p);
-    } else if (tok[0] == "end_header") {
-      header_done = true;
-      break;
-    }
-  }
-  if (!header_done) fail_at(path, line_no, "no end_header");
-  RenderMesh m;
-  for (const Element& e : elements) {
-    auto prop_index = [&](const char* n) {
-      for (std::size_t k = 0; k < e.props.size(); ++k)
-        if (e.props[k].name == n) return int(k);
-      return -1;
-    };
-    const int px = prop_index("x"), py = prop_index("y"), pz = prop_index("z");
-    int pf = prop_index("vertex_indices");
-    if (pf < 0) pf = prop_index("vertex_index");
-    const int p1 = prop_index("vertex1"), p2 = prop_index("vertex2");
-    if (e.name == "vertex" && (px < 0 || py < 0 || pz < 0))
-      fail_at(path, line_no, "vertex element without x, y, z");
-    for (long long r = 0; r < e.count; ++r) {
-      const auto line = next_line();
-      if (!line) fail_at(path, line_no, "file ends inside element '" + e.name + "'");
-      const auto tok = split(*line);
-      std::size_t t = 0;
-      Vec3d p{};
-      std::vector<Index> list;
-      long long v1 = -1, v2 = -1;
-      for (std::size_t k = 0; k < e.props.size(); ++k) {
-        if (t >= tok.size()) fail_at(path, line_no, "too few values in element '" + e.name + "'");
-        if (e.props[k].list) {
-          long long n = 0;
-          if (!parse_long(tok[t++], n) || n < 0 || t + std::size_t(n) > tok.size())
-            fail_at(path, line_no, "bad list in element '" + e.name + "'");
-          for (long long j = 0; j < n; ++j) {
-            long long i = 0;
-            if (!parse_long(tok[t++], i) || i < 0 || i > std::numeric_limits<Index>::max())
-              fail_at(path, line_no, "bad vertex index in element '" + e.name + "'");
-            if (int(k) == pf) list.push_back(Index(i));
-          }
-          continue;
-        }
-        const std::string_view value = tok[t++];
-        if (e.name == "vertex" && (int(k) == px || int(k) == py || int(k) == pz)) {
-          if (!parse_double(value, p[int(k) == px ? 0 : int(k) == py ? 1 : 2]))
-            fail_at(path, line_no, "coordinate '" + std::string(value) + "' is not a finite number");
-        } else if (int(k) == p1 || int(k) == p2) {
-          long long i = 0;
-          if (!parse_long(value, i)) fail_at(path, line_no, "bad edge vertex '" + std::string(value) + "'");
-          (int(k) == p1 ? v1 : v2) = i;
-        }
-      }
-      if (e.name == "vertex") {
-        m.x.push_back(p);
-      } else if (e.name == "face") {
-        if (list.size() < 3) fail_at(path, line_no, "face needs at least 3 vertices");
-        for (std::size_t k = 1; k + 1 < list.size(); ++k)
-          m.triangles.push_back({list[0], list[k], list[k + 1]});
-      } else if (e.name == "edge" && p1 >= 0 && p2 >= 0) {
-        if (v1 < 0 || v2 < 0 || v1 > std::numeric_limits<Index>::max() ||
-            v2 > std::numeric_limits<Index>::max())
-          fail_at(path, line_no, "bad edge vertex index");
-        m.lines.push_back({Index(v1), Index(v2)});
-      }
-    }
-  }
-  check_indices(path, m);
-  return m;
 }
 
 // ---- rasterizer -----------------------------------------------------------------------------
@@ -492,18 +293,12 @@ std::vector<std::filesystem::path> files_with_prefix(const std::filesystem::path
 }  // namespace
 
 RenderMesh load_render_mesh(const std::filesystem::path& path) {
-  const std::string ext = path.extension().string();
-  if (ext == ".obj") return read_obj_frame(path);
-  if (ext == ".ply") {
-    if (auto m = read_ply_frame(path)) return *m;
-    const TriMesh t = load_surface_mesh(path);
-    RenderMesh m;
-    m.x = t.X;
-    m.triangles = t.tris;
-    return m;
-  }
-  throw InvalidInput(path.string() + ": unsupported frame file extension '" + ext +
-                     "' (expected .obj or .ply)");
+  FrameMesh frame = read_frame_mesh(path);  // the library's frame readers (vbd/io/surface_io.hpp)
+  RenderMesh m;
+  m.x = std::move(frame.X);
+  m.triangles = std::move(frame.tris);
+  m.lines = std::move(frame.lines);
+  return m;
 }
 
 Camera frame_camera(std::span<const RenderMesh* const> meshes, const RenderOptions& o) {

@@ -26,12 +26,14 @@
 #include <iosfwd>
 #include <span>
 #include <string_view>
+#include <vector>
 
 #include "vbd/core/types.hpp"
 #include "vbd/mesh/mesh.hpp"
 
 namespace vbd {
 
+/// How a surface mesh is read: the steps listed at the top of this file.
 struct SurfaceReadOptions {
   /// Merge vertices at identical positions (assimp's JoinIdenticalVertices with normals,
   /// texture coordinates and colors removed first, then across meshes). STL files, which
@@ -69,6 +71,7 @@ bool surface_io_uses_assimp();
 /// points counted as skipped primitives. `name` is only used in messages.
 TriMesh parse_obj(std::string_view content, std::string_view name,
                   const SurfaceReadOptions& options = {}, SurfaceReadInfo* info = nullptr);
+/// Reads the file (regular files up to max_mesh_file_bytes) and parses it as parse_obj does.
 TriMesh read_obj(const std::filesystem::path& path, const SurfaceReadOptions& options = {},
                  SurfaceReadInfo* info = nullptr);
 
@@ -76,15 +79,40 @@ TriMesh read_obj(const std::filesystem::path& path, const SurfaceReadOptions& op
 TriMesh load_surface_mesh(const std::filesystem::path& path, const SurfaceReadOptions& options = {},
                           SurfaceReadInfo* info = nullptr);
 
+/// A frame of a simulation as `vbd run` writes it: positions, triangles and line segments
+/// (springs, edges), in file order. The frame readers keep it as written: nothing is welded,
+/// transformed or removed, so vertex i of the file is vertex i here, a vertex only a line uses
+/// included.
+struct FrameMesh {
+  std::vector<Vec3d> X;                     ///< #V positions
+  std::vector<std::array<Index, 3>> tris;   ///< triangles (polygons fan-triangulated)
+  std::vector<std::array<Index, 2>> lines;  ///< line segments (polylines split into segments)
+};
+
+/// An OBJ frame: `v x y z` (values after z ignored), `f` and `l` with items "i", "i/t",
+/// "i//n" or "i/t/n", 1-based or negative (relative) indices; other statements (vn, vt, o,
+/// g, ...) ignored. InvalidInput names `name`, the line and what was expected.
+FrameMesh parse_obj_frame(std::string_view content, std::string_view name);
+/// An ASCII PLY frame: a `vertex` element with x, y, z, a `face` element with a
+/// `vertex_indices` (or `vertex_index`) list and an `edge` element with vertex1, vertex2;
+/// other elements and properties are checked to be numbers and skipped. Binary PLY is refused
+/// here (read_frame_mesh reads it). InvalidInput names `name`, the line and what was expected.
+FrameMesh parse_ply_frame(std::string_view content, std::string_view name);
+/// Reads a `.obj` or `.ply` frame file (by extension, any case). Binary PLY goes through
+/// load_surface_mesh without welding (assimp builds only; triangles, no lines).
+FrameMesh read_frame_mesh(const std::filesystem::path& path);
+
 /// Writers. `x`: empty, or #V positions written instead of mesh.X (a frame of a simulation).
 /// Doubles are written in their shortest exact form. InvalidInput for out-of-range indices, a
 /// wrong-sized `x` or an output path that cannot be opened; std::runtime_error when writing
 /// fails.
 void write_obj(std::ostream& out, const TriMesh& mesh, std::span<const Vec3d> x = {});
+/// Writes the file at `path` (created or truncated); the same text as the stream overload.
 void write_obj(const std::filesystem::path& path, const TriMesh& mesh,
                std::span<const Vec3d> x = {});
 /// ASCII PLY with double vertex properties and an int vertex_indices list.
 void write_ply(std::ostream& out, const TriMesh& mesh, std::span<const Vec3d> x = {});
+/// Writes the file at `path` (created or truncated); the same text as the stream overload.
 void write_ply(const std::filesystem::path& path, const TriMesh& mesh,
                std::span<const Vec3d> x = {});
 
