@@ -3,6 +3,7 @@
 #include "vbd/io/scene.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -75,11 +76,15 @@ std::string join_path(const std::string& path, std::string_view key) {
   return path.empty() ? std::string(key) : path + "." + std::string(key);
 }
 
+// The shortest digits that read back as v ("0.9", not "0.90000000000000002"), in fixed
+// notation for magnitudes in [1e-4, 1e16) ("1000000000", "0.001"), else the shorter form.
 std::string fmt_number(double v) {
-  std::ostringstream s;
-  s.precision(17);
-  s << v;
-  return s.str();
+  char buf[400];
+  const double a = std::fabs(v);
+  const auto r = (a == 0.0 || (a >= 1e-4 && a < 1e16))
+                     ? std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed)
+                     : std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
 }
 
 // Reads one JSON object of the schema: rejects unknown keys on construction and offers
@@ -442,7 +447,7 @@ SceneShape read_shape(const ObjectReader& parent, SceneObjectKind& kind) {
 SceneObject read_object(const Ctx& ctx, const JsonValue& v, const std::string& path) {
   ObjectReader r(ctx, v, path,
                  {"name", "shape", "material", "transform", "pins", "animated", "velocity",
-                  "initial_state"});
+                  "initial_state", "contact_thickness", "contacts"});
   SceneObject o;
   o.where = r.where();
   o.name = r.string("name", path);
@@ -501,6 +506,9 @@ SceneObject read_object(const Ctx& ctx, const JsonValue& v, const std::string& p
     o.animations.push_back(std::move(a));
   }
   o.velocity = r.vec3("velocity", {}, MAX_SPEED, "a speed in [-1e6, 1e6] (m/s)");
+  // Checked against the scene's extent in build_scene, as contact.d_hat is.
+  o.thickness = r.number("contact_thickness", -1.0, 0, MAX_THICKNESS);
+  o.contacts = r.boolean("contacts", true);
   if (const JsonValue* is = r.get("initial_state")) {
     ObjectReader ir(ctx, *is, r.path_of("initial_state"), {"type", "seed", "axis", "scale"});
     ir.require("type");
@@ -1011,7 +1019,16 @@ BuiltScene<Real> build_scene(const SceneDescription& d) {
       throw InvalidInput(prefixed(c.where, e));
     }
   }
-  // contact.d_hat small against the scene: at most MAX_D_HAT_FRACTION of its extent.
+  // contact.d_hat and the objects' contact thicknesses small against the scene: at most
+  // MAX_D_HAT_FRACTION of its extent.
+  for (const SceneObject& o : d.objects) {
+    const double extent = norm(ext_hi - ext_lo);
+    if (o.thickness >= 0 && !(o.thickness <= MAX_D_HAT_FRACTION * extent))
+      throw InvalidInput(o.where + ".contact_thickness: " + fmt_number(o.thickness) +
+                         " m, expected at most " + fmt_number(MAX_D_HAT_FRACTION) +
+                         " of the scene's extent (" + fmt_number(extent) + " m), i.e. <= " +
+                         fmt_number(MAX_D_HAT_FRACTION * extent) + " m");
+  }
   if (d.contact_given) {
     const double extent = norm(ext_hi - ext_lo);
     if (!(cp.d_hat <= MAX_D_HAT_FRACTION * extent))
@@ -1039,6 +1056,11 @@ BuiltScene<Real> build_scene(const SceneDescription& d) {
     collision_surface(out.model, tris, body);
     cs->set_surface(out.model.num_vertices(), tris, body);
     cs->set_params(cp);
+    // One body per object, in order (the add_* calls above).
+    for (std::size_t i = 0; i < d.objects.size(); ++i) {
+      if (d.objects[i].thickness >= 0) cs->set_thickness(Index(i), d.objects[i].thickness);
+      if (!d.objects[i].contacts) cs->set_body_contacts(Index(i), false);
+    }
     for (const TriMesh& m : out.collider_meshes) {
       const Index id = cs->add_collider(m.X, m.tris);
       cs->set_collider_pose(id, m.X);

@@ -5,12 +5,14 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <string>
 
 #include "vbd/core/error.hpp"
 #include "vbd/io/scene.hpp"
 #include "vbd/io/tet_io.hpp"
 #include "vbd/mesh/builders.hpp"
+#include "vbd/solver/solver.hpp"
 
 using namespace vbd;
 
@@ -379,4 +381,35 @@ TEST(SceneFile, BackendKeyIsOneOfTheSolvers) {
   EXPECT_ERROR(one_object("", R"(, "backend": "gpu")"),
                "backend: unknown value \"gpu\"; expected one of \"cpu\", \"cuda\", \"omp\"");
   EXPECT_ERROR(one_object("", R"(, "backend": 1)"), "backend: expected one of");
+}
+
+// Per-object contact keys: "contacts": false makes a body a ghost to mesh contacts (it falls
+// through the collider floor while the other box lands), "contact_thickness" sets the distance
+// its surface keeps (the box rests that far above the floor, not at d_hat).
+TEST(SceneFile, PerObjectContactKeys) {
+  const std::string text = R"({"fps": 60, "gravity": [0, -9.81, 0],
+    "contact": {"k_c": 1e6, "d_hat": 0.002, "body_contact": false},
+    "objects": [
+      {"shape": {"type": "tet_box", "cells": [2, 2, 2], "size": [0.2, 0.2, 0.2]},
+       "transform": {"translation": [-0.3, 0.15, 0]}, "contact_thickness": 0.04},
+      {"shape": {"type": "tet_box", "cells": [2, 2, 2], "size": [0.2, 0.2, 0.2]},
+       "transform": {"translation": [0.3, 0.15, 0]}, "contacts": false}],
+    "colliders": [{"type": "box", "min": [-1, -0.1, -1], "max": [1, 0, 1]}]})";
+  BuiltScene<double> b = build_scene<double>(parse_scene(text, "s.json"));
+  ASSERT_NE(b.contacts, nullptr);
+  EXPECT_TRUE(b.contacts->body_contacts(0));
+  EXPECT_FALSE(b.contacts->body_contacts(1));
+  Solver<double> s(std::make_shared<const Model<double>>(std::move(b.model)), b.settings);
+  s.set_contacts(b.contacts, b.ccd_interval);
+  for (int k = 0; k < 90; ++k) ASSERT_TRUE(s.step(1.0 / 60.0).ok()) << "step " << k;
+  // τ = 0.04 (the box) + 0.001 (the floor, d_hat / 2) above the floor's top at y = 0.
+  EXPECT_GT(s.bounds(0).lo[1], 0.035);
+  EXPECT_LT(s.bounds(0).lo[1], 0.045);
+  EXPECT_LT(s.bounds(1).lo[1], -0.5);  // fell through
+
+  EXPECT_ERROR(one_object(R"(, "contact_thickness": -0.1)"), "objects[0].contact_thickness");
+  EXPECT_ERROR(one_object(R"(, "contacts": 1)"), "objects[0].contacts");
+  // At most a quarter of the scene's extent (the box's diagonal, 2.45 m here).
+  EXPECT_ERROR(one_object(R"(, "contact_thickness": 0.9)"),
+               "objects[0].contact_thickness: 0.9 m, expected at most 0.25 of the scene's extent");
 }

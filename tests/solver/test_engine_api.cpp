@@ -420,6 +420,48 @@ TEST(ColliderMotion, FastPaddleDoesNotTunnelThroughASoftCube) {
   EXPECT_GT(q.linear[0] / q.mass, 0.8 * speed);
 }
 
+// A body with contacts disabled forms no pairs: of two boxes over a collider floor, the
+// disabled one falls through it while the other rests on it. Disabled for its first steps
+// only (still above the floor), it lands like the other.
+TEST(ColliderMotion, DisabledBodyIsIgnored) {
+  for (const int disabled_steps : {10, 80}) {
+    auto m = std::make_shared<Model<double>>();
+    m->add_tet_mesh(make_tet_box(2, 2, 2, {{0.2, 0.2, 0.2}}, {{-0.5, 0.02, -0.1}}), solid(1e5, 0.01));
+    m->add_tet_mesh(make_tet_box(2, 2, 2, {{0.2, 0.2, 0.2}}, {{0.3, 0.5, -0.1}}), solid(1e5, 0.01));
+    m->finalize();
+    Solver<double> s(m);
+    ContactParams p;
+    p.k_c = 1e5;
+    p.d_hat = 0.005;
+    auto cs = contacts_for(s, p);
+    std::vector<Vec3d> X;
+    std::vector<std::array<Index, 3>> T;
+    box_surface({{2.0, 0.05, 1.0}}, X, T);
+    const Index floor = cs->add_collider(X, T);
+    cs->set_collider_transform(floor, Pose::translated({{0.0, -0.05, 0.0}}));
+    EXPECT_TRUE(cs->body_contacts(1));
+    cs->set_body_contacts(1, false);
+    EXPECT_FALSE(cs->body_contacts(1));
+    EXPECT_TRUE(cs->body_contacts(0));
+    EXPECT_THROW(cs->set_body_contacts(-1, false), InvalidInput);
+    s.set_contacts(cs, 1);
+    std::vector<ContactInfo> list;
+    for (int k = 0; k < 80; ++k) {
+      if (k == disabled_steps) cs->set_body_contacts(1, true);
+      ASSERT_TRUE(s.step(kH).ok()) << "step " << k;
+      s.contact_list(list);
+      if (k < disabled_steps)
+        for (const auto& c : list) ASSERT_TRUE(c.owners[0] != 1 && c.owners[1] != 1) << "step " << k;
+    }
+    EXPECT_GT(s.bounds(0).lo[1], -0.01);  // resting on the floor
+    if (disabled_steps < 80) {
+      EXPECT_GT(s.bounds(1).lo[1], -0.01) << "enabled after " << disabled_steps << " steps";
+    } else {
+      EXPECT_LT(s.bounds(1).lo[1], -0.5);  // fell through it
+    }
+  }
+}
+
 // A disabled collider forms no contacts: the box falls through a collider floor while it is
 // disabled and rests on it while enabled.
 TEST(ColliderMotion, DisabledColliderIsIgnored) {

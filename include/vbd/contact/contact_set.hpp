@@ -280,6 +280,15 @@ class ContactSet {
   /// Thickness τ of a deformable body (m, >= 0): the distance its surface keeps; a pair's
   /// contact distance is the sum of its two primitives' thicknesses. Default d_hat / 2.
   void set_thickness(Index body, double thickness);
+  /// A body with contacts disabled forms no pairs (with colliders, other bodies or itself)
+  /// until enabled again: a ghost that passes through everything, e.g. while an engine
+  /// teleports it. Every body starts enabled. Takes effect at the next detection. Throws
+  /// InvalidInput for a negative body.
+  void set_body_contacts(Index body, bool enabled);
+  /// Whether `body` forms contacts (true unless set_body_contacts disabled it).
+  bool body_contacts(Index body) const {
+    return body >= 0 && (std::size_t(body) >= m_body_off.size() || !m_body_off[std::size_t(body)]);
+  }
 
   /// A static or kinematic collider triangle mesh (vertices #V_c, triangles #T_c in the
   /// collider's own indices), at rest at `vertices` until set_collider_pose. Returns its id.
@@ -477,6 +486,7 @@ class ContactSet {
   std::vector<Index> m_body;          ///< #m_nv
   std::vector<Triangle> m_surface;    ///< as given
   std::vector<double> m_body_tau;     ///< per body; < 0: default
+  std::vector<char> m_body_off;       ///< per body: 1 when set_body_contacts disabled it
   Index m_num_surface_bodies = 0;     ///< distinct bodies with a triangle
   std::vector<Index> m_vd_slot;       ///< #m_vd: its body's rank among the surface bodies
   std::vector<Aabb> m_body_box;       ///< per surface body: first-stage box (detect)
@@ -687,6 +697,16 @@ void ContactSet<Real>::set_thickness(Index body, double thickness) {
                        std::to_string(thickness) + ", expected a finite value >= 0");
   if (std::size_t(body) >= m_body_tau.size()) m_body_tau.resize(std::size_t(body) + 1, -1.0);
   m_body_tau[body] = thickness;
+}
+
+template <typename Real>
+void ContactSet<Real>::set_body_contacts(Index body, bool enabled) {
+  if (body < 0) throw InvalidInput("set_body_contacts: body " + std::to_string(body) + ", expected >= 0");
+  if (std::size_t(body) >= m_body_off.size()) {
+    if (enabled) return;
+    m_body_off.resize(std::size_t(body) + 1, 0);
+  }
+  m_body_off[std::size_t(body)] = enabled ? 0 : 1;
 }
 
 template <typename Real>
@@ -936,6 +956,7 @@ void ContactSet<Real>::refresh_thickness() {
 template <typename Real>
 bool ContactSet<Real>::allowed(Index a, Index b) const {
   if (a < 0 && b < 0) return false;  // collider–collider
+  if ((a >= 0 && !body_contacts(a)) || (b >= 0 && !body_contacts(b))) return false;
   if (a < 0) return m_colliders[-1 - a].enabled;  // deformable–collider
   if (b < 0) return m_colliders[-1 - b].enabled;
   return a == b ? m_params.self_contact : m_params.body_contact;

@@ -129,7 +129,10 @@ struct SceneObject {
   std::vector<SceneAnimation> animations;  ///< vertex groups driven by rigid motions
   Vec3d velocity{};  ///< initial, m/s (free vertices)
   SceneInitialState initial_state;  ///< where the free vertices start
-  double thickness = -1.0;  ///< contact thickness of the body, m; < 0: the contact d_hat
+  /// Contact thickness τ of the body, m (key `contact_thickness`, ContactSet::set_thickness);
+  /// < 0: d_hat / 2. Only mesh contacts use it.
+  double thickness = -1.0;
+  bool contacts = true;  ///< false (key `contacts`): the body forms no mesh contacts
   std::string where;  ///< "file:line:col: objects[0]" for errors
 };
 
