@@ -104,9 +104,12 @@ FrameMesh parse_obj_frame(std::string_view content, std::string_view name) {
 }
 
 FrameMesh parse_ply_frame(std::string_view content, std::string_view name) {
-  TokenLines in(content, name);
-  if (!in.next() || in.tokens()[0] != "ply" || in.tokens().size() != 1)
+  // The magic is the whole first line.
+  const std::string_view first = content.substr(0, content.find('\n'));
+  if (first != "ply" && first != "ply\r")
     fail_at(name, 1, "not a PLY file (expected 'ply' on the first line)");
+  TokenLines in(content, name);
+  in.next();
   struct Property {
     std::string name;
     bool list = false, integer = false;
@@ -145,6 +148,9 @@ FrameMesh parse_ply_frame(std::string_view content, std::string_view name) {
         in.fail("a list's count and index types must be integers");
       p.integer = is_ply_integer(tok[tok.size() - 2]);
       p.name = std::string(tok.back());
+      const bool scalar_role = p.name == "x" || p.name == "y" || p.name == "z" ||
+                               p.name == "vertex1" || p.name == "vertex2";
+      if (p.list && scalar_role) in.fail("property '" + p.name + "' must be a scalar, not a list");
       elements.back().props.push_back(p);
     } else if (tok[0] == "end_header") {
       header_done = true;
@@ -255,11 +261,18 @@ FrameMesh read_frame_mesh(const std::filesystem::path& path) {
                             " (expected .obj or .ply)");
   const std::string content = read_file(path);
   if (ext == ".obj") return parse_obj_frame(content, path.string());
-  // Binary PLY (its header's format line): the surface reader (assimp), without welding.
-  const std::size_t header_end = content.find("end_header");
-  const std::size_t format = content.find("\nformat ");
-  if (format != std::string::npos && format < header_end &&
-      std::string_view(content).substr(format + 8, 6) == "binary") {
+  // Binary PLY (the header's format line says so): the surface reader (assimp), without
+  // welding.
+  bool binary = false;
+  {
+    TokenLines header(content, path.string());
+    while (header.next()) {
+      const auto& tok = header.tokens();
+      if (tok[0] == "end_header") break;
+      if (tok[0] == "format" && tok.size() >= 2 && tok[1].substr(0, 6) == "binary") binary = true;
+    }
+  }
+  if (binary) {
     SurfaceReadOptions o;
     o.weld = false;
     TriMesh t = load_surface_mesh(path, o);

@@ -1021,13 +1021,17 @@ BuiltScene<Real> build_scene(const SceneDescription& d) {
   }
   // contact.d_hat and the objects' contact thicknesses small against the scene: at most
   // MAX_D_HAT_FRACTION of its extent.
+  const double scene_extent = norm(ext_hi - ext_lo);
   for (const SceneObject& o : d.objects) {
-    const double extent = norm(ext_hi - ext_lo);
-    if (o.thickness >= 0 && !(o.thickness <= MAX_D_HAT_FRACTION * extent))
+    const double extent = scene_extent;
+    // A pair's distance is the sum of its two sides' thicknesses: each is held to half of
+    // d_hat's cap.
+    const double cap = 0.5 * MAX_D_HAT_FRACTION * extent;
+    if (o.thickness >= 0 && !(o.thickness <= cap))
       throw InvalidInput(o.where + ".contact_thickness: " + fmt_number(o.thickness) +
-                         " m, expected at most " + fmt_number(MAX_D_HAT_FRACTION) +
+                         " m, expected at most " + fmt_number(0.5 * MAX_D_HAT_FRACTION) +
                          " of the scene's extent (" + fmt_number(extent) + " m), i.e. <= " +
-                         fmt_number(MAX_D_HAT_FRACTION * extent) + " m");
+                         fmt_number(cap) + " m");
   }
   if (d.contact_given) {
     const double extent = norm(ext_hi - ext_lo);
@@ -1056,10 +1060,20 @@ BuiltScene<Real> build_scene(const SceneDescription& d) {
     collision_surface(out.model, tris, body);
     cs->set_surface(out.model.num_vertices(), tris, body);
     cs->set_params(cp);
-    // One body per object, in order (the add_* calls above).
+    // The per-object keys go to every surface body (connected piece) of the object: Model
+    // body i is object i (the add_* calls above), its vertices a contiguous range.
     for (std::size_t i = 0; i < d.objects.size(); ++i) {
-      if (d.objects[i].thickness >= 0) cs->set_thickness(Index(i), d.objects[i].thickness);
-      if (!d.objects[i].contacts) cs->set_body_contacts(Index(i), false);
+      const SceneObject& o = d.objects[i];
+      if (o.thickness < 0 && o.contacts) continue;
+      const auto& mb = out.model.bodies()[i];
+      std::vector<Index> ids(body.begin() + mb.first_vertex,
+                             body.begin() + mb.first_vertex + mb.num_vertices);
+      std::sort(ids.begin(), ids.end());
+      ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+      for (const Index id : ids) {
+        if (o.thickness >= 0) cs->set_thickness(id, o.thickness);
+        if (!o.contacts) cs->set_body_contacts(id, false);
+      }
     }
     for (const TriMesh& m : out.collider_meshes) {
       const Index id = cs->add_collider(m.X, m.tris);

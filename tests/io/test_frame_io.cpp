@@ -134,6 +134,12 @@ TEST(FrameIo, PlyErrorsNameTheFileAndLine) {
                 .find("bad.ply:3: element 'vertex' has no x, y and z"),
             std::string::npos);
   EXPECT_NE(err("solid x\n").find("bad.ply:1: not a PLY file"), std::string::npos);
+  EXPECT_NE(err("\nply\nformat ascii 1.0\nend_header\n").find("bad.ply:1: not a PLY file"),
+            std::string::npos);
+  EXPECT_NE(err("ply\nformat ascii 1.0\nelement vertex 1\nproperty list uchar int x\n"
+                "property float y\nproperty float z\nend_header\n1 0 0 0\n")
+                .find("bad.ply:4: property 'x' must be a scalar, not a list"),
+            std::string::npos);
   EXPECT_NE(err("ply\nformat binary_little_endian 1.0\nend_header\n").find("binary PLY"),
             std::string::npos);
   // A list count larger than what the line holds.

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <random>
 #include <string>
 
 #include "vbd/core/error.hpp"
@@ -409,7 +410,48 @@ TEST(SceneFile, PerObjectContactKeys) {
 
   EXPECT_ERROR(one_object(R"(, "contact_thickness": -0.1)"), "objects[0].contact_thickness");
   EXPECT_ERROR(one_object(R"(, "contacts": 1)"), "objects[0].contacts");
-  // At most a quarter of the scene's extent (the box's diagonal, 2.45 m here).
-  EXPECT_ERROR(one_object(R"(, "contact_thickness": 0.9)"),
-               "objects[0].contact_thickness: 0.9 m, expected at most 0.25 of the scene's extent");
+  // At most an eighth of the scene's extent (the box's diagonal, 2.45 m here): half of
+  // contact.d_hat's cap, as a pair's distance is the sum of two thicknesses.
+  EXPECT_ERROR(one_object(R"(, "contact_thickness": 0.4)"),
+               "objects[0].contact_thickness: 0.4 m, expected at most 0.125 of the scene's extent");
+  EXPECT_EQ(error_of(one_object(R"(, "contact_thickness": 0.3)")), "");
+}
+
+// The per-object contact keys reach every connected piece of an object, and only its: an
+// object of two separate boxes (one mesh file) has two surface bodies, so the next object's
+// surface body is 2, not 1.
+TEST(SceneFile, PerObjectContactKeysCoverEveryPieceOfAnObject) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("vbd_test_scene_pieces_" + std::to_string(std::random_device{}()));
+  std::filesystem::create_directories(dir);
+  TetMesh two = make_tet_box(1, 1, 1, {{0.2, 0.2, 0.2}});
+  const TetMesh other = make_tet_box(1, 1, 1, {{0.2, 0.2, 0.2}}, {{0.5, 0.0, 0.0}});
+  const Index n = Index(two.X.size());
+  two.X.insert(two.X.end(), other.X.begin(), other.X.end());
+  for (auto t : other.tets) {
+    for (Index& v : t) v += n;
+    two.tets.push_back(t);
+  }
+  write_msh(dir / "two.msh", two);
+  for (const bool second_is_ghost : {false, true}) {
+    {
+      std::ofstream f(dir / "s.json");
+      f << R"({"contact": {"body_contact": true},
+               "objects": [{"shape": {"type": "tet_file", "path": "two.msh"}, "contacts": )"
+        << (second_is_ghost ? "true" : "false") << R"(},
+                           {"shape": {"type": "tet_box", "cells": [1, 1, 1], "size": [0.2, 0.2, 0.2]},
+                            "transform": {"translation": [0, 1, 0]}, "contacts": )"
+        << (second_is_ghost ? "false" : "true") << "}]}";
+    }
+    const auto s = build_scene<double>(read_scene(dir / "s.json"));
+    ASSERT_NE(s.contacts, nullptr);
+    const auto& bodies = s.model.bodies();
+    ASSERT_EQ(bodies.size(), 2U);
+    for (std::size_t b = 0; b < 2; ++b)
+      for (Index v = bodies[b].first_vertex; v < bodies[b].first_vertex + bodies[b].num_vertices; ++v)
+        EXPECT_EQ(s.contacts->body_contacts(s.contacts->surface_body(v)), (b == 1) != second_is_ghost)
+            << "object " << b << ", vertex " << v << (second_is_ghost ? " (second a ghost)" : "");
+    EXPECT_EQ(s.contacts->surface_body(bodies[1].first_vertex), 2);  // pieces 0 and 1 are object 0's
+  }
+  std::filesystem::remove_all(dir);
 }

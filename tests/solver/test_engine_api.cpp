@@ -444,6 +444,7 @@ TEST(ColliderMotion, DisabledBodyIsIgnored) {
     EXPECT_FALSE(cs->body_contacts(1));
     EXPECT_TRUE(cs->body_contacts(0));
     EXPECT_THROW(cs->set_body_contacts(-1, false), InvalidInput);
+    EXPECT_THROW(cs->set_body_contacts(1 << 30, false), InvalidInput);  // no such surface body
     s.set_contacts(cs, 1);
     std::vector<ContactInfo> list;
     for (int k = 0; k < 80; ++k) {

@@ -282,9 +282,21 @@ class ContactSet {
   void set_thickness(Index body, double thickness);
   /// A body with contacts disabled forms no pairs (with colliders, other bodies or itself)
   /// until enabled again: a ghost that passes through everything, e.g. while an engine
-  /// teleports it. Every body starts enabled. Takes effect at the next detection. Throws
-  /// InvalidInput for a negative body.
+  /// teleports it (enable it again once it is clear of what it overlaps: nothing pushes an
+  /// intersection apart). Every body starts enabled. Takes effect at the next detection.
+  /// `body` is a surface body, the id set_surface was given (collision_surface: one per
+  /// connected piece of the model, so a Model body of several pieces has several;
+  /// surface_body(v) gives a vertex's). The flags stay with the ids across set_surface.
+  /// Throws InvalidInput for a negative body or one above every vertex's.
   void set_body_contacts(Index body, bool enabled);
+  /// The surface body of model vertex v (the id set_surface was given). Throws InvalidInput
+  /// for a vertex outside [0, num_vertices()).
+  Index surface_body(Index v) const {
+    if (v < 0 || v >= m_nv)
+      throw InvalidInput("surface_body: vertex " + std::to_string(v) + " out of range [0, " +
+                         std::to_string(m_nv) + ")");
+    return m_body[std::size_t(v)];
+  }
   /// Whether `body` forms contacts (true unless set_body_contacts disabled it).
   bool body_contacts(Index body) const {
     return body >= 0 && (std::size_t(body) >= m_body_off.size() || !m_body_off[std::size_t(body)]);
@@ -702,6 +714,10 @@ void ContactSet<Real>::set_thickness(Index body, double thickness) {
 template <typename Real>
 void ContactSet<Real>::set_body_contacts(Index body, bool enabled) {
   if (body < 0) throw InvalidInput("set_body_contacts: body " + std::to_string(body) + ", expected >= 0");
+  // The ids are those of set_surface: none is above the vertex count.
+  if (body > m_nv)
+    throw InvalidInput("set_body_contacts: body " + std::to_string(body) + ", expected at most " +
+                       std::to_string(m_nv) + " (the surface's vertex count)");
   if (std::size_t(body) >= m_body_off.size()) {
     if (enabled) return;
     m_body_off.resize(std::size_t(body) + 1, 0);

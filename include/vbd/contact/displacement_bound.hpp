@@ -35,7 +35,8 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
   m_bound_x.assign(x.begin(), x.end());
   m_bound.assign(std::size_t(m_nv), std::numeric_limits<Real>::infinity());
   const Real cap = gamma * Real(r);
-  for (Index v : m_vd) m_bound[v] = cap;
+  // A body with contacts disabled forms no pair: nothing bounds its motion.
+  for (Index v : m_vd) m_bound[v] = body_contacts(m_vertex_owner[v]) ? cap : std::numeric_limits<Real>::infinity();
 
   // Search radius ρ_u ≤ r of every surface vertex: the distance to its nearest probe triangle
   // it can collide with (a real pair of u, so b_u ≤ γ ρ_u), r without one. A pair matters

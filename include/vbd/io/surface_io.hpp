@@ -99,7 +99,8 @@ FrameMesh parse_obj_frame(std::string_view content, std::string_view name);
 /// here (read_frame_mesh reads it). InvalidInput names `name`, the line and what was expected.
 FrameMesh parse_ply_frame(std::string_view content, std::string_view name);
 /// Reads a `.obj` or `.ply` frame file (by extension, any case). Binary PLY goes through
-/// load_surface_mesh without welding (assimp builds only; triangles, no lines).
+/// load_surface_mesh without welding (assimp builds only): triangles only, and, unlike the
+/// text formats, degenerate triangles and vertices no triangle uses are removed.
 FrameMesh read_frame_mesh(const std::filesystem::path& path);
 
 /// Writers. `x`: empty, or #V positions written instead of mesh.X (a frame of a simulation).
