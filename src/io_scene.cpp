@@ -10,7 +10,6 @@
 #include <initializer_list>
 #include <map>
 #include <numbers>
-#include <sstream>
 #include <utility>
 
 #include "vbd/core/error.hpp"
@@ -1019,20 +1018,16 @@ BuiltScene<Real> build_scene(const SceneDescription& d) {
       throw InvalidInput(prefixed(c.where, e));
     }
   }
-  // contact.d_hat and the objects' contact thicknesses small against the scene: at most
-  // MAX_D_HAT_FRACTION of its extent.
-  const double scene_extent = norm(ext_hi - ext_lo);
-  for (const SceneObject& o : d.objects) {
-    const double extent = scene_extent;
-    // A pair's distance is the sum of its two sides' thicknesses: each is held to half of
-    // d_hat's cap.
-    const double cap = 0.5 * MAX_D_HAT_FRACTION * extent;
-    if (o.thickness >= 0 && !(o.thickness <= cap))
+  // The objects' contact thicknesses small against the scene: each at most half of d_hat's
+  // cap (a pair's distance is the sum of its two sides' thicknesses).
+  const double thickness_cap = 0.5 * MAX_D_HAT_FRACTION * norm(ext_hi - ext_lo);
+  for (const SceneObject& o : d.objects)
+    if (o.thickness >= 0 && !(o.thickness <= thickness_cap))
       throw InvalidInput(o.where + ".contact_thickness: " + fmt_number(o.thickness) +
                          " m, expected at most " + fmt_number(0.5 * MAX_D_HAT_FRACTION) +
-                         " of the scene's extent (" + fmt_number(extent) + " m), i.e. <= " +
-                         fmt_number(cap) + " m");
-  }
+                         " of the scene's extent (" + fmt_number(norm(ext_hi - ext_lo)) +
+                         " m), i.e. <= " + fmt_number(thickness_cap) + " m");
+  // contact.d_hat small against the scene: at most MAX_D_HAT_FRACTION of its extent.
   if (d.contact_given) {
     const double extent = norm(ext_hi - ext_lo);
     if (!(cp.d_hat <= MAX_D_HAT_FRACTION * extent))
@@ -1065,7 +1060,7 @@ BuiltScene<Real> build_scene(const SceneDescription& d) {
     for (std::size_t i = 0; i < d.objects.size(); ++i) {
       const SceneObject& o = d.objects[i];
       if (o.thickness < 0 && o.contacts) continue;
-      const auto& mb = out.model.bodies()[i];
+      const auto& mb = out.model.bodies().at(i);  // one Model body per object
       std::vector<Index> ids(body.begin() + mb.first_vertex,
                              body.begin() + mb.first_vertex + mb.num_vertices);
       std::sort(ids.begin(), ids.end());
