@@ -19,6 +19,7 @@ option(VBD_BUILD_APPS "Build the command-line apps" ${VBD_TOP_LEVEL})
 option(VBD_BUILD_BENCHMARKS "Build the benchmarks" ${VBD_TOP_LEVEL})
 option(VBD_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
 option(VBD_BUILD_DOCS "The API reference target vbd_docs (doxygen)" OFF)
+option(VBD_SIMD_DISPATCH "x86-64 Linux with GCC: a second, AVX2 + FMA copy of the sweep, taken when the CPU has them" ON)
 option(VBD_NATIVE_ARCH "Compile for the build machine's CPU (-march=native): faster, not portable" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -69,6 +70,7 @@ configure_file(cmake/config.hpp.in ${PROJECT_BINARY_DIR}/generated/vbd/config.hp
 # and, for the programs only (not installed): vbd::png, PNG pictures through libpng (apps/png/).
 add_library(vbd
   src/parallel.cpp
+  src/simd.cpp
   src/coloring.cpp
   src/builders.cpp
   src/mesh.cpp

@@ -24,6 +24,7 @@
 #include "vbd/config.hpp"
 #include "vbd/core/parallel.hpp"
 #include "vbd/core/printable.hpp"
+#include "vbd/core/simd.hpp"
 #include "vbd/io/scene.hpp"
 #include "vbd/io/tet_io.hpp"
 #include "vbd/solver/solver.hpp"
@@ -342,6 +343,7 @@ int run_scene(const RunOptions& o) {
     j["precision"] = o.use_float ? "float" : "double";
     j["backend"] = o.backend;
     j["threads"] = max_threads();
+    if (o.backend == "cpu") j["simd"] = to_string(simd_level());  // the CPU solver's copy
     j["frames"] = o.frames;
     j["frames_done"] = frames_done;
     j["substeps"] = o.substeps;
@@ -520,9 +522,11 @@ int run_scene(const RunOptions& o) {
 
   std::printf("scene:          %s (%s)\n", printable(scene.name).c_str(),
               printable(scene.description).c_str());
+  // The CPU solver's instruction set (vbd/core/simd.hpp), or the device backend.
+  const std::string where = o.backend == "cpu" ? std::string(", simd ") + to_string(simd_level())
+                                               : ", backend " + o.backend;
   std::printf("solver:         %s, %d thread%s%s\n", solver_flags(o, solver.settings()).c_str(),
-              max_threads(), max_threads() == 1 ? "" : "s",
-              o.backend == "cpu" ? "" : (", backend " + o.backend).c_str());
+              max_threads(), max_threads() == 1 ? "" : "s", where.c_str());
   std::printf("vertices:       %d (%d fixed)\n", model.num_vertices(), fixed);
   std::printf("elements:       %zu (%s)\n", model.num_elements(), element_breakdown(model).c_str());
   if (scene.cloth) {

@@ -316,10 +316,13 @@ double agreement(std::span<const Vec3> xa, std::span<const Vec3> xb, std::span<c
   return scale > 0 ? d / scale : d;
 }
 
-// Lean sweep (A) vs the library (B) on the same model.
+// Lean sweep (A) vs the library (B) on the same model. Both at the generic instruction set
+// (vbd/core/simd.hpp): the lean sweep is compiled as generic code, and the pair measures the
+// library's feature overhead, not its AVX2 copy.
 template <typename... Es>
 Row lean_pair(const Options& o, const std::string& pair, const std::string& feature,
               std::shared_ptr<const Model<Real>> m) {
+  ScopedSimdLevel generic(SimdLevel::generic);
   auto lib = make_run(m, o.sweeps);
   LeanSweep<Es...> lean(*m);
   auto run_lean = [&] {

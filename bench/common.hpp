@@ -47,6 +47,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "vbd/core/simd.hpp"
 #include "vbd_cli/cli.hpp"
 
 namespace vbd::bench {
@@ -366,10 +367,13 @@ class CsvWriter {
   }
   // A comment line: "# " + text.
   void comment(const std::string& text) { line("# " + text); }
-  // The first comment lines of every benchmark CSV: "# <what ran>" and "# command: <command>".
+  // The first comment lines of every benchmark CSV: "# <what ran>", "# command: <command>" and
+  // the sweep's instruction set ("# simd: avx2 (supported: avx2)", vbd/core/simd.hpp).
   void header(const std::string& what, const std::string& command) {
     comment(what);
     comment("command: " + command);
+    comment(std::string("simd: ") + vbd::to_string(vbd::simd_level()) +
+            " (supported: " + vbd::to_string(vbd::supported_simd_level()) + ")");
   }
 
  private:

@@ -6,6 +6,7 @@
 #include "vbd/core/error.hpp"
 #include "vbd/core/parallel.hpp"
 #include "vbd/core/pose.hpp"
+#include "vbd/core/simd.hpp"
 #include "vbd/core/types.hpp"
 #include "vbd/energy/material.hpp"
 #include "vbd/energy/neo_hookean_tet.hpp"

@@ -240,6 +240,14 @@ struct ResidualF {
   }
 };
 
+// The squares of the rounding floor of the residual (kernel::residual_rounding_term).
+template <typename Real, typename View>
+struct RoundingFloorF {
+  View s;
+  double* out;
+  VBD_HD void operator()(Index i) const { out[i] = kernel::residual_rounding_term(s, i); }
+};
+
 template <typename Real>
 struct ForceScaleF {
   using Vec3 = Vec3T<Real>;
@@ -951,6 +959,11 @@ struct CudaSolver<Real>::Impl {
                                           force_scale)) {
       restore_step_start();
       return report;
+    }
+    // A residual at its rounding floor is not a stall (Solver::check_progress).
+    if (report.stalled) {
+      detail::launch(n(), detail::RoundingFloorF<Real, View>{view(), terms.data()});
+      if (report.initial_residual <= std::sqrt(total(n()))) report.stalled = false;
     }
     v_prev.copy_from(v_start);
     detail::launch(n(), detail::VelocityF<Real>{v.data(), x.data(), x_prev.data(), Real(1) / h});

@@ -1,8 +1,9 @@
 // The device backend (vbd::cuda::CudaSolver) against the CPU solver. Built against vbd::cuda_omp
 // (Thrust's OpenMP device system) in every CI run, and against vbd::cuda on a GPU machine
 // (scripts/gpu_check.sh). On the OpenMP system the two run the same functions in the same
-// order, so they must agree bit for bit; on a GPU the device's rounding differs (fused
-// multiply-adds), so there the bound is a relative 1e-12 in double over the few steps compared.
+// order (the CPU solver in its generic instruction set), so they must agree bit for bit; on a
+// GPU the device's rounding differs (fused multiply-adds), so there the bound is a relative
+// 1e-12 in double over the few steps compared.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -22,6 +23,12 @@ namespace {
 using namespace vbd;
 
 bool on_gpu() { return std::strcmp(cuda::device_system(), "cuda") == 0; }
+
+// The device backend's functions run as compiled, so the CPU solver they are held to runs its
+// generic copy too: the AVX2 copy (vbd/core/simd.hpp) rounds differently.
+struct GenericSimd : ::testing::Environment {
+  void SetUp() override { set_simd_level(SimdLevel::generic); }
+};
 
 // Largest |a − b| over max(1, |a|) component-wise, relative to the motion's scale.
 template <typename Real>
@@ -481,5 +488,6 @@ int main(int argc, char** argv) {
     std::printf("no device for the %s build: skipped\n", vbd::cuda::device_system());
     return 77;
   }
+  ::testing::AddGlobalTestEnvironment(new GenericSimd);
   return RUN_ALL_TESTS();
 }

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # `vbd run` under hostile conditions: SIGINT / SIGTERM mid-run, an --out folder with an
 # earlier run, an unwritable --summary-json, control characters in a scene, out-of-range
-# values. Usage: app_hostile.sh VBD_EXE WORK_DIR
+# values, a bad VBD_SIMD. Usage: app_hostile.sh VBD_EXE WORK_DIR
 set -u
 VBD=$1
 WORK=$2
@@ -140,6 +140,17 @@ endif()
 CMAKE
 cmake -DFILE="$WORK/esc_summary.json" -P "$WORK/read_json.cmake" >"$WORK/json.log" 2>&1 ||
   fail "summary JSON: $(cat "$WORK/json.log")"
+
+# 10. VBD_SIMD: a level that does not exist is refused by name; generic always runs, and the
+#     summary says which instruction set the sweep took.
+VBD_SIMD=avx9 "$VBD" run chain --frames 1 --quiet >"$WORK/simd.log" 2>&1
+rc=$?
+[ "$rc" = 1 ] || fail "VBD_SIMD=avx9: exit $rc ($(cat "$WORK/simd.log"))"
+grep -q "VBD_SIMD=avx9: expected generic or avx2" "$WORK/simd.log" ||
+  fail "VBD_SIMD=avx9: no clear message: $(cat "$WORK/simd.log")"
+VBD_SIMD=generic "$VBD" run chain --frames 2 --quiet --summary-json "$WORK/simd.json" \
+  >"$WORK/simd2.log" 2>&1 || fail "VBD_SIMD=generic: $(cat "$WORK/simd2.log")"
+grep -q '"simd": "generic"' "$WORK/simd.json" || fail "VBD_SIMD=generic: summary: $(cat "$WORK/simd.json")"
 
 [ "$fails" = 0 ] && echo "all app checks passed"
 exit "$fails"

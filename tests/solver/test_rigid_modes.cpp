@@ -409,13 +409,30 @@ TEST(StepReport, NearIncompressibleBeyondTheSweepsIsFlagged) {
   EXPECT_FALSE(soft.step(1.0 / 60.0).near_incompressible);
 }
 
+// A body at rest has only rounding in its residual, and the ratio of two rounding errors is
+// noise (above stall_ratio or below it by chance): the rounding floor keeps it from being
+// called stalled, at every instruction set, in double and float. The floor sits far below the
+// body's weight, so a body that does not fall under gravity is still flagged.
 TEST(StepReport, RestingBodyIsNotStalled) {
-  Solver<double> s(cube<double>(solid(1e6)));
-  s.settings().gravity = Vec3d::zero();
-  for (int k = 0; k < 3; ++k) {
-    const auto r = s.step(1.0 / 60.0);
-    ASSERT_TRUE(r.ok());
-    EXPECT_FALSE(r.stalled);
+  std::vector<SimdLevel> levels{SimdLevel::generic};
+  if (supported_simd_level() != SimdLevel::generic) levels.push_back(supported_simd_level());
+  for (const SimdLevel level : levels) {
+    ScopedSimdLevel scope(level);
+    Solver<double> s(cube<double>(solid(1e6)));
+    s.settings().gravity = Vec3d::zero();
+    Solver<float> sf(cube<float>(solid(1e6)));
+    sf.settings().gravity = Vec3d::zero();
+    for (int k = 0; k < 5; ++k) {
+      const auto r = s.step(1.0 / 60.0);
+      ASSERT_TRUE(r.ok());
+      EXPECT_FALSE(r.stalled) << to_string(level) << " step " << k;
+      EXPECT_LE(r.initial_residual, s.residual_rounding_floor());
+      const auto rf = sf.step(1.0 / 60.0);
+      ASSERT_TRUE(rf.ok());
+      EXPECT_FALSE(rf.stalled) << to_string(level) << " float, step " << k;
+    }
+    // 8 kg under gravity: 78 N against a floor of about 5e-10 N (docs/method.md §15).
+    EXPECT_LT(s.residual_rounding_floor(), 1e-6 * 8.0 * 9.81);
   }
 }
 

@@ -104,9 +104,15 @@ TEST(VertexKernel, ForcesAndBlocksAreTheDerivativesOfTheLocalObjective) {
 
 // The solver's sweep is the kernel's update in color order and nothing else: a loop written
 // against the public view alone, at the default settings (PSD projection, damping, planes with
-// friction, a pinned vertex), gives the same bits, with and without the line search.
+// friction, a pinned vertex), gives the same bits, with and without the line search, at each
+// instruction set the machine has (the loop run through the same dispatch, vbd/core/simd.hpp).
 TEST(VertexKernel, ALoopOverTheKernelReproducesTheSweep) {
-  for (const bool line_search : {false, true}) {
+  std::vector<SimdLevel> levels{SimdLevel::generic};
+  if (supported_simd_level() != SimdLevel::generic) levels.push_back(supported_simd_level());
+  for (std::size_t run = 0; run < 2 * levels.size(); ++run) {
+    const SimdLevel level = levels[run / 2];
+    const bool line_search = run % 2 == 1;
+    ScopedSimdLevel scope(level);
     SolverSettings set;
     set.line_search = line_search;
     set.rigid_correction = false;  // a step stage, not part of the sweep
@@ -120,19 +126,22 @@ TEST(VertexKernel, ALoopOverTheKernelReproducesTheSweep) {
     kernel::NoExtra none;
     int moved = 0;
     for (int c = 0; c < col.num_colors(); ++c)
-      for (const Index v : col.group(c)) {
-        if (view.constraint[v] == VertexConstraint::fixed) continue;
-        bool touching = false;
-        moved += kernel::update_vertex<true>(view, v, params, none, touching) ==
-                 kernel::UpdateOutcome::moved;
-      }
+      detail::run_simd(level, [&] {
+        for (const Index v : col.group(c)) {
+          if (view.constraint[v] == VertexConstraint::fixed) continue;
+          bool touching = false;
+          moved += kernel::update_vertex<true>(view, v, params, none, touching) ==
+                   kernel::UpdateOutcome::moved;
+        }
+      });
     EXPECT_GT(moved, 0);
     const auto& xa = a.positions();
     const auto& xb = b.positions();
     ASSERT_EQ(xa.size(), xb.size());
     for (std::size_t i = 0; i < xa.size(); ++i)
       for (int k = 0; k < 3; ++k)
-        ASSERT_EQ(xa[i][k], xb[i][k]) << "vertex " << i << " (line search " << line_search << ")";
+        ASSERT_EQ(xa[i][k], xb[i][k]) << "vertex " << i << " (line search " << line_search
+                                      << ", " << to_string(level) << ")";
   }
 }
 

@@ -166,8 +166,9 @@ struct StepReport {
   Index torn_elements = 0;           ///< membrane triangles torn at the end of the step
   Index split_vertices = 0;          ///< vertices added by splits (the model grew by this)
   /// The step ran but its residual did not fall: the final relative residual is above
-  /// SolverSettings::stall_ratio while the initial residual was significant (above the
-  /// rounding level of the step's forces). The state is kept (a warning, not a failure):
+  /// SolverSettings::stall_ratio while the initial residual was significant (above 1e-6 of the
+  /// step's force scale, and above the residual that rounding the positions alone makes,
+  /// Solver::residual_rounding_floor: a body at rest is not stalled). The state is kept (a warning, not a failure):
   /// the result is the initial guess plus whatever little the sweeps achieved, so the motion
   /// is not implicit Euler's. Only measured when the residual is (report_residual or a
   /// residual_tolerance).

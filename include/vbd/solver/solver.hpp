@@ -41,6 +41,7 @@
 
 #include "vbd/contact/contact_set.hpp"
 #include "vbd/core/parallel.hpp"
+#include "vbd/core/simd.hpp"
 #include "vbd/solver/coarse_space.hpp"
 #include "vbd/solver/model.hpp"
 #include "vbd/solver/queries.hpp"
@@ -198,7 +199,8 @@ class Solver {
 
   /// A solver at rest on a finalized model, shared read only (tearing makes a private copy):
   /// x = X, v = 0, the Model's constraints and planes. Throws InvalidInput for a null or not
-  /// finalized model; the settings are checked at each step (validate()).
+  /// finalized model, or a bad `VBD_SIMD` (vbd/core/simd.hpp); the settings are checked at each
+  /// step (validate()).
   explicit Solver(std::shared_ptr<const ModelType> model, const SolverSettings& settings = {});
   /// The same with a model of its own (moved in).
   explicit Solver(ModelType model, const SolverSettings& settings = {})
@@ -388,6 +390,10 @@ class Solver {
   /// ‖∇G(x)‖ at the current iterate over the free directions (fixed vertices left out, line /
   /// plane ones projected), N.
   double residual_norm() const;
+  /// The residual that rounding the positions alone makes, at the iterate:
+  /// sqrt(Σ_i kernel::residual_rounding_term), N. A residual at or below it carries no
+  /// information (the stall test, docs/method.md §15).
+  double residual_rounding_floor() const;
   /// Inertial target y of the current step.
   std::span<const Vec3> inertial_target() const { return m_y; }
   /// Step size of the current (or last) step.
@@ -527,6 +533,7 @@ Solver<Real, Elements>::Solver(std::shared_ptr<const ModelType> model, const Sol
     : m_model(std::move(model)), m_settings(settings) {
   if (!m_model) throw InvalidInput("Solver: null model");
   if (!m_model->finalized()) throw InvalidInput("Solver: call Model::finalize() first");
+  (void)simd_level();  // a bad VBD_SIMD is reported here, not in the first sweep
   const Index n = m_model->num_vertices();
   m_cons = m_model->constraints();
   m_axis = m_model->constraint_axes();
@@ -780,9 +787,12 @@ double Solver<Real, Elements>::chunked_sum(std::size_t n, F&& term) const {
   const std::size_t chunks = (n + GRAIN - 1) / GRAIN;
   m_chunk_scratch.assign(chunks, 0.0);
   double* out = m_chunk_scratch.data();
+  const SimdLevel level = simd_level();
   parallel_for(m_exec, n, GRAIN, [&](std::size_t b, std::size_t e) {
     double s = 0.0;
-    for (std::size_t k = b; k < e; ++k) s += term(k);
+    detail::run_simd(level, [&] {
+      for (std::size_t k = b; k < e; ++k) s += term(k);
+    });
     out[b / GRAIN] = s;
   });
   double total = 0.0;
@@ -1189,12 +1199,15 @@ bool Solver<Real, Elements>::update_vertex(Index i) {
   const auto p = update_params();
   detail::ChunkFlags flags;
   bool moved;
-  if (m_contacts)
-    moved = m_settings.psd_projection ? update_vertex_impl<true, true>(s, p, i, flags)
-                                      : update_vertex_impl<false, true>(s, p, i, flags);
-  else
-    moved = m_settings.psd_projection ? update_vertex_impl<true, false>(s, p, i, flags)
-                                      : update_vertex_impl<false, false>(s, p, i, flags);
+  // The instruction set of the sweep, so that this update is the sweep's (vbd/core/simd.hpp).
+  detail::run_simd(simd_level(), [&] {
+    if (m_contacts)
+      moved = m_settings.psd_projection ? update_vertex_impl<true, true>(s, p, i, flags)
+                                        : update_vertex_impl<false, true>(s, p, i, flags);
+    else
+      moved = m_settings.psd_projection ? update_vertex_impl<true, false>(s, p, i, flags)
+                                        : update_vertex_impl<false, false>(s, p, i, flags);
+  });
   m_flags.merge(flags);
   return moved;
 }
@@ -1325,6 +1338,8 @@ bool Solver<Real, Elements>::sweep_colors() {
   const View view = kernel_view();
   const auto params = update_params();
   const bool contacts = m_contacts != nullptr;
+  // One instruction set for the whole sweep, every chunk and thread (vbd/core/simd.hpp).
+  const SimdLevel level = simd_level();
   const std::size_t workers = std::size_t(std::max(1, m_exec.concurrency()));
   for (const auto& group : m_groups) {
     const Index* verts = group.data();
@@ -1337,17 +1352,19 @@ bool Solver<Real, Elements>::sweep_colors() {
     detail::ChunkFlags* slots = m_chunk_flags.data();
     parallel_for(m_exec, group.size(), grain, [&](std::size_t b, std::size_t e) {
       detail::ChunkFlags flags;
-      if (contacts) {
-        for (std::size_t k = b; k < e; ++k) {
-          if (project) update_vertex_impl<true, true>(view, params, verts[k], flags);
-          else update_vertex_impl<false, true>(view, params, verts[k], flags);
+      detail::run_simd(level, [&] {
+        if (contacts) {
+          for (std::size_t k = b; k < e; ++k) {
+            if (project) update_vertex_impl<true, true>(view, params, verts[k], flags);
+            else update_vertex_impl<false, true>(view, params, verts[k], flags);
+          }
+        } else {
+          for (std::size_t k = b; k < e; ++k) {
+            if (project) update_vertex_impl<true, false>(view, params, verts[k], flags);
+            else update_vertex_impl<false, false>(view, params, verts[k], flags);
+          }
         }
-      } else {
-        for (std::size_t k = b; k < e; ++k) {
-          if (project) update_vertex_impl<true, false>(view, params, verts[k], flags);
-          else update_vertex_impl<false, false>(view, params, verts[k], flags);
-        }
-      }
+      });
       slots[b / grain] = flags;
     });
     for (std::size_t c = 0; c < chunks; ++c) m_flags.merge(slots[c]);
@@ -1487,8 +1504,21 @@ void Solver<Real, Elements>::measure_initial_residual() {
 
 template <typename Real, typename Elements>
 bool Solver<Real, Elements>::check_progress() {
-  return detail::check_step_progress(m_report, m_settings, m_sweeps, m_num_free, m_flags.skipped,
-                                     m_force_scale);
+  if (!detail::check_step_progress(m_report, m_settings, m_sweeps, m_num_free, m_flags.skipped,
+                                   m_force_scale))
+    return false;
+  // A residual at its rounding floor has nothing left to remove: not a stall (a body at rest).
+  // One more pass, only in a step that looks stalled.
+  if (m_report.stalled && m_report.initial_residual <= residual_rounding_floor())
+    m_report.stalled = false;
+  return true;
+}
+
+template <typename Real, typename Elements>
+double Solver<Real, Elements>::residual_rounding_floor() const {
+  const View view = kernel_view();
+  return std::sqrt(chunked_sum(
+      m_x.size(), [&](std::size_t i) { return kernel::residual_rounding_term(view, Index(i)); }));
 }
 
 template <typename Real, typename Elements>

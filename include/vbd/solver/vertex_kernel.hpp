@@ -251,6 +251,31 @@ VBD_HD VBD_FORCE_INLINE bool accumulate_vertex(const SystemView<Real, E...>& s, 
   return accumulate_planes(s, i, f, H);
 }
 
+/// The square of the part of vertex i's residual ‖f_i‖ that rounding the positions alone can
+/// make: (ε ‖H_i‖_F ‖x_i‖_∞)², with ε the machine epsilon of Real (0 for a fixed vertex). The
+/// forces come from differences of positions of magnitude ‖x‖, each rounded to ε ‖x‖, and H_i
+/// turns a position error into a force error. Summed over the vertices it is the floor below
+/// which a step's residual says nothing (the stall test of docs/method.md §15).
+template <typename Real, typename... E>
+VBD_HD inline double residual_rounding_term(const SystemView<Real, E...>& s, Index i) {
+  using std::abs;
+  using std::sqrt;
+  if (s.constraint[i] == VertexConstraint::fixed) return 0.0;
+  Vec3T<Real> f;
+  Mat3T<Real> H;
+  accumulate_vertex<false>(s, i, f, H);
+  const Vec3T<Real>& x = s.x[i];
+  double xn = double(abs(x[0]));
+  if (double(abs(x[1])) > xn) xn = double(abs(x[1]));
+  if (double(abs(x[2])) > xn) xn = double(abs(x[2]));
+  const double eps = sizeof(Real) == sizeof(float) ? 1.1920928955078125e-07 : 2.220446049250313e-16;
+  double h2 = 0.0;  // ‖H_i‖_F² in double: in float it overflows for ‖H_i‖ above 1.8e19
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) h2 += double(H(r, c)) * double(H(r, c));
+  const double t = eps * sqrt(h2) * xn;
+  return t * t;
+}
+
 // ---- the block solve ------------------------------------------------------------------------
 
 /// d restricted to the vertex's subspace: its line, its plane, nothing (fixed) or all of R³.
