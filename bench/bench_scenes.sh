@@ -30,7 +30,9 @@ done
 [[ -x /usr/bin/time ]] || { echo "bench_scenes.sh: needs /usr/bin/time (Debian: apt-get install time)" >&2; exit 1; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-builtin=$("$vbd" run --help | awk '/^Scenes/{s=1; next} s && /^  [a-z_]+ /{print $1} s && /^$/{exit}')
+# awk reads the whole help (no early exit): an early exit would close the pipe on the program,
+# whose SIGPIPE fails the pipeline under pipefail, now and then, with no message.
+builtin=$("$vbd" run --help | awk '/^Scenes/{s=1; next} s == 1 && /^  [a-z_]+ /{print $1} s == 1 && /^$/{s=2}')
 {
   echo "# bench_scenes.sh: vbd run of every scene, $frames frames, $(date -u '+%Y-%m-%d %H:%M UTC'), load $(cut -d' ' -f1-3 /proc/loadavg), $(nproc) cores"
   echo "# command: bash bench/bench_scenes.sh $vbd --frames $frames --threads $threads --csv $csv"
