@@ -49,6 +49,7 @@ void apply_scene_file_state(SolverT& solver, const SceneFileState& state) {
   s.coarse_cells = state.settings.coarse_cells;
   s.coarse_correction_interval = state.settings.coarse_correction_interval;
   s.coarse_reassembly_interval = state.settings.coarse_reassembly_interval;
+  s.min_chunk_vertices = state.settings.min_chunk_vertices;
   std::vector<Vec3T<Real>> x, v;
   x.reserve(state.initial_positions.size());
   v.reserve(state.initial_velocities.size());

@@ -622,7 +622,7 @@ SceneDescription parse_scene(std::string_view json_text, std::string_view name,
                      "line_search", "line_search_max_halvings",
                      "chebyshev", "chebyshev_rho", "chebyshev_guard", "singular_epsilon",
                      "coarse_correction", "coarse_cells", "coarse_correction_interval",
-                     "coarse_reassembly_interval"});
+                     "coarse_reassembly_interval", "min_chunk_vertices"});
     auto& st = d.solver;
     st.iterations = int(sr.integer("iterations", st.iterations, 1, 1'000'000));
     st.residual_tolerance = sr.number("tolerance", st.residual_tolerance, 0, 1, false, true);
@@ -646,6 +646,8 @@ SceneDescription parse_scene(std::string_view json_text, std::string_view name,
         int(sr.integer("coarse_correction_interval", st.coarse_correction_interval, 0, 1'000'000));
     st.coarse_reassembly_interval =
         int(sr.integer("coarse_reassembly_interval", st.coarse_reassembly_interval, 1, 1'000'000));
+    st.min_chunk_vertices =
+        int(sr.integer("min_chunk_vertices", st.min_chunk_vertices, 1, 1'000'000'000));
     validate_settings(sr, st);
   }
 

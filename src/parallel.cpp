@@ -31,7 +31,7 @@ int Executor::concurrency() const {
   return 1;
 }
 
-void Executor::run(std::size_t count, Task task, void* ctx) const {
+void Executor::run(std::size_t count, Task task, void* ctx, bool balanced) const {
   if (count == 0) return;
   switch (m_kind) {
     case Kind::callback:
@@ -44,8 +44,13 @@ void Executor::run(std::size_t count, Task task, void* ctx) const {
 #if VBD_WITH_OPENMP
       if (count > 1 && omp_get_max_threads() > 1 && !omp_in_parallel()) {
         const long long nc = static_cast<long long>(count);
+        if (balanced) {
+#pragma omp parallel for schedule(dynamic, 1)
+          for (long long c = 0; c < nc; ++c) task(ctx, static_cast<std::size_t>(c));
+        } else {
 #pragma omp parallel for schedule(static)
-        for (long long c = 0; c < nc; ++c) task(ctx, static_cast<std::size_t>(c));
+          for (long long c = 0; c < nc; ++c) task(ctx, static_cast<std::size_t>(c));
+        }
         return;
       }
 #endif
@@ -64,7 +69,7 @@ struct Chunked {
 }  // namespace
 
 void parallel_for_chunks(const Executor& ex, std::size_t n, std::size_t grain, ChunkFn fn,
-                         void* ctx) {
+                         void* ctx, bool balanced) {
   if (n == 0) return;
   if (grain == 0) grain = 1;
   const std::size_t chunks = (n + grain - 1) / grain;
@@ -77,7 +82,7 @@ void parallel_for_chunks(const Executor& ex, std::size_t n, std::size_t grain, C
         const std::size_t e = b + c.grain < c.n ? b + c.grain : c.n;
         c.fn(c.ctx, b, e);
       },
-      &c);
+      &c, balanced);
 }
 
 int max_threads() {

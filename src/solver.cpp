@@ -58,6 +58,8 @@ void validate(const SolverSettings& s, const std::string& where) {
          "an integer >= 1");
   if (!(s.stall_ratio > 0.0 && s.stall_ratio <= 1.0))
     fail("stall_ratio", num(s.stall_ratio), "a value in (0, 1]");
+  if (s.min_chunk_vertices < 1)
+    fail("min_chunk_vertices", std::to_string(s.min_chunk_vertices), "an integer >= 1");
 }
 
 }  // namespace vbd

@@ -4,9 +4,11 @@
 //
 //   Buffer<T>        a device array; grows only when asked (counted: device_allocations())
 //   launch(n, f)     f(i) for i in [0, n), in parallel: thrust::for_each over a counting range
-//   ChunkedSum       Σ terms[k] in chunks of 1024 summed in order, the chunks summed in order on
-//                    the host: the CPU Solver's chunked_sum, so sums agree bit for bit
-//   Partials<T>      the same shape for any (term, merge)
+//   ChunkedSum       Σ terms[k] in chunks of vbd::reduction_grain(n) summed in order, the chunks
+//                    summed in order on the host: the CPU Solver's chunked_sum, so sums agree
+//                    bit for bit
+//   Partials<T>      the same shape for any (term, merge); chunks of 1024 unless told (the
+//                    rigid sums', RIGID_CHUNK)
 //   atomic_*         the few order-independent flags a launch raises (min and add of integers)
 //
 // On CUDA the launches do not wait (thrust::cuda::par_nosync): work queues on the default stream
@@ -26,6 +28,7 @@
 #include <thrust/system/cuda/execution_policy.h>
 #endif
 
+#include <algorithm>
 #include <atomic>
 #include <cstddef>
 #include <span>
@@ -33,6 +36,7 @@
 #include <vector>
 
 #include "vbd/core/macros.hpp"
+#include "vbd/core/parallel.hpp"
 #include "vbd/core/types.hpp"
 
 namespace vbd::cuda::detail {
@@ -131,7 +135,9 @@ VBD_HD inline void atomic_add(Flag* p, Flag v) {
 #endif
 }
 
-constexpr Index CHUNK = 1024;  // the CPU solver's chunked_sum grain
+// The rigid sums' grain (RIGID_CHUNK); the chunked sums take vbd::reduction_grain(n), which
+// is at most this.
+constexpr Index CHUNK = 1024;
 
 template <typename T, typename Term, typename Merge>
 struct ChunkReduceF {
@@ -139,9 +145,10 @@ struct ChunkReduceF {
   Merge merge;
   T init;
   Index n;
+  Index grain;
   T* out;
   VBD_HD void operator()(Index c) const {
-    const Index b = c * CHUNK, e = b + CHUNK < n ? b + CHUNK : n;
+    const Index b = c * grain, e = b + grain < n ? b + grain : n;
     T s = init;
     for (Index k = b; k < e; ++k) s = merge(s, term(k));
     out[c] = s;
@@ -153,19 +160,24 @@ template <typename T>
 class Partials {
  public:
   void reserve(std::size_t max_terms) {
-    const std::size_t chunks = (max_terms + CHUNK - 1) / CHUNK;
+    // reduction_grain gives at most 16 chunks below 16,384 terms, n / CHUNK from there on.
+    const std::size_t chunks = std::max<std::size_t>(16, (max_terms + CHUNK - 1) / CHUNK);
     m_dev.resize(chunks > 0 ? chunks : 1);
     m_host.resize(m_dev.size());
   }
   std::size_t bytes() const { return m_dev.bytes(); }
-  // merge over k in [0, n) of term(k): in chunks of CHUNK (each from init, in order), then the
-  // chunks in order on the host.
+  // merge over k in [0, n) of term(k): in chunks of `grain` (each from init, in order), then
+  // the chunks in order on the host.
   template <typename Term, typename Merge>
-  T reduce(Index n, const Term& term, const Merge& merge, T init) {
+  T reduce(Index n, const Term& term, const Merge& merge, T init, Index grain = CHUNK) {
     if (n <= 0) return init;
-    const Index chunks = (n + CHUNK - 1) / CHUNK;
-    if (std::size_t(chunks) > m_dev.size()) reserve(std::size_t(n));
-    launch(chunks, ChunkReduceF<T, Term, Merge>{term, merge, init, n, m_dev.data()});
+    if (grain < 1) grain = 1;
+    const Index chunks = (n + grain - 1) / grain;
+    if (std::size_t(chunks) > m_dev.size()) {
+      m_dev.resize(std::size_t(chunks));
+      m_host.resize(std::size_t(chunks));
+    }
+    launch(chunks, ChunkReduceF<T, Term, Merge>{term, merge, init, n, grain, m_dev.data()});
     m_dev.download(std::span<T>(m_host.data(), std::size_t(chunks)));
     T total = init;
     for (Index c = 0; c < chunks; ++c) total = merge(total, m_host[std::size_t(c)]);
@@ -195,7 +207,9 @@ class ChunkedSum {
  public:
   void reserve(std::size_t max_terms) { m_p.reserve(max_terms); }
   std::size_t bytes() const { return m_p.bytes(); }
-  double operator()(const double* terms, Index n) { return m_p.reduce(n, ReadDouble{terms}, Plus{}, 0.0); }
+  double operator()(const double* terms, Index n) {
+    return m_p.reduce(n, ReadDouble{terms}, Plus{}, 0.0, Index(vbd::reduction_grain(std::size_t(n))));
+  }
 
  private:
   Partials<double> m_p;

@@ -375,6 +375,18 @@ TEST(SceneFile, CoarseCorrectionKeys) {
                "solver.coarse_correction");
 }
 
+TEST(SceneFile, ChunkKey) {
+  const auto s = build_scene<double>(
+      parse_scene(one_object("", R"(, "solver": {"min_chunk_vertices": 8})"), "scene.json"));
+  EXPECT_EQ(s.settings.min_chunk_vertices, 8);
+  EXPECT_EQ(build_scene<double>(parse_scene(one_object(""), "scene.json")).settings.min_chunk_vertices,
+            SolverSettings{}.min_chunk_vertices);
+  EXPECT_ERROR(one_object("", R"(, "solver": {"min_chunk_vertices": 0})"),
+               "solver.min_chunk_vertices");
+  EXPECT_ERROR(one_object("", R"(, "solver": {"min_chunk_vertices": 2.5})"),
+               "solver.min_chunk_vertices");
+}
+
 TEST(SceneFile, BackendKeyIsOneOfTheSolvers) {
   EXPECT_EQ(parse_scene(one_object(""), "s.json").backend, "");
   EXPECT_EQ(parse_scene(one_object("", R"(, "backend": "cuda")"), "s.json").backend, "cuda");

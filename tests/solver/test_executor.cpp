@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <memory>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -39,8 +40,7 @@ struct ThreadPool {
 
 // Damped cloth over a damped tet box on a frictional ground, with Chebyshev: every loop the
 // sweep runs (colors, extrapolation, residuals, rigid correction of the free box). Large: the
-// box's colors hold several chunks of the sweep (at least 256 vertices each); small: for the
-// mesh contacts.
+// box's colors hold many chunks of the sweep; small: for the mesh contacts.
 Model<double> scene(bool large) {
   Model<double> m;
   ClothMaterial c;
@@ -67,11 +67,12 @@ struct Outcome {
   std::vector<double> residuals;
 };
 
-Outcome simulate(const Executor& ex, int threads, bool contacts) {
+Outcome simulate(const Executor& ex, int threads, bool contacts, int min_chunk = 16) {
   set_num_threads(threads);
   SolverSettings set;
   set.chebyshev = true;
   set.iterations = 10;
+  set.min_chunk_vertices = min_chunk;
   Solver<double> solver(scene(!contacts), set);
   solver.set_executor(ex);
   if (contacts) {
@@ -119,7 +120,8 @@ TEST(Executor, SerialOpenMPAndATaskSystemGiveTheSameBits) {
     std::size_t largest = 0;
     for (int c = 0; c < m.coloring().num_colors(); ++c)
       largest = std::max(largest, m.coloring().group(c).size());
-    ASSERT_GE(largest, 512u) << "no color splits into several chunks: the test would prove little";
+    ASSERT_LE(detail::sweep_grain(largest, 2, 16) * 4, largest)
+        << "no color splits into several chunks: the test would prove little";
   }
   for (const bool contacts : {false, true}) {
     const Outcome serial = simulate(Executor::serial(), 1, contacts);
@@ -163,4 +165,83 @@ TEST(Executor, BadCallbacksAreRefused) {
   EXPECT_THROW(Executor::callback(&ThreadPool::run, &pool, 0), InvalidInput);
   EXPECT_EQ(Executor::serial().concurrency(), 1);
   EXPECT_EQ(Executor::callback(&ThreadPool::run, &pool, 5).concurrency(), 5);
+}
+
+// SolverSettings::min_chunk_vertices only splits each color's sweep into more or fewer tasks:
+// from one vertex a chunk to a whole color a chunk, on OpenMP and on a task system, the bits and
+// counters are those of the serial sweep.
+TEST(Executor, ChunkSizeNeverChangesAResult) {
+  for (const bool contacts : {false, true}) {
+    const Outcome serial = simulate(Executor::serial(), 1, contacts);
+    for (const int min_chunk : {1, 5, 16, 1 << 30}) {
+      const std::string what = "min_chunk_vertices " + std::to_string(min_chunk);
+      expect_same(serial, simulate(Executor::openmp(), 2, contacts, min_chunk),
+                  (what + ", OpenMP, 2 threads").c_str());
+      ThreadPool pool;
+      const Executor tasks = Executor::callback(&ThreadPool::run, &pool, pool.workers);
+      expect_same(serial, simulate(tasks, 1, contacts, min_chunk),
+                  (what + ", task system, 3 workers").c_str());
+    }
+  }
+}
+
+// The split of one color (detail::sweep_grain): one chunk for one worker; otherwise chunks of at
+// least min_chunk vertices (when the color has that many), at most 8 per worker, at least one
+// per worker when the color is large enough, none empty.
+TEST(Executor, ColorSplit) {
+  EXPECT_EQ(detail::sweep_grain(1000, 1, 32), 1000u);
+  EXPECT_EQ(detail::sweep_grain(0, 2, 32), 1u);
+  for (const std::size_t workers : {2u, 3u, 4u, 16u})
+    for (const std::size_t min_chunk : {1u, 7u, 32u, 256u})
+      for (std::size_t n = 1; n < 3000; n += 1 + n / 7) {
+        const std::size_t g = detail::sweep_grain(n, workers, min_chunk);
+        ASSERT_GE(g, 1u);
+        const std::size_t chunks = (n + g - 1) / g;
+        const std::string at = "n " + std::to_string(n) + ", workers " + std::to_string(workers) +
+                               ", min " + std::to_string(min_chunk);
+        EXPECT_LE(chunks, 8 * workers) << at;
+        if (n >= min_chunk) {
+          EXPECT_GE(g, min_chunk) << at;
+        } else {
+          EXPECT_EQ(chunks, 1u) << at;
+        }
+        if (n >= 2 * min_chunk * workers) {
+          EXPECT_GE(chunks, workers) << at;
+        }
+      }
+}
+
+TEST(Executor, ChunkSettingIsChecked) {
+  Model<double> m;
+  m.add_cloth(make_cloth_grid(4, 4, 1.0, 1.0), ClothMaterial{});
+  m.finalize();
+  Solver<double> solver(std::move(m));
+  solver.settings().min_chunk_vertices = 0;
+  try {
+    solver.step(0.01);
+    FAIL() << "min_chunk_vertices = 0 was accepted";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("min_chunk_vertices = 0, expected an integer >= 1"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// The chunks of a sum (reduction_grain): one below 256 terms, at most 16 of at least 64 terms
+// up to 16,384, 1024 terms each from there on; a function of n alone.
+TEST(Executor, SumChunks) {
+  EXPECT_EQ(reduction_grain(0), 1u);
+  for (std::size_t n = 1; n < 200000; n += 1 + n / 5) {
+    const std::size_t g = reduction_grain(n);
+    const std::size_t chunks = (n + g - 1) / g;
+    const std::string at = "n " + std::to_string(n);
+    if (n < 256) {
+      EXPECT_EQ(chunks, 1u) << at;
+    } else if (n < 16384) {
+      EXPECT_LE(chunks, 16u) << at;
+      EXPECT_GE(g, 64u) << at;
+    } else {
+      EXPECT_EQ(g, 1024u) << at;
+    }
+  }
 }

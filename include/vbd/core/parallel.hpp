@@ -1,9 +1,9 @@
 /// \file
 /// The one place the library's parallel loops go through: an Executor runs a loop's chunks.
 ///
-/// A loop over [0, n) is split into chunks of `grain` items. The split depends on the loop alone
-/// (n and grain), never on the executor or the number of threads, and per-chunk partial results
-/// are combined in chunk order, so every executor gives the same bits. The executors:
+/// A loop over [0, n) is split into chunks of `grain` items. A sum's chunks depend on n alone
+/// (reduction_grain), never on the executor or the number of threads, and per-chunk partial
+/// results are combined in chunk order, so every executor gives the same bits. The executors:
 ///   Executor::openmp()    OpenMP threads (the default; serial in a build without OpenMP)
 ///   Executor::serial()    the calling thread, chunk after chunk
 ///   Executor::callback()  a host engine's task system: it is handed the number of chunks and a
@@ -50,8 +50,12 @@ class Executor {
   Kind kind() const { return m_kind; }
   /// Workers that run chunks at once: OpenMP's thread count, 1, or the callback's concurrency.
   int concurrency() const;
-  /// Runs task(ctx, k) for every k in [0, count) and returns when all are done.
-  void run(std::size_t count, Task task, void* ctx) const;
+  /// Runs task(ctx, k) for every k in [0, count) and returns when all are done. `balanced`:
+  /// the chunks may cost very different times (a color holding a cheap and a costly body), so
+  /// OpenMP hands them out one at a time to whichever thread is free, instead of in equal
+  /// contiguous shares; either way every chunk runs once, and no result depends on which
+  /// thread ran it.
+  void run(std::size_t count, Task task, void* ctx, bool balanced = false) const;
 
  private:
   Kind m_kind = Kind::openmp;
@@ -64,23 +68,39 @@ class Executor {
 using ChunkFn = void (*)(void* ctx, std::size_t begin, std::size_t end);
 /// Calls fn(ctx, begin, end) over [0, n) split in chunks of at most `grain` items, through ex.
 /// A grain of 0 counts as 1. Returns when every chunk is done.
+/// `balanced` as in Executor::run.
 void parallel_for_chunks(const Executor& ex, std::size_t n, std::size_t grain, ChunkFn fn,
-                         void* ctx);
+                         void* ctx, bool balanced = false);
 
 /// The same for a callable: body(begin, end) for each chunk, run concurrently on distinct
 /// chunks (so body must be safe to call from several threads at once); body is not copied.
+/// `balanced` as in Executor::run.
 template <typename Body>
-void parallel_for(const Executor& ex, std::size_t n, std::size_t grain, Body&& body) {
+void parallel_for(const Executor& ex, std::size_t n, std::size_t grain, Body&& body,
+                  bool balanced = false) {
   using B = std::remove_reference_t<Body>;
   parallel_for_chunks(
       ex, n, grain,
       [](void* ctx, std::size_t b, std::size_t e) { (*static_cast<B*>(ctx))(b, e); },
-      const_cast<void*>(static_cast<const void*>(&body)));
+      const_cast<void*>(static_cast<const void*>(&body)), balanced);
 }
 /// The same on OpenMP (code without an executor of its own).
 template <typename Body>
 void parallel_for(std::size_t n, std::size_t grain, Body&& body) {
   parallel_for(Executor(), n, grain, std::forward<Body>(body));
+}
+
+/// Items per chunk of a sum over n items: the solver's chunked sums (residual, energies) and
+/// the device backend's reductions of the same quantities. 1024 from 16,384 items on; from 256
+/// to 16,384, n/16 rounded up (at least 64), so that a small mesh's sums still split over the
+/// threads; below 256 one chunk (a parallel loop would cost more than such a sum). It depends
+/// on n alone: the same chunks, so the same bits, for every executor and thread count.
+constexpr std::size_t reduction_grain(std::size_t n) {
+  constexpr std::size_t big = 1024, parts = 16, least = 64, serial_below = 256;
+  if (n >= big * parts) return big;
+  if (n < serial_below) return n > 0 ? n : 1;
+  const std::size_t g = (n + parts - 1) / parts;
+  return g < least ? least : g;
 }
 
 /// Number of worker threads OpenMP uses (1 without OpenMP).

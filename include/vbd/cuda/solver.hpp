@@ -9,8 +9,8 @@
 /// The step is the CPU Solver's (solver.hpp), stage by stage, and every per-vertex and
 /// per-element computation is the same function: the sweep launches kernel::update_vertex
 /// (vertex_kernel.hpp) once per color, one thread per vertex; the rigid-mode correction runs
-/// rigid_correct_body, one thread per free body; sums are taken in the CPU solver's chunks of
-/// 1024 terms, combined in chunk order. So on Thrust's OpenMP system (the library built by a
+/// rigid_correct_body, one thread per free body; sums are taken in the CPU solver's chunks
+/// (vbd::reduction_grain(n) terms; 1024 for the rigid sums), combined in chunk order. So on Thrust's OpenMP system (the library built by a
 /// host compiler, as in CI) the results are the CPU solver's bit for bit, and on a GPU they differ
 /// by the device's rounding (fused multiply-adds) only.
 ///

@@ -116,6 +116,13 @@ struct SolverSettings {
   /// above this ratio (the sweeps removed almost nothing: a stiff free body that does not
   /// move ends at about 1). In (0, 1].
   double stall_ratio = 0.99;
+
+  /// Fewest vertices in one chunk of a color's sweep when several threads share the color
+  /// (>= 1; a color's last chunk, or a smaller color, holds fewer). Each chunk is one task:
+  /// smaller chunks let a small mesh (a color of a few dozen vertices) use every thread, at the
+  /// cost of one task and one synchronisation per chunk. With one thread a color is one
+  /// chunk. Never changes a result.
+  int min_chunk_vertices = 16;
 };
 
 /// Throws InvalidInput naming the first setting out of its range (and what was expected):
@@ -124,7 +131,8 @@ struct SolverSettings {
 /// line_search_max_halvings in [0, 64], chebyshev_rho in (0, 1), singular_epsilon in
 /// [0, 1e-2], stall_ratio in (0, 1], rigid_correction_interval >= 0,
 /// rigid_correction_iterations in [0, 100], coarse_cells in [1, 16],
-/// coarse_correction_interval >= 0, coarse_reassembly_interval >= 1. Solver::begin_step calls it, so a setting changed
+/// coarse_correction_interval >= 0, coarse_reassembly_interval >= 1, min_chunk_vertices >= 1.
+/// Solver::begin_step calls it, so a setting changed
 /// between steps is checked too. `where` prefixes the message (e.g. a scene file's key path).
 void validate(const SolverSettings& s, const std::string& where = "SolverSettings");
 

@@ -61,6 +61,18 @@ struct alignas(64) ChunkFlags {
   bool clamped = false;                                  // a vertex was clamped to the bound
 };
 
+/// Vertices per chunk of a color of n vertices swept by `workers` threads, chunks of at least
+/// `min_chunk` vertices (SolverSettings::min_chunk_vertices). One thread: the color is one
+/// chunk. Otherwise at most 8 chunks a worker, handed out to the threads one at a time (a
+/// balanced loop, parallel.hpp): a color can hold a cheap body's vertices and a costly one's.
+/// Chunks only split the work: a vertex's update is the same whatever the chunking.
+inline std::size_t sweep_grain(std::size_t n, std::size_t workers, std::size_t min_chunk) {
+  if (n == 0) return 1;
+  if (workers <= 1) return n;
+  const std::size_t chunks = std::min(8 * workers, std::max<std::size_t>(1, n / min_chunk));
+  return (n + chunks - 1) / chunks;
+}
+
 /// The step context: the flags and counters of the current step (merged from the chunks).
 struct StepFlags {
   Index bad_vertex = std::numeric_limits<Index>::max();
@@ -782,8 +794,9 @@ void Solver<Real, Elements>::restore_state(const State& s) {
 template <typename Real, typename Elements>
 template <typename F>
 double Solver<Real, Elements>::chunked_sum(std::size_t n, F&& term) const {
-  // Fixed chunks summed in chunk order: the same bits for any thread count.
-  constexpr std::size_t GRAIN = 1024;
+  // Chunks fixed by n (reduction_grain) summed in chunk order: the same bits for any thread
+  // count.
+  const std::size_t GRAIN = reduction_grain(n);
   const std::size_t chunks = (n + GRAIN - 1) / GRAIN;
   m_chunk_scratch.assign(chunks, 0.0);
   double* out = m_chunk_scratch.data();
@@ -1341,12 +1354,10 @@ bool Solver<Real, Elements>::sweep_colors() {
   // One instruction set for the whole sweep, every chunk and thread (vbd/core/simd.hpp).
   const SimdLevel level = simd_level();
   const std::size_t workers = std::size_t(std::max(1, m_exec.concurrency()));
+  const std::size_t min_chunk = std::size_t(std::max(1, m_settings.min_chunk_vertices));
   for (const auto& group : m_groups) {
     const Index* verts = group.data();
-    // Chunks only split the work: each vertex's update is the same whatever the chunking.
-    // At least 256 vertices a chunk: below that a parallel region costs more than it saves
-    // (and far more when the cores are shared with other processes).
-    const std::size_t grain = std::max<std::size_t>(256, group.size() / (8 * workers));
+    const std::size_t grain = detail::sweep_grain(group.size(), workers, min_chunk);
     const std::size_t chunks = (group.size() + grain - 1) / grain;
     if (m_chunk_flags.size() < chunks) m_chunk_flags.resize(chunks);
     detail::ChunkFlags* slots = m_chunk_flags.data();
@@ -1366,7 +1377,7 @@ bool Solver<Real, Elements>::sweep_colors() {
         }
       });
       slots[b / grain] = flags;
-    });
+    }, /*balanced=*/true);
     for (std::size_t c = 0; c < chunks; ++c) m_flags.merge(slots[c]);
     if (m_contacts) m_contacts->snapshot(m_x, group);  // publish this color's positions
     if (m_flags.bad_vertex != std::numeric_limits<Index>::max()) {
@@ -1391,7 +1402,7 @@ void Solver<Real, Elements>::accelerate() {
     if (m_settings.chebyshev_guard) m_cheb_xbar = m_x;
     const Real w = Real(m_omega);
     const auto& cons = m_cons;
-    constexpr std::size_t GRAIN = 1024;
+    const std::size_t GRAIN = reduction_grain(m_x.size());
     const std::size_t chunks = (m_x.size() + GRAIN - 1) / GRAIN;
     if (m_chunk_flags.size() < chunks) m_chunk_flags.resize(chunks);
     detail::ChunkFlags* slots = m_chunk_flags.data();
