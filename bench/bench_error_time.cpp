@@ -31,7 +31,9 @@
 // and with substeps a different time discretization), so its error against x* does not go
 // to 0: it measures how far its step lands from the implicit Euler step; newton
 // (NewtonReference limited to k iterations: sparse LDLT with a fresh factorization each
-// iteration, Armijo line search; serial Eigen, double).
+// iteration, Armijo line search; serial Eigen, double); newton_tuned (TunedNewton, the same
+// iteration with the pattern and the symbolic factorization built once per model, untimed,
+// and a numeric refactorization per iteration).
 //
 //   bench_error_time [--scenes a,b,...] [--quick] [--out DIR] [--threads N] [--reps N]
 //                    [--max-sweeps N] [--newton-max N] [--rhos 0.9,0.95,0.99]
@@ -56,6 +58,7 @@
 #include "vbd/reference/ablations.hpp"
 #include "vbd/reference/error.hpp"
 #include "vbd/reference/newton.hpp"
+#include "vbd/reference/newton_tuned.hpp"
 #include "vbd/reference/xpbd.hpp"
 #include "vbd/vbd.hpp"
 #include "vbd_png/png.hpp"
@@ -587,6 +590,47 @@ Curve measure_newton(const Scene& sc, const StartState& st, Reference& ref, cons
   return c;
 }
 
+// TunedNewton (reference/newton_tuned.hpp) limited to k iterations: the pattern, its ordering
+// and symbolic factorization are built once per model, outside the timing, as a simulation
+// does once for all its steps; each iteration refactorizes numerically only.
+Curve measure_newton_tuned(const Scene& sc, const StartState& st, Reference& ref,
+                           const Options& o) {
+  SolverSettings set;
+  set.gravity = sc.gravity;
+  set.initialization = Initialization::inertia;
+  set.report_residual = false;
+  Solver<double> s(sc.model_d, set);
+  TunedNewton<double> tuned(s.model());
+  Curve c{"newton_tuned", "double", {}};
+  for (int k : sweep_grid(o.newton_max)) {
+    NewtonSettings ns;
+    ns.max_iterations = k;
+    ns.tolerance = 0.0;
+    std::vector<double> times;
+    NewtonResult<double> r;
+    for (int rep = 0; rep < o.reps; ++rep) {
+      restore(s, sc, st);
+      const auto t0 = Clock::now();
+      s.begin_step(sc.h);
+      r = tuned.solve(s.inertial_target(), sc.h, s.positions(), ns);
+      s.set_iterate(r.x);
+      s.end_step();
+      times.push_back(bench::ms_since(t0));
+      if (times.back() > 1e3 * o.rep_limit_s) break;
+    }
+    Point p;
+    p.k = r.iterations;
+    p.t_median_ms = median(times);
+    p.t_min_ms = minimum(times);
+    p.reps = int(times.size());
+    p.err = measure_step_error(*ref.solver, std::span<const Vec3d>(s.positions()), ref.x_star,
+                               ref.x_init);
+    c.points.push_back(p);
+    if (r.iterations < k) break;  // stalled: more iterations change nothing
+  }
+  return c;
+}
+
 // First measured point reaching the tolerance (by relative position error).
 const Point* first_below(const Curve& c, double tol) {
   for (const Point& p : c.points)
@@ -685,6 +729,8 @@ int main(int argc, char** argv) {
       note(res.curves.back());
       res.curves.push_back(measure_newton(sc, st, ref, o));
       note(res.curves.back());
+      res.curves.push_back(measure_newton_tuned(sc, st, ref, o));
+      note(res.curves.back());
       // Curves without a single point (a configuration that failed at k = 1) are dropped.
       std::erase_if(res.curves, [](const Curve& c) { return c.points.empty(); });
 
@@ -773,25 +819,29 @@ int main(int argc, char** argv) {
       }
       std::printf("\n");
     }
-  // Where VBD loses: best VBD configuration against Newton per tolerance.
-  std::printf("\nBest VBD configuration against Newton (ratio = VBD time / Newton time):\n\n");
+  // Where VBD loses: best VBD configuration against the faster Newton per tolerance.
+  std::printf("\nBest VBD configuration against the faster Newton (newton or newton_tuned; "
+              "ratio = VBD time / Newton time):\n\n");
+  auto is_newton = [](const Curve& c) { return c.config.rfind("newton", 0) == 0; };
   for (const SceneResult& r : results) {
-    const Curve* newton = nullptr;
-    for (const Curve& c : r.curves)
-      if (c.config == "newton") newton = &c;
     for (double tol : TOLS) {
       const Point* best = nullptr;
       const Curve* best_c = nullptr;
+      const Point* np = nullptr;
+      const Curve* np_c = nullptr;
       for (const Curve& c : r.curves) {
-        if (c.config == "newton") continue;
         const Point* p = first_below(c, tol);
-        if (p && (!best || p->t_median_ms < best->t_median_ms)) best = p, best_c = &c;
+        if (!p) continue;
+        if (is_newton(c)) {
+          if (!np || p->t_median_ms < np->t_median_ms) np = p, np_c = &c;
+        } else if (!best || p->t_median_ms < best->t_median_ms) {
+          best = p, best_c = &c;
+        }
       }
-      const Point* np = newton ? first_below(*newton, tol) : nullptr;
       std::string line = "- " + r.name + ", " + fmt("%g", tol) + ": ";
       if (best) line += best_c->config + " " + fmt("%.3g", best->t_median_ms) + " ms";
       else line += "no VBD configuration within " + std::to_string(o.max_sweeps) + " sweeps";
-      if (np) line += ", newton " + fmt("%.3g", np->t_median_ms) + " ms";
+      if (np) line += ", " + np_c->config + " " + fmt("%.3g", np->t_median_ms) + " ms";
       else line += ", newton not reached";
       if (best && np) line += " (ratio " + fmt("%.2f", best->t_median_ms / np->t_median_ms) + ")";
       std::printf("%s\n", line.c_str());

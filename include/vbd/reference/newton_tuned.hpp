@@ -1,0 +1,374 @@
+/// \file
+/// A tuned Newton solver for the G of one implicit Euler step (docs/method.md §1, §11): the
+/// opponent of the run-time-against-error benchmark.
+///
+/// NewtonReference (newton.hpp) is written to be obviously right: each iteration collects the
+/// Hessian as a list of 3×3 blocks, sorts it into a new sparse matrix and factorizes from
+/// scratch, ordering included. TunedNewton solves the same problem the way a production
+/// Newton solver does:
+///   - the sparsity pattern of the reduced Hessian (lower triangle, free directions only) is
+///     built once per model, with, for every element, the position in the matrix's value array
+///     of each entry of its Hessian;
+///   - the fill-reducing ordering and the symbolic factorization (Eigen SimplicialLDLT,
+///     approximate minimum degree) are computed once, in the constructor;
+///   - each iteration writes the values in place (no triplets, no sort) and refactorizes
+///     numerically only (Eigen's factorize still copies the matrix into its ordering), and the
+///     gradient is assembled once per accepted step, the Hessian once per iteration.
+/// The iteration is NewtonReference's: the exact Hessian first, the per-element PSD-projected
+/// one when that gives no descent direction, then a diagonal shift; an Armijo line search on G.
+/// So both reach the same minimizer; the tests check that they agree.
+///
+/// Covers what NewtonReference covers (every element type, inertia, fixed / line / plane
+/// vertices, plane contacts) and refuses what it refuses (Rayleigh damping, friction). The
+/// model's constraints are used; a Solver's run-time constraints are not seen.
+#pragma once
+
+#include <Eigen/Dense>
+#include <Eigen/Sparse>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <span>
+#include <tuple>
+#include <utility>
+#include <vector>
+
+#include "vbd/reference/newton.hpp"
+
+namespace vbd {
+
+/// Newton's method on G with the symbolic analysis done once per model (see the top of this
+/// file). Build it once for a model and call solve() for each step.
+template <typename Real, typename Elements = ElementTypes<Real>>
+class TunedNewton {
+ public:
+  using Vec3 = Vec3T<Real>;  ///< position vector of the model's scalar type
+
+  /// Builds the pattern and the symbolic factorization for `model` (kept by reference: it
+  /// must outlive this object). Throws InvalidInput for an element with Rayleigh damping
+  /// (k_d ≠ 0) or a plane with friction (mu_c > 0), as NewtonReference does.
+  explicit TunedNewton(const Model<Real, Elements>& model) : m_model(model), m_dofs(model) {
+    bool damped = false;
+    std::apply([&](const auto&... b) { ((damped = damped || any_damped(b)), ...); },
+               model.blocks());
+    if (damped)
+      throw InvalidInput("TunedNewton: Rayleigh damping is not a gradient of G; use k_d = 0");
+    for (const auto& p : model.planes())
+      if (p.mu_c > Real(0))
+        throw InvalidInput("TunedNewton: friction is not supported; use mu_c = 0");
+    build_pattern();
+  }
+
+  /// Number of free directions (rows of the reduced Hessian).
+  int num_dofs() const { return m_dofs.num_dofs; }
+  /// Stored entries of the reduced Hessian's lower triangle.
+  std::size_t nonzeros() const { return std::size_t(m_H.nonZeros()); }
+
+  /// G(x) for the inertial target y and step size h, in double.
+  double objective(std::span<const Vec3> y, double h, std::span<const Vec3> x) const {
+    double g = 0.0;
+    const double inv_h2 = 1.0 / (h * h);
+    for (Index i = 0; i < m_model.num_vertices(); ++i) {
+      if (m_dofs.count[i] > 0)
+        g += 0.5 * inv_h2 * double(m_model.masses()[i]) * double(squared_norm(x[i] - y[i]));
+      for (const auto& p : m_model.planes()) {
+        const double d = double(dot(p.point - x[i], p.normal));
+        if (d > 0) g += 0.5 * double(p.k_c) * d * d;
+      }
+    }
+    return g + double(m_model.elastic_energy(x));
+  }
+
+  /// Minimizes G for the inertial target y (#V, m) and step size h > 0 (s) from x_init (#V),
+  /// with NewtonReference::solve's stopping rules: ‖∇G‖ <= tolerance · max(‖∇G(x_init)‖,
+  /// scale).
+  NewtonResult<Real> solve(std::span<const Vec3> y, double h, std::span<const Vec3> x_init,
+                           const NewtonSettings& s = {}, double scale = 0.0) {
+    NewtonResult<Real> out;
+    m_x.assign(x_init.begin(), x_init.end());
+    m_xn.resize(m_x.size());
+    assemble(y, h, m_x, -1, true);
+    out.initial_gradient = m_g.norm();
+    const double ref = std::max(out.initial_gradient, scale);
+    double G = objective(y, h, m_x);
+    for (int it = 0; it < s.max_iterations; ++it) {
+      const double gnorm = m_g.norm();
+      if (gnorm <= s.tolerance * ref || gnorm == 0.0) {
+        out.converged = true;
+        break;
+      }
+      bool found = false;
+      for (int mode = 0; mode < 3 && !found; ++mode) {
+        // mode 0: exact Hessian; 1: per-element PSD projection; 2: projection and a shift.
+        if (mode <= 1) assemble(y, h, m_x, mode, false);
+        if (mode == 2) {
+          double dmax = 0.0;
+          for (const int k : m_diag_slot) dmax = std::max(dmax, std::abs(m_H.valuePtr()[k]));
+          for (const int k : m_diag_slot) m_H.valuePtr()[k] += 1e-3 * dmax;
+        }
+        m_ldlt.factorize(m_H);
+        if (m_ldlt.info() != Eigen::Success) continue;
+        m_dir = m_ldlt.solve(-m_g);
+        if (m_ldlt.info() != Eigen::Success || !m_dir.allFinite()) continue;
+        found = m_g.dot(m_dir) < 0;
+      }
+      if (!found) m_dir = -m_g;
+      // Backtracking (Armijo) on G; below G's resolution in double, ‖∇G‖ decides.
+      double alpha = 1.0;
+      bool accepted = false;
+      for (int ls = 0; ls < s.max_line_search; ++ls, alpha *= 0.5) {
+        apply(alpha);
+        const double Gn = objective(y, h, m_xn);
+        const double predicted = alpha * m_g.dot(m_dir);
+        if (std::abs(predicted) > 1e-10 * std::max(1.0, std::abs(G))) {
+          if (Gn <= G + 1e-4 * predicted) {
+            accepted = true;
+            G = Gn;
+            break;
+          }
+        } else if (gradient_norm(y, h, m_xn) < gnorm) {
+          accepted = true;
+          G = Gn;
+          break;
+        }
+      }
+      out.iterations = it + 1;
+      if (!accepted) break;  // no progress possible in double precision
+      m_x.swap(m_xn);
+      assemble(y, h, m_x, -1, true);
+    }
+    out.gradient = m_g.norm();
+    out.converged = out.converged || out.gradient <= s.tolerance * ref;
+    out.objective = G;
+    out.x = m_x;
+    return out;
+  }
+
+ private:
+  template <typename B>
+  static bool any_damped(const B& b) {
+    for (const auto& e : b.elements)
+      if (e.k_d != 0) return true;
+    return false;
+  }
+
+  // Value slots of one block type: for element k, vertex pair (p, q) and entry (a, c) of the
+  // reduced block, slots[((k·N + p)·N + q)·9 + 3a + c] is the index into m_H's values, or -1
+  // (an upper-triangle entry, or a fixed direction).
+  struct Slots {
+    std::vector<int> slots;
+  };
+  using Blocks = typename Model<Real, Elements>::Blocks;
+  static constexpr std::size_t NB = std::tuple_size_v<Blocks>;
+
+  // f(block, its slots) for each element type of the model.
+  template <typename F, std::size_t... I>
+  void for_blocks(F&& f, std::index_sequence<I...>) {
+    (f(std::get<I>(m_model.blocks()), m_slots[I]), ...);
+  }
+  template <typename F>
+  void for_blocks(F&& f) {
+    for_blocks(f, std::make_index_sequence<NB>{});
+  }
+
+  // Column-major index of entry (r, c), r >= c, in m_H; -1 when absent.
+  int find_slot(int r, int c) const {
+    const int* outer = m_H.outerIndexPtr();
+    const int* inner = m_H.innerIndexPtr();
+    const int* b = inner + outer[c];
+    const int* e = inner + outer[c + 1];
+    const int* it = std::lower_bound(b, e, r);
+    return (it != e && *it == r) ? int(it - inner) : -1;
+  }
+
+  void build_pattern() {
+    const Index n = m_model.num_vertices();
+    const int nd = m_dofs.num_dofs;
+    // Coupled vertex pairs: the vertex graph of the elements, plus each vertex with itself.
+    std::vector<std::vector<Index>> adj(static_cast<std::size_t>(n));
+    for (Index i = 0; i < n; ++i) adj[std::size_t(i)].push_back(i);
+    std::apply(
+        [&](const auto&... b) {
+          (
+              [&](const auto& blk) {
+                using E = typename std::remove_cvref_t<decltype(blk)>::Type;
+                for (const auto& e : blk.elements)
+                  for (int p = 0; p < E::VERTICES; ++p)
+                    for (int q = 0; q < E::VERTICES; ++q)
+                      if (p != q) adj[std::size_t(e.v[p])].push_back(e.v[q]);
+              }(b),
+              ...);
+        },
+        m_model.blocks());
+    std::vector<Eigen::Triplet<double>> trip;
+    for (Index i = 0; i < n; ++i) {
+      auto& a = adj[std::size_t(i)];
+      std::sort(a.begin(), a.end());
+      a.erase(std::unique(a.begin(), a.end()), a.end());
+      const int ki = m_dofs.count[i];
+      for (const Index j : a) {
+        const int kj = m_dofs.count[j];
+        for (int r = 0; r < ki; ++r)
+          for (int c = 0; c < kj; ++c) {
+            const int R = m_dofs.first[i] + r, C = m_dofs.first[j] + c;
+            if (R >= C) trip.emplace_back(R, C, 0.0);
+          }
+      }
+    }
+    m_H.resize(nd, nd);
+    m_H.setFromTriplets(trip.begin(), trip.end());
+    m_H.makeCompressed();
+    // Slots of the vertex blocks (inertia, planes) and of every element's blocks.
+    m_vertex_slot.assign(std::size_t(n) * 9, -1);
+    for (Index i = 0; i < n; ++i)
+      for (int r = 0; r < m_dofs.count[i]; ++r)
+        for (int c = 0; c <= r; ++c)
+          m_vertex_slot[std::size_t(i) * 9 + 3 * r + c] =
+              find_slot(m_dofs.first[i] + r, m_dofs.first[i] + c);
+    m_diag_slot.clear();
+    for (int d = 0; d < nd; ++d) m_diag_slot.push_back(find_slot(d, d));
+    for_blocks([&](const auto& b, Slots& s) { fill_slots(b, s); });
+    if (nd > 0) m_ldlt.analyzePattern(m_H);  // nothing to order without a free direction
+    m_g.resize(nd);
+  }
+
+  template <typename B>
+  void fill_slots(const B& blk, Slots& s) {
+    using E = typename B::Type;
+    constexpr int N = E::VERTICES;
+    s.slots.assign(blk.elements.size() * N * N * 9, -1);
+    for (std::size_t k = 0; k < blk.elements.size(); ++k) {
+      const auto& e = blk.elements[k];
+      for (int p = 0; p < N; ++p)
+        for (int q = 0; q < N; ++q) {
+          const Index i = e.v[p], j = e.v[q];
+          for (int a = 0; a < m_dofs.count[i]; ++a)
+            for (int c = 0; c < m_dofs.count[j]; ++c) {
+              const int R = m_dofs.first[i] + a, C = m_dofs.first[j] + c;
+              if (R >= C) s.slots[((k * N + p) * N + q) * 9 + 3 * a + c] = find_slot(R, C);
+            }
+        }
+    }
+  }
+
+  // The reduced 3×3 block B_iᵀ M B_j of vertices i, j (the first count[i] × count[j] entries).
+  Eigen::Matrix3d reduce(Index i, Index j, const Eigen::Matrix3d& M) const {
+    if (m_dofs.count[i] == 3 && m_dofs.count[j] == 3) return M;  // basis = identity
+    return m_dofs.basis[i].transpose() * M * m_dofs.basis[j];
+  }
+
+  // With `gradient`, the gradient (m_g, reduced); for mode 0 (exact) or 1 (projected), the
+  // Hessian's values.
+  void assemble(std::span<const Vec3> y, double h, std::span<const Vec3> x, int mode,
+                bool gradient) {
+    const Index n = m_model.num_vertices();
+    const bool hessian = mode >= 0;
+    if (gradient) m_gv.assign(std::size_t(n), Eigen::Vector3d::Zero());
+    if (hessian) std::fill(m_H.valuePtr(), m_H.valuePtr() + m_H.nonZeros(), 0.0);
+    const double inv_h2 = 1.0 / (h * h);
+    double* val = m_H.valuePtr();
+    for (Index i = 0; i < n; ++i) {
+      const double m = double(m_model.masses()[i]);
+      const Vec3 d = x[i] - y[i];
+      if (gradient) m_gv[i] += inv_h2 * m * Eigen::Vector3d(d[0], d[1], d[2]);
+      Eigen::Matrix3d Hi = inv_h2 * m * Eigen::Matrix3d::Identity();
+      for (const auto& p : m_model.planes()) {
+        const double pen = double(dot(p.point - x[i], p.normal));
+        if (pen <= 0) continue;
+        const Eigen::Vector3d nn(p.normal[0], p.normal[1], p.normal[2]);
+        if (gradient) m_gv[i] -= double(p.k_c) * pen * nn;
+        Hi += double(p.k_c) * nn * nn.transpose();
+      }
+      if (!hessian || m_dofs.count[i] == 0) continue;
+      const Eigen::Matrix3d R = reduce(i, i, Hi);
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c <= r; ++c) {
+          const int k = m_vertex_slot[std::size_t(i) * 9 + 3 * r + c];
+          if (k >= 0) val[k] += R(r, c);
+        }
+    }
+    for_blocks([&](const auto& b, Slots& s) { add_block(b, s, x, mode, gradient); });
+    if (!gradient) return;
+    for (Index i = 0; i < n; ++i) {
+      const int k = m_dofs.count[i];
+      if (k == 0) continue;
+      m_g.segment(m_dofs.first[i], k) = m_dofs.basis[i].leftCols(k).transpose() * m_gv[i];
+    }
+  }
+
+  template <typename B>
+  void add_block(const B& blk, const Slots& s, std::span<const Vec3> x, int mode,
+                 bool gradient) {
+    using E = typename B::Type;
+    constexpr int N = E::VERTICES;
+    Vec3 xs[N];
+    Vec3 ge[N];
+    double* val = m_H.valuePtr();
+    Eigen::Matrix<double, 3 * N, 3 * N> He;
+    for (std::size_t k = 0; k < blk.elements.size(); ++k) {
+      const auto& e = blk.elements[k];
+      for (int q = 0; q < N; ++q) xs[q] = x[e.v[q]];
+      if (gradient) {
+        E::gradient(e, xs, ge);
+        for (int q = 0; q < N; ++q) m_gv[e.v[q]] += Eigen::Vector3d(ge[q][0], ge[q][1], ge[q][2]);
+      }
+      if (mode < 0) continue;
+      for (int p = 0; p < N; ++p)
+        for (int q = 0; q < N; ++q) {
+          Mat3T<Real> Hpq;
+          E::hessian_block(e, xs, p, q, Hpq);
+          for (int r = 0; r < 3; ++r)
+            for (int c = 0; c < 3; ++c) He(3 * p + r, 3 * q + c) = double(Hpq(r, c));
+        }
+      if (mode == 1) {
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 3 * N, 3 * N>> es(He);
+        auto w = es.eigenvalues();
+        if (w.minCoeff() < 0.0) {
+          for (int c = 0; c < 3 * N; ++c) w[c] = std::max(w[c], 0.0);
+          He = es.eigenvectors() * w.asDiagonal() * es.eigenvectors().transpose();
+        }
+      }
+      const int* sl = s.slots.data() + k * N * N * 9;
+      for (int p = 0; p < N; ++p)
+        for (int q = 0; q < N; ++q, sl += 9) {
+          const Index i = e.v[p], j = e.v[q];
+          if (m_dofs.count[i] == 0 || m_dofs.count[j] == 0) continue;
+          const Eigen::Matrix3d R = reduce(i, j, He.template block<3, 3>(3 * p, 3 * q));
+          for (int a = 0; a < 3; ++a)
+            for (int c = 0; c < 3; ++c)
+              if (sl[3 * a + c] >= 0) val[sl[3 * a + c]] += R(a, c);
+        }
+    }
+  }
+
+  double gradient_norm(std::span<const Vec3> y, double h, std::span<const Vec3> x) {
+    m_g_saved = m_g;  // no allocation after the first call
+    assemble(y, h, x, -1, true);
+    const double r = m_g.norm();
+    m_g.swap(m_g_saved);
+    return r;
+  }
+
+  void apply(double alpha) {
+    for (Index i = 0; i < m_model.num_vertices(); ++i) {
+      m_xn[i] = m_x[i];
+      const int k = m_dofs.count[i];
+      if (k == 0) continue;
+      const Eigen::Vector3d d =
+          alpha * (m_dofs.basis[i].leftCols(k) * m_dir.segment(m_dofs.first[i], k));
+      for (int a = 0; a < 3; ++a) m_xn[i][a] += Real(d[a]);
+    }
+  }
+
+  const Model<Real, Elements>& m_model;
+  detail::DofMap<Real> m_dofs;
+  Eigen::SparseMatrix<double> m_H;  // lower triangle of the reduced Hessian
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> m_ldlt;
+  std::vector<int> m_vertex_slot, m_diag_slot;
+  std::array<Slots, NB> m_slots;
+  Eigen::VectorXd m_g, m_g_saved, m_dir;
+  std::vector<Eigen::Vector3d> m_gv;
+  std::vector<Vec3> m_x, m_xn;
+};
+
+}  // namespace vbd
