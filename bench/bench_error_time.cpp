@@ -552,15 +552,14 @@ Curve measure_xpbd_substeps(const Scene& sc, const StartState& st, Reference& re
   return c;
 }
 
-// Newton (NewtonReference) limited to k iterations: a separate step per k (its iterations
-// cannot be interrupted). Stops once Newton stalls at double resolution.
-Curve measure_newton(const Scene& sc, const StartState& st, Reference& ref, const Options& o) {
-  SolverSettings set;
-  set.gravity = sc.gravity;
-  set.initialization = Initialization::inertia;
-  set.report_residual = false;
-  Solver<double> s(sc.model_d, set);
-  Curve c{"newton", "double", {}};
+// A Newton method limited to k iterations: a separate step per k (its iterations cannot be
+// interrupted). Stops once Newton stalls at double resolution. solve(solver, settings) runs
+// the method on the solver's begun step.
+template <typename Solve>
+Curve measure_newton_curve(const Scene& sc, const StartState& st, Reference& ref,
+                           const Options& o, Solver<double>& s, const std::string& name,
+                           Solve&& solve) {
+  Curve c{name, "double", {}};
   for (int k : sweep_grid(o.newton_max)) {
     NewtonSettings ns;
     ns.max_iterations = k;
@@ -571,7 +570,7 @@ Curve measure_newton(const Scene& sc, const StartState& st, Reference& ref, cons
       restore(s, sc, st);
       const auto t0 = Clock::now();
       s.begin_step(sc.h);
-      r = newton_minimize(s, ns);
+      r = solve(s, ns);
       s.set_iterate(r.x);
       s.end_step();
       times.push_back(bench::ms_since(t0));
@@ -590,45 +589,35 @@ Curve measure_newton(const Scene& sc, const StartState& st, Reference& ref, cons
   return c;
 }
 
-// TunedNewton (reference/newton_tuned.hpp) limited to k iterations: the pattern, its ordering
-// and symbolic factorization are built once per model, outside the timing, as a simulation
-// does once for all its steps; each iteration refactorizes numerically only.
-Curve measure_newton_tuned(const Scene& sc, const StartState& st, Reference& ref,
-                           const Options& o) {
+SolverSettings newton_settings(const Scene& sc) {
   SolverSettings set;
   set.gravity = sc.gravity;
   set.initialization = Initialization::inertia;
   set.report_residual = false;
-  Solver<double> s(sc.model_d, set);
+  return set;
+}
+
+// NewtonReference: a fresh sparse matrix, ordering and factorization every iteration.
+Curve measure_newton(const Scene& sc, const StartState& st, Reference& ref, const Options& o) {
+  Solver<double> s(sc.model_d, newton_settings(sc));
+  return measure_newton_curve(sc, st, ref, o, s, "newton",
+                              [](const Solver<double>& sv, const NewtonSettings& ns) {
+                                return newton_minimize(sv, ns);
+                              });
+}
+
+// TunedNewton (reference/newton_tuned.hpp): the pattern, its ordering and symbolic
+// factorization are built once per model, outside the timing, as a simulation does once for
+// all its steps; each iteration refactorizes numerically only.
+Curve measure_newton_tuned(const Scene& sc, const StartState& st, Reference& ref,
+                           const Options& o) {
+  Solver<double> s(sc.model_d, newton_settings(sc));
   TunedNewton<double> tuned(s.model());
-  Curve c{"newton_tuned", "double", {}};
-  for (int k : sweep_grid(o.newton_max)) {
-    NewtonSettings ns;
-    ns.max_iterations = k;
-    ns.tolerance = 0.0;
-    std::vector<double> times;
-    NewtonResult<double> r;
-    for (int rep = 0; rep < o.reps; ++rep) {
-      restore(s, sc, st);
-      const auto t0 = Clock::now();
-      s.begin_step(sc.h);
-      r = tuned.solve(s.inertial_target(), sc.h, s.positions(), ns);
-      s.set_iterate(r.x);
-      s.end_step();
-      times.push_back(bench::ms_since(t0));
-      if (times.back() > 1e3 * o.rep_limit_s) break;
-    }
-    Point p;
-    p.k = r.iterations;
-    p.t_median_ms = median(times);
-    p.t_min_ms = minimum(times);
-    p.reps = int(times.size());
-    p.err = measure_step_error(*ref.solver, std::span<const Vec3d>(s.positions()), ref.x_star,
-                               ref.x_init);
-    c.points.push_back(p);
-    if (r.iterations < k) break;  // stalled: more iterations change nothing
-  }
-  return c;
+  return measure_newton_curve(sc, st, ref, o, s, "newton_tuned",
+                              [&](const Solver<double>& sv, const NewtonSettings& ns) {
+                                return tuned.solve(sv.inertial_target(), sc.h, sv.positions(),
+                                                   ns);
+                              });
 }
 
 // First measured point reaching the tolerance (by relative position error).

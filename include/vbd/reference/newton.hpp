@@ -18,6 +18,7 @@
 #include <Eigen/Sparse>
 #include <cmath>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "vbd/solver/solver.hpp"
@@ -82,6 +83,68 @@ struct DofMap {
   }
 };
 
+/// Throws InvalidInput, naming `who`, for what is not a gradient of G: an element with
+/// Rayleigh damping (k_d ≠ 0) or a plane with friction (mu_c > 0).
+template <typename ModelT>
+void require_gradient_model(const ModelT& model, const char* who) {
+  bool damped = false;
+  std::apply(
+      [&](const auto&... b) {
+        auto any = [](const auto& blk) {
+          for (const auto& e : blk.elements)
+            if (e.k_d != 0) return true;
+          return false;
+        };
+        ((damped = damped || any(b)), ...);
+      },
+      model.blocks());
+  if (damped)
+    throw InvalidInput(std::string(who) + ": Rayleigh damping is not a gradient of G; use k_d = 0");
+  for (const auto& p : model.planes())
+    if (p.mu_c > 0)
+      throw InvalidInput(std::string(who) + ": friction is not supported; use mu_c = 0");
+}
+
+/// G(x) = Σ m_i/(2h²)‖x_i − y_i‖² over the free vertices + the half-space penalties + E(x),
+/// in double.
+template <typename ModelT, typename Vec3>
+double step_objective(const ModelT& model, const DofMap<typename ModelT::Real>& dofs,
+                      std::span<const Vec3> y, double h, std::span<const Vec3> x) {
+  double g = 0.0;
+  const double inv_h2 = 1.0 / (h * h);
+  for (Index i = 0; i < model.num_vertices(); ++i) {
+    if (dofs.count[i] > 0)
+      g += 0.5 * inv_h2 * double(model.masses()[i]) * double(squared_norm(x[i] - y[i]));
+    for (const auto& p : model.planes()) {
+      const double d = double(dot(p.point - x[i], p.normal));
+      if (d > 0) g += 0.5 * double(p.k_c) * d * d;
+    }
+  }
+  return g + double(model.elastic_energy(x));
+}
+
+/// The dense 3N×3N Hessian of element e at its vertices' positions xs (blocks (p, q) from
+/// E::hessian_block), in double; `project`: its eigenvalues clamped at 0 (the per-element PSD
+/// projection).
+template <typename E>
+void element_hessian(const typename E::Element& e, const Vec3T<typename E::Real>* xs,
+                     bool project, Eigen::Matrix<double, 3 * E::VERTICES, 3 * E::VERTICES>& He) {
+  constexpr int N = E::VERTICES;
+  for (int p = 0; p < N; ++p)
+    for (int q = 0; q < N; ++q) {
+      Mat3T<typename E::Real> Hpq;
+      E::hessian_block(e, xs, p, q, Hpq);
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) He(3 * p + r, 3 * q + c) = double(Hpq(r, c));
+    }
+  if (!project) return;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 3 * N, 3 * N>> es(He);
+  auto w = es.eigenvalues();
+  if (w.minCoeff() >= 0.0) return;
+  for (int k = 0; k < 3 * N; ++k) w[k] = std::max(w[k], 0.0);
+  He = es.eigenvectors() * w.asDiagonal() * es.eigenvectors().transpose();
+}
+
 }  // namespace detail
 
 /// Newton's method on the G of one implicit Euler step, given the model, the inertial target y
@@ -95,29 +158,12 @@ class NewtonReference {
   /// Rayleigh damping (k_d ≠ 0) or a plane with friction (mu_c > 0).
   NewtonReference(const Model<Real, Elements>& model, std::span<const Vec3> y, double h)
       : m_model(model), m_y(y.begin(), y.end()), m_h(h), m_dofs(model) {
-    bool damped = false;
-    std::apply([&](const auto&... b) { ((damped = damped || any_damped(b)), ...); },
-               model.blocks());
-    if (damped)
-      throw InvalidInput("NewtonReference: Rayleigh damping is not a gradient of G; use k_d = 0");
-    for (const auto& p : model.planes())
-      if (p.mu_c > Real(0))
-        throw InvalidInput("NewtonReference: friction is not supported; use mu_c = 0");
+    detail::require_gradient_model(model, "NewtonReference");
   }
 
   /// G(x) in double.
   double objective(std::span<const Vec3> x) const {
-    double g = 0.0;
-    const double inv_h2 = 1.0 / (m_h * m_h);
-    for (Index i = 0; i < m_model.num_vertices(); ++i) {
-      if (m_dofs.count[i] > 0)
-        g += 0.5 * inv_h2 * double(m_model.masses()[i]) * double(squared_norm(x[i] - m_y[i]));
-      for (const auto& p : m_model.planes()) {
-        const double d = double(dot(p.point - x[i], p.normal));
-        if (d > 0) g += 0.5 * double(p.k_c) * d * d;
-      }
-    }
-    return g + double(m_model.elastic_energy(x));
+    return detail::step_objective(m_model, m_dofs, std::span<const Vec3>(m_y), m_h, x);
   }
 
   /// Reduced gradient (over the free dofs) and, when H is given, the reduced Hessian.
@@ -235,13 +281,6 @@ class NewtonReference {
   }
 
  private:
-  template <typename B>
-  static bool any_damped(const B& b) {
-    for (const auto& e : b.elements)
-      if (e.k_d != 0) return true;
-    return false;
-  }
-
   void apply(const std::vector<Vec3>& x, const Eigen::VectorXd& dir, double alpha,
              std::vector<Vec3>& xn) const {
     for (Index i = 0; i < m_model.num_vertices(); ++i) {
@@ -267,19 +306,7 @@ class NewtonReference {
       for (int q = 0; q < N; ++q) g[e.v[q]] += Eigen::Vector3d(ge[q][0], ge[q][1], ge[q][2]);
       if (!blocks) continue;
       Eigen::Matrix<double, 3 * N, 3 * N> He;
-      for (int p = 0; p < N; ++p)
-        for (int q = 0; q < N; ++q) {
-          Mat3T<Real> Hpq;
-          E::hessian_block(e, xs, p, q, Hpq);
-          for (int r = 0; r < 3; ++r)
-            for (int c = 0; c < 3; ++c) He(3 * p + r, 3 * q + c) = double(Hpq(r, c));
-        }
-      if (mode == 1) {
-        Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 3 * N, 3 * N>> es(He);
-        auto w = es.eigenvalues();
-        for (int k = 0; k < 3 * N; ++k) w[k] = std::max(w[k], 0.0);
-        He = es.eigenvectors() * w.asDiagonal() * es.eigenvectors().transpose();
-      }
+      detail::element_hessian<E>(e, xs, mode == 1, He);
       for (int p = 0; p < N; ++p)
         for (int q = 0; q < N; ++q)
           blocks->push_back({{e.v[p], e.v[q]}, He.template block<3, 3>(3 * p, 3 * q)});

@@ -48,14 +48,7 @@ class TunedNewton {
   /// must outlive this object). Throws InvalidInput for an element with Rayleigh damping
   /// (k_d ≠ 0) or a plane with friction (mu_c > 0), as NewtonReference does.
   explicit TunedNewton(const Model<Real, Elements>& model) : m_model(model), m_dofs(model) {
-    bool damped = false;
-    std::apply([&](const auto&... b) { ((damped = damped || any_damped(b)), ...); },
-               model.blocks());
-    if (damped)
-      throw InvalidInput("TunedNewton: Rayleigh damping is not a gradient of G; use k_d = 0");
-    for (const auto& p : model.planes())
-      if (p.mu_c > Real(0))
-        throw InvalidInput("TunedNewton: friction is not supported; use mu_c = 0");
+    detail::require_gradient_model(model, "TunedNewton");
     build_pattern();
   }
 
@@ -66,17 +59,7 @@ class TunedNewton {
 
   /// G(x) for the inertial target y and step size h, in double.
   double objective(std::span<const Vec3> y, double h, std::span<const Vec3> x) const {
-    double g = 0.0;
-    const double inv_h2 = 1.0 / (h * h);
-    for (Index i = 0; i < m_model.num_vertices(); ++i) {
-      if (m_dofs.count[i] > 0)
-        g += 0.5 * inv_h2 * double(m_model.masses()[i]) * double(squared_norm(x[i] - y[i]));
-      for (const auto& p : m_model.planes()) {
-        const double d = double(dot(p.point - x[i], p.normal));
-        if (d > 0) g += 0.5 * double(p.k_c) * d * d;
-      }
-    }
-    return g + double(m_model.elastic_energy(x));
+    return detail::step_objective(m_model, m_dofs, y, h, x);
   }
 
   /// Minimizes G for the inertial target y (#V, m) and step size h > 0 (s) from x_init (#V),
@@ -145,13 +128,6 @@ class TunedNewton {
   }
 
  private:
-  template <typename B>
-  static bool any_damped(const B& b) {
-    for (const auto& e : b.elements)
-      if (e.k_d != 0) return true;
-    return false;
-  }
-
   // Value slots of one block type: for element k, vertex pair (p, q) and entry (a, c) of the
   // reduced block, slots[((k·N + p)·N + q)·9 + 3a + c] is the index into m_H's values, or -1
   // (an upper-triangle entry, or a fixed direction).
@@ -313,21 +289,7 @@ class TunedNewton {
         for (int q = 0; q < N; ++q) m_gv[e.v[q]] += Eigen::Vector3d(ge[q][0], ge[q][1], ge[q][2]);
       }
       if (mode < 0) continue;
-      for (int p = 0; p < N; ++p)
-        for (int q = 0; q < N; ++q) {
-          Mat3T<Real> Hpq;
-          E::hessian_block(e, xs, p, q, Hpq);
-          for (int r = 0; r < 3; ++r)
-            for (int c = 0; c < 3; ++c) He(3 * p + r, 3 * q + c) = double(Hpq(r, c));
-        }
-      if (mode == 1) {
-        Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 3 * N, 3 * N>> es(He);
-        auto w = es.eigenvalues();
-        if (w.minCoeff() < 0.0) {
-          for (int c = 0; c < 3 * N; ++c) w[c] = std::max(w[c], 0.0);
-          He = es.eigenvectors() * w.asDiagonal() * es.eigenvectors().transpose();
-        }
-      }
+      detail::element_hessian<E>(e, xs, mode == 1, He);
       const int* sl = s.slots.data() + k * N * N * 9;
       for (int p = 0; p < N; ++p)
         for (int q = 0; q < N; ++q, sl += 9) {
