@@ -134,6 +134,11 @@ endif()
   vbd_app_test(vbd_app.scene_file_drag RC 0
                ARGS run ${PROJECT_SOURCE_DIR}/scenes/squishy_ball.json --frames 1 --substeps 1
                REGEX "solver: +20 iterations, drag 0.2 /s")
+  # The file-only solver keys reach the solver too (apply_scene_file_state copies them all).
+  set(keys_scene ${CMAKE_CURRENT_BINARY_DIR}/file_only_keys.json)
+  file(WRITE ${keys_scene} "{\"solver\": {\"initial_guess_energy_guard\": false, \"min_chunk_vertices\": 4},\n  \"objects\": [{\"shape\": {\"type\": \"tet_box\", \"cells\": [2, 2, 2], \"size\": [0.1, 0.1, 0.1]}}]}\n")
+  vbd_app_test(vbd_app.scene_file_file_only_keys RC 0 ARGS run ${keys_scene} --frames 1
+               REGEX "solver: +20 iterations, no initial-guess energy guard, chunks of >= 4 vertices")
   vbd_app_test(vbd_app.scene_file_defaults RC 0 ARGS run ${PROJECT_SOURCE_DIR}/scenes/tet_pendulum.json --quiet
                REGEX "steps: +180 \\(90 frames x 2 substeps")
   vbd_app_test(vbd_app.scene_file_flags_override RC 0

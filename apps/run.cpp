@@ -257,6 +257,10 @@ std::string solver_flags(const RunOptions& o, const SolverSettings& s) {
   if (s.line_search) f += ", line search";
   if (s.coarse_correction) f += ", coarse correction";
   if (!s.psd_projection) f += ", no PSD projection";
+  // Scene-file keys without a flag, when not at their default.
+  if (!s.initial_guess_energy_guard) f += ", no initial-guess energy guard";
+  if (s.min_chunk_vertices != SolverSettings{}.min_chunk_vertices)
+    f += ", chunks of >= " + std::to_string(s.min_chunk_vertices) + " vertices";
   f += o.use_float ? ", float" : ", double";
   return f;
 }

@@ -37,19 +37,19 @@ Scene<Real> load_scene_file(const std::string& path, SceneFileState& state);
 template <typename SolverT>
 void apply_scene_file_state(SolverT& solver, const SceneFileState& state) {
   using Real = typename SolverT::Real;
-  // Settings without a command-line flag come from the file.
+  // Every setting of the file, then the ones with a command-line flag as make_settings chose
+  // them (the flag, else the file's value): so a file-only key cannot be forgotten here.
   SolverSettings& s = solver.settings();
-  s.drag = state.settings.drag;
-  s.initialization = state.settings.initialization;
-  s.residual_check_interval = state.settings.residual_check_interval;
-  s.report_residual = state.settings.report_residual;
-  s.line_search_max_halvings = state.settings.line_search_max_halvings;
-  s.chebyshev_guard = state.settings.chebyshev_guard;
-  s.singular_epsilon = state.settings.singular_epsilon;
-  s.coarse_cells = state.settings.coarse_cells;
-  s.coarse_correction_interval = state.settings.coarse_correction_interval;
-  s.coarse_reassembly_interval = state.settings.coarse_reassembly_interval;
-  s.min_chunk_vertices = state.settings.min_chunk_vertices;
+  SolverSettings f = state.settings;
+  f.iterations = s.iterations;
+  f.residual_tolerance = s.residual_tolerance;
+  f.chebyshev = s.chebyshev;
+  f.chebyshev_rho = s.chebyshev_rho;
+  f.line_search = s.line_search;
+  f.coarse_correction = s.coarse_correction;
+  f.psd_projection = s.psd_projection;
+  f.gravity = s.gravity;
+  s = f;
   std::vector<Vec3T<Real>> x, v;
   x.reserve(state.initial_positions.size());
   v.reserve(state.initial_velocities.size());

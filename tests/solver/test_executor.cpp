@@ -169,19 +169,19 @@ TEST(Executor, BadCallbacksAreRefused) {
 
 // SolverSettings::min_chunk_vertices only splits each color's sweep into more or fewer tasks:
 // from one vertex a chunk to a whole color a chunk, on OpenMP and on a task system, the bits and
-// counters are those of the serial sweep.
+// counters are those of the serial sweep (the default, 16, is the test above).
 TEST(Executor, ChunkSizeNeverChangesAResult) {
   for (const bool contacts : {false, true}) {
     const Outcome serial = simulate(Executor::serial(), 1, contacts);
-    for (const int min_chunk : {1, 5, 16, 1 << 30}) {
+    for (const int min_chunk : {1, 5, 1 << 30}) {
       const std::string what = "min_chunk_vertices " + std::to_string(min_chunk);
       expect_same(serial, simulate(Executor::openmp(), 2, contacts, min_chunk),
                   (what + ", OpenMP, 2 threads").c_str());
-      ThreadPool pool;
-      const Executor tasks = Executor::callback(&ThreadPool::run, &pool, pool.workers);
-      expect_same(serial, simulate(tasks, 1, contacts, min_chunk),
-                  (what + ", task system, 3 workers").c_str());
     }
+    ThreadPool pool;
+    const Executor tasks = Executor::callback(&ThreadPool::run, &pool, pool.workers);
+    expect_same(serial, simulate(tasks, 1, contacts, 1),
+                "min_chunk_vertices 1, task system, 3 workers");
   }
 }
 

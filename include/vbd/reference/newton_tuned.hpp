@@ -12,8 +12,9 @@
 ///   - the fill-reducing ordering and the symbolic factorization (Eigen SimplicialLDLT,
 ///     approximate minimum degree) are computed once, in the constructor;
 ///   - each iteration writes the values in place (no triplets, no sort) and refactorizes
-///     numerically only (Eigen's factorize still copies the matrix into its ordering), and the
-///     gradient is assembled once per accepted step, the Hessian once per iteration.
+///     numerically only (Eigen's factorize still copies the matrix into its ordering); the
+///     gradient is assembled once per accepted step (and at a line-search trial that falls
+///     back to ‖∇G‖), the Hessian once per iteration (twice when the exact one is rejected).
 /// The iteration is NewtonReference's: the exact Hessian first, the per-element PSD-projected
 /// one when that gives no descent direction, then a diagonal shift; an Armijo line search on G.
 /// So both reach the same minimizer; the tests check that they agree.
