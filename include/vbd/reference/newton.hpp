@@ -145,6 +145,29 @@ void element_hessian(const typename E::Element& e, const Vec3T<typename E::Real>
   He = es.eigenvectors() * w.asDiagonal() * es.eigenvectors().transpose();
 }
 
+/// The Newton iteration's backtracking (Armijo) line search on G: α = 1, 1/2, ... at most
+/// s.max_line_search times. trial(α) returns G at x + α d (the caller keeps that point);
+/// slope = ∇G·d. Once the predicted decrease is below what G resolves in double, the gradient
+/// norm is the merit function instead: trial_gradient_norm() at the kept point against
+/// gnorm. True, with G updated, when a point was accepted.
+template <typename Trial, typename TrialGradientNorm>
+bool armijo_search(const NewtonSettings& s, double slope, double gnorm, double& G, Trial&& trial,
+                   TrialGradientNorm&& trial_gradient_norm) {
+  double alpha = 1.0;
+  for (int ls = 0; ls < s.max_line_search; ++ls, alpha *= 0.5) {
+    const double Gn = trial(alpha);
+    const double predicted = alpha * slope;
+    const bool accept = std::abs(predicted) > 1e-10 * std::max(1.0, std::abs(G))
+                            ? Gn <= G + 1e-4 * predicted
+                            : trial_gradient_norm() < gnorm;
+    if (accept) {
+      G = Gn;
+      return true;
+    }
+  }
+  return false;
+}
+
 }  // namespace detail
 
 /// Newton's method on the G of one implicit Euler step, given the model, the inertial target y
@@ -246,28 +269,14 @@ class NewtonReference {
         found = g.dot(dir) < 0;
       }
       if (!found) dir = -g;
-      // Backtracking (Armijo) on G. Once the predicted decrease is below what G can
-      // resolve in double, the gradient norm is the merit function instead.
-      double alpha = 1.0;
       std::vector<Vec3> xn(x.size());
-      bool accepted = false;
-      const double gnorm = g.norm();
-      for (int ls = 0; ls < s.max_line_search; ++ls, alpha *= 0.5) {
-        apply(x, dir, alpha, xn);
-        const double Gn = objective(xn);
-        const double predicted = alpha * g.dot(dir);
-        if (std::abs(predicted) > 1e-10 * std::max(1.0, std::abs(G))) {
-          if (Gn <= G + 1e-4 * predicted) {
-            accepted = true;
-            G = Gn;
-            break;
-          }
-        } else if (gradient(xn).norm() < gnorm) {
-          accepted = true;
-          G = Gn;
-          break;
-        }
-      }
+      const bool accepted = detail::armijo_search(
+          s, g.dot(dir), g.norm(), G,
+          [&](double alpha) {
+            apply(x, dir, alpha, xn);
+            return objective(xn);
+          },
+          [&] { return gradient(xn).norm(); });
       out.iterations = it + 1;
       if (!accepted) break;  // no progress possible in double precision
       x.swap(xn);

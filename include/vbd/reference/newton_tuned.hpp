@@ -97,25 +97,13 @@ class TunedNewton {
         found = m_g.dot(m_dir) < 0;
       }
       if (!found) m_dir = -m_g;
-      // Backtracking (Armijo) on G; below G's resolution in double, ‖∇G‖ decides.
-      double alpha = 1.0;
-      bool accepted = false;
-      for (int ls = 0; ls < s.max_line_search; ++ls, alpha *= 0.5) {
-        apply(alpha);
-        const double Gn = objective(y, h, m_xn);
-        const double predicted = alpha * m_g.dot(m_dir);
-        if (std::abs(predicted) > 1e-10 * std::max(1.0, std::abs(G))) {
-          if (Gn <= G + 1e-4 * predicted) {
-            accepted = true;
-            G = Gn;
-            break;
-          }
-        } else if (gradient_norm(y, h, m_xn) < gnorm) {
-          accepted = true;
-          G = Gn;
-          break;
-        }
-      }
+      const bool accepted = detail::armijo_search(
+          s, m_g.dot(m_dir), gnorm, G,
+          [&](double alpha) {
+            apply(alpha);
+            return objective(y, h, m_xn);
+          },
+          [&] { return gradient_norm(y, h, m_xn); });
       out.iterations = it + 1;
       if (!accepted) break;  // no progress possible in double precision
       m_x.swap(m_xn);
