@@ -113,6 +113,10 @@ VBD_HD inline CcdResult<Real> additive_ccd(const Vec3T<Real>* x0, const Vec3T<Re
       return r;
     }
     const Real t_next = t + t_l;
+    // The first step's end is not tested against the gap to keep (the step keeps it by
+    // construction): when it already passes t_max, the pair stays apart over [0, t_max] and
+    // the distance there is not needed.
+    if (t == Real(0) && t_next > t_max) return r;
     if (!(t_next > t)) {
       // The step is below t's rounding (or the gap rounded to 0): no progress is possible; t
       // is still safe.
