@@ -577,6 +577,12 @@ int run_scene(const RunOptions& o) {
     std::printf("mesh contacts:  %d at the end, avg %.1f, max %lld per step (%zu collider%s)\n",
                 last.contacts, double(sum_contacts) / double(steps), max_contacts,
                 scene.colliders.size(), scene.colliders.size() == 1 ? "" : "s");
+  if (with_contacts) {
+    const auto& n = scene.contacts->detection_count();
+    std::printf("broad phase:    %zu searches, %zu detections reused the kept candidates "
+                "(candidate_margin %g)\n",
+                n.searches, n.reuses, scene.contacts->params().candidate_margin);
+  }
   std::printf("bounding box:   [%.4f, %.4f, %.4f] .. [%.4f, %.4f, %.4f]\n", lo[0], lo[1], lo[2],
               hi[0], hi[1], hi[2]);
   if (writer)

@@ -56,6 +56,7 @@ constexpr double MAX_STIFFNESS = 1e13;     // N/m: springs, contact k_c
 constexpr double MIN_VERTEX_MASS = 1e-12, MAX_VERTEX_MASS = 1e9;       // kg
 constexpr double MAX_FRICTION = 10.0;      // Coulomb μ (rubber on rubber is about 1-2)
 constexpr double MAX_EPS_V = 1e3;          // m/s
+constexpr double MAX_CANDIDATE_MARGIN = 10.0;  // in units of the largest contact distance
 constexpr double MAX_SPEED = 1e6;          // m/s (initial and animated)
 constexpr double MAX_ANGULAR_SPEED = 1e6;  // rad/s
 constexpr double MAX_DEGREES = 1e6;
@@ -658,7 +659,8 @@ SceneDescription parse_scene(std::string_view json_text, std::string_view name,
   if (const JsonValue* c = r.get("contact")) {
     d.contact_given = true;
     ObjectReader cr(ctx, *c, "contact",
-                    {"k_c", "mu_c", "eps_v", "d_hat", "self_contact", "body_contact", "ccd_interval"});
+                    {"k_c", "mu_c", "eps_v", "d_hat", "self_contact", "body_contact", "ccd_interval",
+                     "candidate_margin"});
     auto& p = d.contact.params;
     p.k_c = cr.number("k_c", p.k_c, 0, MAX_STIFFNESS, true);
     p.mu_c = cr.number("mu_c", p.mu_c, 0, MAX_FRICTION);
@@ -669,6 +671,7 @@ SceneDescription parse_scene(std::string_view json_text, std::string_view name,
     p.self_contact = cr.boolean("self_contact", false);
     p.body_contact = cr.boolean("body_contact", true);
     d.contact.ccd_interval = int(cr.integer("ccd_interval", d.contact.ccd_interval, 0, 1'000'000));
+    p.candidate_margin = cr.number("candidate_margin", p.candidate_margin, 0, MAX_CANDIDATE_MARGIN);
   }
 
   const JsonValue& objects = r.require("objects");

@@ -489,7 +489,12 @@ TEST(ContactScenes, StackIsBitIdenticalForOneAndTwoThreads) {
 // brute-force audit finds no edge crossing a triangle after any step (the displacement bound
 // of ContactParams::gamma_p, Chen et al. 2024 §4, at its default; with γ_p = 0 an edge
 // crosses a triangle at step 51).
-TEST(ContactScenes, FoldingClothStaysIntersectionFree) {
+struct FoldingCloth {
+  std::unique_ptr<Solver<double>> solver;
+  std::shared_ptr<ContactSet<double>> contacts;
+  std::vector<Tri> tris;
+};
+FoldingCloth folding_cloth(double candidate_margin = ContactParams{}.candidate_margin) {
   ClothMaterial mat;
   mat.youngs_modulus = 1e5;
   mat.areal_density = 0.1;
@@ -501,15 +506,24 @@ TEST(ContactScenes, FoldingClothStaysIntersectionFree) {
   Model<double> m;
   m.add_cloth(cloth, mat);
   m.finalize();
-  Solver<double> s(std::move(m));
+  FoldingCloth out;
+  out.solver = std::make_unique<Solver<double>>(std::move(m));
   ContactParams p;
   p.k_c = 1e4;
   p.mu_c = 0.2;
   p.d_hat = 0.004;
   p.self_contact = true;  // γ_p and bound_radius at their defaults (0.4, 8 d_hat)
-  auto cs = attach_contacts(s, p, {box_collider({{-1, -0.1, -1}}, {{1, 0, 1}})});
-  ASSERT_TRUE(cs->bounds_active());
-  const Audit audit(cloth.tris);
+  p.candidate_margin = candidate_margin;
+  out.contacts = attach_contacts(*out.solver, p, {box_collider({{-1, -0.1, -1}}, {{1, 0, 1}})});
+  out.tris = cloth.tris;
+  return out;
+}
+
+TEST(ContactScenes, FoldingClothStaysIntersectionFree) {
+  FoldingCloth fc = folding_cloth();
+  Solver<double>& s = *fc.solver;
+  ASSERT_TRUE(fc.contacts->bounds_active());
+  const Audit audit(fc.tris);
   ASSERT_EQ(audit.crossings(s.positions()), 0);
   std::size_t most = 0;
   for (int step = 0; step < 60; ++step) {
@@ -523,6 +537,41 @@ TEST(ContactScenes, FoldingClothStaysIntersectionFree) {
   std::printf("folding cloth: top at %.3g m, most contacts %zu\n", highest, most);
   EXPECT_LT(highest, 0.2) << "it did not fall";
   EXPECT_GT(most, std::size_t(0)) << "it never touched anything";
+}
+
+// Candidate reuse (ContactParams::candidate_margin) changes no bit of a simulation: the
+// folding cloth with self-contact and a collider, CCD every sweep, gives the same positions
+// with the default margin, with none and with a large one, on 1 and 2 threads; and at the
+// default most detections filter the kept candidates instead of searching.
+TEST(ContactScenes, KeptCandidatesLeaveTheSimulationUnchanged) {
+  auto run = [](double margin, int threads, ContactSet<double>::DetectionCount* count) {
+    const int saved = max_threads();
+    set_num_threads(threads);
+    FoldingCloth fc = folding_cloth(margin);
+    for (int step = 0; step < 40; ++step) {
+      const auto r = fc.solver->step(1.0 / 60.0);
+      EXPECT_TRUE(r.ok()) << r.message;
+    }
+    set_num_threads(saved);
+    if (count) *count = fc.contacts->detection_count();
+    const auto x = fc.solver->positions();
+    return std::vector<Vec3d>(x.begin(), x.end());
+  };
+  ContactSet<double>::DetectionCount none, by_default;
+  const std::vector<Vec3d> searched = run(0.0, 1, &none);
+  const std::vector<Vec3d> kept = run(ContactParams{}.candidate_margin, 1, &by_default);
+  const std::vector<Vec3d> kept2 = run(ContactParams{}.candidate_margin, 2, nullptr);
+  const std::vector<Vec3d> wide = run(10.0, 2, nullptr);
+  std::printf("folding cloth, 40 steps: %zu searches without reuse; at the default margin %zu "
+              "searches and %zu reuses\n",
+              none.searches, by_default.searches, by_default.reuses);
+  for (const auto* y : {&kept, &kept2, &wide}) {
+    ASSERT_EQ(y->size(), searched.size());
+    EXPECT_EQ(std::memcmp(y->data(), searched.data(), searched.size() * sizeof(Vec3d)), 0);
+  }
+  EXPECT_EQ(none.reuses, 0u);
+  EXPECT_EQ(by_default.searches + by_default.reuses, none.searches);
+  EXPECT_GT(by_default.reuses, 2 * by_default.searches);
 }
 
 // The displacement bound (Chen et al. 2024 §4) of two parallel triangles 3 mm apart: γ_p d

@@ -11,6 +11,7 @@
 #include <numbers>
 #include <random>
 #include <set>
+#include <string>
 #include <tuple>
 #include <vector>
 
@@ -138,6 +139,7 @@ void expect_identical(const CS& a, const CS& b) {
     EXPECT_EQ(p.thickness, q.thickness);
     EXPECT_EQ(p.lambda, q.lambda);
     EXPECT_EQ(p.toi, q.toi);
+    EXPECT_EQ(p.covered, q.covered);
   }
 }
 
@@ -578,6 +580,126 @@ TEST(ContactSet, SameContactsForEveryBroadPhase) {
   EXPECT_EQ(keys(*ref), expected);
 }
 
+// Candidate reuse (ContactParams::candidate_margin): over a run of detections whose
+// positions move by less and by more than the margin, with DCD and CCD, a moving collider
+// that leaves reach and comes back, and setters called in between, the contacts, the
+// covered flags, the candidate counts and the incidence are those of a set that searches
+// every time, for every broad phase and margin; and the kept candidates are both reused and
+// searched again.
+TEST(ContactSet, KeptCandidatesGiveTheSearchsContacts) {
+  std::mt19937 rng(5);
+  const Scene s = soup(rng, 300, 0.05, 2);
+  const std::vector<Vec3d> ground = {{{-1, -1, 0.45}}, {{2, -1, 0.45}}, {{-1, 2, 0.55}}};
+  ContactParams p;
+  p.d_hat = 0.02;
+  p.mu_c = 0.3;
+  auto make = [&](BroadPhaseKind kind, double margin) {
+    auto cs = std::make_unique<CS>(kind);
+    ContactParams q = p;
+    q.candidate_margin = margin;
+    cs->set_params(q);
+    cs->set_surface(Index(s.x.size()), s.tris, s.body);
+    cs->set_collider_pose(cs->add_collider(ground, {{0, 1, 2}}), ground);
+    return cs;
+  };
+  const Index nv = Index(s.x.size());
+  for (BroadPhaseKind kind : all_kinds()) {
+    for (double margin : {0.5, 1.0, 8.0}) {
+      SCOPED_TRACE(std::string(to_string(kind)) + ", margin " + std::to_string(margin));
+      auto ref = make(kind, 0.0);
+      auto cs = make(kind, margin);
+      std::mt19937 walk(11);
+      std::vector<Vec3d> x_t = s.x;
+      std::vector<Vec3d> g0 = ground;
+      for (int k = 0; k < 40; ++k) {
+        SCOPED_TRACE("detection " + std::to_string(k));
+        // mostly motions well inside the margin (a step's sweeps), now and then one beyond it
+        const bool big = k % 7 == 6 || k == 10;
+        const std::vector<Vec3d> x = moved(walk, x_t, big ? 0.05 : 2e-4);
+        std::vector<Vec3d> g1 = g0;
+        for (auto& v : g1) v[2] += k % 9 == 8 ? 0.04 : 1e-4;
+        // At 10 the collider is out of reach (a search keeps no collider pair); at 11 it is
+        // back while the surface barely moved: the kept list lacks its pairs.
+        std::vector<Vec3d> far = g0;
+        for (auto& v : far) v[2] += 5.0;
+        const std::size_t reused = cs->detection_count().reuses;
+        for (CS* c : {ref.get(), cs.get()}) {
+          if (k == 10) c->set_collider_pose(0, far, far);
+          else c->set_collider_pose(0, g0, g1);
+          if (k == 15) c->set_body_contacts(1, false);
+          if (k == 20) c->set_body_contacts(1, true);
+          if (k == 25) c->set_collider_enabled(0, false);
+          if (k == 28) c->set_collider_enabled(0, true);
+          if (k == 32) c->set_thickness(0, 0.006);           // not the largest: same margin
+          if (k == 34) c->set_collider_thickness(0, 0.008);  // the same
+          if (k == 36) {
+            ContactParams q = c->params();
+            q.mu_c = 0.1;
+            c->set_params(q);
+          }
+          if (k % 3 == 0) c->detect_dcd(x_t, 0.01);
+          else c->detect_ccd(x_t, x, 0.01);
+        }
+        expect_identical(*cs, *ref);
+        EXPECT_EQ(cs->stats().vt_candidates, ref->stats().vt_candidates);
+        EXPECT_EQ(cs->stats().ee_candidates, ref->stats().ee_candidates);
+        EXPECT_EQ(cs->stats().candidates_reused, cs->detection_count().reuses == reused + 1);
+        for (Index i = 0; i < cs->num_vertices(); ++i) {
+          ASSERT_EQ(cs->incident(i).size(), ref->incident(i).size());
+          for (std::size_t e = 0; e < cs->incident(i).size(); ++e) {
+            EXPECT_EQ(cs->incident(i)[e].contact, ref->incident(i)[e].contact);
+            EXPECT_EQ(cs->incident(i)[e].local, ref->incident(i)[e].local);
+          }
+        }
+        // the detections right after a setter, and the collider's return, search
+        if (k == 11 || k == 15 || k == 20 || k == 25 || k == 28 || k == 32 || k == 34 || k == 36) {
+          EXPECT_FALSE(cs->stats().candidates_reused);
+        }
+        if (k == 11) {
+          std::size_t with_collider = 0;
+          for (const auto& c : ref->contacts())
+            for (Index u : c.v) with_collider += u >= nv ? 1 : 0;
+          EXPECT_GT(with_collider, 0u);
+        }
+        if (k == 10) x_t = x;  // x^t of a new step, after the big motion
+        else if (k % 4 == 3) x_t = x;
+        g0 = k == 10 ? g0 : g1;
+      }
+      EXPECT_GT(ref->size(), 10u);
+      EXPECT_EQ(ref->detection_count().reuses, 0u);
+      EXPECT_GE(cs->detection_count().reuses, 15u);
+      EXPECT_GE(cs->detection_count().searches, 10u);
+      EXPECT_EQ(cs->detection_count().searches + cs->detection_count().reuses, 40u);
+    }
+  }
+}
+
+// A position that is not finite is never kept: the next detections search again, and give
+// the contacts of a set that searches every time.
+TEST(ContactSet, KeptCandidatesAfterANonFinitePosition) {
+  std::mt19937 rng(8);
+  const Scene s = soup(rng, 100, 0.05, 1);
+  ContactParams p;
+  p.d_hat = 0.03;
+  CS ref, cs;
+  ContactParams q = p;
+  q.candidate_margin = 0.0;
+  ref.set_params(q);
+  cs.set_params(p);
+  for (CS* c : {&ref, &cs}) c->set_surface(Index(s.x.size()), s.tris, s.body);
+  std::vector<Vec3d> bad = s.x;
+  bad[4][1] = std::nan("");
+  for (CS* c : {&ref, &cs}) c->detect_ccd(s.x, s.x, 0.01);
+  const std::size_t searched = cs.detection_count().searches;
+  for (CS* c : {&ref, &cs}) c->detect_ccd(s.x, bad, 0.01);
+  expect_identical(cs, ref);
+  EXPECT_EQ(cs.detection_count().searches, searched + 1);
+  for (CS* c : {&ref, &cs}) c->detect_ccd(s.x, s.x, 0.01);
+  EXPECT_EQ(cs.detection_count().searches, searched + 2);
+  expect_identical(cs, ref);
+  EXPECT_GT(cs.size(), 0u);
+}
+
 TEST(ContactSet, DetectionIsIndependentOfTheThreadCount) {
   std::mt19937 rng(13);
   Scene s = soup(rng, 3000, 0.03, 3);
@@ -736,6 +858,11 @@ TEST(ContactSet, EmptyAndInvalidInput) {
   EXPECT_THROW(cs.set_collider_pose(0, std::vector<Vec3d>(2)), InvalidInput);
   EXPECT_THROW(cs.set_collider_pose(7, std::vector<Vec3d>(3)), InvalidInput);
   EXPECT_THROW(cs.set_thickness(0, -1.0), InvalidInput);
+  for (double bad : {-1.0, std::nan(""), HUGE_VAL}) {
+    ContactParams q;
+    q.candidate_margin = bad;
+    EXPECT_THROW(cs.set_params(q), InvalidInput) << bad;
+  }
   p.k_c = 0;
   EXPECT_THROW(cs.set_params(p), InvalidInput);
   std::vector<Vec3d> x(6, Vec3d::zero());

@@ -328,6 +328,13 @@ TEST(SceneFile, ContactSetOnlyWhenAsked) {
   EXPECT_EQ(with.contacts->params().k_c, 1e4);
   EXPECT_FALSE(with.contacts->params().self_contact);
   EXPECT_EQ(with.ccd_interval, 2);
+  EXPECT_EQ(with.contacts->params().candidate_margin, ContactParams{}.candidate_margin);
+  const auto margin = build_scene<double>(
+      parse_scene(two + R"(, "contact": {"candidate_margin": 2.5}})", "s.json"));
+  ASSERT_NE(margin.contacts, nullptr);
+  EXPECT_EQ(margin.contacts->params().candidate_margin, 2.5);
+  EXPECT_ERROR(two + R"(, "contact": {"candidate_margin": -1}})", "contact.candidate_margin");
+  EXPECT_ERROR(two + R"(, "contact": {"candidate_margin": 11}})", "contact.candidate_margin");
   EXPECT_EQ(build_scene<double>(parse_scene(two + R"(, "contact": {"body_contact": false}})", "s.json")).contacts,
             nullptr);
   const auto sphere = build_scene<double>(parse_scene(

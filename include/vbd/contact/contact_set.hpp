@@ -73,6 +73,29 @@
 /// collider sets are left untouched, and when no deformable pair can form either (no self
 /// or body contact) detection stops there, with the same empty result as the full one.
 ///
+// ---- candidate reuse (ContactParams::candidate_margin) ----------------------------------
+/// Consecutive detections see nearly the same boxes: a step's CCD runs on iterates a sweep
+/// apart, and the next step starts where this one ended. So a search grows every vertex's
+/// motion box [min(p0, p1), max(p0, p1)] (p0, p1 the positions the boxes span) by a margin
+/// m (ContactParams::candidate_margin times the largest contact distance of a pair), builds
+/// the primitive boxes from the grown ones, and keeps the filtered, sorted pairs of the broad
+/// phase with the grown vertex boxes. A later detection can use the kept list when no setter
+/// other than a collider's pose, transform or motion was called in between, the margin is
+/// the same, and it has collider pairs if collider pairs can now form (the first stage
+/// above). It then checks that the motion box of every deformable surface vertex, and of
+/// every enabled collider vertex when the list has collider pairs, lies inside its kept box,
+/// shrunk by a slack of 1e-9 of the coordinates (it covers the rounding of the inflation).
+/// Then every primitive box lies inside its kept one, two boxes that overlap now overlapped
+/// then, and the pair is in the kept list: the detection tests each kept pair's exact boxes
+/// (the same bits the broad phase would be given) and keeps those that overlap, in the kept
+/// order, leaving out the collider pairs when none can form. That is the broad phase's
+/// candidate list, sorted: the contacts are the same bits as a search's, for any margin and
+/// broad phase. Otherwise the detection searches again. A search always filters its own grown
+/// pairs the same way. A box with a coordinate that is not finite, or reaches 1e29 in
+/// magnitude, is never kept (the FCL broad phase clamps coordinates at 1e30, where its pairs
+/// may differ from the exact test). The margin trades a longer kept list (the filter is
+/// linear in it) for fewer searches (bench/results/contact_reuse_2026-12-24/).
+///
 // ---- the per-vertex query and the same-color coupling (docs/method.md §8) ------------------------------
 /// Contacts are not in the coloring: two vertices of one color can share a contact. Reading
 /// each other's position while both are updated in parallel would be a data race (and make
@@ -144,6 +167,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -183,6 +207,13 @@ struct ContactParams {
   /// mean (set_motion_hint), so that the bound does not slow down free motion.
   double gamma_p = 0.4;
   double bound_radius = 0.0;  ///< m (>= 0)
+  /// Candidate reuse (see "candidate reuse" at the top of the file), finite, >= 0: a
+  /// broad-phase search grows every vertex's motion box by a margin, this value times the
+  /// largest contact distance of a pair (twice the largest thickness: d_hat by default), and
+  /// keeps its pairs; later detections whose motion boxes stay inside the grown ones filter
+  /// the kept pairs instead of searching again. The contacts are the same bits with any
+  /// value; 0 searches at every detection.
+  double candidate_margin = 1.0;
 };
 
 /// The primitives of a contact: vertex–triangle (VT) or edge–edge (EE).
@@ -218,9 +249,19 @@ struct ContactStats {
   std::size_t friction_contacts = 0;  ///< uncovered contacts with friction (λ > 0; 0 at μ_c = 0)
   std::size_t covered = 0;  ///< contacts held by a closer pair (no force; in vt/ee_contacts)
   bool ccd = false;            ///< the last detection was CCD
+  /// The last detection filtered the kept candidates instead of searching (see "candidate
+  /// reuse" at the top of the file).
+  bool candidates_reused = false;
+  /// Size of the kept candidate lists the last detection filtered (0 when it filtered none,
+  /// or stopped at the first stage).
+  ///@{
+  std::size_t kept_vt_candidates = 0, kept_ee_candidates = 0;
+  ///@}
   /// Wall-clock times of its phases, ms (for benchmarks; not deterministic). boxes_ms: the
-  /// boxes, with the broad phase's refit; broad_phase_ms: the broad-phase queries;
-  /// narrow_phase_ms: the narrow phase, with the covering and the incidence; total_ms: all.
+  /// boxes, with the broad phase's refit (0 when the kept candidates were reused);
+  /// broad_phase_ms: the broad-phase queries and the filter of the kept candidates (with
+  /// reuse: the check and the filter); narrow_phase_ms: the narrow phase, with the covering
+  /// and the incidence; total_ms: all.
   ///@{
   double boxes_ms = 0, broad_phase_ms = 0, narrow_phase_ms = 0, total_ms = 0;
   ///@}
@@ -450,6 +491,15 @@ class ContactSet {
   }
   /// Counters and timings of the last detection (zero after clear()).
   const ContactStats& stats() const { return m_stats; }
+  /// Detections that reached the candidate stage since this set was made: those that ran
+  /// the broad phase and those that filtered kept candidates instead (see "candidate reuse"
+  /// at the top of the file).
+  struct DetectionCount {
+    std::size_t searches = 0;  ///< broad-phase searches
+    std::size_t reuses = 0;    ///< filters of the kept candidates
+  };
+  /// The counts since construction (never reset: for benchmarks and tests).
+  const DetectionCount& detection_count() const { return m_detection_count; }
   /// Number of model vertices of set_surface (0 before it).
   Index num_vertices() const { return m_nv; }
   /// The broad-phase implementation in use (never `automatic`).
@@ -527,6 +577,16 @@ class ContactSet {
   std::vector<Index> m_probe_first, m_probe;  ///< per deformable vertex: its probe triangles (CSR)
   std::vector<Real> m_rho;                    ///< per model vertex: search radius of the bound
   std::vector<Aabb> m_boxes;
+  /// candidate reuse (ContactParams::candidate_margin): whether a kept list exists, whether
+  /// it has collider pairs, the margin and largest thickness it was built with, the grown
+  /// motion box of each vertex it covers (m_vd, then m_vc when it has collider pairs), the
+  /// kept pairs (sorted) and the filter's flags
+  bool m_keep_valid = false, m_keep_colliders = false;
+  double m_keep_margin = 0.0, m_keep_tau = 0.0;
+  std::vector<Aabb> m_keep_box;
+  std::vector<IndexPair> m_keep_vt, m_keep_ee;
+  std::vector<char> m_keep_flag;
+  DetectionCount m_detection_count;
   std::vector<IndexPair> m_pairs, m_cand_vt, m_cand_ee, m_sort_tmp;
   std::vector<Index> m_sort_count;
   std::vector<std::array<Index, 3>> m_inc_tmp;  ///< (vertex, contact, local)
@@ -667,7 +727,10 @@ void ContactSet<Real>::set_params(const ContactParams& p) {
   if (!(p.gamma_p >= 0 && p.gamma_p < 0.5)) bad("gamma_p", p.gamma_p, "a value in [0, 0.5)");
   if (!std::isfinite(p.bound_radius) || p.bound_radius < 0)
     bad("bound_radius", p.bound_radius, "a finite value >= 0");
+  if (!std::isfinite(p.candidate_margin) || p.candidate_margin < 0)
+    bad("candidate_margin", p.candidate_margin, "a finite value >= 0");
   m_params = p;
+  m_keep_valid = false;
   m_k_c = Real(p.k_c);
   m_mu_c = Real(p.mu_c);
 }
@@ -709,6 +772,7 @@ void ContactSet<Real>::set_thickness(Index body, double thickness) {
                        std::to_string(thickness) + ", expected a finite value >= 0");
   if (std::size_t(body) >= m_body_tau.size()) m_body_tau.resize(std::size_t(body) + 1, -1.0);
   m_body_tau[body] = thickness;
+  m_keep_valid = false;
 }
 
 template <typename Real>
@@ -723,6 +787,7 @@ void ContactSet<Real>::set_body_contacts(Index body, bool enabled) {
     m_body_off.resize(std::size_t(body) + 1, 0);
   }
   m_body_off[std::size_t(body)] = enabled ? 0 : 1;
+  m_keep_valid = false;
 }
 
 template <typename Real>
@@ -800,6 +865,7 @@ void ContactSet<Real>::set_collider_enabled(Index id, bool enabled) {
   if (id < 0 || id >= num_colliders())
     throw InvalidInput("set_collider_enabled: collider " + std::to_string(id) + " out of range");
   m_colliders[id].enabled = enabled;
+  m_keep_valid = false;
 }
 
 template <typename Real>
@@ -837,6 +903,7 @@ void ContactSet<Real>::set_collider_thickness(Index id, double thickness) {
     throw InvalidInput("set_collider_thickness: collider " + std::to_string(id) + ": thickness " +
                        std::to_string(thickness) + ", expected a finite value >= 0");
   m_colliders[id].thickness = thickness;
+  m_keep_valid = false;
 }
 
 template <typename Real>
@@ -950,6 +1017,7 @@ void ContactSet<Real>::rebuild_topology() {
     m_body_reach.resize(bodies.size());
   }
   m_snap.assign(std::size_t(m_nv), Vec3::zero());
+  m_keep_valid = false;
   m_dirty = false;
 }
 

@@ -9,6 +9,23 @@
 
 namespace vbd {
 
+namespace detail {
+
+/// Inflates a primitive's box by its thickness r plus 2^-40 (about 9.1e-13) of each
+/// coordinate's magnitude (the rounding of the narrow phase). The product by a power of two
+/// is exact (above the subnormal range), so the result is the same whether or not a compiler
+/// fuses the multiply-add: the broad phase's boxes and the filter of kept candidates (see
+/// "candidate reuse" in contact_set.hpp) are the same bits wherever it is inlined.
+inline void inflate_primitive_box(Aabb& box, double r) {
+  constexpr double rel = 0x1p-40;
+  for (int d = 0; d < 3; ++d) {
+    box.lo[d] -= r + rel * std::abs(box.lo[d]);
+    box.hi[d] += r + rel * std::abs(box.hi[d]);
+  }
+}
+
+}  // namespace detail
+
 template <typename Real>
 template <bool CCD>
 void ContactSet<Real>::detect(std::span<const Vec3> x_t, std::span<const Vec3> x, Real h) {
@@ -31,30 +48,31 @@ void ContactSet<Real>::detect(std::span<const Vec3> x_t, std::span<const Vec3> x
   // Start (x^t, colliders at t) and end (x, colliders at t + h) positions; DCD uses the start.
   auto p0 = [&](Index u) { return start_position(u, x_t); };
   auto p1 = [&](Index u) { return CCD ? position(u, x) : start_position(u, x_t); };
-  auto set_boxes = [&](Set s, std::size_t count, auto&& verts_of) {
+  // The box of a primitive with vertices vs[0..nvs): its vertices' motion boxes, each grown
+  // by `grow` (0, or the candidate margin), inflated by the primitive's thickness plus a
+  // relative margin for the rounding of the narrow phase. The broad phase and the filter of
+  // kept candidates both take their boxes from here, so they see the same bits.
+  auto primitive_box = [&](const Index* vs, int nvs, double grow) {
+    Aabb box{cast<double>(p0(vs[0])), cast<double>(p0(vs[0]))};
+    for (int q = 0; q < nvs; ++q) {
+      const Vec3d a = cast<double>(p0(vs[q]));
+      const Vec3d c = cast<double>(p1(vs[q]));
+      for (int d = 0; d < 3; ++d) {
+        box.lo[d] = std::min(box.lo[d], std::min(a[d], c[d]) - grow);
+        box.hi[d] = std::max(box.hi[d], std::max(a[d], c[d]) + grow);
+      }
+    }
+    detail::inflate_primitive_box(box, double(m_tau[vs[0]]));
+    return box;
+  };
+  auto set_boxes = [&](Set s, std::size_t count, auto&& verts_of, double grow) {
     m_boxes.resize(count);
     Aabb* out = m_boxes.data();
     parallel_for(m_exec, count, 1024, [&](std::size_t b, std::size_t e) {
       for (std::size_t k = b; k < e; ++k) {
         Index vs[3];
         const int nvs = verts_of(k, vs);
-        Aabb box{cast<double>(p0(vs[0])), cast<double>(p0(vs[0]))};
-        for (int q = 0; q < nvs; ++q) {
-          const Vec3d a = cast<double>(p0(vs[q]));
-          const Vec3d c = cast<double>(p1(vs[q]));
-          for (int d = 0; d < 3; ++d) {
-            box.lo[d] = std::min(box.lo[d], std::min(a[d], c[d]));
-            box.hi[d] = std::max(box.hi[d], std::max(a[d], c[d]));
-          }
-        }
-        // Inflated by the primitive's thickness, plus a relative margin for the rounding of
-        // the narrow phase.
-        const double r = double(m_tau[vs[0]]);
-        for (int d = 0; d < 3; ++d) {
-          box.lo[d] -= r + 1e-12 * std::abs(box.lo[d]);
-          box.hi[d] += r + 1e-12 * std::abs(box.hi[d]);
-        }
-        out[k] = box;
+        out[k] = primitive_box(vs, nvs, grow);
       }
     });
     m_bp[s]->set_boxes(m_boxes);
@@ -95,57 +113,193 @@ void ContactSet<Real>::detect(std::span<const Vec3> x_t, std::span<const Vec3> x
     return;
   }
   const Clock::time_point t_boxes = Clock::now();
-  set_boxes(VD, m_vd.size(), vertex_of(m_vd));
-  set_boxes(TD, std::size_t(m_ntd), triangle_of(0));
-  set_boxes(ED, std::size_t(m_ned), edge_of(0));
-  if (collider_pairs) {
-    set_boxes(VC, m_vc.size(), vertex_of(m_vc));
-    set_boxes(TC, std::size_t(ntc), triangle_of(m_ntd));
-    set_boxes(EC, std::size_t(nec), edge_of(m_ned));
-  }
-
-  const Clock::time_point t_broad = Clock::now();
-  m_stats.boxes_ms = ms(t_boxes, t_broad);  // (includes the broad phase's refit)
 
   // ---- candidate pairs, filtered and sorted ----
-  m_cand_vt.clear();
-  m_cand_ee.clear();
-  auto add_vt = [&](Index p, Index t) {
-    const Triangle& tri = m_tris[t];
-    if (p == tri[0] || p == tri[1] || p == tri[2]) return;
-    if (!allowed(m_vertex_owner[p], m_tri_owner[t])) return;
-    m_cand_vt.push_back({p, t});
+  // Kept candidates (see "candidate reuse" at the top of the file): when every vertex's
+  // motion box lies inside the one the kept list was built from, the pairs of overlapping
+  // boxes are among the kept ones, and the filter below finds exactly them.
+  // The motion box of surface vertex u: [min(p0, p1), max(p0, p1)], NaN on an axis where a
+  // position is not finite (so that it is neither inside a kept box nor kept).
+  auto motion_box = [&](Index u) {
+    const Vec3d a = cast<double>(p0(u));
+    const Vec3d c = cast<double>(p1(u));
+    Aabb b;
+    for (int d = 0; d < 3; ++d) {
+      const bool finite = std::isfinite(a[d]) && std::isfinite(c[d]);
+      b.lo[d] = finite ? std::min(a[d], c[d]) : std::numeric_limits<double>::quiet_NaN();
+      b.hi[d] = finite ? std::max(a[d], c[d]) : std::numeric_limits<double>::quiet_NaN();
+    }
+    return b;
   };
-  auto add_ee = [&](Index a, Index b) {
-    const Edge& ea = m_edges[a];
-    const Edge& eb = m_edges[b];
-    if (ea[0] == eb[0] || ea[0] == eb[1] || ea[1] == eb[0] || ea[1] == eb[1]) return;
-    if (!allowed(m_edge_owner[a], m_edge_owner[b])) return;
-    m_cand_ee.push_back(a < b ? IndexPair{a, b} : IndexPair{b, a});
+  // The vertices whose boxes the kept list covers: the deformable surface's, then the
+  // colliders' when the list has collider pairs (a disabled collider's vertices are left
+  // out: it is in no pair, and enabling it drops the kept list).
+  auto keep_count = [&](bool colliders) { return m_vd.size() + (colliders ? m_vc.size() : 0); };
+  auto keep_vertex = [&](std::size_t k) {
+    return k < m_vd.size() ? m_vd[k] : m_vc[k - m_vd.size()];
   };
-  if (deformable_pairs) {
-    m_pairs.clear();
-    m_bp[VD]->pairs_with(*m_bp[TD], m_pairs);
-    for (const auto& pr : m_pairs) add_vt(m_vd[pr[0]], pr[1]);
-    m_pairs.clear();
-    m_bp[ED]->self_pairs(m_pairs);
-    for (const auto& pr : m_pairs) add_ee(pr[0], pr[1]);
+  auto disabled_collider_vertex = [&](Index u) {
+    return u >= m_nv && !m_colliders[std::size_t(-1 - m_vertex_owner[u])].enabled;
+  };
+  // The margin: candidate_margin times the largest contact distance of a pair (twice the
+  // largest thickness of a surface or enabled collider vertex).
+  double tau_max = 0.0;
+  for (Index u : m_vd) tau_max = std::max(tau_max, double(m_tau[u]));
+  for (Index u : m_vc)
+    if (!disabled_collider_vertex(u)) tau_max = std::max(tau_max, double(m_tau[u]));
+  const double margin = m_params.candidate_margin * 2.0 * tau_max;
+  // Whether every vertex's motion box lies inside its kept box shrunk by a slack s: s covers,
+  // many times over, the rounding by which primitive_box of a contained motion box could
+  // reach past the kept primitive box, so that each primitive box is inside its kept one.
+  auto kept_candidates_cover = [&]() {
+    if (!m_keep_valid || m_keep_margin != margin || (collider_pairs && !m_keep_colliders))
+      return false;
+    const std::size_t n = keep_count(m_keep_colliders);
+    if (m_keep_box.size() != n) return false;
+    std::atomic<bool> inside{true};
+    parallel_for(m_exec, n, 4096, [&](std::size_t b, std::size_t e) {
+      for (std::size_t k = b; k < e && inside.load(std::memory_order_relaxed); ++k) {
+        const Index u = keep_vertex(k);
+        if (disabled_collider_vertex(u)) continue;
+        const Aabb now = motion_box(u);
+        const Aabb& kept = m_keep_box[k];
+        for (int d = 0; d < 3; ++d) {
+          const double s = 1e-9 * (std::abs(kept.lo[d]) + std::abs(kept.hi[d]) + m_keep_tau);
+          if (!(now.lo[d] >= kept.lo[d] + s && now.hi[d] <= kept.hi[d] - s)) {
+            inside.store(false, std::memory_order_relaxed);
+            break;
+          }
+        }
+      }
+    });
+    return inside.load();
+  };
+  // Stores the motion boxes grown by the margin, which the next detections are checked
+  // against; false (nothing to keep) when a box is not finite or reaches 1e29 in magnitude.
+  auto keep_motion_boxes = [&]() {
+    const std::size_t n = keep_count(collider_pairs);
+    m_keep_box.resize(n);
+    std::atomic<bool> ok{true};
+    parallel_for(m_exec, n, 4096, [&](std::size_t b, std::size_t e) {
+      for (std::size_t k = b; k < e; ++k) {
+        Aabb box = motion_box(keep_vertex(k));
+        for (int d = 0; d < 3; ++d) {
+          box.lo[d] -= margin;
+          box.hi[d] += margin;
+          if (!(std::abs(box.lo[d]) < 1e29 && std::abs(box.hi[d]) < 1e29))
+            ok.store(false, std::memory_order_relaxed);
+        }
+        m_keep_box[k] = box;
+      }
+    });
+    m_keep_tau = tau_max;
+    return ok.load() && std::isfinite(margin);
+  };
+  const bool reuse = margin > 0 && kept_candidates_cover();
+  m_stats.candidates_reused = reuse;
+  ++(reuse ? m_detection_count.reuses : m_detection_count.searches);
+  Clock::time_point t_broad = t_boxes;
+  if (!reuse) {
+    // Keep this list for later detections only when every motion box is finite and far from
+    // the range where a broad phase clamps coordinates (there its pairs may differ from the
+    // exact box test of the filter): otherwise the boxes are the exact ones, as without reuse.
+    m_keep_valid = false;
+    const double grow = margin > 0 && keep_motion_boxes() ? margin : 0.0;
+    set_boxes(VD, m_vd.size(), vertex_of(m_vd), grow);
+    set_boxes(TD, std::size_t(m_ntd), triangle_of(0), grow);
+    set_boxes(ED, std::size_t(m_ned), edge_of(0), grow);
+    if (collider_pairs) {
+      set_boxes(VC, m_vc.size(), vertex_of(m_vc), grow);
+      set_boxes(TC, std::size_t(ntc), triangle_of(m_ntd), grow);
+      set_boxes(EC, std::size_t(nec), edge_of(m_ned), grow);
+    }
+    t_broad = Clock::now();
+    m_stats.boxes_ms = ms(t_boxes, t_broad);  // (includes the broad phase's refit)
+
+    m_cand_vt.clear();
+    m_cand_ee.clear();
+    auto add_vt = [&](Index p, Index t) {
+      const Triangle& tri = m_tris[t];
+      if (p == tri[0] || p == tri[1] || p == tri[2]) return;
+      if (!allowed(m_vertex_owner[p], m_tri_owner[t])) return;
+      m_cand_vt.push_back({p, t});
+    };
+    auto add_ee = [&](Index a, Index b) {
+      const Edge& ea = m_edges[a];
+      const Edge& eb = m_edges[b];
+      if (ea[0] == eb[0] || ea[0] == eb[1] || ea[1] == eb[0] || ea[1] == eb[1]) return;
+      if (!allowed(m_edge_owner[a], m_edge_owner[b])) return;
+      m_cand_ee.push_back(a < b ? IndexPair{a, b} : IndexPair{b, a});
+    };
+    if (deformable_pairs) {
+      m_pairs.clear();
+      m_bp[VD]->pairs_with(*m_bp[TD], m_pairs);
+      for (const auto& pr : m_pairs) add_vt(m_vd[pr[0]], pr[1]);
+      m_pairs.clear();
+      m_bp[ED]->self_pairs(m_pairs);
+      for (const auto& pr : m_pairs) add_ee(pr[0], pr[1]);
+    }
+    if (collider_pairs) {
+      m_pairs.clear();
+      m_bp[VD]->pairs_with(*m_bp[TC], m_pairs);
+      for (const auto& pr : m_pairs) add_vt(m_vd[pr[0]], m_ntd + pr[1]);
+      m_pairs.clear();
+      m_bp[VC]->pairs_with(*m_bp[TD], m_pairs);
+      for (const auto& pr : m_pairs) add_vt(m_vc[pr[0]], pr[1]);
+      m_pairs.clear();
+      m_bp[ED]->pairs_with(*m_bp[EC], m_pairs);
+      for (const auto& pr : m_pairs) add_ee(pr[0], m_ned + pr[1]);
+    }
+    sort_pairs(m_cand_vt, m_nv + Index(m_col_x0.size()));
+    sort_pairs(m_cand_ee, Index(m_edges.size()));
+    if (grow > 0) {
+      m_keep_vt.swap(m_cand_vt);
+      m_keep_ee.swap(m_cand_ee);
+      m_keep_valid = true;
+      m_keep_colliders = collider_pairs;
+      m_keep_margin = margin;
+    }
   }
-  if (collider_pairs) {
-    m_pairs.clear();
-    m_bp[VD]->pairs_with(*m_bp[TC], m_pairs);
-    for (const auto& pr : m_pairs) add_vt(m_vd[pr[0]], m_ntd + pr[1]);
-    m_pairs.clear();
-    m_bp[VC]->pairs_with(*m_bp[TD], m_pairs);
-    for (const auto& pr : m_pairs) add_vt(m_vc[pr[0]], pr[1]);
-    m_pairs.clear();
-    m_bp[ED]->pairs_with(*m_bp[EC], m_pairs);
-    for (const auto& pr : m_pairs) add_ee(pr[0], m_ned + pr[1]);
+  if (m_keep_valid) {
+    // The filter: the kept pairs whose exact boxes overlap, in the kept (sorted) order; with
+    // collider_pairs false the collider pairs are left out, as the broad phase leaves them.
+    auto filter = [&](const std::vector<IndexPair>& kept, std::vector<IndexPair>& out,
+                      ContactKind kind) {
+      m_keep_flag.resize(kept.size());
+      char* flag = m_keep_flag.data();
+      parallel_for(m_exec, kept.size(), 4096, [&](std::size_t b, std::size_t e) {
+        // The list is sorted by its first primitive: its box is made once per run.
+        Index first = -1;
+        Aabb ba{};
+        for (std::size_t k = b; k < e; ++k) {
+          const IndexPair& pr = kept[k];
+          Aabb bb;
+          bool with_collider;
+          if (kind == ContactKind::vertex_triangle) {
+            const Index p = pr[0];
+            if (p != first) ba = primitive_box(&p, 1, 0.0);
+            bb = primitive_box(m_tris[pr[1]].data(), 3, 0.0);
+            with_collider = p >= m_nv || pr[1] >= m_ntd;
+          } else {
+            if (pr[0] != first) ba = primitive_box(m_edges[pr[0]].data(), 2, 0.0);
+            bb = primitive_box(m_edges[pr[1]].data(), 2, 0.0);
+            with_collider = pr[1] >= m_ned;
+          }
+          first = pr[0];
+          flag[k] = (collider_pairs || !with_collider) && overlaps(ba, bb) ? 1 : 0;
+        }
+      });
+      out.clear();
+      for (std::size_t k = 0; k < kept.size(); ++k)
+        if (flag[k]) out.push_back(kept[k]);
+    };
+    filter(m_keep_vt, m_cand_vt, ContactKind::vertex_triangle);
+    filter(m_keep_ee, m_cand_ee, ContactKind::edge_edge);
   }
-  sort_pairs(m_cand_vt, m_nv + Index(m_col_x0.size()));
-  sort_pairs(m_cand_ee, Index(m_edges.size()));
+  m_stats.kept_vt_candidates = m_keep_valid ? m_keep_vt.size() : 0;
+  m_stats.kept_ee_candidates = m_keep_valid ? m_keep_ee.size() : 0;
   const Clock::time_point t_narrow = Clock::now();
-  m_stats.broad_phase_ms = ms(t_broad, t_narrow);
+  m_stats.broad_phase_ms = ms(t_broad, t_narrow);  // (with reuse: the filter)
   m_stats.vt_candidates = m_cand_vt.size();
   m_stats.ee_candidates = m_cand_ee.size();
 
@@ -374,7 +528,7 @@ template <bool CCD>
 bool ContactSet<Real>::colliders_in_reach(std::span<const Vec3> x_t, std::span<const Vec3> x) {
   // Each primitive box of detect() lies inside the box of its body's (collider's) vertices
   // over the motion inflated by the same thickness, plus a relative margin that exceeds the
-  // primitive box's (1e-12 of a coordinate no larger in magnitude than the body box's
+  // primitive box's (2^-40 < 1e-12 of a coordinate no larger in magnitude than the body box's
   // largest) and the rounding of the inflation. So two primitive boxes overlap only if
   // these boxes overlap: no box overlap, no candidate pair.
   constexpr double inf = std::numeric_limits<double>::infinity();
