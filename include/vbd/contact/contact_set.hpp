@@ -87,7 +87,7 @@
 /// shrunk by a slack of 1e-9 of the coordinates (it covers the rounding of the inflation).
 /// Then every primitive box lies inside its kept one, two boxes that overlap now overlapped
 /// then, and the pair is in the kept list: the detection tests each kept pair's exact boxes
-/// (the same bits the broad phase would be given) and keeps those that overlap, in the kept
+/// (the values the broad phase would be given: the same minima, maxima and inflation) and keeps those that overlap, in the kept
 /// order, leaving out the collider pairs when none can form. That is the broad phase's
 /// candidate list, sorted: the contacts are the same bits as a search's, for any margin and
 /// broad phase. Otherwise the detection searches again. A search always filters its own grown
@@ -584,6 +584,8 @@ class ContactSet {
   bool m_keep_valid = false, m_keep_colliders = false;
   double m_keep_margin = 0.0, m_keep_tau = 0.0;
   std::vector<Aabb> m_keep_box;
+  std::vector<Aabb> m_now_box;     ///< this detection's motion boxes, in m_keep_box's order
+  std::vector<Index> m_keep_slot;  ///< per unified vertex: its m_now_box index (−1: none)
   std::vector<IndexPair> m_keep_vt, m_keep_ee;
   std::vector<char> m_keep_flag;
   DetectionCount m_detection_count;
@@ -1017,6 +1019,9 @@ void ContactSet<Real>::rebuild_topology() {
     m_body_reach.resize(bodies.size());
   }
   m_snap.assign(std::size_t(m_nv), Vec3::zero());
+  m_keep_slot.assign(std::size_t(m_nv + ncv), -1);
+  for (std::size_t k = 0; k < m_vd.size(); ++k) m_keep_slot[m_vd[k]] = Index(k);
+  for (std::size_t k = 0; k < m_vc.size(); ++k) m_keep_slot[m_vc[k]] = Index(m_vd.size() + k);
   m_keep_valid = false;
   m_dirty = false;
 }

@@ -50,8 +50,8 @@ void ContactSet<Real>::detect(std::span<const Vec3> x_t, std::span<const Vec3> x
   auto p1 = [&](Index u) { return CCD ? position(u, x) : start_position(u, x_t); };
   // The box of a primitive with vertices vs[0..nvs): its vertices' motion boxes, each grown
   // by `grow` (0, or the candidate margin), inflated by the primitive's thickness plus a
-  // relative margin for the rounding of the narrow phase. The broad phase and the filter of
-  // kept candidates both take their boxes from here, so they see the same bits.
+  // relative margin for the rounding of the narrow phase. The filter of kept candidates
+  // builds the same values (exact_box below) from the vertices' motion boxes.
   auto primitive_box = [&](const Index* vs, int nvs, double grow) {
     Aabb box{cast<double>(p0(vs[0])), cast<double>(p0(vs[0]))};
     for (int q = 0; q < nvs; ++q) {
@@ -151,6 +151,14 @@ void ContactSet<Real>::detect(std::span<const Vec3> x_t, std::span<const Vec3> x
   // Whether every vertex's motion box lies inside its kept box shrunk by a slack s: s covers,
   // many times over, the rounding by which primitive_box of a contained motion box could
   // reach past the kept primitive box, so that each primitive box is inside its kept one.
+  // The motion boxes of every vertex a kept list may cover (the filter reads them too).
+  if (margin > 0) {
+    const std::size_t n = keep_count(true);
+    m_now_box.resize(n);
+    parallel_for(m_exec, n, 4096, [&](std::size_t b, std::size_t e) {
+      for (std::size_t k = b; k < e; ++k) m_now_box[k] = motion_box(keep_vertex(k));
+    });
+  }
   auto kept_candidates_cover = [&]() {
     if (!m_keep_valid || m_keep_margin != margin || (collider_pairs && !m_keep_colliders))
       return false;
@@ -161,7 +169,7 @@ void ContactSet<Real>::detect(std::span<const Vec3> x_t, std::span<const Vec3> x
       for (std::size_t k = b; k < e && inside.load(std::memory_order_relaxed); ++k) {
         const Index u = keep_vertex(k);
         if (disabled_collider_vertex(u)) continue;
-        const Aabb now = motion_box(u);
+        const Aabb& now = m_now_box[k];
         const Aabb& kept = m_keep_box[k];
         for (int d = 0; d < 3; ++d) {
           const double s = 1e-9 * (std::abs(kept.lo[d]) + std::abs(kept.hi[d]) + m_keep_tau);
@@ -182,7 +190,7 @@ void ContactSet<Real>::detect(std::span<const Vec3> x_t, std::span<const Vec3> x
     std::atomic<bool> ok{true};
     parallel_for(m_exec, n, 4096, [&](std::size_t b, std::size_t e) {
       for (std::size_t k = b; k < e; ++k) {
-        Aabb box = motion_box(keep_vertex(k));
+        Aabb box = m_now_box[k];
         for (int d = 0; d < 3; ++d) {
           box.lo[d] -= margin;
           box.hi[d] += margin;
@@ -267,26 +275,46 @@ void ContactSet<Real>::detect(std::span<const Vec3> x_t, std::span<const Vec3> x
                       ContactKind kind) {
       m_keep_flag.resize(kept.size());
       char* flag = m_keep_flag.data();
+      // A primitive's exact box from its vertices' motion boxes: the box primitive_box(vs,
+      // nvs, 0) gives (the same minima and maxima, the same inflation), read from m_now_box.
+      auto exact_box = [&](const Index* vs, int nvs) {
+        Aabb box = m_now_box[std::size_t(m_keep_slot[vs[0]])];
+        for (int q = 1; q < nvs; ++q) {
+          const Aabb& o = m_now_box[std::size_t(m_keep_slot[vs[q]])];
+          for (int d = 0; d < 3; ++d) {
+            box.lo[d] = std::min(box.lo[d], o.lo[d]);
+            box.hi[d] = std::max(box.hi[d], o.hi[d]);
+          }
+        }
+        detail::inflate_primitive_box(box, double(m_tau[vs[0]]));
+        return box;
+      };
       parallel_for(m_exec, kept.size(), 4096, [&](std::size_t b, std::size_t e) {
         // The list is sorted by its first primitive: its box is made once per run.
         Index first = -1;
         Aabb ba{};
         for (std::size_t k = b; k < e; ++k) {
           const IndexPair& pr = kept[k];
-          Aabb bb;
           bool with_collider;
           if (kind == ContactKind::vertex_triangle) {
-            const Index p = pr[0];
-            if (p != first) ba = primitive_box(&p, 1, 0.0);
-            bb = primitive_box(m_tris[pr[1]].data(), 3, 0.0);
-            with_collider = p >= m_nv || pr[1] >= m_ntd;
+            with_collider = pr[0] >= m_nv || pr[1] >= m_ntd;
           } else {
-            if (pr[0] != first) ba = primitive_box(m_edges[pr[0]].data(), 2, 0.0);
-            bb = primitive_box(m_edges[pr[1]].data(), 2, 0.0);
             with_collider = pr[1] >= m_ned;
           }
+          if (!collider_pairs && with_collider) {
+            flag[k] = 0;  // (a collider vertex's motion box may not be current)
+            continue;
+          }
+          Aabb bb;
+          if (kind == ContactKind::vertex_triangle) {
+            if (pr[0] != first) ba = exact_box(&pr[0], 1);
+            bb = exact_box(m_tris[pr[1]].data(), 3);
+          } else {
+            if (pr[0] != first) ba = exact_box(m_edges[pr[0]].data(), 2);
+            bb = exact_box(m_edges[pr[1]].data(), 2);
+          }
           first = pr[0];
-          flag[k] = (collider_pairs || !with_collider) && overlaps(ba, bb) ? 1 : 0;
+          flag[k] = overlaps(ba, bb) ? 1 : 0;
         }
       });
       out.clear();
