@@ -659,8 +659,8 @@ SceneDescription parse_scene(std::string_view json_text, std::string_view name,
   if (const JsonValue* c = r.get("contact")) {
     d.contact_given = true;
     ObjectReader cr(ctx, *c, "contact",
-                    {"k_c", "mu_c", "eps_v", "d_hat", "self_contact", "body_contact", "ccd_interval",
-                     "candidate_margin"});
+                    {"k_c", "mu_c", "eps_v", "d_hat", "self_contact", "body_contact",
+                     "ccd_interval", "candidate_margin"});
     auto& p = d.contact.params;
     p.k_c = cr.number("k_c", p.k_c, 0, MAX_STIFFNESS, true);
     p.mu_c = cr.number("mu_c", p.mu_c, 0, MAX_FRICTION);

@@ -87,14 +87,15 @@
 /// shrunk by a slack of 1e-9 of the coordinates (it covers the rounding of the inflation).
 /// Then every primitive box lies inside its kept one, two boxes that overlap now overlapped
 /// then, and the pair is in the kept list: the detection tests each kept pair's exact boxes
-/// (the values the broad phase would be given: the same minima, maxima and inflation) and keeps those that overlap, in the kept
-/// order, leaving out the collider pairs when none can form. That is the broad phase's
-/// candidate list, sorted: the contacts are the same bits as a search's, for any margin and
-/// broad phase. Otherwise the detection searches again. A search always filters its own grown
-/// pairs the same way. A box with a coordinate that is not finite, or reaches 1e29 in
-/// magnitude, is never kept (the FCL broad phase clamps coordinates at 1e30, where its pairs
-/// may differ from the exact test). The margin trades a longer kept list (the filter is
-/// linear in it) for fewer searches (bench/results/contact_reuse_2026-12-24/).
+/// (the values the broad phase would be given: the same minima, maxima and inflation) and
+/// keeps those that overlap, in the kept order, leaving out the collider pairs when none can
+/// form. That is the broad phase's candidate list, sorted: the contacts are the same bits as
+/// a search's, for any margin and broad phase. Otherwise the detection searches again. A
+/// search always filters its own grown pairs the same way. A box with a coordinate that is
+/// not finite, or reaches 1e29 in magnitude, is never kept (the FCL broad phase clamps
+/// coordinates at 1e30, where its pairs may differ from the exact test). The margin trades a
+/// longer kept list (the filter is linear in it) for fewer searches
+/// (bench/results/contact_reuse_2026-12-24/).
 ///
 // ---- the per-vertex query and the same-color coupling (docs/method.md §8) ------------------------------
 /// Contacts are not in the coloring: two vertices of one color can share a contact. Reading

@@ -148,9 +148,6 @@ void ContactSet<Real>::detect(std::span<const Vec3> x_t, std::span<const Vec3> x
   for (Index u : m_vc)
     if (!disabled_collider_vertex(u)) tau_max = std::max(tau_max, double(m_tau[u]));
   const double margin = m_params.candidate_margin * 2.0 * tau_max;
-  // Whether every vertex's motion box lies inside its kept box shrunk by a slack s: s covers,
-  // many times over, the rounding by which primitive_box of a contained motion box could
-  // reach past the kept primitive box, so that each primitive box is inside its kept one.
   // The motion boxes of every vertex a kept list may cover (the filter reads them too).
   if (margin > 0) {
     const std::size_t n = keep_count(true);
@@ -159,6 +156,9 @@ void ContactSet<Real>::detect(std::span<const Vec3> x_t, std::span<const Vec3> x
       for (std::size_t k = b; k < e; ++k) m_now_box[k] = motion_box(keep_vertex(k));
     });
   }
+  // Whether every vertex's motion box lies inside its kept box shrunk by a slack s: s covers,
+  // many times over, the rounding by which primitive_box of a contained motion box could
+  // reach past the kept primitive box, so that each primitive box is inside its kept one.
   auto kept_candidates_cover = [&]() {
     if (!m_keep_valid || m_keep_margin != margin || (collider_pairs && !m_keep_colliders))
       return false;
@@ -191,10 +191,11 @@ void ContactSet<Real>::detect(std::span<const Vec3> x_t, std::span<const Vec3> x
     parallel_for(m_exec, n, 4096, [&](std::size_t b, std::size_t e) {
       for (std::size_t k = b; k < e; ++k) {
         Aabb box = m_now_box[k];
+        const bool checked = !disabled_collider_vertex(keep_vertex(k));  // as in the check
         for (int d = 0; d < 3; ++d) {
           box.lo[d] -= margin;
           box.hi[d] += margin;
-          if (!(std::abs(box.lo[d]) < 1e29 && std::abs(box.hi[d]) < 1e29))
+          if (checked && !(std::abs(box.lo[d]) < 1e29 && std::abs(box.hi[d]) < 1e29))
             ok.store(false, std::memory_order_relaxed);
         }
         m_keep_box[k] = box;
@@ -302,7 +303,7 @@ void ContactSet<Real>::detect(std::span<const Vec3> x_t, std::span<const Vec3> x
             with_collider = pr[1] >= m_ned;
           }
           if (!collider_pairs && with_collider) {
-            flag[k] = 0;  // (a collider vertex's motion box may not be current)
+            flag[k] = 0;  // the broad phase would not have been asked for it
             continue;
           }
           Aabb bb;
