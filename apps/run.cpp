@@ -582,6 +582,9 @@ int run_scene(const RunOptions& o) {
     std::printf("broad phase:    %zu searches, %zu detections reused the kept candidates "
                 "(candidate_margin %g)\n",
                 n.searches, n.reuses, scene.contacts->params().candidate_margin);
+    if (n.bound_searches + n.bound_reuses > 0)
+      std::printf("bound refresh:  %zu, %zu of them reused the kept pairs, %.1f ms in all\n",
+                  n.bound_searches + n.bound_reuses, n.bound_reuses, n.bound_ms);
   }
   std::printf("bounding box:   [%.4f, %.4f, %.4f] .. [%.4f, %.4f, %.4f]\n", lo[0], lo[1], lo[2],
               hi[0], hi[1], hi[2]);

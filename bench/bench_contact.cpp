@@ -25,16 +25,21 @@
 //             filtering and sorting of the candidates.
 //   narrow    ContactStats::narrow_phase_ms of the same detections: the distance / CCD
 //             queries, contact frames and the per-vertex incidence.
+//   bound     ContactSet::DetectionCount::bound_ms over the step: the displacement bound's
+//             refreshes (docs/method.md §14), the one after the DCD and those at the start of
+//             sweeps after a clamp; `refreshes` counts them as searches / reuses of the kept
+//             pairs.
 //   response  the contact work inside the sweeps (accumulate() of each vertex in contact and
 //             the snapshots between colors), measured as
-//               (sweep time of the solver with contacts − its detection time in the sweeps)
+//               (sweep time of the solver with contacts − its detection and bound refresh
+//                time in the sweeps)
 //               − (sweep time of a twin solver without contacts over the same model,
 //                  started each step from the same x^t, v^t, doing the same sweeps).
 //             The twin does exactly the same element work per vertex; the difference is the
 //             contact response. It is a difference of two timings, so on a busy machine it
 //             is noisy (it can come out slightly negative when contacts are few).
-//   rest      step − broad − narrow − response (elements, inertia, plane contacts, the
-//             initial guess, end_step).
+//   rest      step − broad − narrow − bound − response (elements, inertia, plane contacts,
+//             the initial guess, end_step).
 // Shares are of the summed step time of the case. `contacts` is StepReport::contacts at the
 // end of the step; `candidates` the broad-phase pairs summed over the step's detections.
 //
@@ -47,8 +52,8 @@
 //
 // CSV ('#' lines are comments): one row per measured step and one `all` row per case:
 //   case,vertices,surface_triangles,threads,iterations,ccd_interval,step,step_ms,broad_ms,
-//   narrow_ms,response_ms,rest_ms,broad_pct,narrow_pct,response_pct,rest_pct,contacts,
-//   candidates,detections
+//   narrow_ms,bound_ms,response_ms,rest_ms,broad_pct,narrow_pct,bound_pct,response_pct,
+//   rest_pct,contacts,candidates,detections,bound_searches,bound_reuses
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -234,7 +239,8 @@ Case cube_stack() {
 }
 
 struct StepTimes {
-  double step = 0, broad = 0, narrow = 0, response = 0, rest = 0;
+  double step = 0, broad = 0, narrow = 0, bound = 0, response = 0, rest = 0;
+  int bound_searches = 0, bound_reuses = 0;
   long long contacts = 0, candidates = 0;
   int detections = 0;
 };
@@ -282,9 +288,11 @@ CaseResult run_case(Case c, int steps, const Options& o) {
 
     StepTimes t;
     double sweeps = 0, detect_in_sweeps = 0;
+    const auto count0 = c.contacts->detection_count();
     const auto t_begin = Clock::now();
     solver.begin_step(h);
     add_detection(*c.contacts, t);  // the DCD
+    const double bound_in_dcd = c.contacts->detection_count().bound_ms - count0.bound_ms;
     for (int n = 0; n < o.iterations; ++n) {
       const auto t0 = Clock::now();
       if (!solver.sweep())
@@ -300,8 +308,14 @@ CaseResult run_case(Case c, int steps, const Options& o) {
     const StepReport rep = solver.end_step();
     t.step = bench::ms_since(t_begin);
     if (!rep.ok()) throw std::runtime_error(c.name + ": step failed: " + rep.message);
-    t.response = sweeps - detect_in_sweeps - twin_sweeps;
-    t.rest = t.step - t.broad - t.narrow - t.response;
+    // the displacement bound's refreshes: one in the DCD (part of neither broad nor narrow)
+    // and those at the start of sweeps
+    const auto& count1 = c.contacts->detection_count();
+    t.bound = count1.bound_ms - count0.bound_ms;
+    t.bound_searches = int(count1.bound_searches - count0.bound_searches);
+    t.bound_reuses = int(count1.bound_reuses - count0.bound_reuses);
+    t.response = sweeps - detect_in_sweeps - twin_sweeps - (t.bound - bound_in_dcd);
+    t.rest = t.step - t.broad - t.narrow - t.bound - t.response;
     t.contacts = rep.contacts;
     r.steps.push_back(t);
   }
@@ -333,42 +347,49 @@ int main(int argc, char** argv) {
 
   bench::CsvWriter file = bench::open_csv_or_exit(o.csv, /*echo=*/false);
   const int threads = max_threads();
-  file.comment("bench_contact: share of step time in broad phase, narrow phase, contact response "
-               "(sweeps with contacts - detection - the same sweeps of a twin solver without "
-               "contacts) and the rest; wall time, h = 1/60, double");
+  file.comment("bench_contact: share of step time in broad phase, narrow phase, displacement "
+               "bound refreshes, contact response (sweeps with contacts - detection - refreshes "
+               "- the same sweeps of a twin solver without contacts) and the rest; wall time, "
+               "h = 1/60, double");
   for (const auto& r : results) file.comment(r.c.name + ": " + r.c.description);
   file.comment("command: " + bench::command_line(argc, argv));
   file.comment("load average before: " + load_before + ", after: " + bench::load_average());
   file.line("case,vertices,surface_triangles,threads,iterations,ccd_interval,step,step_ms,"
-            "broad_ms,narrow_ms,response_ms,rest_ms,broad_pct,narrow_pct,response_pct,rest_pct,"
-            "contacts,candidates,detections");
+            "broad_ms,narrow_ms,bound_ms,response_ms,rest_ms,broad_pct,narrow_pct,bound_pct,"
+            "response_pct,rest_pct,contacts,candidates,detections,bound_searches,bound_reuses");
   auto row = [&](const CaseResult& r, const std::string& step, const StepTimes& t,
-                 double contacts, double candidates, double detections) {
+                 double contacts, double candidates, double detections, double searches,
+                 double reuses) {
     char buf[512];
     const double s = t.step > 0 ? 100.0 / t.step : 0.0;
     std::snprintf(buf, sizeof buf,
-                  "%s,%d,%zu,%d,%d,%d,%s,%.3f,%.3f,%.3f,%.3f,%.3f,%.2f,%.2f,%.2f,%.2f,%.1f,%.1f,"
-                  "%.1f",
+                  "%s,%d,%zu,%d,%d,%d,%s,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.2f,%.2f,%.2f,%.2f,%.2f,"
+                  "%.1f,%.1f,%.1f,%.1f,%.1f",
                   r.c.name.c_str(), r.c.model->num_vertices(), r.c.surface_triangles, threads,
-                  o.iterations, o.ccd_interval, step.c_str(), t.step, t.broad, t.narrow,
-                  t.response, t.rest, t.broad * s, t.narrow * s, t.response * s, t.rest * s,
-                  contacts, candidates, detections);
+                  o.iterations, o.ccd_interval, step.c_str(), t.step, t.broad, t.narrow, t.bound,
+                  t.response, t.rest, t.broad * s, t.narrow * s, t.bound * s, t.response * s,
+                  t.rest * s, contacts, candidates, detections, searches, reuses);
     file.line(buf);
   };
 
   std::printf("bench_contact (%d thread%s, %d sweeps/step, CCD every %d sweeps, load %s)\n",
               threads, threads == 1 ? "" : "s", o.iterations, o.ccd_interval,
               bench::load_average().c_str());
-  std::printf("%-9s %8s %6s %10s %7s %7s %9s %7s %10s %12s\n", "case", "vertices", "steps",
-              "ms/step", "broad", "narrow", "response", "rest", "contacts", "candidates");
+  std::printf("%-9s %8s %6s %10s %7s %7s %7s %9s %7s %10s %12s %11s\n", "case", "vertices",
+              "steps", "ms/step", "broad", "narrow", "bound", "response", "rest", "contacts",
+              "candidates", "refreshes");
   for (const auto& r : results) {
     StepTimes sum;
     for (std::size_t k = 0; k < r.steps.size(); ++k) {
       const StepTimes& t = r.steps[k];
-      row(r, std::to_string(k), t, double(t.contacts), double(t.candidates), t.detections);
+      row(r, std::to_string(k), t, double(t.contacts), double(t.candidates), t.detections,
+          t.bound_searches, t.bound_reuses);
       sum.step += t.step;
       sum.broad += t.broad;
       sum.narrow += t.narrow;
+      sum.bound += t.bound;
+      sum.bound_searches += t.bound_searches;
+      sum.bound_reuses += t.bound_reuses;
       sum.response += t.response;
       sum.rest += t.rest;
       sum.contacts += t.contacts;
@@ -377,15 +398,19 @@ int main(int argc, char** argv) {
     }
     const double n = double(std::max<std::size_t>(1, r.steps.size()));
     row(r, "all", sum, double(sum.contacts) / n, double(sum.candidates) / n,
-        double(sum.detections) / n);
+        double(sum.detections) / n, sum.bound_searches / n, sum.bound_reuses / n);
     const double s = sum.step > 0 ? 100.0 / sum.step : 0.0;
-    std::printf("%-9s %8d %6zu %10.2f %6.1f%% %6.1f%% %8.1f%% %6.1f%% %10.0f %12.0f\n",
+    char refreshes[64];
+    std::snprintf(refreshes, sizeof refreshes, "%.1f / %.1f", sum.bound_searches / n,
+                  sum.bound_reuses / n);
+    std::printf("%-9s %8d %6zu %10.2f %6.1f%% %6.1f%% %6.1f%% %8.1f%% %6.1f%% %10.0f %12.0f %11s\n",
                 r.c.name.c_str(), r.c.model->num_vertices(), r.steps.size(), sum.step / n,
-                sum.broad * s, sum.narrow * s, sum.response * s, sum.rest * s,
-                double(sum.contacts) / n, double(sum.candidates) / n);
+                sum.broad * s, sum.narrow * s, sum.bound * s, sum.response * s, sum.rest * s,
+                double(sum.contacts) / n, double(sum.candidates) / n, refreshes);
   }
   std::printf("(contacts: held at the end of a step, average; candidates: broad-phase pairs "
-              "per step over its %s detections)\n",
+              "per step over its %s detections; refreshes: of the displacement bound per step, "
+              "searches / reuses of the kept pairs)\n",
               o.ccd_interval > 0 ? "DCD + CCD" : "DCD");
   if (!o.csv.empty()) std::printf("CSV: %s\n", o.csv.c_str());
   return 0;

@@ -572,6 +572,13 @@ TEST(ContactScenes, KeptCandidatesLeaveTheSimulationUnchanged) {
   EXPECT_EQ(none.reuses, 0u);
   EXPECT_EQ(by_default.searches + by_default.reuses, none.searches);
   EXPECT_GT(by_default.reuses, 2 * by_default.searches);
+  // the displacement bound's refreshes too
+  std::printf("  bound refreshes: %zu without reuse; at the default margin %zu searches and %zu "
+              "reuses\n",
+              none.bound_searches, by_default.bound_searches, by_default.bound_reuses);
+  EXPECT_EQ(none.bound_reuses, 0u);
+  EXPECT_EQ(by_default.bound_searches + by_default.bound_reuses, none.bound_searches);
+  EXPECT_GT(by_default.bound_reuses, by_default.bound_searches);
 }
 
 // The displacement bound (Chen et al. 2024 §4) of two parallel triangles 3 mm apart: γ_p d

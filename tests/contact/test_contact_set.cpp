@@ -120,6 +120,19 @@ std::set<Key> reference_pairs(const CS& cs, const std::vector<Index>& body, bool
   return ref;
 }
 
+// The displacement bounds and their anchors of two sets, bit for bit.
+void expect_same_bounds(const CS& a, const CS& b) {
+  ASSERT_EQ(a.bounds().size(), b.bounds().size());
+  ASSERT_EQ(a.bound_anchor().size(), b.bound_anchor().size());
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < a.bounds().size(); ++i)
+    differ += std::memcmp(&a.bounds()[i], &b.bounds()[i], sizeof(double)) != 0 ? 1 : 0;
+  EXPECT_EQ(differ, 0u) << "of " << a.bounds().size() << " bounds";
+  EXPECT_EQ(std::memcmp(a.bound_anchor().data(), b.bound_anchor().data(),
+                        a.bound_anchor().size() * sizeof(Vec3d)),
+            0);
+}
+
 void expect_identical(const CS& a, const CS& b) {
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t k = 0; k < a.size(); ++k) {
@@ -623,6 +636,7 @@ TEST(ContactSet, KeptCandidatesGiveTheSearchsContacts) {
         std::vector<Vec3d> far = g0;
         for (auto& v : far) v[2] += 5.0;
         const std::size_t reused = cs->detection_count().reuses;
+        const std::size_t bound_searched = cs->detection_count().bound_searches;
         for (CS* c : {ref.get(), cs.get()}) {
           if (k == 10) c->set_collider_pose(0, far, far);
           else c->set_collider_pose(0, g0, g1);
@@ -641,6 +655,11 @@ TEST(ContactSet, KeptCandidatesGiveTheSearchsContacts) {
           else c->detect_ccd(x_t, x, 0.01);
         }
         expect_identical(*cs, *ref);
+        // The displacement bound keeps its pairs with the same margin: the same bounds, bit
+        // for bit, at x^t (detect_dcd refreshed them) and at x.
+        expect_same_bounds(*cs, *ref);
+        for (CS* c : {ref.get(), cs.get()}) c->refresh_bounds(x);
+        expect_same_bounds(*cs, *ref);
         EXPECT_EQ(cs->stats().vt_candidates, ref->stats().vt_candidates);
         EXPECT_EQ(cs->stats().ee_candidates, ref->stats().ee_candidates);
         EXPECT_EQ(cs->stats().candidates_reused, cs->detection_count().reuses == reused + 1);
@@ -654,6 +673,10 @@ TEST(ContactSet, KeptCandidatesGiveTheSearchsContacts) {
         // the detections right after a setter, and the collider's return, search
         if (k == 11 || k == 15 || k == 20 || k == 25 || k == 28 || k == 32 || k == 34 || k == 36) {
           EXPECT_FALSE(cs->stats().candidates_reused);
+        }
+        // and the first refresh after a setter of the contact set
+        if (k == 15 || k == 20 || k == 25 || k == 28 || k == 32 || k == 34 || k == 36) {
+          EXPECT_GT(cs->detection_count().bound_searches, bound_searched);
         }
         if (k == 11) {
           std::size_t with_collider = 0;
@@ -670,12 +693,56 @@ TEST(ContactSet, KeptCandidatesGiveTheSearchsContacts) {
       EXPECT_GE(cs->detection_count().reuses, 15u);
       EXPECT_GE(cs->detection_count().searches, 10u);
       EXPECT_EQ(cs->detection_count().searches + cs->detection_count().reuses, 40u);
+      // 40 refreshes, and one in each of the 14 DCDs
+      const auto& n = cs->detection_count();
+      EXPECT_EQ(ref->detection_count().bound_reuses, 0u);
+      EXPECT_EQ(n.bound_searches + n.bound_reuses, 54u);
+      EXPECT_GE(n.bound_reuses, 20u);
     }
   }
 }
 
 // A position that is not finite is never kept: the next detections search again, and give
 // the contacts of a set that searches every time.
+// The displacement bound keeps no pairs where a grown box would reach 1e28 in magnitude (a
+// broad phase may clamp its coordinates there): each refresh searches, and gives the bounds
+// of a set that never keeps any. Then the back-off of a list that served once.
+TEST(ContactSet, KeptBoundPairsFarFromTheOrigin) {
+  std::mt19937 rng(8);
+  const Scene s = soup(rng, 100, 0.05, 1);
+  ContactParams p;
+  p.d_hat = 0.03;
+  CS ref, cs;
+  ContactParams q = p;
+  q.candidate_margin = 0.0;
+  ref.set_params(q);
+  cs.set_params(p);
+  for (CS* c : {&ref, &cs}) c->set_surface(Index(s.x.size()), s.tris, s.body);
+  ASSERT_TRUE(cs.bounds_active());
+  std::vector<Vec3d> x = s.x;
+  for (CS* c : {&ref, &cs}) c->refresh_bounds(x);
+  for (CS* c : {&ref, &cs}) c->refresh_bounds(x);
+  expect_same_bounds(cs, ref);
+  EXPECT_EQ(cs.detection_count().bound_searches, 1u);
+  EXPECT_EQ(cs.detection_count().bound_reuses, 1u);
+  x[7][2] = 2e28;  // one vertex far away: nothing is kept
+  for (int k = 0; k < 2; ++k) {
+    for (CS* c : {&ref, &cs}) c->refresh_bounds(x);
+    expect_same_bounds(cs, ref);
+  }
+  EXPECT_EQ(cs.detection_count().bound_searches, 3u);
+  EXPECT_EQ(cs.detection_count().bound_reuses, 1u);
+  // Back: the first search keeps nothing (the back-off after a list that served one refresh
+  // only), the next keeps pairs again, and the third refresh filters them.
+  x = s.x;
+  for (int k = 0; k < 3; ++k) {
+    for (CS* c : {&ref, &cs}) c->refresh_bounds(x);
+    expect_same_bounds(cs, ref);
+  }
+  EXPECT_EQ(cs.detection_count().bound_searches, 5u);
+  EXPECT_EQ(cs.detection_count().bound_reuses, 2u);
+}
+
 TEST(ContactSet, KeptCandidatesAfterANonFinitePosition) {
   std::mt19937 rng(8);
   const Scene s = soup(rng, 100, 0.05, 1);

@@ -132,9 +132,11 @@
 /// previous bound) the surface stays intersection-free. Vertices that are not on a surface
 /// are unbounded (+∞). Colliders are not part of the bound (a kinematic collider's motion is
 /// not the solver's to limit; its contacts are the penalty's and CCD's).
-/// The search: each vertex u first gets ρ_u = min(r, distance to its nearest probe triangle)
-/// — the triangles across the opposite edges of u's ring, those of them u can collide with —
-/// and b_u starts at γ ρ_u (ρ_u is the distance of a pair of u, or r). Only a pair closer than
+/// The search: each vertex u first gets ρ_u = min(r, distance to its nearest probe triangle,
+/// distance of its witness) — the probes are the triangles across the opposite edges of u's
+/// ring, those of them u can collide with; the witness is the pair that gave b_u at the last
+/// refresh, if it can still collide — and b_u starts at γ ρ_u (ρ_u is the distance of a pair
+/// of u, or r). Only a pair closer than
 /// the largest ρ of its vertices can lower a bound further: for any other pair P and vertex
 /// u of P, d_P ≥ ρ_u and b_u ≤ γ ρ_u ≤ γ d_P already. Such pairs are found with the broad
 /// phase on boxes at x^det inflated by the largest ρ of the primitive's vertices (two boxes
@@ -142,8 +144,11 @@
 /// those of a search of every pair within r (in exact arithmetic; in floating point a pair
 /// within rounding of ρ may be filtered, which leaves a bound larger by that rounding's relative
 /// size, ~1e-4 at most in float: the 1 − 2 γ_p margin of the argument above absorbs it), at a
-/// fraction of the pairs on a surface whose nearest neighbours are much closer than r. The distances are computed in fixed
-/// chunks and reduced by min (order-independent).
+/// fraction of the pairs on a surface whose nearest neighbours are much closer than r (the
+/// witness makes ρ_u about the gap where u is in contact). The distances are computed in
+/// fixed chunks and reduced by min (order-independent). The refresh keeps its broad-phase
+/// pairs like the detection (candidate_margin; docs/method.md §14, "Kept pairs"): the same
+/// bounds, bit for bit, with fewer searches.
 ///
 // ---- how a solver calls it (docs/method.md §9) -------------------------------------------------------
 ///   once        set_surface, set_params, set_thickness, add_collider; skip it all if empty()
@@ -212,8 +217,10 @@ struct ContactParams {
   /// broad-phase search grows every vertex's motion box by a margin, this value times the
   /// largest contact distance of a pair (twice the largest thickness: d_hat by default), and
   /// keeps its pairs; later detections whose motion boxes stay inside the grown ones filter
-  /// the kept pairs instead of searching again. The contacts are the same bits with any
-  /// value; 0 searches at every detection.
+  /// the kept pairs instead of searching again. The displacement bound's refreshes keep
+  /// their pairs the same way, grown by this value times the mean search radius
+  /// (docs/method.md §14). The contacts and bounds are the same bits with any value; 0
+  /// searches at every detection and refresh.
   double candidate_margin = 1.0;
 };
 
@@ -498,6 +505,9 @@ class ContactSet {
   struct DetectionCount {
     std::size_t searches = 0;  ///< broad-phase searches
     std::size_t reuses = 0;    ///< filters of the kept candidates
+    std::size_t bound_searches = 0;  ///< refresh_bounds calls that ran the broad phase
+    std::size_t bound_reuses = 0;    ///< refresh_bounds calls that filtered the kept pairs
+    double bound_ms = 0.0;           ///< wall time in refresh_bounds, ms
   };
   /// The counts since construction (never reset: for benchmarks and tests).
   const DetectionCount& detection_count() const { return m_detection_count; }
@@ -578,6 +588,25 @@ class ContactSet {
   std::vector<Index> m_probe_first, m_probe;  ///< per deformable vertex: its probe triangles (CSR)
   std::vector<Real> m_rho;                    ///< per model vertex: search radius of the bound
   std::vector<Aabb> m_boxes;
+  /// kept pairs of the displacement bound (candidate_margin; see refresh_bounds): whether they
+  /// exist, the grown box of every primitive of the three sets (float, rounded outwards) and
+  /// the pairs of those boxes that can collide, (surface vertex slot, triangle) and (edge, edge)
+  struct BoxF {
+    float lo[3], hi[3];
+  };
+  bool m_bkeep_valid = false;
+  int m_bkeep_uses = 0;     ///< refreshes that filtered the current kept pairs
+  int m_bkeep_backoff = 0;  ///< length of the last back-off, in searches (0, 1, 2, ... 32)
+  int m_bkeep_wait = 0;     ///< searches left that keep nothing
+  std::vector<BoxF> m_bkeep_box[3];
+  std::vector<IndexPair> m_bkeep_vt, m_bkeep_ee;
+  std::vector<Aabb> m_grown;  ///< a search's grown boxes of one set, as the broad phase gets them
+  /// per model vertex, the pair that gave its bound at the last refresh: (vertex, triangle),
+  /// or (−1 − edge, edge) for an edge pair; NO_WITNESS when none did (see refresh_bounds)
+  std::vector<IndexPair> m_witness;
+  static constexpr IndexPair NO_WITNESS{-1, -1};
+  /// The squared distance at x of witness w (+∞ when its primitives may no longer collide).
+  Real witness_distance2(std::span<const Vec3> x, const IndexPair& w) const;
   /// candidate reuse (ContactParams::candidate_margin): whether a kept list exists, whether
   /// it has collider pairs, the margin and largest thickness it was built with, the grown
   /// motion box of each vertex it covers (m_vd, then m_vc when it has collider pairs), the
@@ -734,6 +763,7 @@ void ContactSet<Real>::set_params(const ContactParams& p) {
     bad("candidate_margin", p.candidate_margin, "a finite value >= 0");
   m_params = p;
   m_keep_valid = false;
+  m_bkeep_valid = false;
   m_k_c = Real(p.k_c);
   m_mu_c = Real(p.mu_c);
 }
@@ -776,6 +806,7 @@ void ContactSet<Real>::set_thickness(Index body, double thickness) {
   if (std::size_t(body) >= m_body_tau.size()) m_body_tau.resize(std::size_t(body) + 1, -1.0);
   m_body_tau[body] = thickness;
   m_keep_valid = false;
+  m_bkeep_valid = false;
 }
 
 template <typename Real>
@@ -791,6 +822,7 @@ void ContactSet<Real>::set_body_contacts(Index body, bool enabled) {
   }
   m_body_off[std::size_t(body)] = enabled ? 0 : 1;
   m_keep_valid = false;
+  m_bkeep_valid = false;
 }
 
 template <typename Real>
@@ -869,6 +901,7 @@ void ContactSet<Real>::set_collider_enabled(Index id, bool enabled) {
     throw InvalidInput("set_collider_enabled: collider " + std::to_string(id) + " out of range");
   m_colliders[id].enabled = enabled;
   m_keep_valid = false;
+  m_bkeep_valid = false;
 }
 
 template <typename Real>
@@ -907,6 +940,7 @@ void ContactSet<Real>::set_collider_thickness(Index id, double thickness) {
                        std::to_string(thickness) + ", expected a finite value >= 0");
   m_colliders[id].thickness = thickness;
   m_keep_valid = false;
+  m_bkeep_valid = false;
 }
 
 template <typename Real>
@@ -1024,6 +1058,8 @@ void ContactSet<Real>::rebuild_topology() {
   for (std::size_t k = 0; k < m_vd.size(); ++k) m_keep_slot[m_vd[k]] = Index(k);
   for (std::size_t k = 0; k < m_vc.size(); ++k) m_keep_slot[m_vc[k]] = Index(m_vd.size() + k);
   m_keep_valid = false;
+  m_bkeep_valid = false;
+  m_witness.clear();
   m_dirty = false;
 }
 

@@ -8,6 +8,22 @@
 
 namespace vbd {
 
+namespace detail {
+
+/// The largest float ≤ v and the smallest float ≥ v (|v| below float's largest value).
+inline float float_below(double v) {
+  float f = float(v);
+  if (double(f) > v) f = std::nextafter(f, -std::numeric_limits<float>::infinity());
+  return f;
+}
+inline float float_above(double v) {
+  float f = float(v);
+  if (double(f) < v) f = std::nextafter(f, std::numeric_limits<float>::infinity());
+  return f;
+}
+
+}  // namespace detail
+
 template <typename Real>
 bool ContactSet<Real>::bounds_active() const {
   if (!(m_params.gamma_p > 0) || m_surface.empty()) return false;
@@ -22,6 +38,21 @@ bool ContactSet<Real>::bounds_active() const {
 }
 
 template <typename Real>
+Real ContactSet<Real>::witness_distance2(std::span<const Vec3> x, const IndexPair& w) const {
+  constexpr Real none = std::numeric_limits<Real>::infinity();
+  if (w[0] >= 0) {
+    if (!allowed(m_vertex_owner[w[0]], m_tri_owner[w[1]])) return none;
+    const Triangle& t = m_tris[w[1]];
+    return point_triangle_squared_distance(x[w[0]], x[t[0]], x[t[1]], x[t[2]]);
+  }
+  const Index a = -1 - w[0];
+  if (!allowed(m_edge_owner[a], m_edge_owner[w[1]])) return none;
+  const Edge& ea = m_edges[a];
+  const Edge& eb = m_edges[w[1]];
+  return edge_edge_squared_distance(x[ea[0]], x[ea[1]], x[eb[0]], x[eb[1]]);
+}
+
+template <typename Real>
 void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
   check_positions(x, "refresh_bounds");
   if (!bounds_active()) {
@@ -30,6 +61,15 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
     return;
   }
   if (m_dirty) rebuild_topology();
+  const auto t_start = std::chrono::steady_clock::now();
+  struct AddTime {  // on every return below
+    double& total;
+    std::chrono::steady_clock::time_point start;
+    ~AddTime() {
+      total += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+                   .count();
+    }
+  } add_time{m_detection_count.bound_ms, t_start};
   const double r = bound_radius_now();
   const Real gamma = Real(m_params.gamma_p);
   m_bound_x.assign(x.begin(), x.end());
@@ -44,20 +84,54 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
   // those of a search with radius r (see "displacement bound" at the top of the file).
   using std::sqrt;
   m_rho.resize(std::size_t(m_nv));
+  // ρ_u is also at most the distance at x of u's witness: the pair that set b_u at the last
+  // refresh (a pair of u that can collide, so the argument above holds for it). Where u is in
+  // contact that is far below r, and the search below finds far fewer pairs.
+  // Only a probe closer than r, and closer than the nearest so far, changes ρ_u: a triangle
+  // whose box is farther (with a relative slack far above the rounding of either distance)
+  // is skipped before its distance is computed.
+  if (m_witness.size() != std::size_t(m_nv)) m_witness.assign(std::size_t(m_nv), NO_WITNESS);
+  const Real r2 = Real(r) * Real(r);
   parallel_for(m_exec, m_vd.size(), 1024, [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) {
       const Index u = m_vd[k];
-      Real d2min = std::numeric_limits<Real>::infinity();
+      const Vec3& p = x[u];
+      Real d2min = r2;
+      IndexPair best = NO_WITNESS;
+      const IndexPair w = m_witness[u];
+      if (w[1] >= 0) {
+        const Real d2 = witness_distance2(x, w);
+        if (d2 < d2min) {
+          d2min = d2;
+          best = w;
+        }
+      }
       for (Index j = m_probe_first[u]; j < m_probe_first[u + 1]; ++j) {
         const Index t = m_probe[j];
         if (!allowed(m_vertex_owner[u], m_tri_owner[t])) continue;
         const Triangle& tri = m_tris[t];
-        d2min = std::min(d2min, point_triangle_squared_distance(x[u], x[tri[0]], x[tri[1]],
-                                                                 x[tri[2]]));
+        const Vec3& a = x[tri[0]];
+        const Vec3& bb = x[tri[1]];
+        const Vec3& c = x[tri[2]];
+        Real gap2 = Real(0);
+        for (int d = 0; d < 3; ++d) {
+          const Real lo = std::min(a[d], std::min(bb[d], c[d]));
+          const Real hi = std::max(a[d], std::max(bb[d], c[d]));
+          const Real g = std::max(lo - p[d], p[d] - hi);
+          if (g > Real(0)) gap2 += g * g;
+        }
+        if (!(gap2 < d2min * Real(1.0 + 1e-6))) continue;
+        const Real d2 = point_triangle_squared_distance(p, a, bb, c);
+        if (d2 < d2min) {
+          d2min = d2;
+          best = {u, t};
+        }
       }
-      const Real b = gamma * sqrt(d2min);
-      if (b < cap) m_bound[u] = b;  // the same value as that pair's below
-      m_rho[u] = std::min(Real(r), sqrt(d2min));
+      const Real rho = best[1] >= 0 ? sqrt(d2min) : Real(r);
+      const Real bu = gamma * rho;
+      if (bu < cap) m_bound[u] = bu;  // the same value as that pair's below
+      m_rho[u] = std::min(Real(r), rho);
+      m_witness[u] = bu < cap ? best : NO_WITNESS;
     }
   });
 
@@ -68,52 +142,168 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
   double rho_sum = 0.0;
   for (Index u : m_vd) rho_sum += double(m_rho[u]);
   const double c_half = m_vd.empty() ? 0.0 : 0.5 * rho_sum / double(m_vd.size());
-  auto set_boxes = [&](BroadPhase& bp, std::size_t count, auto&& verts_of) {
-    m_boxes.resize(count);
-    Aabb* out = m_boxes.data();
-    parallel_for(m_exec, count, 1024, [&](std::size_t b, std::size_t e) {
-      for (std::size_t k = b; k < e; ++k) {
-        Index vs[3];
-        const int nvs = verts_of(k, vs);
-        const Vec3d a0 = cast<double>(x[vs[0]]);
-        Aabb box{a0, a0};
-        double rho = double(m_rho[vs[0]]);
-        for (int q = 1; q < nvs; ++q) {
-          const Vec3d a = cast<double>(x[vs[q]]);
-          for (int d = 0; d < 3; ++d) {
-            box.lo[d] = std::min(box.lo[d], a[d]);
-            box.hi[d] = std::max(box.hi[d], a[d]);
-          }
-          rho = std::max(rho, double(m_rho[vs[q]]));
-        }
-        const double inflate = std::max(rho - c_half, c_half) * (1.0 + 1e-9);
-        for (int d = 0; d < 3; ++d) {
-          box.lo[d] -= inflate + 1e-12 * std::abs(box.lo[d]);
-          box.hi[d] += inflate + 1e-12 * std::abs(box.hi[d]);
-        }
-        out[k] = box;
-      }
-    });
-    bp.set_boxes(m_boxes);
-  };
-  set_boxes(*m_bbp[0], m_vd.size(), [this](std::size_t k, Index* vs) {
-    vs[0] = m_vd[k];
-    return 1;
-  });
-  set_boxes(*m_bbp[1], std::size_t(m_ntd), [this](std::size_t k, Index* vs) {
-    const Triangle& t = m_tris[k];
-    vs[0] = t[0];
-    vs[1] = t[1];
-    vs[2] = t[2];
-    return 3;
-  });
-  set_boxes(*m_bbp[2], std::size_t(m_ned), [this](std::size_t k, Index* vs) {
+  // The vertices of primitive k of set s (0: surface vertices, 1: triangles, 2: edges).
+  auto verts_of = [this](int s, std::size_t k, Index* vs) {
+    if (s == 0) {
+      vs[0] = m_vd[k];
+      return 1;
+    }
+    if (s == 1) {
+      const Triangle& t = m_tris[k];
+      vs[0] = t[0];
+      vs[1] = t[1];
+      vs[2] = t[2];
+      return 3;
+    }
     vs[0] = m_edges[k][0];
     vs[1] = m_edges[k][1];
     return 2;
-  });
-  m_bound_vt.clear();
-  m_bound_ee.clear();
+  };
+  const std::size_t set_size[3] = {m_vd.size(), std::size_t(m_ntd), std::size_t(m_ned)};
+  // Every product below is by a power of two, hence exact: a compiler that fuses a multiply
+  // and an add gives the same bits, so the boxes of a search and those of a refresh that
+  // filters kept pairs (two copies of this code) agree wherever it is inlined.
+  auto bound_box = [&](int s, std::size_t k) {
+    Index vs[3];
+    const int nvs = verts_of(s, k, vs);
+    const Vec3d a0 = cast<double>(x[vs[0]]);
+    Aabb box{a0, a0};
+    double rho = double(m_rho[vs[0]]);
+    for (int q = 1; q < nvs; ++q) {
+      const Vec3d a = cast<double>(x[vs[q]]);
+      for (int d = 0; d < 3; ++d) {
+        box.lo[d] = std::min(box.lo[d], a[d]);
+        box.hi[d] = std::max(box.hi[d], a[d]);
+      }
+      rho = std::max(rho, double(m_rho[vs[q]]));
+    }
+    const double m = std::max(rho - c_half, c_half);
+    const double inflate = m + m * 0x1p-29;  // (1 + 1.9e-9) m
+    for (int d = 0; d < 3; ++d) {
+      box.lo[d] -= inflate + 0x1p-40 * std::abs(box.lo[d]);
+      box.hi[d] += inflate + 0x1p-40 * std::abs(box.hi[d]);
+    }
+    return box;
+  };
+
+  // Kept pairs (see "candidate reuse" at the top of the file, and docs/method.md §14): a
+  // search grows every box by the margin g = candidate_margin · 2c (the mean ρ) and keeps the
+  // pairs of the grown boxes. While every box at x lies inside its grown one, the pairs of
+  // overlapping boxes are among the kept ones, and the exact overlap test on the kept list
+  // finds exactly them. The grown boxes are stored in float, rounded outwards, and the search
+  // is given those same values, so the containment test compares the values the kept pairs
+  // came from.
+  const double grow = m_params.candidate_margin * 2.0 * c_half;
+  // The boxes at x of the three sets, one after the other in m_boxes.
+  const std::size_t set_first[3] = {0, set_size[0], set_size[0] + set_size[1]};
+  m_boxes.resize(set_first[2] + set_size[2]);
+  Aabb* boxes = m_boxes.data();
+  auto contained = [&]() {
+    if (!m_bkeep_valid) return false;
+    for (int s = 0; s < 3; ++s)
+      if (m_bkeep_box[s].size() != set_size[s]) return false;
+    std::atomic<bool> inside{true};
+    for (int s = 0; s < 3 && inside.load(); ++s) {
+      const BoxF* kept = m_bkeep_box[s].data();
+      Aabb* out = boxes + set_first[s];
+      parallel_for(m_exec, set_size[s], 4096, [&](std::size_t b, std::size_t e) {
+        for (std::size_t k = b; k < e && inside.load(std::memory_order_relaxed); ++k) {
+          const Aabb now = bound_box(s, k);
+          out[k] = now;
+          for (int d = 0; d < 3; ++d)
+            if (!(now.lo[d] >= double(kept[k].lo[d]) && now.hi[d] <= double(kept[k].hi[d]))) {
+              inside.store(false, std::memory_order_relaxed);
+              break;
+            }
+        }
+      });
+    }
+    return inside.load();
+  };
+  // Growing is possible when every grown coordinate stays below 1e29 in magnitude (a broad
+  // phase may clamp coordinates at 1e30, where its pairs could differ from the exact test).
+  auto can_keep = [&]() {
+    if (!(grow > 0) || !std::isfinite(grow)) return false;
+    double far = 0.0;
+    for (Index u : m_vd)
+      for (int d = 0; d < 3; ++d) far = std::max(far, std::abs(double(x[u][d])));
+    return far + 2.0 * r + grow < 1e28;
+  };
+  const bool reuse = grow > 0 && contained();
+  ++(reuse ? m_detection_count.bound_reuses : m_detection_count.bound_searches);
+  if (reuse) {
+    ++m_bkeep_uses;
+  } else {
+    // Back-off: a kept list that served fewer than two refreshes cost a longer search and a
+    // longer filter for little; the next 1, 2, 4, ... 32 searches then keep nothing. (A list
+    // dropped by a setter is not judged.) Either way the bounds are the same bits.
+    if (m_bkeep_valid) {
+      if (m_bkeep_uses < 2) {
+        m_bkeep_backoff = std::min(32, std::max(1, 2 * m_bkeep_backoff));
+        m_bkeep_wait = m_bkeep_backoff;
+      } else {
+        m_bkeep_backoff = 0;
+      }
+    }
+    m_bkeep_valid = false;
+    bool keep = can_keep();
+    if (keep && m_bkeep_wait > 0) {
+      --m_bkeep_wait;
+      keep = false;
+    }
+    m_bkeep_uses = 0;
+    for (int s = 0; s < 3; ++s) {
+      Aabb* out = boxes + set_first[s];
+      if (keep) {
+        m_bkeep_box[s].resize(set_size[s]);
+        m_grown.resize(set_size[s]);
+      }
+      BoxF* kept = m_bkeep_box[s].data();
+      Aabb* grown = m_grown.data();
+      parallel_for(m_exec, set_size[s], 1024, [&](std::size_t b, std::size_t e) {
+        for (std::size_t k = b; k < e; ++k) {
+          out[k] = bound_box(s, k);
+          if (!keep) continue;
+          for (int d = 0; d < 3; ++d) {
+            kept[k].lo[d] = detail::float_below(out[k].lo[d] - grow);
+            kept[k].hi[d] = detail::float_above(out[k].hi[d] + grow);
+            grown[k].lo[d] = double(kept[k].lo[d]);
+            grown[k].hi[d] = double(kept[k].hi[d]);
+          }
+        }
+      });
+      m_bbp[s]->set_boxes(keep ? std::span<const Aabb>(grown, set_size[s])
+                               : std::span<const Aabb>(out, set_size[s]));
+    }
+    // the pairs that can collide: no shared vertex, allowed owners
+    auto keep_vt = [&](std::vector<IndexPair>& out) {
+      out.clear();
+      for (const auto& pr : m_pairs) {
+        const Index p = m_vd[pr[0]];
+        const Triangle& t = m_tris[pr[1]];
+        if (p == t[0] || p == t[1] || p == t[2]) continue;
+        if (!allowed(m_vertex_owner[p], m_tri_owner[pr[1]])) continue;
+        out.push_back(pr);
+      }
+    };
+    auto keep_ee = [&](std::vector<IndexPair>& out) {
+      out.clear();
+      for (const auto& pr : m_pairs) {
+        const Edge& ea = m_edges[pr[0]];
+        const Edge& eb = m_edges[pr[1]];
+        if (ea[0] == eb[0] || ea[0] == eb[1] || ea[1] == eb[0] || ea[1] == eb[1]) continue;
+        if (!allowed(m_edge_owner[pr[0]], m_edge_owner[pr[1]])) continue;
+        out.push_back(pr[0] < pr[1] ? pr : IndexPair{pr[1], pr[0]});  // one orientation
+      }
+    };
+    m_pairs.clear();
+    m_bbp[0]->pairs_with(*m_bbp[1], m_pairs);
+    keep_vt(keep ? m_bkeep_vt : m_bound_vt);
+    m_pairs.clear();
+    m_bbp[2]->self_pairs(m_pairs);
+    keep_ee(keep ? m_bkeep_ee : m_bound_ee);
+    m_bkeep_valid = keep;
+  }
   // A pair whose (uninflated) boxes are the largest ρ of its vertices or more apart in the
   // Euclidean sense is at least that far: skipped (with a relative slack far above rounding).
   auto box_gap2 = [&](const Index* a, int na, const Index* b, int nb) {
@@ -137,26 +327,43 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
     const Real m = std::max(std::max(m_rho[a], m_rho[b]), std::max(m_rho[c], m_rho[d]));
     return m * m * Real(1.0 + 1e-6);
   };
-  m_pairs.clear();
-  m_bbp[0]->pairs_with(*m_bbp[1], m_pairs);
-  for (const auto& pr : m_pairs) {
-    const Index p = m_vd[pr[0]];
-    const Triangle& t = m_tris[pr[1]];
-    if (p == t[0] || p == t[1] || p == t[2]) continue;
-    if (!allowed(m_vertex_owner[p], m_tri_owner[pr[1]])) continue;
-    if (!(box_gap2(&p, 1, t.data(), 3) < reach2(p, t[0], t[1], t[2]))) continue;
-    m_bound_vt.push_back({p, pr[1]});
-  }
-  m_pairs.clear();
-  m_bbp[2]->self_pairs(m_pairs);
-  for (const auto& pr : m_pairs) {
-    const Edge& ea = m_edges[pr[0]];
-    const Edge& eb = m_edges[pr[1]];
-    if (ea[0] == eb[0] || ea[0] == eb[1] || ea[1] == eb[0] || ea[1] == eb[1]) continue;
-    if (!allowed(m_edge_owner[pr[0]], m_edge_owner[pr[1]])) continue;
-    if (!(box_gap2(ea.data(), 2, eb.data(), 2) < reach2(ea[0], ea[1], eb[0], eb[1]))) continue;
-    m_bound_ee.push_back(pr);
-  }
+  // The pairs that can lower a bound, in parallel flags and a serial compaction: with kept
+  // pairs, those whose boxes at x overlap (the pairs a search at x gives, in another order,
+  // which the minima below do not depend on), and of those, or of the search's pairs, the
+  // ones whose vertices' boxes are closer than their largest ρ. m_bound_vt then holds
+  // (vertex, triangle) pairs.
+  auto select = [&](const std::vector<IndexPair>& in, bool vt, std::vector<IndexPair>& out) {
+    const bool filter = m_bkeep_valid;
+    const Aabb* ba = boxes + set_first[vt ? 0 : 2];
+    const Aabb* bb = boxes + set_first[vt ? 1 : 2];
+    m_keep_flag.resize(in.size());
+    char* flag = m_keep_flag.data();
+    parallel_for(m_exec, in.size(), 4096, [&](std::size_t b, std::size_t e) {
+      for (std::size_t k = b; k < e; ++k) {
+        const IndexPair& pr = in[k];
+        bool near = !filter || overlaps(ba[pr[0]], bb[pr[1]]);
+        if (near && vt) {
+          const Index p = m_vd[pr[0]];
+          const Triangle& t = m_tris[pr[1]];
+          near = box_gap2(&p, 1, t.data(), 3) < reach2(p, t[0], t[1], t[2]);
+        } else if (near) {
+          const Edge& ea = m_edges[pr[0]];
+          const Edge& eb = m_edges[pr[1]];
+          near = box_gap2(ea.data(), 2, eb.data(), 2) < reach2(ea[0], ea[1], eb[0], eb[1]);
+        }
+        flag[k] = near ? 1 : 0;
+      }
+    });
+    std::size_t n = 0;
+    for (std::size_t k = 0; k < in.size(); ++k) n += std::size_t(flag[k]);
+    if (&in != &out) out.resize(n);
+    std::size_t j = 0;
+    for (std::size_t k = 0; k < in.size(); ++k)
+      if (flag[k]) out[j++] = vt ? IndexPair{m_vd[in[k][0]], in[k][1]} : in[k];
+    out.resize(n);
+  };
+  select(m_bkeep_valid ? m_bkeep_vt : m_bound_vt, true, m_bound_vt);
+  select(m_bkeep_valid ? m_bkeep_ee : m_bound_ee, false, m_bound_ee);
   // distances in parallel (pure functions of the pair), then a serial min: the result does
   // not depend on the pair order or the thread count
   m_bound_dvt.resize(m_bound_vt.size());
@@ -175,27 +382,33 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
       m_bound_dee[k] = edge_edge_squared_distance(x[ea[0]], x[ea[1]], x[eb[0]], x[eb[1]]);
     }
   });
-  auto lower = [&](Index v, Real b) {
-    if (b < m_bound[v]) m_bound[v] = b;
+  // Each vertex's witness: the first pair, in list order, that gives its bound.
+  auto lower = [&](Index v, Real b, const IndexPair& w) {
+    if (b < m_bound[v]) {
+      m_bound[v] = b;
+      m_witness[v] = w;
+    }
   };
   for (std::size_t k = 0; k < m_bound_vt.size(); ++k) {
     const Real b = gamma * sqrt(m_bound_dvt[k]);
     if (!(b < cap)) continue;
     const Triangle& t = m_tris[m_bound_vt[k][1]];
-    lower(m_bound_vt[k][0], b);
-    lower(t[0], b);
-    lower(t[1], b);
-    lower(t[2], b);
+    const IndexPair& w = m_bound_vt[k];
+    lower(w[0], b, w);
+    lower(t[0], b, w);
+    lower(t[1], b, w);
+    lower(t[2], b, w);
   }
   for (std::size_t k = 0; k < m_bound_ee.size(); ++k) {
     const Real b = gamma * sqrt(m_bound_dee[k]);
     if (!(b < cap)) continue;
     const Edge& ea = m_edges[m_bound_ee[k][0]];
     const Edge& eb = m_edges[m_bound_ee[k][1]];
-    lower(ea[0], b);
-    lower(ea[1], b);
-    lower(eb[0], b);
-    lower(eb[1], b);
+    const IndexPair w{-1 - m_bound_ee[k][0], m_bound_ee[k][1]};
+    lower(ea[0], b, w);
+    lower(ea[1], b, w);
+    lower(eb[0], b, w);
+    lower(eb[1], b, w);
   }
 }
 
