@@ -674,8 +674,8 @@ TEST(ContactSet, KeptCandidatesGiveTheSearchsContacts) {
         if (k == 11 || k == 15 || k == 20 || k == 25 || k == 28 || k == 32 || k == 34 || k == 36) {
           EXPECT_FALSE(cs->stats().candidates_reused);
         }
-        // and the first refresh after a setter of the contact set
-        if (k == 15 || k == 20 || k == 25 || k == 28 || k == 32 || k == 34 || k == 36) {
+        // and the first refresh after a setter that changes which pairs can collide
+        if (k == 15 || k == 20 || k == 36) {
           EXPECT_GT(cs->detection_count().bound_searches, bound_searched);
         }
         if (k == 11) {
@@ -702,22 +702,31 @@ TEST(ContactSet, KeptCandidatesGiveTheSearchsContacts) {
   }
 }
 
-// A position that is not finite is never kept: the next detections search again, and give
-// the contacts of a set that searches every time.
-// The displacement bound keeps no pairs where a grown box would reach 1e28 in magnitude (a
-// broad phase may clamp its coordinates there): each refresh searches, and gives the bounds
-// of a set that never keeps any. Then the back-off of a list that served once.
-TEST(ContactSet, KeptBoundPairsFarFromTheOrigin) {
+// 100 triangles of one body, for the sets of keeping_and_not.
+Scene small_soup() {
   std::mt19937 rng(8);
-  const Scene s = soup(rng, 100, 0.05, 1);
+  return soup(rng, 100, 0.05, 1);
+}
+
+// Two sets over s with d_hat = 0.03: ref keeps nothing (candidate_margin 0), cs keeps at the
+// default margin.
+void keeping_and_not(const Scene& s, CS& ref, CS& cs) {
   ContactParams p;
   p.d_hat = 0.03;
-  CS ref, cs;
   ContactParams q = p;
   q.candidate_margin = 0.0;
   ref.set_params(q);
   cs.set_params(p);
   for (CS* c : {&ref, &cs}) c->set_surface(Index(s.x.size()), s.tris, s.body);
+}
+
+// The displacement bound keeps no pairs where a grown box would reach 1e28 in magnitude (a
+// broad phase may clamp its coordinates there): each refresh searches, and gives the bounds
+// of a set that never keeps any. Then the back-off of a list that served once.
+TEST(ContactSet, KeptBoundPairsFarFromTheOrigin) {
+  const Scene s = small_soup();
+  CS ref, cs;
+  keeping_and_not(s, ref, cs);
   ASSERT_TRUE(cs.bounds_active());
   std::vector<Vec3d> x = s.x;
   for (CS* c : {&ref, &cs}) c->refresh_bounds(x);
@@ -743,17 +752,12 @@ TEST(ContactSet, KeptBoundPairsFarFromTheOrigin) {
   EXPECT_EQ(cs.detection_count().bound_reuses, 2u);
 }
 
+// A position that is not finite is never kept: the next detections search again, and give
+// the contacts of a set that searches every time.
 TEST(ContactSet, KeptCandidatesAfterANonFinitePosition) {
-  std::mt19937 rng(8);
-  const Scene s = soup(rng, 100, 0.05, 1);
-  ContactParams p;
-  p.d_hat = 0.03;
+  const Scene s = small_soup();
   CS ref, cs;
-  ContactParams q = p;
-  q.candidate_margin = 0.0;
-  ref.set_params(q);
-  cs.set_params(p);
-  for (CS* c : {&ref, &cs}) c->set_surface(Index(s.x.size()), s.tris, s.body);
+  keeping_and_not(s, ref, cs);
   std::vector<Vec3d> bad = s.x;
   bad[4][1] = std::nan("");
   for (CS* c : {&ref, &cs}) c->detect_ccd(s.x, s.x, 0.01);
@@ -953,6 +957,36 @@ TEST(ContactSet, FloatInstantiation) {
   EXPECT_NEAR(f[2], 1e5f * 6e-3f, 1e-1f);
 }
 
+// In float too the displacement bounds are the same bits with and without kept pairs: a soup
+// of two bodies, 20 refreshes after small motions and now and then a larger one.
+TEST(ContactSet, KeptBoundPairsInFloat) {
+  std::mt19937 rng(21);
+  const Scene s = soup(rng, 300, 0.05, 2);
+  ContactParams p;
+  p.d_hat = 0.01;
+  ContactSet<float> ref, cs;
+  ContactParams q = p;
+  q.candidate_margin = 0.0;
+  ref.set_params(q);
+  cs.set_params(p);
+  for (auto* c : {&ref, &cs}) c->set_surface(Index(s.x.size()), s.tris, s.body);
+  ASSERT_TRUE(cs.bounds_active());
+  std::vector<Vec3d> x = s.x;
+  for (int k = 0; k < 20; ++k) {
+    x = moved(rng, x, k % 6 == 5 ? 0.02 : 2e-4);
+    std::vector<Vec3f> xf(x.size());
+    for (std::size_t i = 0; i < x.size(); ++i) xf[i] = cast<float>(x[i]);
+    for (auto* c : {&ref, &cs}) c->refresh_bounds(xf);
+    ASSERT_EQ(cs.bounds().size(), ref.bounds().size());
+    EXPECT_EQ(std::memcmp(cs.bounds().data(), ref.bounds().data(),
+                          cs.bounds().size() * sizeof(float)),
+              0)
+        << "refresh " << k;
+  }
+  EXPECT_GE(cs.detection_count().bound_reuses, 5u);
+  EXPECT_EQ(ref.detection_count().bound_reuses, 0u);
+}
+
 }  // namespace
 
 // ---- the first stage (body and collider boxes) ------------------------------------------
@@ -1130,29 +1164,35 @@ TEST(ContactSet, BoundsEqualABruteForceSearch) {
     cs.set_params(p);
     cs.set_surface(Index(c.s.x.size()), c.s.tris, c.s.body);
     ASSERT_TRUE(cs.bounds_active());
-    cs.refresh_bounds(c.s.x);
-    const double r = cs.bound_radius_now(), gamma = p.gamma_p, cap = gamma * r;
-    std::vector<double> expected(c.s.x.size(), std::numeric_limits<double>::infinity());
-    for (const Tri& t : c.s.tris)
-      for (Index v : t) expected[v] = cap;
-    auto lower = [&](const Index* v, double d2) {
-      const double b = gamma * std::sqrt(d2);
-      if (b < cap)
-        for (int q = 0; q < 4; ++q) expected[v[q]] = std::min(expected[v[q]], b);
-    };
-    reference_pairs(cs, c.s.body, c.self, c.bodies, [&](ContactKind k, const Index* v) {
-      const auto& x = c.s.x;
-      lower(v, k == ContactKind::vertex_triangle
-                   ? point_triangle_squared_distance(x[v[0]], x[v[1]], x[v[2]], x[v[3]])
-                   : edge_edge_squared_distance(x[v[0]], x[v[1]], x[v[2]], x[v[3]]));
-      return false;
-    });
-    ASSERT_EQ(cs.bounds().size(), expected.size());
+    // Three refreshes: at x, at x again (each vertex's witness now sets its first radius),
+    // and after a small motion (the witnesses of the last positions, kept pairs or not).
+    const std::vector<Vec3d> moved_x = moved(rng, c.s.x, 0.003);
     int below_cap = 0;
-    for (std::size_t v = 0; v < expected.size(); ++v) {
-      EXPECT_EQ(cs.bounds()[v], expected[v]) << "vertex " << v;
-      below_cap += expected[v] < cap ? 1 : 0;
+    for (const std::vector<Vec3d>* xs : {&c.s.x, &c.s.x, &moved_x}) {
+      const auto& x = *xs;
+      cs.refresh_bounds(x);
+      const double r = cs.bound_radius_now(), gamma = p.gamma_p, cap = gamma * r;
+      std::vector<double> expected(x.size(), std::numeric_limits<double>::infinity());
+      for (const Tri& t : c.s.tris)
+        for (Index v : t) expected[v] = cap;
+      auto lower = [&](const Index* v, double d2) {
+        const double b = gamma * std::sqrt(d2);
+        if (b < cap)
+          for (int q = 0; q < 4; ++q) expected[v[q]] = std::min(expected[v[q]], b);
+      };
+      reference_pairs(cs, c.s.body, c.self, c.bodies, [&](ContactKind k, const Index* v) {
+        lower(v, k == ContactKind::vertex_triangle
+                     ? point_triangle_squared_distance(x[v[0]], x[v[1]], x[v[2]], x[v[3]])
+                     : edge_edge_squared_distance(x[v[0]], x[v[1]], x[v[2]], x[v[3]]));
+        return false;
+      });
+      ASSERT_EQ(cs.bounds().size(), expected.size());
+      below_cap = 0;
+      for (std::size_t v = 0; v < expected.size(); ++v) {
+        EXPECT_EQ(cs.bounds()[v], expected[v]) << "vertex " << v;
+        below_cap += expected[v] < cap ? 1 : 0;
+      }
     }
-    EXPECT_GT(below_cap, int(expected.size()) / 4);  // the pairs, not the cap, set the bounds
+    EXPECT_GT(below_cap, int(c.s.x.size()) / 4);  // the pairs, not the cap, set the bounds
   }
 }

@@ -600,7 +600,6 @@ class ContactSet {
   int m_bkeep_wait = 0;     ///< searches left that keep nothing
   std::vector<BoxF> m_bkeep_box[3];
   std::vector<IndexPair> m_bkeep_vt, m_bkeep_ee;
-  std::vector<Aabb> m_grown;  ///< a search's grown boxes of one set, as the broad phase gets them
   /// per model vertex, the pair that gave its bound at the last refresh: (vertex, triangle),
   /// or (−1 − edge, edge) for an edge pair; NO_WITNESS when none did (see refresh_bounds)
   std::vector<IndexPair> m_witness;
@@ -806,7 +805,7 @@ void ContactSet<Real>::set_thickness(Index body, double thickness) {
   if (std::size_t(body) >= m_body_tau.size()) m_body_tau.resize(std::size_t(body) + 1, -1.0);
   m_body_tau[body] = thickness;
   m_keep_valid = false;
-  m_bkeep_valid = false;
+  // (the displacement bound depends on none of it: its kept pairs stay)
 }
 
 template <typename Real>
@@ -901,7 +900,7 @@ void ContactSet<Real>::set_collider_enabled(Index id, bool enabled) {
     throw InvalidInput("set_collider_enabled: collider " + std::to_string(id) + " out of range");
   m_colliders[id].enabled = enabled;
   m_keep_valid = false;
-  m_bkeep_valid = false;
+  // (the displacement bound depends on none of it: its kept pairs stay)
 }
 
 template <typename Real>
@@ -940,7 +939,7 @@ void ContactSet<Real>::set_collider_thickness(Index id, double thickness) {
                        std::to_string(thickness) + ", expected a finite value >= 0");
   m_colliders[id].thickness = thickness;
   m_keep_valid = false;
-  m_bkeep_valid = false;
+  // (the displacement bound depends on none of it: its kept pairs stay)
 }
 
 template <typename Real>

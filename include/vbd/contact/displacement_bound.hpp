@@ -52,6 +52,18 @@ Real ContactSet<Real>::witness_distance2(std::span<const Vec3> x, const IndexPai
   return edge_edge_squared_distance(x[ea[0]], x[ea[1]], x[eb[0]], x[eb[1]]);
 }
 
+namespace detail {
+
+/// The order of witnesses: vertex–triangle pairs (first index ≥ 0) before edge pairs, then
+/// by the two indices.
+inline bool witness_before(const IndexPair& a, const IndexPair& b) {
+  const bool a_vt = a[0] >= 0, b_vt = b[0] >= 0;
+  if (a_vt != b_vt) return a_vt;
+  return a < b;
+}
+
+}  // namespace detail
+
 template <typename Real>
 void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
   check_positions(x, "refresh_bounds");
@@ -122,7 +134,8 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
         }
         if (!(gap2 < d2min * Real(1.0 + 1e-6))) continue;
         const Real d2 = point_triangle_squared_distance(p, a, bb, c);
-        if (d2 < d2min) {
+        if (d2 < d2min || (d2 == d2min && best[1] >= 0 &&
+                           detail::witness_before(IndexPair{u, t}, best))) {
           d2min = d2;
           best = {u, t};
         }
@@ -220,7 +233,7 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
     }
     return inside.load();
   };
-  // Growing is possible when every grown coordinate stays below 1e29 in magnitude (a broad
+  // Growing is possible when every grown coordinate stays below 1e28 in magnitude (a broad
   // phase may clamp coordinates at 1e30, where its pairs could differ from the exact test).
   auto can_keep = [&]() {
     if (!(grow > 0) || !std::isfinite(grow)) return false;
@@ -235,8 +248,9 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
     ++m_bkeep_uses;
   } else {
     // Back-off: a kept list that served fewer than two refreshes cost a longer search and a
-    // longer filter for little; the next 1, 2, 4, ... 32 searches then keep nothing. (A list
-    // dropped by a setter is not judged.) Either way the bounds are the same bits.
+    // longer filter for little; the next 1, 2, 4, ... 32 searches that could keep pairs then
+    // keep nothing. (A list dropped by a setter is not judged.) Either way the bounds are the
+    // same bits.
     if (m_bkeep_valid) {
       if (m_bkeep_uses < 2) {
         m_bkeep_backoff = std::min(32, std::max(1, 2 * m_bkeep_backoff));
@@ -253,13 +267,11 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
     }
     m_bkeep_uses = 0;
     for (int s = 0; s < 3; ++s) {
+      // With keep, the broad phase gets the grown boxes (as doubles, the float values) from
+      // `out`, which then receives the boxes at x for the filter below.
       Aabb* out = boxes + set_first[s];
-      if (keep) {
-        m_bkeep_box[s].resize(set_size[s]);
-        m_grown.resize(set_size[s]);
-      }
+      if (keep) m_bkeep_box[s].resize(set_size[s]);
       BoxF* kept = m_bkeep_box[s].data();
-      Aabb* grown = m_grown.data();
       parallel_for(m_exec, set_size[s], 1024, [&](std::size_t b, std::size_t e) {
         for (std::size_t k = b; k < e; ++k) {
           out[k] = bound_box(s, k);
@@ -267,13 +279,16 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
           for (int d = 0; d < 3; ++d) {
             kept[k].lo[d] = detail::float_below(out[k].lo[d] - grow);
             kept[k].hi[d] = detail::float_above(out[k].hi[d] + grow);
-            grown[k].lo[d] = double(kept[k].lo[d]);
-            grown[k].hi[d] = double(kept[k].hi[d]);
+            out[k].lo[d] = double(kept[k].lo[d]);
+            out[k].hi[d] = double(kept[k].hi[d]);
           }
         }
       });
-      m_bbp[s]->set_boxes(keep ? std::span<const Aabb>(grown, set_size[s])
-                               : std::span<const Aabb>(out, set_size[s]));
+      m_bbp[s]->set_boxes(std::span<const Aabb>(out, set_size[s]));
+      if (keep)
+        parallel_for(m_exec, set_size[s], 1024, [&](std::size_t b, std::size_t e) {
+          for (std::size_t k = b; k < e; ++k) out[k] = bound_box(s, k);
+        });
     }
     // the pairs that can collide: no shared vertex, allowed owners
     auto keep_vt = [&](std::vector<IndexPair>& out) {
@@ -293,7 +308,7 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
         const Edge& eb = m_edges[pr[1]];
         if (ea[0] == eb[0] || ea[0] == eb[1] || ea[1] == eb[0] || ea[1] == eb[1]) continue;
         if (!allowed(m_edge_owner[pr[0]], m_edge_owner[pr[1]])) continue;
-        out.push_back(pr[0] < pr[1] ? pr : IndexPair{pr[1], pr[0]});  // one orientation
+        out.push_back(pr);  // i < j (BroadPhase::self_pairs)
       }
     };
     m_pairs.clear();
@@ -382,9 +397,11 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
       m_bound_dee[k] = edge_edge_squared_distance(x[ea[0]], x[ea[1]], x[eb[0]], x[eb[1]]);
     }
   });
-  // Each vertex's witness: the first pair, in list order, that gives its bound.
+  // Each vertex's witness: of the pairs that give its bound, the first in a fixed order (its
+  // vertex-triangle pairs before its edge pairs, then by index), so that it depends on the
+  // pair set and not on the order a broad phase or a kept list gives the pairs in.
   auto lower = [&](Index v, Real b, const IndexPair& w) {
-    if (b < m_bound[v]) {
+    if (b < m_bound[v] || (b == m_bound[v] && detail::witness_before(w, m_witness[v]))) {
       m_bound[v] = b;
       m_witness[v] = w;
     }
