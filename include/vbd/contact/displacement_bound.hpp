@@ -98,7 +98,7 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
   m_rho.resize(std::size_t(m_nv));
   // ρ_u is also at most the distance at x of u's witness: the pair that set b_u at the last
   // refresh (a pair of u that can collide, so the argument above holds for it). Where u is in
-  // contact that is far below r, and the search below finds far fewer pairs.
+  // contact that is far below r, and so are the boxes of the search below.
   // Only a probe closer than r, and closer than the nearest so far, changes ρ_u: a triangle
   // whose box is farther (with a relative slack far above the rounding of either distance)
   // is skipped before its distance is computed.
