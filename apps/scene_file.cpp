@@ -87,6 +87,7 @@ Scene<Real> load_scene_file(const std::string& path, SceneFileState& state) {
   state.initial_positions = std::move(b.initial_positions);
   state.initial_velocities = std::move(b.initial_velocities);
   state.settings = b.settings;
+  state.body_drag = b.body_drag;
   return s;
 }
 

@@ -26,6 +26,7 @@ struct SceneFileState {
   std::vector<Vec3d> initial_positions;   // #V
   std::vector<Vec3d> initial_velocities;  // #V
   SolverSettings settings;
+  std::vector<BodyDrag> body_drag;  // per Model body (BuiltScene::body_drag)
 };
 
 // Reads and builds the scene file; throws vbd::InvalidInput naming the file, line and key.
@@ -60,6 +61,8 @@ void apply_scene_file_state(SolverT& solver, const SceneFileState& state) {
                        " vertices, the model " + std::to_string(solver.model().num_vertices()));
   solver.set_positions(x);
   solver.set_velocities(v);
+  for (std::size_t b = 0; b < state.body_drag.size(); ++b)
+    if (!(state.body_drag[b] == BodyDrag{})) solver.set_body_drag(Index(b), state.body_drag[b]);
 }
 
 

@@ -447,7 +447,7 @@ SceneShape read_shape(const ObjectReader& parent, SceneObjectKind& kind) {
 SceneObject read_object(const Ctx& ctx, const JsonValue& v, const std::string& path) {
   ObjectReader r(ctx, v, path,
                  {"name", "shape", "material", "transform", "pins", "animated", "velocity",
-                  "initial_state", "contact_thickness", "contacts"});
+                  "initial_state", "contact_thickness", "contacts", "drag"});
   SceneObject o;
   o.where = r.where();
   o.name = r.string("name", path);
@@ -509,6 +509,11 @@ SceneObject read_object(const Ctx& ctx, const JsonValue& v, const std::string& p
   // Checked against the scene's extent in build_scene, as contact.d_hat is.
   o.thickness = r.number("contact_thickness", -1.0, 0, MAX_THICKNESS);
   o.contacts = r.boolean("contacts", true);
+  if (const JsonValue* dv = r.get("drag")) {
+    ObjectReader dr(ctx, *dv, r.path_of("drag"), {"rate", "area"});
+    o.drag.rate = dr.number("rate", 0.0, 0, 1e6, false, false, "a drag rate in [0, 1e6] (1/s)");
+    o.drag.area = dr.number("area", 0.0, 0, 1e9, false, false, "an area drag in [0, 1e9] (kg/(m^2 s))");
+  }
   if (const JsonValue* is = r.get("initial_state")) {
     ObjectReader ir(ctx, *is, r.path_of("initial_state"), {"type", "seed", "axis", "scale"});
     ir.require("type");
@@ -981,6 +986,7 @@ BuiltScene<Real> build_scene(const SceneDescription& d) {
       out.initial_velocities.push_back(free_vertex ? o.velocity : Vec3d::zero());
     }
     out.objects.push_back(std::move(b));
+    out.body_drag.push_back(o.drag);
   }
 
   // Colliders: planes and world boxes are Model planes; meshes go to the ContactSet.

@@ -14,6 +14,21 @@ template class Solver<double>;
 
 namespace vbd {
 
+void validate(const BodyDrag& d, const std::string& where) {
+  auto num = [](double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.17g", v);
+    return std::string(buf);
+  };
+  // The caps keep (1 + c h) and γ A h in float's range for any step a scene uses, as
+  // SolverSettings::drag's does.
+  if (!(d.rate >= 0.0 && d.rate <= 1e6))
+    throw InvalidInput(where + ": drag rate = " + num(d.rate) + ", expected a value in [0, 1e6] (1/s)");
+  if (!(d.area >= 0.0 && d.area <= 1e9))
+    throw InvalidInput(where + ": area drag = " + num(d.area) +
+                       ", expected a value in [0, 1e9] (kg/(m^2 s))");
+}
+
 void validate(const SolverSettings& s, const std::string& where) {
   auto fail = [&](const std::string& key, const std::string& got, const std::string& expected) {
     throw InvalidInput(where + "." + key + " = " + got + ", expected " + expected);

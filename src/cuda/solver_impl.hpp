@@ -96,6 +96,7 @@ struct PredictF {
   Real g_norm, h;
   Real drag;       // 1/(1 + c h) with SolverSettings::drag c > 0 (as Solver::predict)
   bool has_drag;
+  const Real* factor;  // per-vertex drag factors instead of `drag` (body drag), or null
   Initialization init;
   VBD_HD void operator()(Index i) const {
     if (cons[i] == VertexConstraint::fixed) {
@@ -108,6 +109,7 @@ struct PredictF {
     }
     moved[i] = 0;
     const Vec3 xt = x_prev[i];
+    const Real drag = factor ? factor[i] : this->drag;
     const Vec3 yi = has_drag ? xt + drag * (h * v[i] + (h * h) * g) : xt + h * v[i] + (h * h) * g;
     Vec3 guess = xt;
     switch (init) {
@@ -481,6 +483,14 @@ struct CudaSolver<Real>::Impl {
 
   // rest data
   detail::Buffer<Real> mass;
+  // drag per body (Solver::set_body_drag): the inertia weights and drag factors of
+  // vbd::detail::drag_inertia, for the step size and global drag they were made with
+  std::vector<BodyDrag> h_body_drag;
+  bool body_drag_on = false, body_drag_dirty = false;
+  std::vector<double> h_surface_area;
+  detail::Buffer<Real> inertia, drag_factor;
+  double inertia_h = 0.0, inertia_drag = 0.0;
+  const Real* inertia_mass() const { return body_drag_on ? inertia.data() : mass.data(); }
   detail::Buffer<Vec3> X;
   detail::Buffer<Plane<Real>> planes;
   Blocks blocks;
@@ -613,7 +623,7 @@ struct CudaSolver<Real>::Impl {
   View view() {
     View s;
     s.num_vertices = Index(x.size());
-    s.mass = mass.data();
+    s.mass = inertia_mass();
     s.x = x.data();
     s.x_t = x_prev.data();
     s.y = y.data();
@@ -697,6 +707,24 @@ struct CudaSolver<Real>::Impl {
     if (!std::isfinite(double(inv_h2)) || !(inv_h2 > Real(0)))
       throw InvalidInput("step: time step h = " + std::to_string(hh) +
                          " does not fit the solver's scalar type (1/h^2 overflows)");
+    if (body_drag_on) {
+      // as Solver::start_step; made on the host, uploaded when h, the drag or a body's changed
+      if (body_drag_dirty || inertia_h != hh || inertia_drag != settings.drag) {
+        if (h_surface_area.empty())
+          h_surface_area = surface_vertex_areas(*model, std::span<const Vec3>(model->rest_positions()));
+        std::vector<Real> w, f;
+        vbd::detail::drag_inertia(std::span<const Real>(model->masses()),
+                                  std::span<const double>(h_surface_area),
+                                  std::span<const Index>(model->body_of_vertex()),
+                                  std::span<const BodyDrag>(h_body_drag), settings.drag, hh, w, f);
+        inertia.assign(w);
+        drag_factor.assign(f);
+        inertia_h = hh;
+        inertia_drag = settings.drag;
+        body_drag_dirty = false;
+      }
+      inv_h2 = Real(1) / (h * h);
+    }
     if (settings.chebyshev && cheb_prev1.size() != x.size()) reserve_chebyshev();
     report = StepReport{};
     rigid_at_sweep = -1;
@@ -727,7 +755,8 @@ struct CudaSolver<Real>::Impl {
     detail::launch(n(), detail::PredictF<Real>{x.data(), y.data(), x_prev.data(), v.data(),
                                                v_prev.data(), target.data(), cons.data(),
                                                axis.data(), moved.data(), g, g_dir, g_norm, h,
-                                               drag, settings.drag > 0,
+                                               drag, settings.drag > 0 || body_drag_on,
+                                               body_drag_on ? drag_factor.data() : nullptr,
                                                settings.initialization});
     targets_moved = count(moved.data()) > 0;
   }
@@ -764,7 +793,7 @@ struct CudaSolver<Real>::Impl {
 
   double objective() {
     detail::launch(n(), detail::ObjectiveVertexF<Real>{x.data(), y.data(), x_prev.data(),
-                                                       mass.data(), cons.data(), planes.data(),
+                                                       inertia_mass(), cons.data(), planes.data(),
                                                        int(planes.size()), Real(0.5) * inv_h2,
                                                        h, terms.data()});
     double t = total(n());
@@ -781,10 +810,11 @@ struct CudaSolver<Real>::Impl {
     if (!(settings.report_residual || settings.residual_tolerance > 0)) return;
     report.initial_residual = residual_norm();
     const Vec3 ga = cast<Real>(settings.gravity);
-    detail::ForceScaleF<Real> f{x.data(), y.data(), mass.data(), cons.data(), inv_h2, ga, false,
+    detail::ForceScaleF<Real> f{x.data(), y.data(), inertia_mass(), cons.data(), inv_h2, ga, false,
                                 terms.data()};
     detail::launch(n(), f);
     const double fi = total(n());
+    f.mass = mass.data();  // gravity's scale: the masses themselves
     f.gravity = true;
     detail::launch(n(), f);
     const double fg = total(n());
@@ -799,7 +829,7 @@ struct CudaSolver<Real>::Impl {
     rv.x = x.data();
     rv.y = y.data();
     rv.x_t = x_prev.data();
-    rv.mass = mass.data();
+    rv.mass = inertia_mass();  // as Solver: the inertia term's weights
     rv.planes = planes.data();
     rv.num_planes = int(planes.size());
     rv.inv_h2 = double(inv_h2);
@@ -1011,7 +1041,7 @@ struct CudaSolver<Real>::Impl {
   }
 
   std::size_t bytes() const {
-    std::size_t b = mass.bytes() + X.bytes() + planes.bytes() + x.bytes() + v.bytes() +
+    std::size_t b = mass.bytes() + inertia.bytes() + drag_factor.bytes() + X.bytes() + planes.bytes() + x.bytes() + v.bytes() +
                     x_prev.bytes() + v_prev.bytes() + v_start.bytes() + y.bytes() +
                     target.bytes() + cons.bytes() + axis.bytes() + in_contact.bytes() +
                     moved.bytes() + group_vertices.bytes() +
@@ -1183,6 +1213,34 @@ void CudaSolver<Real>::set_plane(Index k, const Vec3d& point, const Vec3d& norma
   p.shift = Real(dot(point - m->h_plane_start[std::size_t(k)], (1.0 / n) * normal));
   m->planes.upload_one(std::size_t(k), p);
   m->guard_energy_valid = false;  // as Solver::set_plane
+}
+
+template <typename Real>
+void CudaSolver<Real>::set_body_drag(Index body, const BodyDrag& drag) {
+  if (m->in_step) throw InvalidInput("set_body_drag: not during a step (call it between steps)");
+  const Index nb = m->model->num_bodies();
+  if (body < 0 || body >= nb)
+    throw InvalidInput("set_body_drag: body " + std::to_string(body) +
+                       " out of range (the model has " + std::to_string(nb) + ")");
+  validate(drag, "set_body_drag: body " + std::to_string(body) + " (" +
+                     m->model->bodies()[std::size_t(body)].name + ")");
+  m->h_body_drag.resize(std::size_t(nb));
+  m->h_body_drag[std::size_t(body)] = drag;
+  m->body_drag_on = std::any_of(m->h_body_drag.begin(), m->h_body_drag.end(),
+                                [](const BodyDrag& d) { return d.rate > 0 || d.area > 0; });
+  m->body_drag_dirty = true;
+}
+
+template <typename Real>
+std::span<const Plane<Real>> CudaSolver<Real>::planes() const { return m->h_planes; }
+
+template <typename Real>
+BodyDrag CudaSolver<Real>::body_drag(Index body) const {
+  const Index nb = m->model->num_bodies();
+  if (body < 0 || body >= nb)
+    throw InvalidInput("body_drag: body " + std::to_string(body) + " out of range (the model has " +
+                       std::to_string(nb) + ")");
+  return std::size_t(body) < m->h_body_drag.size() ? m->h_body_drag[std::size_t(body)] : BodyDrag{};
 }
 
 template <typename Real>

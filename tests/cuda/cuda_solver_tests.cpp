@@ -184,6 +184,61 @@ TEST(CudaSolver, MatchesTheCpuSolverWithDragAndAMovingPlane) {
   EXPECT_THROW(dev.set_plane(0, {{0, 0, 0}}, {{0, 0, 0}}), InvalidInput);
 }
 
+// Drag per body (set_body_drag: mass-proportional and per unit area) folds into per-vertex
+// inertia weights on both backends alike; and the engine queries (energy, momentum, bounds)
+// read the same state.
+TEST(CudaSolver, MatchesTheCpuSolverWithBodyDragAndQueries) {
+  auto m = std::make_shared<Model<double>>();
+  m->add_tet_mesh(make_tet_box(3, 3, 3, {{0.3, 0.3, 0.3}}, {{-0.15, 0.01, -0.15}}), soft(), "box");
+  m->add_cloth(make_cloth_grid(6, 6, 0.5, 0.5, {{1.0, 0.5, 0.0}}), ClothMaterial{}, "sheet");
+  m->add_plane({{0.0, 0.0, 0.0}}, {{0.0, 1.0, 0.0}}, 1e5, 0.4);
+  m->finalize();
+  const std::shared_ptr<const Model<double>> model = m;
+  SolverSettings st;
+  st.drag = 0.2;
+  Solver<double> cpu(model, st);
+  cuda::CudaSolver<double> dev(model, st);
+  std::vector<Vec3d> v0(std::size_t(model->num_vertices()), {{1.0, -0.5, 0.2}});
+  cpu.set_velocities(v0);
+  dev.set_velocities(v0);
+  for (int s = 0; s < 10; ++s) {
+    const BodyDrag d0{0.5 * s, 0.0}, d1{0.0, 0.3 + 0.1 * s};  // changed between steps
+    cpu.set_body_drag(0, d0);
+    dev.set_body_drag(0, d0);
+    cpu.set_body_drag(1, d1);
+    dev.set_body_drag(1, d1);
+    EXPECT_EQ(dev.body_drag(1), d1);
+    ASSERT_TRUE(cpu.step(1.0 / 60).ok());
+    ASSERT_TRUE(dev.step(1.0 / 60).ok());
+    const std::vector<Vec3d> xd = dev.positions();
+    if (!on_gpu()) {
+      ASSERT_TRUE(same_bits(xd, cpu.positions())) << "body drag, step " << s;
+      EXPECT_EQ(double(cpu.objective()), dev.objective()) << "step " << s;
+    } else {
+      ASSERT_LE(max_rel_diff(std::vector<Vec3d>(cpu.positions().begin(), cpu.positions().end()), xd),
+                1e-12);
+    }
+  }
+  const double tol = on_gpu() ? 1e-9 : 0.0;
+  for (Index b : {all_bodies, Index(0), Index(1)}) {
+    const MechanicalEnergy ec = cpu.energy(b), ed = dev.energy(b);
+    EXPECT_NEAR(ec.total(), ed.total(), tol * std::abs(ec.total())) << "body " << b;
+    const Momentum pc = cpu.momentum(b), pd = dev.momentum(b);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(pc.linear[k], pd.linear[k], tol * pc.mass) << "body " << b;
+      EXPECT_NEAR(pc.angular[k], pd.angular[k], tol * pc.mass) << "body " << b;
+    }
+    const BoundingBox bc = cpu.bounds(b), bd = dev.bounds(b);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(bc.lo[k], bd.lo[k], tol) << "body " << b;
+      EXPECT_NEAR(bc.hi[k], bd.hi[k], tol) << "body " << b;
+    }
+  }
+  EXPECT_THROW(dev.set_body_drag(2, {1.0, 0.0}), InvalidInput);
+  EXPECT_THROW(dev.set_body_drag(0, {-1.0, 0.0}), InvalidInput);
+  EXPECT_THROW((void)dev.energy(5), InvalidInput);
+}
+
 TEST(CudaSolver, MatchesTheCpuSolverOnALargeFreeBody) {
   // Above 4096 vertices the device corrects a body's rigid modes by parallel reductions instead
   // of one thread: the same chunked sums, so the same bits.

@@ -33,6 +33,7 @@
 #include <vector>
 
 #include "vbd/solver/model.hpp"
+#include "vbd/solver/queries.hpp"
 #include "vbd/solver/settings.hpp"
 
 namespace vbd::cuda {
@@ -110,6 +111,31 @@ class CudaSolver {
   void constrain_to_plane(Index v, const Vec3d& normal);
   /// Moves the Model's plane k between steps, as Solver::set_plane.
   void set_plane(Index k, const Vec3d& point, const Vec3d& normal);
+  /// The half spaces where they are now (the Model's, moved by set_plane): a host copy.
+  std::span<const Plane<Real>> planes() const;
+
+  // ---- what an engine reads (vbd/solver/queries.hpp), as Solver's -------------------------
+  /// These download the positions (and velocities) first: 2 × #V × 3 reals per call.
+  ///@{
+  MechanicalEnergy energy(Index body = all_bodies) const {
+    const std::vector<Vec3> x = positions(), v = velocities();
+    return mechanical_energy(model(), std::span<const Vec3>(x), std::span<const Vec3>(v),
+                             settings().gravity, planes(), static_cast<const ContactSet<Real>*>(nullptr), body);
+  }
+  Momentum momentum(Index body = all_bodies) const {
+    const std::vector<Vec3> x = positions(), v = velocities();
+    return vbd::momentum(model(), std::span<const Vec3>(x), std::span<const Vec3>(v), body);
+  }
+  BoundingBox bounds(Index body = all_bodies) const {
+    const std::vector<Vec3> x = positions();
+    return bounding_box(model(), std::span<const Vec3>(x), body);
+  }
+  ///@}
+
+  /// Drag of one body on top of SolverSettings::drag, as Solver::set_body_drag (between steps).
+  void set_body_drag(Index body, const BodyDrag& drag);
+  /// Body `body`'s drag (zero unless set), as Solver::body_drag.
+  BodyDrag body_drag(Index body) const;
 
   // ---- queries ----------------------------------------------------------------------------
   /// G at the current iterate and ‖∇G‖ over the free vertices (Solver::objective,

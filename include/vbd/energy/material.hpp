@@ -59,6 +59,13 @@ struct ClothMaterial {
   double tear_stretch = 0.0;  ///< largest principal stretch a triangle survives; 0: never tears
 };
 
+/// What Model::add_spring_mesh was given for a spring mesh body (Model::Body::material).
+struct SpringMeshMaterial {
+  double vertex_mass = 0.0;  ///< kg per vertex
+  double stiffness = 0.0;    ///< k, N/m
+  double damping = 0.0;      ///< Rayleigh k_d, seconds
+};
+
 /// The hinge stiffness k the cloth's bending elements get, N·m: m.bending_stiffness when it is
 /// ≥ 0 (0: no bending elements), else D/2 = E t³/(24(1−ν²)).
 inline double bending_stiffness_of(const ClothMaterial& m) {

@@ -133,6 +133,7 @@ struct SceneObject {
   /// < 0: d_hat / 2. Only mesh contacts use it.
   double thickness = -1.0;
   bool contacts = true;  ///< false (key `contacts`): the body forms no mesh contacts
+  BodyDrag drag;  ///< key `drag` {rate, area}: the body's drag (Solver::set_body_drag)
   std::string where;  ///< "file:line:col: objects[0]" for errors
 };
 
@@ -252,7 +253,16 @@ struct BuiltScene {
   std::vector<Vec3d> initial_velocities;  ///< #V
   std::vector<BuiltObject> objects;  ///< one per SceneObject, in order
   std::vector<TriMesh> collider_meshes;   ///< the ContactSet's colliders, in world coordinates
+  std::vector<BodyDrag> body_drag;  ///< per Model body (object i is body i): apply_body_drag
 };
+
+/// Gives `solver` (a Solver or a cuda::CudaSolver of the scene's model) the objects' drag
+/// (SceneObject::drag); a scene without one leaves the solver as it is.
+template <typename Real, typename S>
+void apply_body_drag(const BuiltScene<Real>& scene, S& solver) {
+  for (std::size_t b = 0; b < scene.body_drag.size(); ++b)
+    if (!(scene.body_drag[b] == BodyDrag{})) solver.set_body_drag(Index(b), scene.body_drag[b]);
+}
 
 /// Makes or loads each object's mesh, places it, adds it to the model with its pins and
 /// animations, adds the colliders and finalizes the model; contacts are set up when there is a

@@ -63,7 +63,7 @@ void Solver<Real, Elements>::assemble_coarse() {
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) row[std::size_t(r) * std::size_t(nc) + std::size_t(c)] += w * double(B(r, c));
   };
-  const auto& mass = m_model->masses();
+  const Real* mass = inertia_mass();  // the inertia weights (with body drag, not the masses)
   int node[8];
   double phi[8];
   for (std::size_t v = 0; v < m_x.size(); ++v) {

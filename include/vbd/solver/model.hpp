@@ -15,6 +15,7 @@
 #include <tuple>
 #include <type_traits>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include "vbd/core/error.hpp"
@@ -236,6 +237,16 @@ class Model {
     std::string name;        ///< the name given to the add_* call
     Index first_vertex = 0;  ///< its first vertex
     Index num_vertices = 0;  ///< vertices as added (split-off ones not counted)
+    /// The material the add_* call was given: none for add_vertices, a SolidMaterial for
+    /// add_tet_mesh, a ClothMaterial for add_cloth, a SpringMeshMaterial for add_spring_mesh.
+    /// Its surface: body_surface() (solver.hpp).
+    std::variant<std::monostate, SolidMaterial, ClothMaterial, SpringMeshMaterial> material;
+    /// The material if the body is a tet mesh, else null.
+    const SolidMaterial* solid() const { return std::get_if<SolidMaterial>(&material); }
+    /// The material if the body is a cloth, else null.
+    const ClothMaterial* cloth() const { return std::get_if<ClothMaterial>(&material); }
+    /// The parameters if the body is a spring mesh, else null.
+    const SpringMeshMaterial* spring_mesh() const { return std::get_if<SpringMeshMaterial>(&material); }
   };
   /// Number of bodies.
   Index num_bodies() const { return Index(m_bodies.size()); }
@@ -318,6 +329,14 @@ class Model {
   static void move_entry(B& block, Index from, Index to, Index element);
   Index duplicate_vertex(Index v, double mass_share);
   void check_vertex(Index v, const char* what) const;
+  static void check_spring_parameters(double k, double k_d, const std::string& name) {
+    if (!std::isfinite(k) || k <= 0)
+      throw InvalidInput(name + ": stiffness k = " + std::to_string(k) +
+                         ", expected a finite value > 0");
+    if (!std::isfinite(k_d) || k_d < 0)
+      throw InvalidInput(name + ": damping k_d = " + std::to_string(k_d) +
+                         ", expected a finite value >= 0");
+  }
 
   std::vector<Vec3> m_X;
   std::vector<Real> m_mass;
@@ -401,7 +420,7 @@ Index Model<Real, Elements>::add_vertices(std::span<const Vec3d> X, std::span<co
     m_axis.push_back(Vec3::zero());
   }
   m_vertex_body.resize(m_X.size(), num_bodies());
-  m_bodies.push_back({name, first, Index(X.size())});
+  m_bodies.push_back(Body{name, first, Index(X.size()), {}});
   return first;
 }
 
@@ -432,6 +451,7 @@ Index Model<Real, Elements>::add_tet_mesh(const TetMesh& mesh, const SolidMateri
     for (int k = 0; k < 4; ++k) mass[tet[k]] += material.density * rest[t].volume / 4.0;
   }
   const Index first = add_vertices(mesh.X, mass, name);
+  m_bodies.back().material = material;
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
     const auto& tet = mesh.tets[t];
     if (material.model == SolidModel::stable_neo_hookean) {
@@ -462,12 +482,7 @@ template <typename Real, typename Elements>
 void Model<Real, Elements>::add_springs(std::span<const std::array<Index, 2>> edges, double k, double k_d,
                               const std::string& name) {
   require_not_finalized("add_springs");
-  if (!std::isfinite(k) || k <= 0)
-    throw InvalidInput(name + ": stiffness k = " + std::to_string(k) +
-                       ", expected a finite value > 0");
-  if (!std::isfinite(k_d) || k_d < 0)
-    throw InvalidInput(name + ": damping k_d = " + std::to_string(k_d) +
-                       ", expected a finite value >= 0");
+  check_spring_parameters(k, k_d, name);
   auto& block = std::get<ElementBlock<Spring<Real>>>(m_blocks);
   for (std::size_t s = 0; s < edges.size(); ++s) {
     const auto [a, b] = edges[s];
@@ -489,7 +504,10 @@ Index Model<Real, Elements>::add_spring_mesh(const SpringMesh& mesh, double vert
   require_not_finalized("add_spring_mesh");
   validate(mesh, name);
   std::vector<double> mass(mesh.X.size(), vertex_mass);
+  // The springs' parameters are checked before the body is added: a refused call adds nothing.
+  check_spring_parameters(k, k_d, name);
   const Index first = add_vertices(mesh.X, mass, name);
+  m_bodies.back().material = SpringMeshMaterial{vertex_mass, k, k_d};
   std::vector<std::array<Index, 2>> edges(mesh.edges.size());
   for (std::size_t s = 0; s < edges.size(); ++s)
     edges[s] = {first + mesh.edges[s][0], first + mesh.edges[s][1]};
@@ -509,6 +527,7 @@ Index Model<Real, Elements>::add_cloth(const TriMesh& mesh, const ClothMaterial&
     for (int k = 0; k < 3; ++k) mass[t[k]] += material.areal_density * area / 3.0;
   }
   const Index first = add_vertices(mesh.X, mass, name);
+  m_bodies.back().material = material;
   const Lame lame = lame_plane_stress(material.youngs_modulus, material.poisson_ratio);
   const double mu = lame.mu * material.thickness, lambda = lame.lambda * material.thickness;
   auto add_membranes = [&](auto& block) {

@@ -136,6 +136,25 @@ struct SolverSettings {
 /// between steps is checked too. `where` prefixes the message (e.g. a scene file's key path).
 void validate(const SolverSettings& s, const std::string& where = "SolverSettings");
 
+/// Drag of one body (Solver::set_body_drag), on top of SolverSettings::drag, with the same
+/// implicit, exact form (docs/method.md §1, "Drag per body"). A vertex i of the body feels
+///   f_i = −(c m_i + γ A_i) v_i,   v_i = (x_i − x_i^t)/h,
+/// A_i its share of the surface area at rest (surface_vertex_areas()). The first term is the
+/// mass-proportional drag of SolverSettings::drag, for one body; the second is a linear drag
+/// per unit area of surface (air on a sheet or on a solid's skin, Stokes-like: linear in v and
+/// the same in every direction), which a solid's interior vertices do not feel: a large body
+/// falls faster than a small one of the same material, since its mass grows faster than its
+/// surface. Both stay a minimization, so they cost nothing per vertex update.
+struct BodyDrag {
+  double rate = 0.0;  ///< c, 1/s, in [0, 1e6]: a force −c m_i v_i (added to SolverSettings::drag)
+  double area = 0.0;  ///< γ, kg/(m²·s) = N·s/m³, in [0, 1e9]: a force −γ A_i v_i
+  bool operator==(const BodyDrag&) const = default;  ///< both coefficients equal
+};
+
+/// Throws InvalidInput naming `where` (e.g. "set_body_drag: body 2") unless rate is in
+/// [0, 1e6] and area in [0, 1e9], both finite.
+void validate(const BodyDrag& d, const std::string& where);
+
 /// Outcome of a step (StepReport::status, docs/method.md §15).
 enum class StepStatus : std::uint8_t {
   ok,           ///< the step ran and its result was kept (see also the report's warnings)

@@ -190,6 +190,27 @@ double max_lame_ratio(const Model<Real, Elements>& model) {
 bool check_step_progress(StepReport& report, const SolverSettings& settings, int sweeps,
                          Index num_free, long long skipped, double force_scale);
 
+/// The inertia of the drag per body (docs/method.md §1, "Drag per body"): for vertex i of body
+/// b, weight[i] = w_i = m_i (1 + (c + c_b) h) + γ_b A_i h, in kg (the inertia term is
+/// w_i/(2h²)‖x_i − y_i'‖²), and factor[i] = m_i / w_i, which scales y_i's displacement from
+/// x^t (1 for w_i = 0). c = SolverSettings::drag; a body past body_drag's end has none.
+template <typename Real>
+void drag_inertia(std::span<const Real> mass, std::span<const double> area,
+                  std::span<const Index> body_of_vertex, std::span<const BodyDrag> body_drag,
+                  double drag, double h, std::vector<Real>& weight, std::vector<Real>& factor) {
+  const std::size_t n = mass.size();
+  weight.resize(n);
+  factor.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t b = std::size_t(body_of_vertex[i]);
+    const BodyDrag d = b < body_drag.size() ? body_drag[b] : BodyDrag{};
+    const double m = double(mass[i]);
+    const double w = m * (1.0 + (drag + d.rate) * h) + d.area * area[i] * h;
+    weight[i] = Real(w);
+    factor[i] = w > 0 ? Real(m / w) : Real(1);
+  }
+}
+
 /// ω of the n-th Chebyshev sweep (docs/method.md §7), from the previous ω.
 inline double chebyshev_omega(int n, double rho, double previous) {
   const double rho2 = rho * rho;
@@ -282,6 +303,16 @@ class Solver {
   void set_plane(Index k, const Vec3d& point, const Vec3d& normal);
   /// The half spaces where they are now (the Model's, moved by set_plane).
   std::span<const Plane<Real>> planes() const { return m_planes; }
+
+  // ---- drag per body (docs/method.md §1, "Drag per body") --------------------------------
+  /// Sets body `body`'s drag (Model::bodies()), on top of SolverSettings::drag, from the next
+  /// step on: mass-proportional and per unit area of surface (BodyDrag). Exact in implicit
+  /// Euler and free per vertex update, as the global drag. Like the settings it is not part of
+  /// save_state(). Throws InvalidInput for a body out of range, a value out of range (see
+  /// validate(BodyDrag)) or during a step.
+  void set_body_drag(Index body, const BodyDrag& drag);
+  /// Body `body`'s drag (zero unless set). Throws InvalidInput for a body out of range.
+  BodyDrag body_drag(Index body) const;
 
   // ---- save / restore ---------------------------------------------------------------------
   /// Everything a step reads besides the Model, settings and contacts: stepping from a restored
@@ -518,6 +549,15 @@ class Solver {
 
   Real m_h = Real(0), m_inv_h2 = Real(0);  ///< m_inv_h2: the inertia weight (1 + c h)/h²
   Real m_drag = Real(1);                    ///< 1/(1 + c h), c = SolverSettings::drag
+  /// Drag per body (set_body_drag; empty or all zero: off). When on, the inertia term of
+  /// vertex i is m_inertia[i]/(2h²)‖x_i − y_i‖² with m_inv_h2 = 1/h², and y_i's displacement
+  /// from x^t is scaled by m_drag_factor[i] (detail::drag_inertia).
+  std::vector<BodyDrag> m_body_drag;
+  bool m_body_drag_on = false;
+  std::vector<double> m_surface_area;       ///< rest surface area per vertex (surface_vertex_areas)
+  std::vector<Real> m_inertia, m_drag_factor;
+  /// The inertia weight per vertex in mass units: the masses, or m_inertia with body drag.
+  const Real* inertia_mass() const { return m_body_drag_on ? m_inertia.data() : m_model->masses().data(); }
   std::vector<Plane<Real>> m_planes;  ///< the Model's, moved by set_plane
   std::vector<Vec3d> m_plane_start;   ///< each plane's point at the step's start (its shift)
   double m_time = 0.0;
@@ -756,6 +796,31 @@ void Solver<Real, Elements>::set_plane(Index k, const Vec3d& point, const Vec3d&
 }
 
 template <typename Real, typename Elements>
+void Solver<Real, Elements>::set_body_drag(Index body, const BodyDrag& drag) {
+  if (m_in_step) throw InvalidInput("set_body_drag: not during a step (call it between steps)");
+  const Index nb = m_model->num_bodies();
+  if (body < 0 || body >= nb)
+    throw InvalidInput("set_body_drag: body " + std::to_string(body) +
+                       " out of range (the model has " + std::to_string(nb) + ")");
+  validate(drag, "set_body_drag: body " + std::to_string(body) + " (" +
+                     m_model->bodies()[std::size_t(body)].name + ")");
+  m_body_drag.resize(std::size_t(nb));
+  m_body_drag[std::size_t(body)] = drag;
+  m_body_drag_on = std::any_of(m_body_drag.begin(), m_body_drag.end(),
+                               [](const BodyDrag& d) { return d.rate > 0 || d.area > 0; });
+  m_coarse_age = -1;  // the coarse matrix holds the inertia weights
+}
+
+template <typename Real, typename Elements>
+BodyDrag Solver<Real, Elements>::body_drag(Index body) const {
+  const Index nb = m_model->num_bodies();
+  if (body < 0 || body >= nb)
+    throw InvalidInput("body_drag: body " + std::to_string(body) + " out of range (the model has " +
+                       std::to_string(nb) + ")");
+  return std::size_t(body) < m_body_drag.size() ? m_body_drag[std::size_t(body)] : BodyDrag{};
+}
+
+template <typename Real, typename Elements>
 void Solver<Real, Elements>::restore_state(const State& s) {
   m_coarse_age = -1;
   if (m_in_step) throw InvalidInput("restore_state: not during a step (call it between steps)");
@@ -856,6 +921,18 @@ void Solver<Real, Elements>::start_step(double h) {
   if (!std::isfinite(double(m_inv_h2)) || !(m_inv_h2 > Real(0)))
     throw InvalidInput("step: time step h = " + std::to_string(h) +
                        " does not fit the solver's scalar type (1/h^2 overflows)");
+  if (m_body_drag_on) {
+    // Per-vertex weights instead (docs/method.md §1, "Drag per body"); the areas are those of
+    // the model's rest shape, taken again when tearing has added vertices.
+    const auto& mass = m_model->masses();
+    if (m_surface_area.size() != mass.size())
+      m_surface_area = surface_vertex_areas(*m_model, std::span<const Vec3>(m_model->rest_positions()));
+    detail::drag_inertia(std::span<const Real>(mass), std::span<const double>(m_surface_area),
+                         std::span<const Index>(m_model->body_of_vertex()),
+                         std::span<const BodyDrag>(m_body_drag), m_settings.drag, h, m_inertia,
+                         m_drag_factor);
+    m_inv_h2 = Real(1) / (m_h * m_h);
+  }
   m_report = StepReport{};
   m_rigid_at_sweep = -1;
   m_coarse_at_sweep = -1;
@@ -886,9 +963,10 @@ void Solver<Real, Elements>::predict() {
   const Real g_norm = norm(g);
   const Vec3 g_dir = g_norm > Real(0) ? (Real(1) / g_norm) * g : Vec3::zero();
   const Real h_r = m_h;
-  const bool drag = m_settings.drag > 0;
+  const bool drag = m_settings.drag > 0 || m_body_drag_on;
   m_targets_moved = false;
   for (Index i = 0; i < n; ++i) {
+    const Real drag_factor = m_body_drag_on ? m_drag_factor[i] : m_drag;
     if (cons[i] == VertexConstraint::fixed) {
       for (int c = 0; c < 3; ++c)
         m_targets_moved = m_targets_moved || m_target[i][c] != m_x_prev[i][c];
@@ -899,12 +977,12 @@ void Solver<Real, Elements>::predict() {
     const Vec3 xt = m_x_prev[i];
     // With drag every displacement from x^t is scaled by 1/(1 + c h) (y' above; the guesses
     // with it, so that a free vertex's guess stays its exact update).
-    if (drag) m_y[i] = xt + m_drag * (h_r * m_v[i] + (h_r * h_r) * g);
+    if (drag) m_y[i] = xt + drag_factor * (h_r * m_v[i] + (h_r * h_r) * g);
     else m_y[i] = xt + h_r * m_v[i] + (h_r * h_r) * g;
     Vec3 guess = xt;
     switch (m_settings.initialization) {
       case Initialization::previous_position: break;
-      case Initialization::inertia: guess = xt + (drag ? m_drag * (h_r * m_v[i]) : h_r * m_v[i]); break;
+      case Initialization::inertia: guess = xt + (drag ? drag_factor * (h_r * m_v[i]) : h_r * m_v[i]); break;
       case Initialization::inertial_target: guess = m_y[i]; break;
       case Initialization::adaptive: {
         // Without history (the first step, a state set by the caller) v^t − v^{t−1} = 0 and
@@ -916,7 +994,7 @@ void Solver<Real, Elements>::predict() {
           const Real a_t = dot((Real(1) / h_r) * (m_v[i] - m_v_prev[i]), g_dir);
           s = std::clamp(a_t / g_norm, Real(0), Real(1));
         }
-        if (drag) guess = xt + m_drag * (h_r * m_v[i] + (h_r * h_r * s) * g);
+        if (drag) guess = xt + drag_factor * (h_r * m_v[i] + (h_r * h_r * s) * g);
         else guess = xt + h_r * m_v[i] + (h_r * h_r * s) * g;
         break;
       }
@@ -1118,7 +1196,7 @@ template <typename Real, typename Elements>
 typename Solver<Real, Elements>::View Solver<Real, Elements>::kernel_view() const {
   View s;
   s.num_vertices = Index(m_x.size());
-  s.mass = m_model->masses().data();
+  s.mass = inertia_mass();  // the inertia weights (the masses without body drag)
   // The kernel's update writes the iterate; the const queries never do.
   s.x = const_cast<Vec3*>(m_x.data());
   s.x_t = m_x_prev.data();
@@ -1259,7 +1337,7 @@ typename Solver<Real, Elements>::Real Solver<Real, Elements>::local_objective(In
 
 template <typename Real, typename Elements>
 typename Solver<Real, Elements>::Real Solver<Real, Elements>::objective() const {
-  const auto& mass = m_model->masses();
+  const Real* mass = inertia_mass();
   const auto& cons = m_cons;
   const Real half_inv_h2 = Real(0.5) * m_inv_h2;
   double total = chunked_sum(m_x.size(), [&](std::size_t i) {
@@ -1464,7 +1542,7 @@ double Solver<Real, Elements>::correct_rigid_modes(bool history) {
   view.x = m_x.data();
   view.y = m_y.data();
   view.x_t = m_x_prev.data();
-  view.mass = m_model->masses().data();
+  view.mass = inertia_mass();  // weights of the inertia term; the reference point follows them
   view.planes = m_planes.data();
   view.num_planes = int(m_planes.size());
   view.inv_h2 = double(m_inv_h2);
@@ -1500,11 +1578,12 @@ void Solver<Real, Elements>::measure_initial_residual() {
   if (!(m_settings.report_residual || m_settings.residual_tolerance > 0)) return;
   m_report.initial_residual = residual_norm();
   const auto& mass = m_model->masses();
+  const Real* inertia = inertia_mass();
   const Vec3 ga = cast<Real>(m_settings.gravity);
   double fg = 0.0;
   const double fi = chunked_sum(m_x.size(), [&](std::size_t i) {
     if (cons[i] == VertexConstraint::fixed) return 0.0;
-    return double(squared_norm((mass[i] * m_inv_h2) * (m_x[i] - m_y[i])));
+    return double(squared_norm((inertia[i] * m_inv_h2) * (m_x[i] - m_y[i])));
   });
   fg = chunked_sum(m_x.size(), [&](std::size_t i) {
     if (cons[i] == VertexConstraint::fixed) return 0.0;
@@ -1650,6 +1729,40 @@ void collision_surface(const Model<Real, Elements>& model, std::vector<std::arra
     }
     ++bodies;
   }
+}
+
+/// The surface of one body (Model::bodies()), or of the whole model for all_bodies: the
+/// triangles of collision_surface() whose first vertex is the body's, in the same order
+/// (model numbering; a triangle's vertices always share a body). Throws InvalidInput for a
+/// body out of range.
+template <typename Real, typename Elements>
+std::vector<std::array<Index, 3>> body_surface(const Model<Real, Elements>& model,
+                                               Index body = all_bodies) {
+  detail::check_body(model, body, std::size_t(model.num_vertices()), std::size_t(-1),
+                     "body_surface");
+  std::vector<std::array<Index, 3>> all, out;
+  std::vector<Index> components;
+  collision_surface(model, all, components);
+  if (body == all_bodies) return all;
+  for (const auto& t : all)
+    if (model.body_of_vertex()[t[0]] == body) out.push_back(t);
+  return out;
+}
+
+/// Each vertex's share of the surface area at positions x (#num_vertices), m²: a third of
+/// the area of every collision_surface() triangle at it, 0 for an interior or isolated
+/// vertex. A cloth triangle counts once (one side). Throws InvalidInput for a wrong size.
+template <typename Real, typename Elements>
+std::vector<double> surface_vertex_areas(const Model<Real, Elements>& model,
+                                         std::span<const Vec3T<Real>> x) {
+  detail::check_body(model, all_bodies, x.size(), std::size_t(-1), "surface_vertex_areas");
+  std::vector<double> area(x.size(), 0.0);
+  for (const auto& t : body_surface(model)) {
+    const Vec3d a = cast<double>(x[t[0]]), b = cast<double>(x[t[1]]), c = cast<double>(x[t[2]]);
+    const double third = norm(cross(b - a, c - a)) / 6.0;
+    for (int k = 0; k < 3; ++k) area[std::size_t(t[k])] += third;
+  }
+  return area;
 }
 
 }  // namespace vbd
