@@ -61,7 +61,7 @@ Scene<Real> beam() {
   Scene<Real> s;
   s.name = "beam";
   const TetMesh mesh = make_tet_box(nx, ny, nz, size, {{0.0, -0.5 * size[1], -0.5 * size[2]}});
-  const Index first = s.model.add_tet_mesh(mesh, mat, "beam");
+  const Index first = s.model.add_tet_mesh(mesh, mat, "beam").first_vertex;
   for (std::size_t v = 0; v < mesh.X.size(); ++v)
     if (mesh.X[v][0] <= 1e-12) s.model.fix_vertex(first + Index(v));
   s.model.finalize();
@@ -94,7 +94,7 @@ Scene<Real> cube_drop() {
   for (const auto& x : mesh.X) y_min = std::min(y_min, x[1]);
   for (auto& x : mesh.X) x[1] += drop_height - y_min;
 
-  const Index first = s.model.add_tet_mesh(mesh, mat, "cube");
+  const Index first = s.model.add_tet_mesh(mesh, mat, "cube").first_vertex;
   double mass = 0.0;
   for (Real m : s.model.masses()) mass += double(m);
   // Per-vertex penalty stiffness, scaled to the body: 1e6 N/m for 100 kg.
@@ -116,7 +116,7 @@ Scene<Real> chain() {
   Scene<Real> s;
   s.name = "chain";
   const SpringMesh mesh = make_spring_chain(springs, segment, {{0.0, 1.5, 0.0}}, {{1.0, 0.0, 0.0}});
-  const Index first = s.model.add_spring_mesh(mesh, vertex_mass, k, 0.0, "chain");
+  const Index first = s.model.add_spring_mesh(mesh, vertex_mass, k, 0.0, "chain").first_vertex;
   s.model.fix_vertex(first);
   s.model.finalize();
   s.output = line_topology(mesh, first);
@@ -166,7 +166,7 @@ Scene<Real> cloth_hang() {
   // of the z = +0.5 edge.
   const TriMesh mesh = make_cloth_grid(n, n, size, size, {{-0.5 * size, height, 0.5 * size}},
                                        {{1.0, 0.0, 0.0}}, {{0.0, 0.0, -1.0}});
-  const Index first = s.model.add_cloth(mesh, mat, "cloth");
+  const Index first = s.model.add_cloth(mesh, mat, "cloth").first_vertex;
   s.model.fix_vertex(first);
   s.model.fix_vertex(first + n);
   s.model.finalize();
@@ -197,7 +197,7 @@ Scene<Real> cloth_twist() {
   const TriMesh mesh = make_cloth_grid(nx, ny, length, width,
                                        {{-0.5 * length, height, 0.5 * width}},
                                        {{1.0, 0.0, 0.0}}, {{0.0, 0.0, -1.0}});
-  const Index first = s.model.add_cloth(mesh, mat, "strip");
+  const Index first = s.model.add_cloth(mesh, mat, "strip").first_vertex;
   RigidMotion left, right;
   left.pivot = right.pivot = {{0.0, height, 0.0}};  // on the centre line
   left.axis = right.axis = {{1.0, 0.0, 0.0}};
@@ -227,7 +227,7 @@ Scene<Real> cloth_tear() {
   // edges are grabbed and pulled apart along x.
   const TriMesh mesh = make_cloth_grid(n, n, size, size, {{-0.5 * size, bottom, 0.0}},
                                        {{1.0, 0.0, 0.0}}, {{0.0, 1.0, 0.0}});
-  const Index first = s.model.add_cloth(mesh, mat, "cloth");
+  const Index first = s.model.add_cloth(mesh, mat, "cloth").first_vertex;
   RigidMotion left, right;
   left.linear_velocity = {{-speed, 0.0, 0.0}};
   right.linear_velocity = {{speed, 0.0, 0.0}};
@@ -332,7 +332,7 @@ Scene<Real> cube_stack() {
                                 {{-0.5 * edge, bottom, -0.5 * edge}});
     rotate(mesh, {{0.0, bottom + 0.5 * edge, 0.0}}, {{0.0, 1.0, 0.0}},
            (15.0 * k) * std::numbers::pi / 180.0);
-    const Index first = s.model.add_tet_mesh(mesh, mat, "cube" + std::to_string(k));
+    const Index first = s.model.add_tet_mesh(mesh, mat, "cube" + std::to_string(k)).first_vertex;
     const OutputTopology t = surface_topology(mesh, first);
     const Index base = Index(out.vertices.size());
     out.vertices.insert(out.vertices.end(), t.vertices.begin(), t.vertices.end());
@@ -374,7 +374,7 @@ Scene<Real> ball_bounce() {
   Scene<Real> s;
   s.name = "ball_bounce";
   const TetMesh mesh = make_tet_ball(radius, n, {{0.0, drop_height + radius, 0.0}});
-  const Index first = s.model.add_tet_mesh(mesh, mat, "ball");
+  const Index first = s.model.add_tet_mesh(mesh, mat, "ball").first_vertex;
   s.model.finalize();
   s.output = surface_topology(mesh, first);
   double mass = 0.0;

@@ -101,7 +101,7 @@ SceneSpec<Real> make_scene(const std::string& name, double s) {
       const Vec3d origin{{-0.5, 1.0, -0.3 + 0.2 * b}};
       const TetMesh mesh =
           make_tet_box(scaled(120, s), scaled(13, s), scaled(13, s), {{1.0, 0.1, 0.1}}, origin);
-      const Index first = m.add_tet_mesh(mesh, mat, "beam");
+      const Index first = m.add_tet_mesh(mesh, mat, "beam").first_vertex;
       std::vector<Index> left, right;
       for (std::size_t i = 0; i < mesh.X.size(); ++i) {
         if (mesh.X[i][0] <= origin[0] + 1e-9) left.push_back(first + Index(i));

@@ -924,9 +924,9 @@ BuiltScene<Real> build_scene(const SceneDescription& d) {
 
     Index first = 0;
     try {
-      if (o.kind == SceneObjectKind::solid) first = out.model.add_tet_mesh(b.tets, o.solid, o.name);
-      else if (o.kind == SceneObjectKind::cloth) first = out.model.add_cloth(b.cloth, o.cloth, o.name);
-      else first = out.model.add_spring_mesh(b.springs, o.springs.vertex_mass, o.springs.k, o.springs.k_d, o.name);
+      if (o.kind == SceneObjectKind::solid) first = out.model.add_tet_mesh(b.tets, o.solid, o.name).first_vertex;
+      else if (o.kind == SceneObjectKind::cloth) first = out.model.add_cloth(b.cloth, o.cloth, o.name).first_vertex;
+      else first = out.model.add_spring_mesh(b.springs, o.springs.vertex_mass, o.springs.k, o.springs.k_d, o.name).first_vertex;
     } catch (const InvalidInput& e) {
       throw InvalidInput(prefixed(o.where, e));
     }

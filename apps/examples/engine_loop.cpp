@@ -138,16 +138,17 @@ int main(int argc, char** argv) {
   rubber.youngs_modulus = 2e5;
   rubber.density = 500.0;
   rubber.damping = 0.005;
-  const Index cube = model->num_bodies();
-  model->add_tet_mesh(make_tet_box(4, 4, 4, {{0.3, 0.3, 0.3}}, {{-0.15, 0.0, -0.15}}), rubber, "cube");
+  const BodyHandle cube =
+      model->add_tet_mesh(make_tet_box(4, 4, 4, {{0.3, 0.3, 0.3}}, {{-0.15, 0.0, -0.15}}), rubber, "cube");
   ClothMaterial cotton;
   cotton.youngs_modulus = 5e4;
   cotton.areal_density = 0.2;
   cotton.damping = 0.005;
   const int n = 16;
-  const Index cloth = model->num_bodies();
-  const Index c0 = model->add_cloth(make_cloth_grid(n, n, 1.0, 1.0, {{-0.5, 1.0, -0.5}}), cotton, "cloth");
-  const Index corner_a = c0 + n * (n + 1), corner_b = c0 + n * (n + 1) + n;  // the far edge's corners
+  const BodyHandle cloth =
+      model->add_cloth(make_cloth_grid(n, n, 1.0, 1.0, {{-0.5, 1.0, -0.5}}), cotton, "cloth");
+  // the far edge's corners (grid vertex (i, j) is j (n + 1) + i)
+  const Index corner_a = cloth.vertex(n * (n + 1)), corner_b = cloth.vertex(n * (n + 1) + n);
   model->fix_vertex(corner_a);
   model->fix_vertex(corner_b);
   model->add_plane({{0.0, 0.0, 0.0}}, {{0.0, 1.0, 0.0}}, 1e5, 0.4);
@@ -212,6 +213,7 @@ int main(int argc, char** argv) {
     }
     // what a renderer would draw: previous + alpha (current - previous)
     const float alpha = float(accumulator / h);
+    const Index c0 = cloth.first_vertex;
     const Vec3f drawn = previous[c0] + alpha * (solver.positions()[c0] - previous[c0]);
     if (!all_finite(drawn)) return fail("frame " + std::to_string(frame) + ": non-finite position");
 
@@ -226,7 +228,7 @@ int main(int argc, char** argv) {
       }
     if (with_ball > 0) ++frames_with_ball_contacts;
     const MechanicalEnergy e = solver.energy();
-    const Momentum pc = solver.momentum(cube);
+    const Momentum pc = solver.momentum(cube.body);
     if (frame >= 80 && frame < frames) {
       const Vec3f p = solver.positions()[corner_a];
       for (int k = 0; k < 3; ++k)
@@ -237,11 +239,11 @@ int main(int argc, char** argv) {
                   "cube v_y %.3f m/s  contacts %zu (ball %d, %.3g N)  cloth box y [%.3f, %.3f]\n",
                   frame, solver.time(), e.total(), e.kinetic, e.elastic, e.contact,
                   pc.linear[1] / pc.mass, list.size(), with_ball, ball_force,
-                  solver.bounds(cloth).lo[1], solver.bounds(cloth).hi[1]);
+                  solver.bounds(cloth.body).lo[1], solver.bounds(cloth.body).hi[1]);
   }
   if (frames >= 60 && frames_with_ball_contacts == 0)
     return fail("the moving ball never touched the cloth");
-  const BoundingBox cb = solver.bounds(cube);
+  const BoundingBox cb = solver.bounds(cube.body);
   if (cb.lo[1] < -0.02) return fail("the cube sank into the floor: lowest y " + std::to_string(cb.lo[1]));
   std::printf("engine_loop: %d frames, %d workers, ball in contact in %d frames, ok\n", frames,
               pool.workers(), frames_with_ball_contacts);

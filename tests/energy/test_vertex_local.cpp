@@ -768,7 +768,7 @@ TEST(VertexLocal, DampedSweepSameBitsWithOneAndTwoThreads) {
     m->fix_vertex(0);
     m->fix_vertex(16);
     const TetMesh box = make_tet_box(6, 3, 3, {{1.0, 0.5, 0.5}}, {{0.0, -1.0, 0.0}});
-    const Index first = m->add_tet_mesh(box, snh(0.01), "box");
+    const Index first = m->add_tet_mesh(box, snh(0.01), "box").first_vertex;
     for (Index k = 0; k < Index(box.X.size()); ++k)
       if (box.X[std::size_t(k)][0] <= 1e-12) m->fix_vertex(first + k);
     m->finalize();

@@ -228,7 +228,7 @@ TEST(SceneFile, BuildsTheSameModelAsTheEquivalentCalls) {
   solid.damping = 0.01;
   TetMesh beam = make_tet_box(4, 2, 2, {{2.0, 0.5, 0.5}}, {{-1.0, -0.25, -0.25}});
   for (auto& x : beam.X) x = Vec3d{{-x[1] + 1.0, x[0] + 2.0, x[2] + 3.0}};  // 90° about z, then +t
-  const Index b0 = m.add_tet_mesh(beam, solid, "beam");
+  const Index b0 = m.add_tet_mesh(beam, solid, "beam").first_vertex;
   m.fix_vertex(b0 + 0);
   m.fix_vertex(b0 + 1);
   ClothMaterial cloth;
@@ -237,7 +237,7 @@ TEST(SceneFile, BuildsTheSameModelAsTheEquivalentCalls) {
   cloth.areal_density = 0.3;
   cloth.bending_stiffness = 0.01;
   const TriMesh grid = make_cloth_grid(3, 2, 1.5, 1.0, {{-0.75, 0.0, 0.5}}, {{1.0, 0.0, 0.0}}, {{0.0, 0.0, -1.0}});
-  const Index c0 = m.add_cloth(grid, cloth, "cloth");
+  const Index c0 = m.add_cloth(grid, cloth, "cloth").first_vertex;
   RigidMotion motion;
   motion.linear_velocity = {{1.0, 0.0, 0.0}};
   const Index pin[1] = {c0};

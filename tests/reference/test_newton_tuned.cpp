@@ -29,10 +29,10 @@ Model<double> mixed_scene() {
   SolidMaterial nh;
   nh.youngs_modulus = 1e6;
   nh.poisson_ratio = 0.45;
-  const Index a = m.add_tet_mesh(make_tet_box(6, 2, 2, {{0.6, 0.2, 0.2}}, {{0.0, 0.05, 0.0}}), nh);
+  const Index a = m.add_tet_mesh(make_tet_box(6, 2, 2, {{0.6, 0.2, 0.2}}, {{0.0, 0.05, 0.0}}), nh).first_vertex;
   SolidMaterial sv = nh;
   sv.model = SolidModel::stvk;
-  const Index b = m.add_tet_mesh(make_tet_box(4, 2, 2, {{0.4, 0.2, 0.2}}, {{0.0, 0.05, 0.5}}), sv);
+  const Index b = m.add_tet_mesh(make_tet_box(4, 2, 2, {{0.4, 0.2, 0.2}}, {{0.0, 0.05, 0.5}}), sv).first_vertex;
   for (Index v = a; v < a + 9; ++v) m.fix_vertex(v);
   for (Index v = b; v < b + 9; ++v) m.fix_vertex(v);
   m.constrain_to_line(a + 20, {{0.0, 1.0, 0.0}});
@@ -40,12 +40,12 @@ Model<double> mixed_scene() {
   ClothMaterial c;
   c.youngs_modulus = 1e5;
   c.bending_stiffness = 1e-3;
-  const Index cl = m.add_cloth(make_cloth_grid(8, 8, 0.5, 0.5, {{0.8, 0.4, 0.0}}), c);
+  const Index cl = m.add_cloth(make_cloth_grid(8, 8, 0.5, 0.5, {{0.8, 0.4, 0.0}}), c).first_vertex;
   m.fix_vertex(cl);
   m.fix_vertex(cl + 8);
   const std::vector<Vec3d> X = {{{-0.5, 0.5, 0.0}}, {{-0.5, 0.4, 0.0}}, {{-0.5, 0.3, 0.0}}};
   const std::vector<double> mass = {0.1, 0.1, 0.1};
-  const Index ch = m.add_vertices(X, mass);
+  const Index ch = m.add_vertices(X, mass).first_vertex;
   m.fix_vertex(ch);
   const std::vector<std::array<Index, 2>> springs = {{ch, ch + 1}, {ch + 1, ch + 2}};
   m.add_springs(springs, 500.0);
@@ -95,7 +95,7 @@ TEST(TunedNewton, PatternOfFixedAndLoneVertices) {
   Model<double> m;
   const std::vector<Vec3d> X = {{{0.0, 0.0, 0.0}}, {{1.0, 0.0, 0.0}}, {{3.0, 0.0, 0.0}}};
   const std::vector<double> mass = {1.0, 1.0, 2.0};
-  const Index v = m.add_vertices(X, mass);
+  const Index v = m.add_vertices(X, mass).first_vertex;
   const std::vector<std::array<Index, 2>> springs = {{v, v + 1}};
   m.add_springs(springs, 100.0);
   m.fix_vertex(v);

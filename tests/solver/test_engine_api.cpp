@@ -164,11 +164,19 @@ TEST(Queries, FreeFallEnergyLossIsImplicitEulers) {
 // body's box holds exactly its vertices, and an out-of-range body is refused.
 TEST(Queries, PerBodyQueriesPartitionTheModel) {
   auto m = std::make_shared<Model<double>>();
-  const Index a = m->add_tet_mesh(make_tet_box(2, 2, 2, {{0.2, 0.2, 0.2}}, {{0.0, 1.0, 0.0}}),
-                                  solid(1e5), "left");
+  const BodyHandle left = m->add_tet_mesh(make_tet_box(2, 2, 2, {{0.2, 0.2, 0.2}}, {{0.0, 1.0, 0.0}}),
+                                          solid(1e5), "left");
+  const Index a = left.first_vertex;
+  EXPECT_EQ(left.body, 0);
+  EXPECT_EQ(left.num_vertices, 27);
   ClothMaterial cm;
   cm.youngs_modulus = 1e4;
-  const Index b = m->add_cloth(make_cloth_grid(4, 4, 0.4, 0.4, {{1.0, 1.0, 0.0}}), cm, "right");
+  const BodyHandle right = m->add_cloth(make_cloth_grid(4, 4, 0.4, 0.4, {{1.0, 1.0, 0.0}}), cm, "right");
+  const Index b = right.first_vertex;
+  EXPECT_EQ(right.body, 1);
+  EXPECT_EQ(right.first_vertex, 27);
+  EXPECT_EQ(right.num_vertices, 25);
+  EXPECT_EQ(right.vertex(24), 27 + 24);
   m->fix_vertex(b);  // a pinned corner: the cloth swings, the box falls
   m->finalize();
   ASSERT_EQ(m->num_bodies(), 2);

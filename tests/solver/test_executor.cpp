@@ -47,7 +47,7 @@ Model<double> scene(bool large) {
   c.youngs_modulus = 1e5;
   c.damping = 0.01;
   const int nc = large ? 30 : 12, nb = large ? 14 : 4;
-  const Index first = m.add_cloth(make_cloth_grid(nc, nc, 1.0, 1.0, {{-0.5, 0.6, -0.5}}), c);
+  const Index first = m.add_cloth(make_cloth_grid(nc, nc, 1.0, 1.0, {{-0.5, 0.6, -0.5}}), c).first_vertex;
   m.fix_vertex(first);
   m.fix_vertex(first + nc);
   SolidMaterial s;
@@ -143,7 +143,7 @@ TEST(Executor, StepCountersAreTheSameForEveryExecutor) {
     m.add_cloth(make_cloth_grid(30, 30, 1.0, 1.0), ClothMaterial{});
     const std::vector<Vec3d> X = {{{5.0, 0.0, 0.0}}};
     const std::vector<double> mass = {0.0};
-    const Index lone = m.add_vertices(X, mass);
+    const Index lone = m.add_vertices(X, mass).first_vertex;
     m.fix_vertex(lone);
     m.finalize();
     SolverSettings set;

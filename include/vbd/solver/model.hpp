@@ -143,6 +143,19 @@ struct KinematicGroup {
   RigidMotion motion;           ///< applied to their rest positions
 };
 
+/// What Model's add_vertices, add_tet_mesh, add_spring_mesh and add_cloth return: the body
+/// they made. `body` indexes Model::bodies() and selects the body in the per-body calls
+/// (Solver::energy, momentum, bounds and set_body_drag; body_surface); its vertices are
+/// [first_vertex, first_vertex + num_vertices) in model numbering, where pins and targets
+/// name them.
+struct BodyHandle {
+  Index body = -1;         ///< index in Model::bodies()
+  Index first_vertex = 0;  ///< the body's first vertex
+  Index num_vertices = 0;  ///< its vertex count as added
+  /// Model index of the mesh's vertex k (0 <= k < num_vertices).
+  Index vertex(Index k) const { return first_vertex + k; }
+};
+
 /// ElementsT: the element types of the model, a std::tuple of energies (energy/concept.hpp);
 /// ElementTypes<Real> (the built-in six) by default. A list with a user-defined type gets that
 /// type's elements through add_elements<E>() and the same solver (docs/extending.md).
@@ -167,30 +180,31 @@ class Model {
 
   // ---- building -----------------------------------------------------------------------
   /// Appends vertices at rest positions X with masses (kg, >= 0) as a new body named `name`
-  /// (see bodies()). Returns the first index.
-  Index add_vertices(std::span<const Vec3d> X, std::span<const double> mass,
-                     const std::string& name = "vertices");
+  /// (see bodies()). Returns the body (its first vertex is the first of X).
+  BodyHandle add_vertices(std::span<const Vec3d> X, std::span<const double> mass,
+                          const std::string& name = "vertices");
 
   /// Appends a tet mesh's vertices and elements; masses lumped from density (¼ of each
-  /// tet's mass per vertex). Returns the index of the mesh's first vertex in the model.
-  Index add_tet_mesh(const TetMesh& mesh, const SolidMaterial& material,
-                     const std::string& name = "tet mesh");
+  /// tet's mass per vertex). Returns the body (BodyHandle).
+  BodyHandle add_tet_mesh(const TetMesh& mesh, const SolidMaterial& material,
+                          const std::string& name = "tet mesh");
 
   /// Appends springs between existing vertices (model indices); rest lengths from the rest
   /// positions. k in N/m, k_d the Rayleigh damping in seconds.
   void add_springs(std::span<const std::array<Index, 2>> edges, double k, double k_d = 0.0,
                    const std::string& name = "springs");
 
-  /// Appends a spring mesh: vertices of mass `vertex_mass` each and its springs.
-  Index add_spring_mesh(const SpringMesh& mesh, double vertex_mass, double k, double k_d = 0.0,
-                        const std::string& name = "spring mesh");
+  /// Appends a spring mesh: vertices of mass `vertex_mass` each and its springs. Returns the
+  /// body (BodyHandle).
+  BodyHandle add_spring_mesh(const SpringMesh& mesh, double vertex_mass, double k,
+                             double k_d = 0.0, const std::string& name = "spring mesh");
 
   /// Appends a cloth: vertices (masses lumped from the areal density, ⅓ of each triangle's
   /// mass per vertex), one membrane element per triangle (plane-stress Lamé parameters times
   /// the thickness), and one dihedral bending element per interior edge (rest angle from the
-  /// rest shape unless material.flat_rest). Returns the index of the mesh's first vertex.
-  Index add_cloth(const TriMesh& mesh, const ClothMaterial& material,
-                  const std::string& name = "cloth");
+  /// rest shape unless material.flat_rest). Returns the body (BodyHandle).
+  BodyHandle add_cloth(const TriMesh& mesh, const ClothMaterial& material,
+                       const std::string& name = "cloth");
 
   /// Appends bending hinges between existing vertices (model indices, {v0, v1, v2, v3} as in
   /// DihedralBending) with a stiffness k (N·m) and rest angle (rad) per hinge. Hinges with
@@ -393,7 +407,7 @@ void Model<Real, Elements>::add_elements(std::span<const typename E::Element> el
 }
 
 template <typename Real, typename Elements>
-Index Model<Real, Elements>::add_vertices(std::span<const Vec3d> X, std::span<const double> mass,
+BodyHandle Model<Real, Elements>::add_vertices(std::span<const Vec3d> X, std::span<const double> mass,
                                           const std::string& name) {
   require_not_finalized("add_vertices");
   if (X.size() != mass.size())
@@ -419,13 +433,14 @@ Index Model<Real, Elements>::add_vertices(std::span<const Vec3d> X, std::span<co
     m_constraint.push_back(VertexConstraint::free);
     m_axis.push_back(Vec3::zero());
   }
-  m_vertex_body.resize(m_X.size(), num_bodies());
+  const BodyHandle handle{num_bodies(), first, Index(X.size())};
+  m_vertex_body.resize(m_X.size(), handle.body);
   m_bodies.push_back(Body{name, first, Index(X.size()), {}});
-  return first;
+  return handle;
 }
 
 template <typename Real, typename Elements>
-Index Model<Real, Elements>::add_tet_mesh(const TetMesh& mesh, const SolidMaterial& material,
+BodyHandle Model<Real, Elements>::add_tet_mesh(const TetMesh& mesh, const SolidMaterial& material,
                                 const std::string& name) {
   require_not_finalized("add_tet_mesh");
   validate(mesh, name);
@@ -450,7 +465,8 @@ Index Model<Real, Elements>::add_tet_mesh(const TetMesh& mesh, const SolidMateri
     rest[t] = {inverse(Dm, det), det / 6.0};
     for (int k = 0; k < 4; ++k) mass[tet[k]] += material.density * rest[t].volume / 4.0;
   }
-  const Index first = add_vertices(mesh.X, mass, name);
+  const BodyHandle body = add_vertices(mesh.X, mass, name);
+  const Index first = body.first_vertex;
   m_bodies.back().material = material;
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
     const auto& tet = mesh.tets[t];
@@ -475,7 +491,7 @@ Index Model<Real, Elements>::add_tet_mesh(const TetMesh& mesh, const SolidMateri
       std::get<ElementBlock<E>>(m_blocks).elements.push_back(e);
     }
   }
-  return first;
+  return body;
 }
 
 template <typename Real, typename Elements>
@@ -499,24 +515,25 @@ void Model<Real, Elements>::add_springs(std::span<const std::array<Index, 2>> ed
 }
 
 template <typename Real, typename Elements>
-Index Model<Real, Elements>::add_spring_mesh(const SpringMesh& mesh, double vertex_mass, double k,
+BodyHandle Model<Real, Elements>::add_spring_mesh(const SpringMesh& mesh, double vertex_mass, double k,
                                    double k_d, const std::string& name) {
   require_not_finalized("add_spring_mesh");
   validate(mesh, name);
   std::vector<double> mass(mesh.X.size(), vertex_mass);
   // The springs' parameters are checked before the body is added: a refused call adds nothing.
   check_spring_parameters(k, k_d, name);
-  const Index first = add_vertices(mesh.X, mass, name);
+  const BodyHandle body = add_vertices(mesh.X, mass, name);
+  const Index first = body.first_vertex;
   m_bodies.back().material = SpringMeshMaterial{vertex_mass, k, k_d};
   std::vector<std::array<Index, 2>> edges(mesh.edges.size());
   for (std::size_t s = 0; s < edges.size(); ++s)
     edges[s] = {first + mesh.edges[s][0], first + mesh.edges[s][1]};
   add_springs(edges, k, k_d, name);
-  return first;
+  return body;
 }
 
 template <typename Real, typename Elements>
-Index Model<Real, Elements>::add_cloth(const TriMesh& mesh, const ClothMaterial& material,
+BodyHandle Model<Real, Elements>::add_cloth(const TriMesh& mesh, const ClothMaterial& material,
                              const std::string& name) {
   require_not_finalized("add_cloth");
   validate(mesh, name);
@@ -526,7 +543,8 @@ Index Model<Real, Elements>::add_cloth(const TriMesh& mesh, const ClothMaterial&
     const double area = 0.5 * norm(cross(mesh.X[t[1]] - mesh.X[t[0]], mesh.X[t[2]] - mesh.X[t[0]]));
     for (int k = 0; k < 3; ++k) mass[t[k]] += material.areal_density * area / 3.0;
   }
-  const Index first = add_vertices(mesh.X, mass, name);
+  const BodyHandle body = add_vertices(mesh.X, mass, name);
+  const Index first = body.first_vertex;
   m_bodies.back().material = material;
   const Lame lame = lame_plane_stress(material.youngs_modulus, material.poisson_ratio);
   const double mu = lame.mu * material.thickness, lambda = lame.lambda * material.thickness;
@@ -555,7 +573,7 @@ Index Model<Real, Elements>::add_cloth(const TriMesh& mesh, const ClothMaterial&
           material.damping));
     }
   }
-  return first;
+  return body;
 }
 
 template <typename Real, typename Elements>
