@@ -11,6 +11,76 @@ namespace vbd {
 
 namespace detail {
 
+
+/// Contact frame of a vertex–triangle pair at positions p, a, b, c with closest point r:
+/// weights and normal (see the top of contact_set.hpp). False when there is no normal (a degenerate
+/// triangle touching p).
+template <typename Real>
+inline bool vertex_triangle_frame(const Vec3T<Real>& p, const Vec3T<Real>& a,
+                                  const Vec3T<Real>& b, const Vec3T<Real>& c,
+                                  const PointTriangleClosest<Real>& r, Real w[4], Vec3T<Real>& n) {
+  using std::sqrt;
+  w[0] = Real(1);
+  w[1] = -r.bary[0];
+  w[2] = -r.bary[1];
+  w[3] = -r.bary[2];
+  const Vec3T<Real> nt = cross(b - a, c - a);
+  const Real nt2 = squared_norm(nt);
+  const Vec3T<Real> diff = p - r.point;
+  if (r.region == triangle_region::FACE && nt2 > Real(0)) {
+    // The face normal, on the vertex's side (exact, unlike diff/‖diff‖ near the plane).
+    const Real s = dot(diff, nt) < Real(0) ? Real(-1) : Real(1);
+    n = (s / sqrt(nt2)) * nt;
+    return true;
+  }
+  const Real d2 = squared_norm(diff);
+  if (d2 > Real(0)) {
+    n = (Real(1) / sqrt(d2)) * diff;
+    return true;
+  }
+  if (nt2 > Real(0)) {
+    n = (Real(1) / sqrt(nt2)) * nt;
+    return true;
+  }
+  return false;
+}
+
+/// Contact frame of an edge–edge pair at positions p0, p1, q0, q1 with closest points r. False
+/// when there is no normal (intersecting parallel or point-like edges).
+template <typename Real>
+inline bool edge_edge_frame(const Vec3T<Real>& p0, const Vec3T<Real>& p1, const Vec3T<Real>& q0,
+                            const Vec3T<Real>& q1, const EdgeEdgeClosest<Real>& r, Real w[4],
+                            Vec3T<Real>& n) {
+  using std::sqrt;
+  w[0] = Real(1) - r.s;
+  w[1] = r.s;
+  w[2] = r.t - Real(1);
+  w[3] = -r.t;
+  const Vec3T<Real> diff = r.pa - r.pb;
+  const Real d2 = squared_norm(diff);
+  if (d2 > Real(0)) {
+    n = (Real(1) / sqrt(d2)) * diff;
+    return true;
+  }
+  const Vec3T<Real> c = cross(p1 - p0, q1 - q0);
+  const Real c2 = squared_norm(c);
+  if (c2 > Real(0)) {
+    n = (Real(1) / sqrt(c2)) * c;
+    return true;
+  }
+  return false;
+}
+
+template <typename Real>
+inline void tangent_basis(const Vec3T<Real>& n, Vec3T<Real>& t1, Vec3T<Real>& t2) {
+  using std::abs;
+  const Vec3T<Real> helper =
+      abs(n[0]) < Real(0.9) ? Vec3T<Real>{{1, 0, 0}} : Vec3T<Real>{{0, 1, 0}};
+  t1 = cross(n, helper);
+  t1 = (Real(1) / norm(t1)) * t1;
+  t2 = cross(n, t1);
+}
+
 /// Inflates a primitive's box by its thickness r plus 2^-40 (about 9.1e-13) of each
 /// coordinate's magnitude (the rounding of the narrow phase). The product by a power of two
 /// is exact (above the subnormal range), so the result is the same whether or not a compiler
@@ -646,6 +716,22 @@ void ContactSet<Real>::build_incidence() {
   m_contact_vertices.clear();
   for (Index v = 0; v < m_nv; ++v)
     if (m_referenced[v]) m_contact_vertices.push_back(v);
+}
+
+template <typename Real>
+void ContactSet<Real>::detect_dcd(std::span<const Vec3> x_t, Real h) {
+  check_positions(x_t, "detect_dcd");
+  detect<false>(x_t, x_t, h);
+  snapshot(x_t);
+  refresh_bounds(x_t);
+}
+
+template <typename Real>
+void ContactSet<Real>::detect_ccd(std::span<const Vec3> x_t, std::span<const Vec3> x, Real h) {
+  check_positions(x_t, "detect_ccd");
+  check_positions(x, "detect_ccd");
+  detect<true>(x_t, x, h);
+  snapshot(x);
 }
 
 }  // namespace vbd
