@@ -487,10 +487,11 @@ struct CudaSolver<Real>::Impl {
   // vbd::detail::drag_inertia, for the step size and global drag they were made with
   std::vector<BodyDrag> h_body_drag;
   bool body_drag_on = false, body_drag_dirty = false;
+  bool inertia_active = false;  // y and inv_h2 of the current/last step use `inertia`
   std::vector<double> h_surface_area;
   detail::Buffer<Real> inertia, drag_factor;
   double inertia_h = 0.0, inertia_drag = 0.0;
-  const Real* inertia_mass() const { return body_drag_on ? inertia.data() : mass.data(); }
+  const Real* inertia_mass() const { return inertia_active ? inertia.data() : mass.data(); }
   detail::Buffer<Vec3> X;
   detail::Buffer<Plane<Real>> planes;
   Blocks blocks;
@@ -707,7 +708,8 @@ struct CudaSolver<Real>::Impl {
     if (!std::isfinite(double(inv_h2)) || !(inv_h2 > Real(0)))
       throw InvalidInput("step: time step h = " + std::to_string(hh) +
                          " does not fit the solver's scalar type (1/h^2 overflows)");
-    if (body_drag_on) {
+    inertia_active = body_drag_on;
+    if (inertia_active) {
       // as Solver::start_step; made on the host, uploaded when h, the drag or a body's changed
       if (body_drag_dirty || inertia_h != hh || inertia_drag != settings.drag) {
         if (h_surface_area.empty())
@@ -755,8 +757,8 @@ struct CudaSolver<Real>::Impl {
     detail::launch(n(), detail::PredictF<Real>{x.data(), y.data(), x_prev.data(), v.data(),
                                                v_prev.data(), target.data(), cons.data(),
                                                axis.data(), moved.data(), g, g_dir, g_norm, h,
-                                               drag, settings.drag > 0 || body_drag_on,
-                                               body_drag_on ? drag_factor.data() : nullptr,
+                                               drag, settings.drag > 0 || inertia_active,
+                                               inertia_active ? drag_factor.data() : nullptr,
                                                settings.initialization});
     targets_moved = count(moved.data()) > 0;
   }
@@ -1225,6 +1227,7 @@ void CudaSolver<Real>::set_body_drag(Index body, const BodyDrag& drag) {
   validate(drag, "set_body_drag: body " + std::to_string(body) + " (" +
                      m->model->bodies()[std::size_t(body)].name + ")");
   m->h_body_drag.resize(std::size_t(nb));
+  if (m->h_body_drag[std::size_t(body)] == drag) return;
   m->h_body_drag[std::size_t(body)] = drag;
   m->body_drag_on = std::any_of(m->h_body_drag.begin(), m->h_body_drag.end(),
                                 [](const BodyDrag& d) { return d.rate > 0 || d.area > 0; });

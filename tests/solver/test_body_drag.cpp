@@ -281,3 +281,109 @@ TEST(BodyQueries, MaterialSurfaceAndAreas) {
                 .find("surface_vertex_areas"),
             std::string::npos);
 }
+
+// ---- drag weights and the rest of the solver ------------------------------------------------
+
+// The queries between steps read the G of the last step: switching the drag on or off changes
+// nothing until the next step, and a fresh solver with drag set reads its masses.
+TEST(BodyDrag, QueriesBetweenStepsReadTheLastStep) {
+  Solver<double> s(two_cubes(0.2, 0.3));
+  s.set_body_drag(0, {1.0, 5.0});
+  const double g0 = s.objective(), r0 = s.residual_norm();  // before any step: no weights yet
+  EXPECT_TRUE(std::isfinite(g0));
+  EXPECT_TRUE(std::isfinite(r0));
+  ASSERT_TRUE(s.step(kH).ok());
+  const double g1 = s.objective(), r1 = s.residual_norm(), f1 = s.residual_rounding_floor();
+  s.set_body_drag(0, {});  // off: the last step keeps its weights until the next one
+  EXPECT_EQ(s.objective(), g1);
+  EXPECT_EQ(s.residual_norm(), r1);
+  EXPECT_EQ(s.residual_rounding_floor(), f1);
+  s.set_body_drag(1, {0.0, 2.0});
+  EXPECT_EQ(s.residual_norm(), r1);
+  ASSERT_TRUE(s.step(kH).ok());
+  EXPECT_TRUE(std::isfinite(s.residual_norm()));
+}
+
+// With the coarse correction on, the body rate of a one-body model is still the global drag
+// (the coarse matrix is assembled from the same weights), also when the global drag changes
+// between steps while the body's stays.
+TEST(BodyDrag, CoarseCorrectionUsesTheWeights) {
+  auto model = std::make_shared<Model<double>>();
+  const BodyHandle beam =
+      model->add_tet_mesh(make_tet_box(8, 2, 2, {{1.0, 0.25, 0.25}}), stiff_solid(2e5), "beam");
+  for (Index v = 0; v < beam.num_vertices; ++v)
+    if (model->rest_positions()[std::size_t(beam.vertex(v))][0] == 0.0) model->fix_vertex(beam.vertex(v));
+  model->finalize();
+  SolverSettings st;
+  st.coarse_correction = true;
+  Solver<double> a(model, st), b(model, st);
+  double diff = 0.0;
+  for (int k = 0; k < 60; ++k) {
+    const double c = k < 30 ? 1.0 : 3.0;  // a changes its global drag, b its body rate
+    a.settings().drag = c;
+    b.settings().drag = c - 1.0;
+    b.set_body_drag(beam.body, {1.0, 0.0});
+    ASSERT_TRUE(a.step(kH).ok());
+    ASSERT_TRUE(b.step(kH).ok());
+    for (std::size_t i = 0; i < a.positions().size(); ++i)
+      diff = std::max(diff, norm(a.positions()[i] - b.positions()[i]));
+  }
+  EXPECT_LT(diff, 1e-9) << "largest position difference, m";
+}
+
+// Tearing splits vertices; their drag weights follow. A uniform cloth's area drag γ is the
+// rate γ/ρ_A until the first tear, so the run with area drag follows the one with that rate
+// as a global drag until then. A torn triangle's area leaves the surface while its mass stays
+// on its vertices, so after it the two differ; the split vertices get weights of their own
+// (the queries read them between steps) and the run goes on.
+TEST(BodyDrag, TornClothKeepsItsWeights) {
+  const int n = 12;
+  const TriMesh mesh = make_cloth_grid(n, n, 1.0, 1.0);
+  ClothMaterial mat;
+  mat.areal_density = 0.2;
+  mat.tear_stretch = 1.3;
+  Model<double> m;
+  m.add_cloth(mesh, mat);
+  std::vector<Index> left, right;
+  for (Index v = 0; v < m.num_vertices(); ++v) {
+    if (mesh.X[std::size_t(v)][0] == 0.0) left.push_back(v);
+    if (mesh.X[std::size_t(v)][0] == 1.0) right.push_back(v);
+  }
+  RigidMotion pull_l, pull_r;
+  pull_l.linear_velocity = Vec3d{{-0.5, 0.0, 0.0}};
+  pull_r.linear_velocity = Vec3d{{0.5, 0.0, 0.0}};
+  m.add_kinematic_group(left, pull_l);
+  m.add_kinematic_group(right, pull_r);
+  m.finalize();
+  const auto model = std::make_shared<const Model<double>>(std::move(m));
+  const double rate = 4.0;
+  SolverSettings global;
+  global.drag = rate;
+  Solver<double> a(model, global), b(model);
+  b.set_body_drag(0, {0.0, rate * mat.areal_density});
+  Index split = 0, torn = 0;
+  double diff = 0.0;
+  int steps_before_tear = 0;
+  for (int k = 0; k < 90; ++k) {
+    const auto rb = b.step(kH);
+    ASSERT_TRUE(rb.ok()) << "step " << k << ": " << rb.message;
+    if (torn == 0) {
+      ASSERT_TRUE(a.step(kH).ok());
+      for (std::size_t i = 0; i < a.positions().size(); ++i)
+        diff = std::max(diff, norm(a.positions()[i] - b.positions()[i]));
+      ++steps_before_tear;
+    }
+    torn += rb.torn_elements;
+    split += rb.split_vertices;
+    // read the split vertices' weights between steps
+    ASSERT_TRUE(std::isfinite(b.residual_norm())) << "step " << k;
+    ASSERT_TRUE(std::isfinite(double(b.objective()))) << "step " << k;
+    for (const auto& x : b.positions()) ASSERT_TRUE(all_finite(x));
+  }
+  std::printf("torn cloth: %d steps before the first tear (largest difference %.3g m), then %d "
+              "triangles torn, %d vertices split\n",
+              steps_before_tear, diff, int(torn), int(split));
+  EXPECT_GT(steps_before_tear, 5);
+  EXPECT_GT(split, 0);
+  EXPECT_LT(diff, 1e-9);
+}

@@ -54,6 +54,7 @@ void Solver<Real, Elements>::assemble_coarse() {
   m_coarse_age = 0;
   m_coarse_h = double(m_h);
   m_coarse_inv_h2 = double(m_inv_h2);
+  m_coarse_drag = m_settings.drag;
   if (m_coarse.empty()) return;
   const int nc = 3 * m_coarse.num_nodes;
   std::vector<double>& A = m_coarse_l;

@@ -85,14 +85,15 @@ BodyPartition free_bodies(const Graph& graph, IsFree&& free_vertex, std::span<co
 }
 
 /// What the correction reads of a step: x (#V, updated in place), the inertial target y, x^t
-/// (friction), the lumped masses, the half spaces, the inertia weight (1/h², or (1 + c h)/h²
-/// with drag c) and h.
+/// (friction), the inertia weights per vertex (the lumped masses, or SystemView::mass's weights
+/// with drag per body), the half spaces, the inertia weight per unit mass (1/h², or
+/// (1 + c h)/h² with drag c) and h.
 template <typename Real>
 struct RigidStepView {
   Vec3T<Real>* x = nullptr;             ///< current iterate per vertex, m; the correction moves it
   const Vec3T<Real>* y = nullptr;       ///< inertial target y per vertex, m
   const Vec3T<Real>* x_t = nullptr;     ///< x^t, the positions at the step's start, m
-  const Real* mass = nullptr;           ///< lumped mass per vertex, kg
+  const Real* mass = nullptr;           ///< inertia weight per vertex, kg (SystemView::mass)
   const Plane<Real>* planes = nullptr;  ///< the half spaces (`num_planes`)
   int num_planes = 0;                   ///< number of half spaces, >= 0
   double inv_h2 = 0.0;                  ///< inertia weight per unit mass, 1/s² (SystemView)

@@ -368,8 +368,9 @@ class Solver {
   /// The plain view of the model and this state that the kernel's free functions read, and the
   /// update parameters of the current settings: what the sweep hands to kernel::update_vertex.
   /// A host engine may drive updates itself with them (no mesh contacts: those are not in the
-  /// view). Valid until the model, the constraints or the number of vertices change; the
-  /// kernel writes the iterate through it.
+  /// view). Valid until the model, the constraints or the number of vertices change, and
+  /// until the next step after set_body_drag (its `mass` then points at the drag weights);
+  /// the kernel writes the iterate through it.
   using View = typename ModelType::SystemView;
   /// The view of the model and of the current state (see View).
   View kernel_view() const;
@@ -530,6 +531,7 @@ class Solver {
   int m_coarse_age = -1;                     ///< steps since it was assembled (−1: reassemble)
   double m_coarse_h = 0.0;                   ///< the step size it was assembled with
   double m_coarse_inv_h2 = 0.0;              ///< and the inertia weight (drag changes it)
+  double m_coarse_drag = 0.0;                ///< and SolverSettings::drag (with body drag)
   int m_coarse_at_sweep = -1;                ///< sweep count of the last coarse correction
   std::vector<Vec3> m_coarse_f, m_coarse_d;  ///< forces, correction (per vertex)
   std::vector<double> m_coarse_b;            ///< coarse right-hand side / solution
@@ -547,17 +549,22 @@ class Solver {
   std::vector<Vec3> m_cheb_prev1, m_cheb_prev2, m_cheb_xbar;
   mutable std::vector<double> m_chunk_scratch;
 
-  Real m_h = Real(0), m_inv_h2 = Real(0);  ///< m_inv_h2: the inertia weight (1 + c h)/h²
+  /// m_inv_h2: the inertia weight per unit mass, (1 + c h)/h²; 1/h² with body drag, whose
+  /// weights (m_inertia) then replace the masses
+  Real m_h = Real(0), m_inv_h2 = Real(0);
   Real m_drag = Real(1);                    ///< 1/(1 + c h), c = SolverSettings::drag
   /// Drag per body (set_body_drag; empty or all zero: off). When on, the inertia term of
   /// vertex i is m_inertia[i]/(2h²)‖x_i − y_i‖² with m_inv_h2 = 1/h², and y_i's displacement
   /// from x^t is scaled by m_drag_factor[i] (detail::drag_inertia).
   std::vector<BodyDrag> m_body_drag;
-  bool m_body_drag_on = false;
+  bool m_body_drag_on = false;    ///< some body has drag (set_body_drag): the next step uses weights
+  bool m_inertia_active = false;  ///< m_y and m_inv_h2 of the current/last step use m_inertia
   std::vector<double> m_surface_area;       ///< rest surface area per vertex (surface_vertex_areas)
   std::vector<Real> m_inertia, m_drag_factor;
-  /// The inertia weight per vertex in mass units: the masses, or m_inertia with body drag.
-  const Real* inertia_mass() const { return m_body_drag_on ? m_inertia.data() : m_model->masses().data(); }
+  /// The inertia weight per vertex in mass units that m_y and m_inv_h2 were made with: the
+  /// masses, or m_inertia with body drag (so the queries between steps read the last step's G).
+  const Real* inertia_mass() const { return m_inertia_active ? m_inertia.data() : m_model->masses().data(); }
+  void build_drag_weights();  ///< m_inertia, m_drag_factor for m_h (docs/method.md §1)
   std::vector<Plane<Real>> m_planes;  ///< the Model's, moved by set_plane
   std::vector<Vec3d> m_plane_start;   ///< each plane's point at the step's start (its shift)
   double m_time = 0.0;
@@ -655,7 +662,24 @@ void Solver<Real, Elements>::tear() {
     m_report.torn_elements = r.torn_elements;
     m_report.split_vertices = r.new_vertices;
     if (r.new_vertices > 0 || r.torn_elements > 0) build_groups();
+    // the split vertices' weights (and everyone's share of the surface, which the split changed)
+    if (m_inertia_active && (r.new_vertices > 0 || r.torn_elements > 0)) {
+      m_surface_area.clear();
+      build_drag_weights();
+    }
   }
+}
+
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::build_drag_weights() {
+  // The areas are those of the model's rest shape, taken again when tearing added vertices.
+  const auto& mass = m_model->masses();
+  if (m_surface_area.size() != mass.size())
+    m_surface_area = surface_vertex_areas(*m_model, std::span<const Vec3>(m_model->rest_positions()));
+  detail::drag_inertia(std::span<const Real>(mass), std::span<const double>(m_surface_area),
+                       std::span<const Index>(m_model->body_of_vertex()),
+                       std::span<const BodyDrag>(m_body_drag), m_settings.drag, double(m_h),
+                       m_inertia, m_drag_factor);
 }
 
 template <typename Real, typename Elements>
@@ -805,6 +829,7 @@ void Solver<Real, Elements>::set_body_drag(Index body, const BodyDrag& drag) {
   validate(drag, "set_body_drag: body " + std::to_string(body) + " (" +
                      m_model->bodies()[std::size_t(body)].name + ")");
   m_body_drag.resize(std::size_t(nb));
+  if (m_body_drag[std::size_t(body)] == drag) return;
   m_body_drag[std::size_t(body)] = drag;
   m_body_drag_on = std::any_of(m_body_drag.begin(), m_body_drag.end(),
                                [](const BodyDrag& d) { return d.rate > 0 || d.area > 0; });
@@ -921,16 +946,10 @@ void Solver<Real, Elements>::start_step(double h) {
   if (!std::isfinite(double(m_inv_h2)) || !(m_inv_h2 > Real(0)))
     throw InvalidInput("step: time step h = " + std::to_string(h) +
                        " does not fit the solver's scalar type (1/h^2 overflows)");
-  if (m_body_drag_on) {
-    // Per-vertex weights instead (docs/method.md §1, "Drag per body"); the areas are those of
-    // the model's rest shape, taken again when tearing has added vertices.
-    const auto& mass = m_model->masses();
-    if (m_surface_area.size() != mass.size())
-      m_surface_area = surface_vertex_areas(*m_model, std::span<const Vec3>(m_model->rest_positions()));
-    detail::drag_inertia(std::span<const Real>(mass), std::span<const double>(m_surface_area),
-                         std::span<const Index>(m_model->body_of_vertex()),
-                         std::span<const BodyDrag>(m_body_drag), m_settings.drag, h, m_inertia,
-                         m_drag_factor);
+  m_inertia_active = m_body_drag_on;
+  if (m_inertia_active) {
+    // Per-vertex weights instead (docs/method.md §1, "Drag per body").
+    build_drag_weights();
     m_inv_h2 = Real(1) / (m_h * m_h);
   }
   m_report = StepReport{};
@@ -963,10 +982,10 @@ void Solver<Real, Elements>::predict() {
   const Real g_norm = norm(g);
   const Vec3 g_dir = g_norm > Real(0) ? (Real(1) / g_norm) * g : Vec3::zero();
   const Real h_r = m_h;
-  const bool drag = m_settings.drag > 0 || m_body_drag_on;
+  const bool drag = m_settings.drag > 0 || m_inertia_active;
   m_targets_moved = false;
   for (Index i = 0; i < n; ++i) {
-    const Real drag_factor = m_body_drag_on ? m_drag_factor[i] : m_drag;
+    const Real drag_factor = m_inertia_active ? m_drag_factor[i] : m_drag;
     if (cons[i] == VertexConstraint::fixed) {
       for (int c = 0; c < 3; ++c)
         m_targets_moved = m_targets_moved || m_target[i][c] != m_x_prev[i][c];
@@ -1011,7 +1030,8 @@ void Solver<Real, Elements>::begin_coarse_correction(double h) {
   // The coarse matrix is reused for coarse_reassembly_interval steps: it only preconditions
   // the correction, whose line search uses the current forces.
   if (m_coarse_age < 0 || m_coarse_age + 1 >= m_settings.coarse_reassembly_interval ||
-      m_coarse_h != h || m_coarse_inv_h2 != double(m_inv_h2) || m_coarse_built_cells != m_settings.coarse_cells ||
+      m_coarse_h != h || m_coarse_inv_h2 != double(m_inv_h2) || m_coarse_drag != m_settings.drag ||
+      m_coarse_built_cells != m_settings.coarse_cells ||
       m_coarse.cell.size() != m_x.size())
     assemble_coarse();
   else

@@ -69,16 +69,22 @@ template <typename Real, typename... E>
 struct SystemView {
   using Vec3 = Vec3T<Real>;      ///< position / force vector
   Index num_vertices = 0;        ///< length of every per-vertex array
-  const Real* mass = nullptr;    ///< lumped mass per vertex, kg
+  /// Inertia weight per vertex in kg: the lumped mass, or with drag per body the weight
+  /// w_i = m_i (1 + (c + c_b) h) + γ_b A_i h (docs/method.md §1); the inertia term is
+  /// mass[i] · inv_h2 / 2 · ‖x_i − y_i‖².
+  const Real* mass = nullptr;
   Vec3* x = nullptr;             ///< the iterate (the update writes x[i])
   const Vec3* x_t = nullptr;     ///< x^t, the step's start positions
-  const Vec3* y = nullptr;       ///< inertial target x^t + (h v^t + h² a_ext)/(1 + c h) (drag c)
+  /// inertial target x^t + (h v^t + h² a_ext)/(1 + c h) (drag c), or x^t + (m_i/w_i)(h v^t +
+  /// h² a_ext) with drag per body
+  const Vec3* y = nullptr;
   const VertexConstraint* constraint = nullptr;  ///< per vertex: free, fixed, line or plane
   const Vec3* axis = nullptr;    ///< unit line direction / plane normal of constrained vertices
   const Plane<Real>* planes = nullptr;  ///< the half spaces at t + h (`num_planes`)
   int num_planes = 0;                   ///< number of half spaces, >= 0
   /// h: the step size, s; inv_h = 1/h (damping); inv_h2: the inertia weight per unit mass,
-  /// (1 + c h)/h² (1/h² without drag; docs/method.md §1)
+  /// (1 + c h)/h² (1/h² without drag, and with drag per body, whose weights are in `mass`;
+  /// docs/method.md §1)
   ///@{
   Real h = Real(0), inv_h = Real(0), inv_h2 = Real(0);
   ///@}
