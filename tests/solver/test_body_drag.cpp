@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "fixtures/scenes.hpp"
 #include "vbd/io/scene.hpp"
 #include "vbd/mesh/builders.hpp"
 #include "vbd/solver/solver.hpp"
@@ -308,12 +309,9 @@ TEST(BodyDrag, QueriesBetweenStepsReadTheLastStep) {
 // (the coarse matrix is assembled from the same weights), also when the global drag changes
 // between steps while the body's stays.
 TEST(BodyDrag, CoarseCorrectionUsesTheWeights) {
-  auto model = std::make_shared<Model<double>>();
-  const BodyHandle beam =
-      model->add_tet_mesh(make_tet_box(8, 2, 2, {{1.0, 0.25, 0.25}}), stiff_solid(2e5), "beam");
-  for (Index v = 0; v < beam.num_vertices; ++v)
-    if (model->rest_positions()[std::size_t(beam.vertex(v))][0] == 0.0) model->fix_vertex(beam.vertex(v));
-  model->finalize();
+  const auto model = std::make_shared<const Model<double>>(
+      fixtures::clamped_beam<double>(8, 2, 2, {{1.0, 0.25, 0.25}}, stiff_solid(2e5)));
+  const Index beam = 0;
   SolverSettings st;
   st.coarse_correction = true;
   Solver<double> a(model, st), b(model, st);
@@ -322,7 +320,7 @@ TEST(BodyDrag, CoarseCorrectionUsesTheWeights) {
     const double c = k < 30 ? 1.0 : 3.0;  // a changes its global drag, b its body rate
     a.settings().drag = c;
     b.settings().drag = c - 1.0;
-    b.set_body_drag(beam.body, {1.0, 0.0});
+    b.set_body_drag(beam, {1.0, 0.0});
     ASSERT_TRUE(a.step(kH).ok());
     ASSERT_TRUE(b.step(kH).ok());
     for (std::size_t i = 0; i < a.positions().size(); ++i)
@@ -337,25 +335,10 @@ TEST(BodyDrag, CoarseCorrectionUsesTheWeights) {
 // on its vertices, so after it the two differ; the split vertices get weights of their own
 // (the queries read them between steps) and the run goes on.
 TEST(BodyDrag, TornClothKeepsItsWeights) {
-  const int n = 12;
-  const TriMesh mesh = make_cloth_grid(n, n, 1.0, 1.0);
   ClothMaterial mat;
   mat.areal_density = 0.2;
   mat.tear_stretch = 1.3;
-  Model<double> m;
-  m.add_cloth(mesh, mat);
-  std::vector<Index> left, right;
-  for (Index v = 0; v < m.num_vertices(); ++v) {
-    if (mesh.X[std::size_t(v)][0] == 0.0) left.push_back(v);
-    if (mesh.X[std::size_t(v)][0] == 1.0) right.push_back(v);
-  }
-  RigidMotion pull_l, pull_r;
-  pull_l.linear_velocity = Vec3d{{-0.5, 0.0, 0.0}};
-  pull_r.linear_velocity = Vec3d{{0.5, 0.0, 0.0}};
-  m.add_kinematic_group(left, pull_l);
-  m.add_kinematic_group(right, pull_r);
-  m.finalize();
-  const auto model = std::make_shared<const Model<double>>(std::move(m));
+  const auto model = std::make_shared<const Model<double>>(fixtures::pulled_cloth(12, mat));
   const double rate = 4.0;
   SolverSettings global;
   global.drag = rate;

@@ -60,26 +60,12 @@ int count_pieces(const Model<double>& m) {
 }  // namespace
 
 TEST(Tearing, PulledClothTearsWithValidColoringAndConservedMass) {
-  const int n = 20;
-  const TriMesh mesh = make_cloth_grid(n, n, 1.0, 1.0);
   ClothMaterial mat;
   mat.youngs_modulus = 1e6;
   mat.thickness = 1e-3;
   mat.areal_density = 0.2;
   mat.tear_stretch = 1.3;
-  Model<double> m;
-  m.add_cloth(mesh, mat);
-  std::vector<Index> left, right;
-  for (Index v = 0; v < m.num_vertices(); ++v) {
-    if (mesh.X[v][0] == 0.0) left.push_back(v);
-    if (mesh.X[v][0] == 1.0) right.push_back(v);
-  }
-  RigidMotion pull_l, pull_r;
-  pull_l.linear_velocity = Vec3d{{-0.5, 0.0, 0.0}};
-  pull_r.linear_velocity = Vec3d{{0.5, 0.0, 0.0}};
-  m.add_kinematic_group(left, pull_l);
-  m.add_kinematic_group(right, pull_r);
-  m.finalize();
+  Model<double> m = fixtures::pulled_cloth(20, mat);
   const int colors = m.coloring().num_colors();
   const double mass0 = std::accumulate(m.masses().begin(), m.masses().end(), 0.0);
   Solver<double> s(std::move(m));
