@@ -8,6 +8,7 @@
 #include "run.hpp"
 #include "scenes.hpp"
 #include "vbd/core/error.hpp"
+#include "vbd/io/scene.hpp"
 #include "vbd/solver/settings.hpp"
 #include "vbd/solver/solver.hpp"
 
@@ -61,8 +62,7 @@ void apply_scene_file_state(SolverT& solver, const SceneFileState& state) {
                        " vertices, the model " + std::to_string(solver.model().num_vertices()));
   solver.set_positions(x);
   solver.set_velocities(v);
-  for (std::size_t b = 0; b < state.body_drag.size(); ++b)
-    if (!(state.body_drag[b] == BodyDrag{})) solver.set_body_drag(Index(b), state.body_drag[b]);
+  apply_body_drag(std::span<const BodyDrag>(state.body_drag), solver);
 }
 
 

@@ -1220,17 +1220,8 @@ void CudaSolver<Real>::set_plane(Index k, const Vec3d& point, const Vec3d& norma
 template <typename Real>
 void CudaSolver<Real>::set_body_drag(Index body, const BodyDrag& drag) {
   if (m->in_step) throw InvalidInput("set_body_drag: not during a step (call it between steps)");
-  const Index nb = m->model->num_bodies();
-  if (body < 0 || body >= nb)
-    throw InvalidInput("set_body_drag: body " + std::to_string(body) +
-                       " out of range (the model has " + std::to_string(nb) + ")");
-  validate(drag, "set_body_drag: body " + std::to_string(body) + " (" +
-                     m->model->bodies()[std::size_t(body)].name + ")");
-  m->h_body_drag.resize(std::size_t(nb));
-  if (m->h_body_drag[std::size_t(body)] == drag) return;
-  m->h_body_drag[std::size_t(body)] = drag;
-  m->body_drag_on = std::any_of(m->h_body_drag.begin(), m->h_body_drag.end(),
-                                [](const BodyDrag& d) { return d.rate > 0 || d.area > 0; });
+  if (!vbd::detail::set_body_drag_entry(*m->model, m->h_body_drag, body, drag)) return;
+  m->body_drag_on = vbd::detail::any_body_drag(m->h_body_drag);
   m->body_drag_dirty = true;
 }
 
@@ -1239,11 +1230,7 @@ std::span<const Plane<Real>> CudaSolver<Real>::planes() const { return m->h_plan
 
 template <typename Real>
 BodyDrag CudaSolver<Real>::body_drag(Index body) const {
-  const Index nb = m->model->num_bodies();
-  if (body < 0 || body >= nb)
-    throw InvalidInput("body_drag: body " + std::to_string(body) + " out of range (the model has " +
-                       std::to_string(nb) + ")");
-  return std::size_t(body) < m->h_body_drag.size() ? m->h_body_drag[std::size_t(body)] : BodyDrag{};
+  return vbd::detail::body_drag_entry(*m->model, m->h_body_drag, body);
 }
 
 template <typename Real>

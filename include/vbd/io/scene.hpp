@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <span>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -256,12 +257,17 @@ struct BuiltScene {
   std::vector<BodyDrag> body_drag;  ///< per Model body (object i is body i): apply_body_drag
 };
 
-/// Gives `solver` (a Solver or a cuda::CudaSolver of the scene's model) the objects' drag
-/// (SceneObject::drag); a scene without one leaves the solver as it is.
+/// Gives `solver` (a Solver or a cuda::CudaSolver of the scene's model) the drag of each body
+/// (drag[b] for body b, as BuiltScene::body_drag); zero entries leave the solver as it is.
+template <typename S>
+void apply_body_drag(std::span<const BodyDrag> drag, S& solver) {
+  for (std::size_t b = 0; b < drag.size(); ++b)
+    if (!(drag[b] == BodyDrag{})) solver.set_body_drag(Index(b), drag[b]);
+}
+/// The same with the objects' drag of a built scene (SceneObject::drag).
 template <typename Real, typename S>
 void apply_body_drag(const BuiltScene<Real>& scene, S& solver) {
-  for (std::size_t b = 0; b < scene.body_drag.size(); ++b)
-    if (!(scene.body_drag[b] == BodyDrag{})) solver.set_body_drag(Index(b), scene.body_drag[b]);
+  apply_body_drag(std::span<const BodyDrag>(scene.body_drag), solver);
 }
 
 /// Makes or loads each object's mesh, places it, adds it to the model with its pins and

@@ -211,6 +211,39 @@ void drag_inertia(std::span<const Real> mass, std::span<const double> area,
   }
 }
 
+/// Solver::set_body_drag's and body_drag's checks and bookkeeping, shared with the device
+/// backend: `table` grows to the model's body count. set_body_drag_entry throws InvalidInput
+/// for a body out of range or a bad value (naming the body) and returns whether the entry
+/// changed.
+template <typename Model>
+void check_body_index(const Model& model, Index body, const char* what) {
+  if (body < 0 || body >= model.num_bodies())
+    throw InvalidInput(std::string(what) + ": body " + std::to_string(body) +
+                       " out of range (the model has " + std::to_string(model.num_bodies()) + ")");
+}
+template <typename Model>
+bool set_body_drag_entry(const Model& model, std::vector<BodyDrag>& table, Index body,
+                         const BodyDrag& drag) {
+  check_body_index(model, body, "set_body_drag");
+  validate(drag, "set_body_drag: body " + std::to_string(body) + " (" +
+                     model.bodies()[std::size_t(body)].name + ")");
+  table.resize(std::size_t(model.num_bodies()));
+  if (table[std::size_t(body)] == drag) return false;
+  table[std::size_t(body)] = drag;
+  return true;
+}
+/// Whether some body of `table` has drag.
+inline bool any_body_drag(const std::vector<BodyDrag>& table) {
+  return std::any_of(table.begin(), table.end(),
+                     [](const BodyDrag& d) { return d.rate > 0 || d.area > 0; });
+}
+/// The entry of `body` (checked), zero when never set.
+template <typename Model>
+BodyDrag body_drag_entry(const Model& model, const std::vector<BodyDrag>& table, Index body) {
+  check_body_index(model, body, "body_drag");
+  return std::size_t(body) < table.size() ? table[std::size_t(body)] : BodyDrag{};
+}
+
 /// ω of the n-th Chebyshev sweep (docs/method.md §7), from the previous ω.
 inline double chebyshev_omega(int n, double rho, double previous) {
   const double rho2 = rho * rho;
@@ -822,27 +855,14 @@ void Solver<Real, Elements>::set_plane(Index k, const Vec3d& point, const Vec3d&
 template <typename Real, typename Elements>
 void Solver<Real, Elements>::set_body_drag(Index body, const BodyDrag& drag) {
   if (m_in_step) throw InvalidInput("set_body_drag: not during a step (call it between steps)");
-  const Index nb = m_model->num_bodies();
-  if (body < 0 || body >= nb)
-    throw InvalidInput("set_body_drag: body " + std::to_string(body) +
-                       " out of range (the model has " + std::to_string(nb) + ")");
-  validate(drag, "set_body_drag: body " + std::to_string(body) + " (" +
-                     m_model->bodies()[std::size_t(body)].name + ")");
-  m_body_drag.resize(std::size_t(nb));
-  if (m_body_drag[std::size_t(body)] == drag) return;
-  m_body_drag[std::size_t(body)] = drag;
-  m_body_drag_on = std::any_of(m_body_drag.begin(), m_body_drag.end(),
-                               [](const BodyDrag& d) { return d.rate > 0 || d.area > 0; });
+  if (!detail::set_body_drag_entry(*m_model, m_body_drag, body, drag)) return;
+  m_body_drag_on = detail::any_body_drag(m_body_drag);
   m_coarse_age = -1;  // the coarse matrix holds the inertia weights
 }
 
 template <typename Real, typename Elements>
 BodyDrag Solver<Real, Elements>::body_drag(Index body) const {
-  const Index nb = m_model->num_bodies();
-  if (body < 0 || body >= nb)
-    throw InvalidInput("body_drag: body " + std::to_string(body) + " out of range (the model has " +
-                       std::to_string(nb) + ")");
-  return std::size_t(body) < m_body_drag.size() ? m_body_drag[std::size_t(body)] : BodyDrag{};
+  return detail::body_drag_entry(*m_model, m_body_drag, body);
 }
 
 template <typename Real, typename Elements>
