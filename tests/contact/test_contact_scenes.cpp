@@ -26,19 +26,11 @@ struct Collider {
   std::vector<Tri> tris;
 };
 
-// Axis-aligned box [lo, hi] as a closed 12-triangle collider mesh (outward orientation).
+// Axis-aligned box [lo, hi] as a closed 12-triangle collider mesh, outward (make_box_surface,
+// the library's builder).
 Collider box_collider(const Vec3d& lo, const Vec3d& hi) {
-  Collider c;
-  for (int k = 0; k < 8; ++k)
-    c.X.push_back({{(k & 1) ? hi[0] : lo[0], (k & 2) ? hi[1] : lo[1], (k & 4) ? hi[2] : lo[2]}});
-  // faces as quads (outward, counter-clockwise seen from outside), split in two
-  const int q[6][4] = {{0, 4, 6, 2}, {1, 3, 7, 5}, {0, 1, 5, 4},
-                       {2, 6, 7, 3}, {0, 2, 3, 1}, {4, 5, 7, 6}};
-  for (const auto& f : q) {
-    c.tris.push_back({f[0], f[1], f[2]});
-    c.tris.push_back({f[0], f[2], f[3]});
-  }
-  return c;
+  const TriMesh m = make_box_surface(lo, hi);
+  return {m.X, m.tris};
 }
 
 // Icosphere of radius r at `center` (make_icosphere, the library's builder).

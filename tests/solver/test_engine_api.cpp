@@ -33,19 +33,11 @@ std::shared_ptr<const Model<double>> falling_box(double E = 1e6) {
 }
 
 // A closed axis-aligned box surface (12 outward triangles) of half extents `half` centred at
-// the origin: a collider in its local frame.
+// the origin: a collider in its local frame (make_box_surface, the library's builder).
 void box_surface(const Vec3d& half, std::vector<Vec3d>& X, std::vector<std::array<Index, 3>>& T) {
-  X.clear();
-  T.clear();
-  for (int k = 0; k < 8; ++k)
-    X.push_back({{(k & 1) ? half[0] : -half[0], (k & 2) ? half[1] : -half[1],
-                  (k & 4) ? half[2] : -half[2]}});
-  const int q[6][4] = {{0, 4, 6, 2}, {1, 3, 7, 5}, {0, 1, 5, 4},
-                       {2, 6, 7, 3}, {0, 2, 3, 1}, {4, 5, 7, 6}};
-  for (const auto& f : q) {
-    T.push_back({f[0], f[1], f[2]});
-    T.push_back({f[0], f[2], f[3]});
-  }
+  TriMesh m = make_box_surface(-half, half);
+  X = std::move(m.X);
+  T = std::move(m.tris);
 }
 
 std::shared_ptr<ContactSet<double>> contacts_for(Solver<double>& s, const ContactParams& p) {
