@@ -29,6 +29,12 @@
 /// vertices of one color touch disjoint data and each update is the same whatever the chunk
 /// it falls in; partial sums use chunks that depend on the loop only, combined in chunk order;
 /// per-chunk flags are merged by min, sum and or.
+///
+/// This file holds the Solver class and its stages; the other concepts have files of their
+/// own: step_context.hpp (chunk flags and sizing), step_checks.hpp (failure text and checks),
+/// free_groups.hpp (color groups, free bodies), surface.hpp, body_drag.hpp,
+/// runtime_constraints.hpp, state.hpp (save / restore), solver_tearing.hpp and
+/// coarse_correction.hpp.
 #pragma once
 
 #include <algorithm>
@@ -43,207 +49,19 @@
 #include "vbd/core/parallel.hpp"
 #include "vbd/core/simd.hpp"
 #include "vbd/solver/coarse_space.hpp"
+#include "vbd/solver/free_groups.hpp"
 #include "vbd/solver/model.hpp"
 #include "vbd/solver/queries.hpp"
 #include "vbd/solver/rigid_correction.hpp"
 #include "vbd/solver/settings.hpp"
+#include "vbd/solver/step_checks.hpp"
+#include "vbd/solver/step_context.hpp"
+#include "vbd/solver/surface.hpp"
 #include "vbd/solver/vertex_kernel.hpp"
 
 namespace vbd {
 
 namespace detail {
-/// What the vertex updates of one chunk of a parallel loop found. Each chunk writes its own
-/// slot and the slots are merged in chunk order after the loop: no atomics, and the same
-/// counts for any executor.
-struct alignas(64) ChunkFlags {
-  Index bad_vertex = std::numeric_limits<Index>::max();  // lowest vertex with a non-finite update
-  long long skipped = 0;                                 // singular updates skipped
-  bool clamped = false;                                  // a vertex was clamped to the bound
-};
-
-/// Vertices per chunk of a color of n vertices swept by `workers` threads, chunks of at least
-/// `min_chunk` vertices (SolverSettings::min_chunk_vertices). One thread: the color is one
-/// chunk. Otherwise at most 8 chunks a worker, handed out to the threads one at a time (a
-/// balanced loop, parallel.hpp): a color can hold a cheap body's vertices and a costly one's.
-/// Chunks only split the work: a vertex's update is the same whatever the chunking.
-inline std::size_t sweep_grain(std::size_t n, std::size_t workers, std::size_t min_chunk) {
-  if (n == 0) return 1;
-  if (workers <= 1) return n;
-  const std::size_t chunks = std::min(8 * workers, std::max<std::size_t>(1, n / min_chunk));
-  return (n + chunks - 1) / chunks;
-}
-
-/// The step context: the flags and counters of the current step (merged from the chunks).
-struct StepFlags {
-  Index bad_vertex = std::numeric_limits<Index>::max();
-  long long skipped = 0;
-  bool clamped = false;  ///< a vertex was clamped since the displacement bound's last refresh
-  void merge(const ChunkFlags& c) {
-    if (c.bad_vertex < bad_vertex) bad_vertex = c.bad_vertex;
-    skipped += c.skipped;
-    clamped = clamped || c.clamped;
-  }
-};
-/// What a non-finite vertex update met, for StepReport::message: vertex i of `model` at the
-/// positions x, and the incident elements whose force or Hessian is not finite (every backend
-/// reports it the same way).
-template <typename Real, typename Elements>
-std::string describe_non_finite(const Model<Real, Elements>& model, const Vec3T<Real>* x, Index i) {
-  using Vec3 = Vec3T<Real>;
-  using Mat3 = Mat3T<Real>;
-  std::string msg = "non-finite value at vertex " + std::to_string(i);
-  if (!all_finite(x[i])) msg += " (its position is non-finite)";
-  std::string elements;
-  std::apply(
-      [&](const auto&... block) {
-        (
-            [&](const auto& b) {
-              if (b.empty()) return;
-              using E = typename std::remove_cvref_t<decltype(b)>::Type;
-              for (const Incidence inc : b.incident(i)) {
-                const auto& e = b.elements[inc.element];
-                Vec3 xs[E::VERTICES];
-                for (int q = 0; q < E::VERTICES; ++q) xs[q] = x[e.v[q]];
-                Vec3 f = Vec3::zero();
-                Mat3 H = Mat3::zero();
-                E::template accumulate<false>(e, xs, int(inc.local), f, H);
-                if (!all_finite(f) || !all_finite(H))
-                  elements += std::string(elements.empty() ? "" : ", ") + E::NAME + " " +
-                              std::to_string(inc.element);
-              }
-            }(block),
-            ...);
-      },
-      model.blocks());
-  if (!elements.empty()) msg += "; element(s) with a non-finite force or Hessian: " + elements;
-  else msg += "; its 3x3 solve produced a non-finite update (ill-conditioned H)";
-  return msg;
-}
-
-/// The free vertices of each color (colors without one left out), in the model's coloring order:
-/// the sweep's groups.
-template <typename Real, typename Elements>
-std::vector<std::vector<Index>> free_color_groups(const Model<Real, Elements>& model,
-                                                  std::span<const VertexConstraint> cons) {
-  std::vector<std::vector<Index>> groups;
-  const auto& col = model.coloring();
-  for (int c = 0; c < col.num_colors(); ++c) {
-    std::vector<Index> g;
-    for (Index v : col.group(c))
-      if (cons[v] != VertexConstraint::fixed) g.push_back(v);
-    if (!g.empty()) groups.push_back(std::move(g));
-  }
-  return groups;
-}
-
-/// The free bodies of the rigid-mode correction (docs/method.md §13): connected components of free
-/// vertices. A body with an element whose energy a rigid motion changes (a tether to the world,
-/// say: energy/traits.hpp) is not free, since the correction leaves elements out.
-template <typename Real, typename Elements>
-BodyPartition rigid_free_bodies(const Model<Real, Elements>& model,
-                                std::span<const VertexConstraint> cons) {
-  std::vector<unsigned char> anchored;
-  std::apply(
-      [&](const auto&... block) {
-        (
-            [&](const auto& b) {
-              using E = typename std::remove_cvref_t<decltype(b)>::Type;
-              if constexpr (!rigid_invariant<E>()) {
-                if (b.empty()) return;
-                anchored.resize(cons.size(), 0);
-                for (const auto& e : b.elements)
-                  for (int q = 0; q < E::VERTICES; ++q) anchored[e.v[q]] = 1;
-              }
-            }(block),
-            ...);
-      },
-      model.blocks());
-  return free_bodies(
-      model.vertex_graph(),
-      [&](Index v) {
-        return cons[v] == VertexConstraint::free && (anchored.empty() || !anchored[v]);
-      },
-      std::span<const Real>(model.masses()));
-}
-
-/// The largest λ/μ (Lamé) of the element types that state one (energy/traits.hpp), 0 without.
-template <typename Real, typename Elements>
-double max_lame_ratio(const Model<Real, Elements>& model) {
-  double r = 0.0;
-  std::apply(
-      [&](const auto&... block) {
-        (
-            [&](const auto& b) {
-              using E = typename std::remove_cvref_t<decltype(b)>::Type;
-              if constexpr (HasLameRatio<E>)
-                for (const auto& e : b.elements) r = std::max(r, E::lame_ratio(e));
-            }(block),
-            ...);
-      },
-      model.blocks());
-  return r;
-}
-
-/// The failure checks at the end of a step (every backend's): no_progress when every attempted
-/// update (sweeps × free vertices) was skipped or the residual is not finite (false, with the
-/// report's status and message set), the stalled flag when the residual did not fall.
-bool check_step_progress(StepReport& report, const SolverSettings& settings, int sweeps,
-                         Index num_free, long long skipped, double force_scale);
-
-/// The inertia of the drag per body (docs/method.md §1, "Drag per body"): for vertex i of body
-/// b, weight[i] = w_i = m_i (1 + (c + c_b) h) + γ_b A_i h, in kg (the inertia term is
-/// w_i/(2h²)‖x_i − y_i'‖²), and factor[i] = m_i / w_i, which scales y_i's displacement from
-/// x^t (1 for w_i = 0). c = SolverSettings::drag; a body past body_drag's end has none.
-template <typename Real>
-void drag_inertia(std::span<const Real> mass, std::span<const double> area,
-                  std::span<const Index> body_of_vertex, std::span<const BodyDrag> body_drag,
-                  double drag, double h, std::vector<Real>& weight, std::vector<Real>& factor) {
-  const std::size_t n = mass.size();
-  weight.resize(n);
-  factor.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t b = std::size_t(body_of_vertex[i]);
-    const BodyDrag d = b < body_drag.size() ? body_drag[b] : BodyDrag{};
-    const double m = double(mass[i]);
-    const double w = m * (1.0 + (drag + d.rate) * h) + d.area * area[i] * h;
-    weight[i] = Real(w);
-    factor[i] = w > 0 ? Real(m / w) : Real(1);
-  }
-}
-
-/// Solver::set_body_drag's and body_drag's checks and bookkeeping, shared with the device
-/// backend: `table` grows to the model's body count. set_body_drag_entry throws InvalidInput
-/// for a body out of range or a bad value (naming the body) and returns whether the entry
-/// changed.
-template <typename Model>
-void check_body_index(const Model& model, Index body, const char* what) {
-  if (body < 0 || body >= model.num_bodies())
-    throw InvalidInput(std::string(what) + ": body " + std::to_string(body) +
-                       " out of range (the model has " + std::to_string(model.num_bodies()) + ")");
-}
-template <typename Model>
-bool set_body_drag_entry(const Model& model, std::vector<BodyDrag>& table, Index body,
-                         const BodyDrag& drag) {
-  check_body_index(model, body, "set_body_drag");
-  validate(drag, "set_body_drag: body " + std::to_string(body) + " (" +
-                     model.bodies()[std::size_t(body)].name + ")");
-  table.resize(std::size_t(model.num_bodies()));
-  if (table[std::size_t(body)] == drag) return false;
-  table[std::size_t(body)] = drag;
-  return true;
-}
-/// Whether some body of `table` has drag.
-inline bool any_body_drag(const std::vector<BodyDrag>& table) {
-  return std::any_of(table.begin(), table.end(),
-                     [](const BodyDrag& d) { return d.rate > 0 || d.area > 0; });
-}
-/// The entry of `body` (checked), zero when never set.
-template <typename Model>
-BodyDrag body_drag_entry(const Model& model, const std::vector<BodyDrag>& table, Index body) {
-  check_body_index(model, body, "body_drag");
-  return std::size_t(body) < table.size() ? table[std::size_t(body)] : BodyDrag{};
-}
-
 /// ω of the n-th Chebyshev sweep (docs/method.md §7), from the previous ω.
 inline double chebyshev_omega(int n, double rho, double previous) {
   const double rho2 = rho * rho;
@@ -350,21 +168,8 @@ class Solver {
   // ---- save / restore ---------------------------------------------------------------------
   /// Everything a step reads besides the Model, settings and contacts: stepping from a restored
   /// state gives the same bits as stepping from the state when it was saved. A state is tied to
-  /// the vertex count it was saved with (tearing grows it).
-  struct State {
-    /// Per vertex (#V): positions, velocities v^t and v^{t−1}, fixed vertices' targets and the
-    /// line / plane constraint axes.
-    ///@{
-    std::vector<Vec3> x, v, v_prev, target, axis;
-    ///@}
-    std::vector<VertexConstraint> constraints;  ///< run-time constraints (#V)
-    std::vector<Plane<Real>> planes;            ///< the half spaces, as moved by set_plane
-    double time = 0.0;                          ///< simulated time, s
-    double guard_energy = 0.0;                  ///< energy guard: last begun step's start, J
-    bool guard_energy_valid = false;            ///< whether guard_energy may be compared
-    Vec3d guard_gravity = Vec3d::zero();        ///< the gravity guard_energy was taken with
-    std::size_t guard_vertices = 0;             ///< the vertex count it was taken with
-  };
+  /// the vertex count it was saved with (tearing grows it). Defined in state.hpp.
+  struct State;
   /// The current state. Throws InvalidInput during a step.
   State save_state() const;
   /// Returns to a saved state. Throws InvalidInput during a step, or for a state of another
@@ -666,239 +471,6 @@ void Solver<Real, Elements>::build_groups() {
   m_num_free = 0;
   for (const auto& g : m_groups) m_num_free += Index(g.size());
   m_bodies = detail::rigid_free_bodies(*m_model, std::span<const VertexConstraint>(m_cons));
-}
-
-template <typename Real, typename Elements>
-void Solver<Real, Elements>::tear() {
-  if constexpr (!ModelType::can_tear) {
-    return;
-  } else {
-    if (!m_owned_model) {
-      // Copy on write: the shared rest data stays untouched for other solvers.
-      m_owned_model = std::make_shared<ModelType>(*m_model);
-      m_model = m_owned_model;
-    }
-    // tear() reads the positions only before its first split; the split callback then grows
-    // the state (m_x included), so no copy of the positions is needed.
-    const auto r = m_owned_model->tear(std::span<const Vec3>(m_x), [&](Index v, Index) {
-      m_x.push_back(m_x[v]);
-      m_v.push_back(m_v[v]);
-      m_x_prev.push_back(m_x_prev[v]);
-      m_v_prev.push_back(m_v_prev[v]);
-      m_v_start.push_back(m_v_start[v]);
-      m_y.push_back(m_y[v]);
-      m_target.push_back(m_target[v]);
-      m_in_contact.push_back(m_in_contact[v]);
-      m_cons.push_back(m_cons[v]);
-      m_axis.push_back(m_axis[v]);
-    });
-    m_report.torn_elements = r.torn_elements;
-    m_report.split_vertices = r.new_vertices;
-    if (r.new_vertices > 0 || r.torn_elements > 0) build_groups();
-    // the split vertices' weights (and everyone's share of the surface, which the split changed)
-    if (m_inertia_active && (r.new_vertices > 0 || r.torn_elements > 0)) {
-      m_surface_area.clear();
-      build_drag_weights();
-    }
-  }
-}
-
-template <typename Real, typename Elements>
-void Solver<Real, Elements>::build_drag_weights() {
-  // The areas are those of the model's rest shape, taken again when tearing added vertices.
-  const auto& mass = m_model->masses();
-  if (m_surface_area.size() != mass.size())
-    m_surface_area = surface_vertex_areas(*m_model, std::span<const Vec3>(m_model->rest_positions()));
-  detail::drag_inertia(std::span<const Real>(mass), std::span<const double>(m_surface_area),
-                       std::span<const Index>(m_model->body_of_vertex()),
-                       std::span<const BodyDrag>(m_body_drag), m_settings.drag, double(m_h),
-                       m_inertia, m_drag_factor);
-}
-
-template <typename Real, typename Elements>
-void Solver<Real, Elements>::set_positions(std::span<const Vec3> x) {
-  m_coarse_age = -1;  // a teleported state: assemble the coarse matrix anew
-  if (x.size() != m_x.size())
-    throw InvalidInput("set_positions: " + std::to_string(x.size()) + " positions for " +
-                       std::to_string(m_x.size()) + " vertices");
-  for (std::size_t i = 0; i < x.size(); ++i)
-    if (!all_finite(x[i]))
-      throw InvalidInput("set_positions: vertex " + std::to_string(i) + ": non-finite position");
-  m_x.assign(x.begin(), x.end());
-  m_guard_energy_valid = false;  // a new state: no energy history for the guess guard
-  const auto& cons = m_cons;
-  for (std::size_t i = 0; i < x.size(); ++i)
-    if (cons[i] == VertexConstraint::fixed) m_target[i] = x[i];
-}
-
-template <typename Real, typename Elements>
-void Solver<Real, Elements>::set_velocities(std::span<const Vec3> v) {
-  if (v.size() != m_v.size())
-    throw InvalidInput("set_velocities: " + std::to_string(v.size()) + " velocities for " +
-                       std::to_string(m_v.size()) + " vertices");
-  for (std::size_t i = 0; i < v.size(); ++i)
-    if (!all_finite(v[i]))
-      throw InvalidInput("set_velocities: vertex " + std::to_string(i) + ": non-finite velocity");
-  m_v.assign(v.begin(), v.end());
-  m_v_prev = m_v;
-  m_guard_energy_valid = false;
-}
-
-template <typename Real, typename Elements>
-void Solver<Real, Elements>::set_kinematic_target(Index v, const Vec3& x) {
-  if (v < 0 || v >= m_model->num_vertices())
-    throw InvalidInput("set_kinematic_target: vertex index " + std::to_string(v) +
-                       " out of range [0, " + std::to_string(m_model->num_vertices()) + ")");
-  if (m_cons[v] != VertexConstraint::fixed)
-    throw InvalidInput("set_kinematic_target: vertex " + std::to_string(v) +
-                       " is not fixed (call fix_vertex first)");
-  if (!all_finite(x))
-    throw InvalidInput("set_kinematic_target: vertex " + std::to_string(v) + ": non-finite target");
-  m_target[v] = x;
-}
-
-template <typename Real, typename Elements>
-void Solver<Real, Elements>::fix_vertex(Index v) {
-  if (v >= 0 && v < m_model->num_vertices()) fix_vertex(v, m_x[std::size_t(v)]);
-  else fix_vertex(v, Vec3::zero());  // throws with the range
-}
-
-template <typename Real, typename Elements>
-void Solver<Real, Elements>::fix_vertex(Index v, const Vec3& target) {
-  if (m_in_step) throw InvalidInput("fix_vertex: not during a step (call it between steps)");
-  if (v < 0 || v >= m_model->num_vertices())
-    throw InvalidInput("fix_vertex: vertex index " + std::to_string(v) + " out of range [0, " +
-                       std::to_string(m_model->num_vertices()) + ")");
-  if (!all_finite(target))
-    throw InvalidInput("fix_vertex: vertex " + std::to_string(v) + ": non-finite target");
-  if (m_cons[v] != VertexConstraint::fixed) m_groups_dirty = true;
-  m_cons[v] = VertexConstraint::fixed;
-  m_target[v] = target;
-  m_in_contact[v] = 0;  // a fixed vertex is never updated, so never flagged again
-}
-
-template <typename Real, typename Elements>
-void Solver<Real, Elements>::release_vertex(Index v) {
-  if (m_in_step) throw InvalidInput("release_vertex: not during a step (call it between steps)");
-  if (v < 0 || v >= m_model->num_vertices())
-    throw InvalidInput("release_vertex: vertex index " + std::to_string(v) + " out of range [0, " +
-                       std::to_string(m_model->num_vertices()) + ")");
-  if (m_cons[v] != VertexConstraint::free) m_groups_dirty = true;
-  m_cons[v] = VertexConstraint::free;
-}
-
-template <typename Real, typename Elements>
-void Solver<Real, Elements>::constrain(Index v, const Vec3d& axis, VertexConstraint kind, const char* what,
-                             const char* axis_name) {
-  if (m_in_step)
-    throw InvalidInput(std::string(what) + ": not during a step (call it between steps)");
-  if (v < 0 || v >= m_model->num_vertices())
-    throw InvalidInput(std::string(what) + ": vertex index " + std::to_string(v) + " out of range");
-  const double n = norm(axis);
-  if (!(n > 0) || !std::isfinite(n))
-    throw InvalidInput(std::string(what) + ": vertex " + std::to_string(v) + ": " + axis_name +
-                       " must be finite and non-zero");
-  m_cons[v] = kind;
-  m_axis[v] = cast<Real>((1.0 / n) * axis);
-  m_groups_dirty = true;
-}
-
-template <typename Real, typename Elements>
-void Solver<Real, Elements>::constrain_to_line(Index v, const Vec3d& direction) {
-  constrain(v, direction, VertexConstraint::line, "constrain_to_line", "direction");
-}
-
-template <typename Real, typename Elements>
-void Solver<Real, Elements>::constrain_to_plane(Index v, const Vec3d& normal) {
-  constrain(v, normal, VertexConstraint::plane, "constrain_to_plane", "normal");
-}
-
-template <typename Real, typename Elements>
-typename Solver<Real, Elements>::State Solver<Real, Elements>::save_state() const {
-  if (m_in_step) throw InvalidInput("save_state: not during a step (call it between steps)");
-  State s;
-  s.x = m_x;
-  s.v = m_v;
-  s.v_prev = m_v_prev;
-  s.target = m_target;
-  s.axis = m_axis;
-  s.constraints = m_cons;
-  s.planes = m_planes;
-  s.time = m_time;
-  s.guard_energy = m_guard_energy;
-  s.guard_energy_valid = m_guard_energy_valid;
-  s.guard_gravity = m_guard_gravity;
-  s.guard_vertices = m_guard_vertices;
-  return s;
-}
-
-template <typename Real, typename Elements>
-void Solver<Real, Elements>::set_plane(Index k, const Vec3d& point, const Vec3d& normal) {
-  if (m_in_step) throw InvalidInput("set_plane: not during a step (call it between steps)");
-  if (k < 0 || std::size_t(k) >= m_planes.size())
-    throw InvalidInput("set_plane: plane " + std::to_string(k) + " out of range (the model has " +
-                       std::to_string(m_planes.size()) + ")");
-  const std::string what = "set_plane: plane " + std::to_string(k);
-  const double n = norm(normal);
-  if (!all_finite(point) || !all_finite(cast<Real>(point)))
-    throw InvalidInput(what + ": non-finite point (or out of the scalar type's range)");
-  if (!(n > 0) || !std::isfinite(n)) throw InvalidInput(what + ": normal must be finite and non-zero");
-  m_planes[k].point = cast<Real>(point);
-  m_planes[k].normal = cast<Real>((1.0 / n) * normal);
-  // the motion along the normal since the step's start, for the lagged friction force
-  m_planes[k].shift = Real(dot(point - m_plane_start[k], (1.0 / n) * normal));
-  // Moving a plane does work on what it touches: the energy guard's comparison of this step
-  // with the last would count it as a gain (as for moved fixed vertices), so it skips one.
-  m_guard_energy_valid = false;
-}
-
-template <typename Real, typename Elements>
-void Solver<Real, Elements>::set_body_drag(Index body, const BodyDrag& drag) {
-  if (m_in_step) throw InvalidInput("set_body_drag: not during a step (call it between steps)");
-  if (!detail::set_body_drag_entry(*m_model, m_body_drag, body, drag)) return;
-  m_body_drag_on = detail::any_body_drag(m_body_drag);
-  m_coarse_age = -1;  // the coarse matrix holds the inertia weights
-}
-
-template <typename Real, typename Elements>
-BodyDrag Solver<Real, Elements>::body_drag(Index body) const {
-  return detail::body_drag_entry(*m_model, m_body_drag, body);
-}
-
-template <typename Real, typename Elements>
-void Solver<Real, Elements>::restore_state(const State& s) {
-  m_coarse_age = -1;
-  if (m_in_step) throw InvalidInput("restore_state: not during a step (call it between steps)");
-  const std::size_t n = m_x.size();
-  if (s.x.size() != n || s.v.size() != n || s.v_prev.size() != n || s.target.size() != n ||
-      s.axis.size() != n || s.constraints.size() != n)
-    throw InvalidInput("restore_state: the state has " + std::to_string(s.x.size()) +
-                       " vertices, the solver " + std::to_string(n));
-  if (s.planes.size() != m_planes.size())
-    throw InvalidInput("restore_state: the state has " + std::to_string(s.planes.size()) +
-                       " planes, the solver " + std::to_string(m_planes.size()));
-  for (std::size_t i = 0; i < n; ++i)
-    if (!all_finite(s.x[i]) || !all_finite(s.v[i]) || !all_finite(s.v_prev[i]) ||
-        !all_finite(s.target[i]) || !all_finite(s.axis[i]))
-      throw InvalidInput("restore_state: vertex " + std::to_string(i) + ": non-finite value");
-  m_x = s.x;
-  m_v = s.v;
-  m_v_prev = s.v_prev;
-  m_target = s.target;
-  m_axis = s.axis;
-  m_planes = s.planes;
-  for (std::size_t k = 0; k < m_planes.size(); ++k)
-    m_plane_start[k] = cast<double>(m_planes[k].point) -
-                       double(m_planes[k].shift) * cast<double>(m_planes[k].normal);
-  if (m_cons != s.constraints) {
-    m_cons = s.constraints;
-    m_groups_dirty = true;
-  }
-  m_time = s.time;
-  m_guard_energy = s.guard_energy;
-  m_guard_energy_valid = s.guard_energy_valid;
-  m_guard_gravity = s.guard_gravity;
-  m_guard_vertices = s.guard_vertices;
 }
 
 template <typename Real, typename Elements>
@@ -1714,101 +1286,16 @@ StepReport Solver<Real, Elements>::step(double h) {
   return end_step();
 }
 
-/// The collidable surface of a model for ContactSet::set_surface: every membrane triangle and
-/// every boundary face of the tets (faces used by one tet, outward), and a body id per vertex
-/// (connected components of the vertex graph).
-template <typename Real, typename Elements>
-void collision_surface(const Model<Real, Elements>& model, std::vector<std::array<Index, 3>>& triangles,
-                       std::vector<Index>& body_of_vertex) {
-  // The element types' SURFACE traits (energy/traits.hpp): triangles as they are, then the
-  // boundary faces of all tetrahedra together.
-  triangles.clear();
-  TetMesh tets;
-  tets.X.assign(std::size_t(model.num_vertices()), Vec3d::zero());
-  auto gather = [&](const auto& b) {
-    using E = typename std::remove_cvref_t<decltype(b)>::Type;
-    if constexpr (surface_kind<E>() == SurfaceKind::triangle) {
-      static_assert(E::VERTICES == 3, "a triangle surface element has 3 vertices");
-      for (const auto& e : b.elements) triangles.push_back({e.v[0], e.v[1], e.v[2]});
-    } else if constexpr (surface_kind<E>() == SurfaceKind::tetrahedron) {
-      static_assert(E::VERTICES == 4, "a tetrahedron surface element has 4 vertices");
-      for (const auto& e : b.elements) tets.tets.push_back({e.v[0], e.v[1], e.v[2], e.v[3]});
-    }
-  };
-  // Stable Neo-Hookean tets first, as before the list was open (the face order, and so the
-  // contacts' order, of a model with both tet types stays the same), then the list in order.
-  if constexpr (Model<Real, Elements>::template has_type<StableNeoHookeanTet<Real>>)
-    gather(model.template block<StableNeoHookeanTet<Real>>());
-  std::apply(
-      [&](const auto&... block) {
-        (
-            [&](const auto& b) {
-              using E = typename std::remove_cvref_t<decltype(b)>::Type;
-              if constexpr (!std::is_same_v<E, StableNeoHookeanTet<Real>>) gather(b);
-            }(block),
-            ...);
-      },
-      model.blocks());
-  for (const auto& t : boundary_triangles(tets)) triangles.push_back(t);
-  const Graph& g = model.vertex_graph();
-  body_of_vertex.assign(std::size_t(model.num_vertices()), -1);
-  Index bodies = 0;
-  std::vector<Index> stack;
-  for (Index s = 0; s < model.num_vertices(); ++s) {
-    if (body_of_vertex[s] >= 0) continue;
-    body_of_vertex[s] = bodies;
-    stack.assign(1, s);
-    while (!stack.empty()) {
-      const Index v = stack.back();
-      stack.pop_back();
-      for (Index k = g.offsets[v]; k < g.offsets[v + 1]; ++k)
-        if (body_of_vertex[g.adj[k]] < 0) {
-          body_of_vertex[g.adj[k]] = bodies;
-          stack.push_back(g.adj[k]);
-        }
-    }
-    ++bodies;
-  }
-}
-
-/// The surface of one body (Model::bodies()), or of the whole model for all_bodies: the
-/// triangles of collision_surface() whose first vertex is the body's, in the same order
-/// (model numbering; a triangle's vertices always share a body). Throws InvalidInput for a
-/// body out of range.
-template <typename Real, typename Elements>
-std::vector<std::array<Index, 3>> body_surface(const Model<Real, Elements>& model,
-                                               Index body = all_bodies) {
-  detail::check_body(model, body, std::size_t(model.num_vertices()), std::size_t(-1),
-                     "body_surface");
-  std::vector<std::array<Index, 3>> all, out;
-  std::vector<Index> components;
-  collision_surface(model, all, components);
-  if (body == all_bodies) return all;
-  for (const auto& t : all)
-    if (model.body_of_vertex()[t[0]] == body) out.push_back(t);
-  return out;
-}
-
-/// Each vertex's share of the surface area at positions x (#num_vertices), m²: a third of
-/// the area of every collision_surface() triangle at it, 0 for an interior or isolated
-/// vertex. A cloth triangle counts once (one side). Throws InvalidInput for a wrong size.
-template <typename Real, typename Elements>
-std::vector<double> surface_vertex_areas(const Model<Real, Elements>& model,
-                                         std::span<const Vec3T<Real>> x) {
-  detail::check_body(model, all_bodies, x.size(), std::size_t(-1), "surface_vertex_areas");
-  std::vector<double> area(x.size(), 0.0);
-  for (const auto& t : body_surface(model)) {
-    const Vec3d a = cast<double>(x[t[0]]), b = cast<double>(x[t[1]]), c = cast<double>(x[t[2]]);
-    const double third = norm(cross(b - a, c - a)) / 6.0;
-    for (int k = 0; k < 3; ++k) area[std::size_t(t[k])] += third;
-  }
-  return area;
-}
-
 }  // namespace vbd
 
-// The coarse correction's members (docs/method.md §16) live in their own file.
+// Members of one concept each, in their own files: the coarse correction (docs/method.md §16),
+// drag per body (§1), the run-time constraints and moving planes (§4), the state between
+// steps with save / restore, and the tearing step (§8).
+#include "vbd/solver/body_drag.hpp"
 #include "vbd/solver/coarse_correction.hpp"
+#include "vbd/solver/runtime_constraints.hpp"
+#include "vbd/solver/solver_tearing.hpp"
+#include "vbd/solver/state.hpp"
 
 namespace vbd {
 

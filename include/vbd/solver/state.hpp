@@ -1,0 +1,115 @@
+/// \file
+/// The state between steps (docs/method.md §9): Solver::State and the definitions of
+/// Solver::save_state, restore_state, set_positions and set_velocities. Included by
+/// solver.hpp; the declarations are in the Solver class.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "vbd/solver/solver.hpp"
+
+namespace vbd {
+
+/// Everything a step reads besides the Model, settings and contacts (Solver::save_state).
+template <typename Real, typename Elements>
+struct Solver<Real, Elements>::State {
+  /// Per vertex (#V): positions, velocities v^t and v^{t−1}, fixed vertices' targets and the
+  /// line / plane constraint axes.
+  ///@{
+  std::vector<Vec3> x, v, v_prev, target, axis;
+  ///@}
+  std::vector<VertexConstraint> constraints;  ///< run-time constraints (#V)
+  std::vector<Plane<Real>> planes;            ///< the half spaces, as moved by set_plane
+  double time = 0.0;                          ///< simulated time, s
+  double guard_energy = 0.0;                  ///< energy guard: last begun step's start, J
+  bool guard_energy_valid = false;            ///< whether guard_energy may be compared
+  Vec3d guard_gravity = Vec3d::zero();        ///< the gravity guard_energy was taken with
+  std::size_t guard_vertices = 0;             ///< the vertex count it was taken with
+};
+
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::set_positions(std::span<const Vec3> x) {
+  m_coarse_age = -1;  // a teleported state: assemble the coarse matrix anew
+  if (x.size() != m_x.size())
+    throw InvalidInput("set_positions: " + std::to_string(x.size()) + " positions for " +
+                       std::to_string(m_x.size()) + " vertices");
+  for (std::size_t i = 0; i < x.size(); ++i)
+    if (!all_finite(x[i]))
+      throw InvalidInput("set_positions: vertex " + std::to_string(i) + ": non-finite position");
+  m_x.assign(x.begin(), x.end());
+  m_guard_energy_valid = false;  // a new state: no energy history for the guess guard
+  const auto& cons = m_cons;
+  for (std::size_t i = 0; i < x.size(); ++i)
+    if (cons[i] == VertexConstraint::fixed) m_target[i] = x[i];
+}
+
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::set_velocities(std::span<const Vec3> v) {
+  if (v.size() != m_v.size())
+    throw InvalidInput("set_velocities: " + std::to_string(v.size()) + " velocities for " +
+                       std::to_string(m_v.size()) + " vertices");
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (!all_finite(v[i]))
+      throw InvalidInput("set_velocities: vertex " + std::to_string(i) + ": non-finite velocity");
+  m_v.assign(v.begin(), v.end());
+  m_v_prev = m_v;
+  m_guard_energy_valid = false;
+}
+
+template <typename Real, typename Elements>
+typename Solver<Real, Elements>::State Solver<Real, Elements>::save_state() const {
+  if (m_in_step) throw InvalidInput("save_state: not during a step (call it between steps)");
+  State s;
+  s.x = m_x;
+  s.v = m_v;
+  s.v_prev = m_v_prev;
+  s.target = m_target;
+  s.axis = m_axis;
+  s.constraints = m_cons;
+  s.planes = m_planes;
+  s.time = m_time;
+  s.guard_energy = m_guard_energy;
+  s.guard_energy_valid = m_guard_energy_valid;
+  s.guard_gravity = m_guard_gravity;
+  s.guard_vertices = m_guard_vertices;
+  return s;
+}
+
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::restore_state(const State& s) {
+  m_coarse_age = -1;
+  if (m_in_step) throw InvalidInput("restore_state: not during a step (call it between steps)");
+  const std::size_t n = m_x.size();
+  if (s.x.size() != n || s.v.size() != n || s.v_prev.size() != n || s.target.size() != n ||
+      s.axis.size() != n || s.constraints.size() != n)
+    throw InvalidInput("restore_state: the state has " + std::to_string(s.x.size()) +
+                       " vertices, the solver " + std::to_string(n));
+  if (s.planes.size() != m_planes.size())
+    throw InvalidInput("restore_state: the state has " + std::to_string(s.planes.size()) +
+                       " planes, the solver " + std::to_string(m_planes.size()));
+  for (std::size_t i = 0; i < n; ++i)
+    if (!all_finite(s.x[i]) || !all_finite(s.v[i]) || !all_finite(s.v_prev[i]) ||
+        !all_finite(s.target[i]) || !all_finite(s.axis[i]))
+      throw InvalidInput("restore_state: vertex " + std::to_string(i) + ": non-finite value");
+  m_x = s.x;
+  m_v = s.v;
+  m_v_prev = s.v_prev;
+  m_target = s.target;
+  m_axis = s.axis;
+  m_planes = s.planes;
+  for (std::size_t k = 0; k < m_planes.size(); ++k)
+    m_plane_start[k] = cast<double>(m_planes[k].point) -
+                       double(m_planes[k].shift) * cast<double>(m_planes[k].normal);
+  if (m_cons != s.constraints) {
+    m_cons = s.constraints;
+    m_groups_dirty = true;
+  }
+  m_time = s.time;
+  m_guard_energy = s.guard_energy;
+  m_guard_energy_valid = s.guard_energy_valid;
+  m_guard_gravity = s.guard_gravity;
+  m_guard_vertices = s.guard_vertices;
+}
+
+}  // namespace vbd
