@@ -5,13 +5,16 @@
 ///   step(h) = begin_step(h); sweep() × iterations (early stop: check_early_stop); end_step()
 ///
 ///   begin_step(h)
-///     start_step            check h and the settings; x^t, v^t kept; report and flags reset
-///     move_targets          kinematic groups' targets at t + h
-///     predict               y ← x^t + h v^t + h² a_ext; x ← initial guess (adaptive by default)
-///     guard_initial_guess   the energy guard on the adaptive guess (§6)
-///     measure_initial_residual, correct_rigid_modes, begin_coarse_correction (§13, §16)
-///     detect_contacts       mesh contacts on x^t, the displacement bound (§5, §14)
-///     start_acceleration    Chebyshev history (§7)
+///     start_step               check h and the settings; x^t, v^t kept; report and flags reset
+///     move_targets             kinematic groups' targets at t + h
+///     predict_inertial_target  y ← x^t + h v^t + h² a_ext
+///     make_initial_guess       x ← the initial guess (adaptive by default, §6)
+///     guard_initial_guess      the energy guard on the adaptive guess (§6)
+///     detect_contacts          mesh contacts on x^t, the displacement bound (§5, §14)
+///     measure_initial_residual ‖∇G(x_init)‖ and the stall test's force scale (§15)
+///     correct_rigid_modes      the guess's rigid modes (§13)
+///     begin_coarse_correction  the coarse matrix when due and the guess's correction (§16)
+///     start_acceleration       Chebyshev history (§7)
 ///   sweep()
 ///     update_contacts       CCD / snapshot, bound refresh
 ///     sweep_colors          for each color (in sequence), for each of its vertices (in parallel
@@ -21,8 +24,13 @@
 ///                           restricted for constrained vertices; optional line search)
 ///     accelerate            Chebyshev extrapolation with its G guard
 ///     correct_low_modes     rigid-mode and coarse corrections at their intervals
-///   end_step()              last corrections, residual and status (§15), v ← (x − x^t)/h,
-///                           tearing
+///   end_step()
+///     finish_corrections     the rigid-mode and coarse corrections the last sweep did not run
+///     measure_final_residual the final and relative residual (when reported)
+///     check_progress         the step's figures and status (§15); a failure restores x^t
+///     update_velocities      v ← (x − x^t)/h, the plane contacts counted
+///     advance_time           planes at rest at t + h, t ← t + h
+///     tear                   tearing, when the model has it (§8)
 ///
 /// A NaN or Inf found in a vertex update aborts the step, restores the state and reports the
 /// vertex and the element. Results are bit-identical for any executor and thread count:
@@ -152,6 +160,11 @@ class Solver {
   /// that slides along itself does not drag what rests on it. Throws for an out-of-range k, a
   /// non-finite point or a zero or non-finite normal, or during a step.
   void set_plane(Index k, const Vec3d& point, const Vec3d& normal);
+  /// Moves the world box whose first plane is `first_plane` (what Model::add_world_box
+  /// returned) to [lo, hi], between steps: its six planes through set_plane (their motion
+  /// along the normals enters the friction as for set_plane). Throws InvalidInput when hi
+  /// does not exceed lo on every axis or the six planes are not such a box.
+  void set_world_box(Index first_plane, const Vec3d& lo, const Vec3d& hi);
   /// The half spaces where they are now (the Model's, moved by set_plane).
   std::span<const Plane<Real>> planes() const { return m_planes; }
 
@@ -182,7 +195,7 @@ class Solver {
   /// any number of threads give the same bits.
   void set_executor(const Executor& e) {
     m_exec = e;
-    if (m_contacts) m_contacts->set_executor(e);
+    if (m_contacts_attached) m_contacts_attached->set_executor(e);
   }
   /// The executor in use (set_executor).
   const Executor& executor() const { return m_exec; }
@@ -200,7 +213,14 @@ class Solver {
   /// Not combinable with tearing (the vertex count must not change).
   void set_contacts(std::shared_ptr<ContactSet<Real>> contacts, int ccd_interval = 1);
   /// The attached ContactSet, nullptr without one.
-  const ContactSet<Real>* contacts() const { return m_contacts.get(); }
+  const ContactSet<Real>* contacts() const { return m_contacts_attached.get(); }
+  /// Turns the mesh contacts of Model body `body` (Model::bodies(), BodyHandle::body) on or
+  /// off between steps: every surface body of the attached ContactSet that the body's vertices
+  /// belong to (ContactSet::set_body_contacts; one per connected piece). Throws InvalidInput
+  /// without an attached ContactSet, for a body out of range, or during a step.
+  void set_body_contacts(Index body, bool enabled);
+  /// The same for a handle that add_* returned.
+  void set_body_contacts(const BodyHandle& body, bool enabled) { set_body_contacts(body.body, enabled); }
 
   // ---- the vertex kernel (vertex_kernel.hpp) -----------------------------------------------
   /// The plain view of the model and this state that the kernel's free functions read, and the
@@ -260,11 +280,16 @@ class Solver {
   BoundingBox bounds(Index body = all_bodies) const {
     return bounding_box(*m_model, std::span<const Vec3>(m_x), body);
   }
-  /// Replaces `out` with the mesh contacts of the last step and their forces (empty without a
-  /// ContactSet).
+  /// Replaces `out` with the contacts of the last step at the current positions: the mesh
+  /// contacts of the ContactSet (if any), then each vertex inside a half space
+  /// (ContactKind::plane), with their normal forces and the lagged friction forces of that
+  /// step (x^t = step_start_positions()). Between steps it reads the colliders and planes
+  /// where they are now: call it before moving them for the next step.
   void contact_list(std::vector<ContactInfo>& out) const {
     out.clear();
-    if (m_contacts) contact_infos(*m_model, *m_contacts, std::span<const Vec3>(m_x), out);
+    const std::span<const Vec3> x(m_x), x_t(m_x_prev);
+    if (m_contacts) contact_infos(*m_model, *m_contacts, x, out, x_t);
+    plane_contact_infos(*m_model, std::span<const Plane<Real>>(m_planes), x, x_t, m_h, out);
   }
   /// G_i: the terms of G (objective()) that depend on x_i, with x_i = xi, the other vertices
   /// at the current iterate (mesh contacts: from the ContactSet's snapshot).
@@ -305,10 +330,18 @@ class Solver {
   /// the stages of begin_step()
   void start_step(double h);
   void move_targets(double h);
-  void predict();
+  void predict_inertial_target();
+  void make_initial_guess();
   void begin_coarse_correction(double h);
   void detect_contacts();
   void start_acceleration();
+  /// x^t + h v^t + h² a_ext for free vertex i (scaled by the drag), before its projection.
+  Vec3 inertial_point(Index i) const;
+  /// the stages of end_step()
+  void finish_corrections();
+  void measure_final_residual();
+  void update_velocities();
+  void advance_time();
   /// the stages of sweep()
   void update_contacts();
   bool sweep_colors();
@@ -335,8 +368,9 @@ class Solver {
   void assemble_coarse();
   void correct_coarse(bool history);  ///< history: move the Chebyshev history along
   void forces_into(std::vector<Vec3>& f) const;  ///< −∇G per vertex, 0 outside the coarse space
-  /// Failure checks of end_step: no_progress when every update was skipped or the residual is
-  /// not finite, the stalled flag when the residual did not fall.
+  /// The step's figures (iterations, skipped updates, near_incompressible) and the failure
+  /// checks of end_step: no_progress when every update was skipped or the residual is not
+  /// finite, the stalled flag when the residual did not fall.
   bool check_progress();
   /// Line / plane constraint of vertex v between steps (constrain_to_line / _plane).
   void constrain(Index v, const Vec3d& axis, VertexConstraint kind, const char* what,
@@ -349,6 +383,10 @@ class Solver {
 
   std::shared_ptr<const ModelType> m_model;
   std::shared_ptr<ModelType> m_owned_model;  ///< set once tearing made a private copy
+  /// The set given to set_contacts; m_contacts is it while it can form a contact
+  /// (ContactSet::empty() is false, checked at each step's start), else null: an empty set
+  /// costs nothing, and colliders added to it later count from the next step.
+  std::shared_ptr<ContactSet<Real>> m_contacts_attached;
   std::shared_ptr<ContactSet<Real>> m_contacts;
   int m_ccd_interval = 1;
   bool m_bounded = false;  ///< m_contacts keeps a displacement bound this step
@@ -414,6 +452,10 @@ class Solver {
   std::vector<detail::ChunkFlags> m_chunk_flags;  ///< one slot per chunk of a parallel loop
   Executor m_exec;                                ///< runs the parallel loops
   bool m_in_step = false;
+  /// m_contacts ← the attached set when it can form a contact, else null.
+  void sync_contacts() {
+    m_contacts = m_contacts_attached && !m_contacts_attached->empty() ? m_contacts_attached : nullptr;
+  }
   /// Energy guard (guard_initial_guess): the start energy of the last begun step.
   double m_guard_energy = 0.0;
   bool m_guard_energy_valid = false;
@@ -459,8 +501,9 @@ void Solver<Real, Elements>::set_contacts(std::shared_ptr<ContactSet<Real>> cont
   if (ccd_interval < 0)
     throw InvalidInput("set_contacts: ccd_interval = " + std::to_string(ccd_interval) +
                        ", expected >= 0 (0: DCD only)");
-  m_contacts = contacts && !contacts->empty() ? std::move(contacts) : nullptr;
-  if (m_contacts) m_contacts->set_executor(m_exec);
+  m_contacts_attached = std::move(contacts);
+  if (m_contacts_attached) m_contacts_attached->set_executor(m_exec);
+  sync_contacts();
   m_ccd_interval = ccd_interval;
   m_bounded = false;  // a new set keeps its bound from the next step on
 }
@@ -499,21 +542,18 @@ template <typename Real, typename Elements>
 void Solver<Real, Elements>::begin_step(double h) {
   start_step(h);
   move_targets(h);
-  predict();
-  if (m_settings.initialization == Initialization::adaptive &&
-      m_settings.initial_guess_energy_guard && !m_contacts)
-    guard_initial_guess();
-  else
-    m_guard_energy_valid = false;
-  // ‖∇G(x_init)‖ at the guess itself, before its rigid-mode correction (which is part of
-  // the solve); with mesh contacts once they are detected (the correction is off there)
-  if (!m_contacts) measure_initial_residual();
-  correct_rigid_modes(false);  // the guess's rigid part (before detection, which sees it)
-  begin_coarse_correction(h);
+  predict_inertial_target();
+  make_initial_guess();
+  guard_initial_guess();
   detect_contacts();
-  m_in_step = true;
-  if (m_contacts) measure_initial_residual();  // with the step's contacts detected
+  // ‖∇G(x_init)‖ at the guess itself, with the step's contacts and before the corrections of
+  // the guess (part of the solve). Those are off with mesh contacts (§13, §16), so detection
+  // sees the same guess either way.
+  measure_initial_residual();
+  correct_rigid_modes(false);
+  begin_coarse_correction(h);
   start_acceleration();
+  m_in_step = true;
 }
 
 /// Step stage: check h and the settings, rebuild what changed constraints invalidate, reset
@@ -523,6 +563,7 @@ void Solver<Real, Elements>::start_step(double h) {
   if (!(h > 0) || !std::isfinite(h))
     throw InvalidInput("step: time step h = " + std::to_string(h) + ", expected a finite value > 0");
   validate(m_settings);
+  sync_contacts();
   if (m_groups_dirty) {
     build_groups();
     m_guard_energy_valid = false;  // the energy's terms changed
@@ -564,37 +605,61 @@ void Solver<Real, Elements>::move_targets(double h) {
         m_target[v] = cast<Real>(group.motion.at(cast<double>(X[v]), m_time + h));
 }
 
-/// Step stage: the inertial target y = x^t + h v^t + h² a_ext and the initial guess (§6), both
-/// projected onto each constrained vertex's subspace (§4); fixed vertices at their targets.
+/// x^t + h v^t + h² a_ext of vertex i, its displacement from x^t scaled by 1/(1 + c h) with
+/// drag (docs/method.md §1), not yet projected onto the vertex's subspace.
 template <typename Real, typename Elements>
-void Solver<Real, Elements>::predict() {
+typename Solver<Real, Elements>::Vec3 Solver<Real, Elements>::inertial_point(Index i) const {
+  const Vec3 g = cast<Real>(m_settings.gravity);
+  const Real h_r = m_h;
+  const Vec3 xt = m_x_prev[i];
+  if (m_settings.drag > 0 || m_inertia_active) {
+    const Real drag_factor = m_inertia_active ? m_drag_factor[i] : m_drag;
+    return xt + drag_factor * (h_r * m_v[i] + (h_r * h_r) * g);
+  }
+  return xt + h_r * m_v[i] + (h_r * h_r) * g;
+}
+
+/// Step stage: the inertial target y = x^t + h v^t + h² a_ext, projected onto each constrained
+/// vertex's subspace (§4); fixed vertices at their targets (and whether one moves).
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::predict_inertial_target() {
   const Index n = m_model->num_vertices();
-  const auto& cons = m_cons;
+  m_targets_moved = false;
+  for (Index i = 0; i < n; ++i) {
+    if (m_cons[i] == VertexConstraint::fixed) {
+      for (int c = 0; c < 3; ++c)
+        m_targets_moved = m_targets_moved || m_target[i][c] != m_x_prev[i][c];
+      m_y[i] = m_target[i];
+      continue;
+    }
+    const Vec3 xt = m_x_prev[i];
+    m_y[i] = xt + project_to_subspace(i, inertial_point(i) - xt);
+  }
+}
+
+/// Step stage: the initial guess x (§6), projected as y; fixed vertices at their targets.
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::make_initial_guess() {
+  const Index n = m_model->num_vertices();
   const Vec3 g = cast<Real>(m_settings.gravity);
   const Real g_norm = norm(g);
   const Vec3 g_dir = g_norm > Real(0) ? (Real(1) / g_norm) * g : Vec3::zero();
   const Real h_r = m_h;
   const bool drag = m_settings.drag > 0 || m_inertia_active;
-  m_targets_moved = false;
   for (Index i = 0; i < n; ++i) {
-    const Real drag_factor = m_inertia_active ? m_drag_factor[i] : m_drag;
-    if (cons[i] == VertexConstraint::fixed) {
-      for (int c = 0; c < 3; ++c)
-        m_targets_moved = m_targets_moved || m_target[i][c] != m_x_prev[i][c];
+    if (m_cons[i] == VertexConstraint::fixed) {
       m_x[i] = m_target[i];
-      m_y[i] = m_target[i];
       continue;
     }
+    const Real drag_factor = m_inertia_active ? m_drag_factor[i] : m_drag;
     const Vec3 xt = m_x_prev[i];
-    // With drag every displacement from x^t is scaled by 1/(1 + c h) (y' above; the guesses
-    // with it, so that a free vertex's guess stays its exact update).
-    if (drag) m_y[i] = xt + drag_factor * (h_r * m_v[i] + (h_r * h_r) * g);
-    else m_y[i] = xt + h_r * m_v[i] + (h_r * h_r) * g;
+    // With drag every displacement from x^t is scaled by 1/(1 + c h) (as y; so that a free
+    // vertex's guess stays its exact update).
     Vec3 guess = xt;
     switch (m_settings.initialization) {
       case Initialization::previous_position: break;
       case Initialization::inertia: guess = xt + (drag ? drag_factor * (h_r * m_v[i]) : h_r * m_v[i]); break;
-      case Initialization::inertial_target: guess = m_y[i]; break;
+      case Initialization::inertial_target: guess = inertial_point(i); break;
       case Initialization::adaptive: {
         // Without history (the first step, a state set by the caller) v^t − v^{t−1} = 0 and
         // nothing is extrapolated; a free body's fall then comes from the rigid-mode
@@ -611,7 +676,6 @@ void Solver<Real, Elements>::predict() {
       }
     }
     m_x[i] = xt + project_to_subspace(i, guess - xt);
-    m_y[i] = xt + project_to_subspace(i, m_y[i] - xt);
   }
 }
 
@@ -728,6 +792,11 @@ void Solver<Real, Elements>::start_acceleration() {
 /// pass of element energies (elements with a moved fixed vertex twice), O(#V) besides.
 template <typename Real, typename Elements>
 void Solver<Real, Elements>::guard_initial_guess() {
+  if (!(m_settings.initialization == Initialization::adaptive &&
+        m_settings.initial_guess_energy_guard && !m_contacts)) {
+    m_guard_energy_valid = false;  // no guard this step: nothing to compare the next with
+    return;
+  }
   const auto& cons = m_cons;
   const auto& mass = m_model->masses();
   const auto& X = m_model->rest_positions();
@@ -1206,6 +1275,12 @@ void Solver<Real, Elements>::measure_initial_residual() {
 
 template <typename Real, typename Elements>
 bool Solver<Real, Elements>::check_progress() {
+  m_report.iterations = m_sweeps;
+  m_report.skipped_vertex_updates = m_flags.skipped;
+  // the coarse correction resolves bending through the grid's fields, the sweeps only the rest
+  // (bounds measured, docs/method.md §15)
+  m_report.near_incompressible =
+      m_max_lame_ratio > (m_coarse_ok ? 250.0 : 10.0) * double(std::max(1, m_sweeps));
   if (!detail::check_step_progress(m_report, m_settings, m_sweeps, m_num_free, m_flags.skipped,
                                    m_force_scale))
     return false;
@@ -1238,23 +1313,39 @@ bool Solver<Real, Elements>::check_early_stop() {
 template <typename Real, typename Elements>
 StepReport Solver<Real, Elements>::end_step() {
   if (!m_in_step) throw InvalidInput("end_step: call begin_step first");
-  if (m_rigid_at_sweep != m_sweeps) correct_rigid_modes(false);
-  if (m_coarse_ok && m_coarse_at_sweep != m_sweeps) correct_coarse(false);
-  if (m_settings.report_residual) {
-    const double r0 = m_report.initial_residual;
-    m_report.final_residual = residual_norm();
-    m_report.relative_residual = r0 > 0 ? m_report.final_residual / r0 : 0.0;
-  }
-  m_report.iterations = m_sweeps;
-  m_report.skipped_vertex_updates = m_flags.skipped;
-  // the coarse correction resolves bending through the grid's fields, the sweeps only the rest
-  // (bounds measured, docs/method.md §15)
-  m_report.near_incompressible =
-      m_max_lame_ratio > (m_coarse_ok ? 250.0 : 10.0) * double(std::max(1, m_sweeps));
+  finish_corrections();
+  measure_final_residual();
   if (!check_progress()) {
     restore_step_start();
     return m_report;
   }
+  update_velocities();
+  advance_time();
+  tear();
+  m_in_step = false;
+  return m_report;
+}
+
+/// End stage: the rigid-mode (§13) and coarse (§16) corrections, unless the last sweep just ran
+/// them.
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::finish_corrections() {
+  if (m_rigid_at_sweep != m_sweeps) correct_rigid_modes(false);
+  if (m_coarse_ok && m_coarse_at_sweep != m_sweeps) correct_coarse(false);
+}
+
+/// End stage: the final and relative residual, when the settings report it (§15).
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::measure_final_residual() {
+  if (!m_settings.report_residual) return;
+  const double r0 = m_report.initial_residual;
+  m_report.final_residual = residual_norm();
+  m_report.relative_residual = r0 > 0 ? m_report.final_residual / r0 : 0.0;
+}
+
+/// End stage: v^{t−1} ← v^t, v ← (x − x^t)/h, and the vertices in contact with a plane.
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::update_velocities() {
   const Real inv_h = Real(1) / m_h;
   m_v_prev = m_v_start;
   Index contacts = 0;
@@ -1262,18 +1353,18 @@ StepReport Solver<Real, Elements>::end_step() {
     m_v[i] = inv_h * (m_x[i] - m_x_prev[i]);
     contacts += m_in_contact[i];
   }
-  m_report.iterations = m_sweeps;
   m_report.active_plane_contacts = contacts;
-  m_report.skipped_vertex_updates = m_flags.skipped;
   m_report.contacts = m_contacts ? Index(m_contacts->size()) : 0;
-  for (std::size_t k = 0; k < m_planes.size(); ++k) {  // moved planes are at rest at t + h
+}
+
+/// End stage: moved planes at rest at t + h (their friction's shift back to zero), t ← t + h.
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::advance_time() {
+  for (std::size_t k = 0; k < m_planes.size(); ++k) {
     m_planes[k].shift = Real(0);
     m_plane_start[k] = cast<double>(m_planes[k].point);
   }
   m_time += double(m_h);
-  if (m_model->has_tearing()) tear();
-  m_in_step = false;
-  return m_report;
 }
 
 template <typename Real, typename Elements>
@@ -1303,5 +1394,54 @@ extern template class Model<float>;
 extern template class Model<double>;
 extern template class Solver<float>;
 extern template class Solver<double>;
+
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::set_body_contacts(Index body, bool enabled) {
+  if (m_in_step) throw InvalidInput("set_body_contacts: not during a step (call it between steps)");
+  if (!m_contacts_attached)
+    throw InvalidInput("set_body_contacts: no ContactSet is attached (set_contacts)");
+  if (body < 0 || body >= m_model->num_bodies())
+    throw InvalidInput("set_body_contacts: body " + std::to_string(body) +
+                       " out of range (the model has " + std::to_string(m_model->num_bodies()) +
+                       ")");
+  const auto& owner = m_model->body_of_vertex();
+  std::vector<Index> pieces;
+  for (Index v = 0; v < m_model->num_vertices(); ++v)
+    if (owner[v] == body) pieces.push_back(m_contacts_attached->surface_body(v));
+  std::sort(pieces.begin(), pieces.end());
+  pieces.erase(std::unique(pieces.begin(), pieces.end()), pieces.end());
+  for (Index b : pieces) m_contacts_attached->set_body_contacts(b, enabled);
+}
+
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::set_world_box(Index first_plane, const Vec3d& lo, const Vec3d& hi) {
+  if (first_plane < 0 || first_plane + 6 > Index(m_planes.size()))
+    throw InvalidInput("set_world_box: planes " + std::to_string(first_plane) + ".." +
+                       std::to_string(first_plane + 5) + " out of range (the solver has " +
+                       std::to_string(m_planes.size()) + " planes)");
+  for (int a = 0; a < 3; ++a)
+    if (!(hi[a] > lo[a]))
+      throw InvalidInput("set_world_box: hi must exceed lo on every axis (axis " +
+                         std::to_string(a) + ": lo " + std::to_string(lo[a]) + ", hi " +
+                         std::to_string(hi[a]) + ")");
+  // add_world_box's order: per axis a, the plane through lo with normal +e_a, then the one
+  // through hi with normal −e_a.
+  for (int a = 0; a < 3; ++a)
+    for (int side = 0; side < 2; ++side) {
+      const Vec3d n = cast<double>(m_planes[std::size_t(first_plane + 2 * a + side)].normal);
+      for (int c = 0; c < 3; ++c)
+        if (n[c] != (c == a ? (side == 0 ? 1.0 : -1.0) : 0.0))
+          throw InvalidInput("set_world_box: plane " + std::to_string(first_plane + 2 * a + side) +
+                             " is not face " + std::to_string(2 * a + side) +
+                             " of a world box (Model::add_world_box)");
+    }
+  for (int a = 0; a < 3; ++a) {
+    Vec3d n = Vec3d::zero();
+    n[a] = 1.0;
+    set_plane(first_plane + 2 * a, lo, n);
+    n[a] = -1.0;
+    set_plane(first_plane + 2 * a + 1, hi, n);
+  }
+}
 
 }  // namespace vbd

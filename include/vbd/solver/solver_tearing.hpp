@@ -1,7 +1,8 @@
 /// \file
-/// The tearing step of the Solver (docs/method.md §8): the definition of Solver::tear, which
-/// runs Model::tear (tearing.hpp) on a private copy of the model and grows the state with the
-/// split vertices. Included by solver.hpp; the declaration is in the Solver class.
+/// The tearing step of the Solver (docs/method.md §8): the definition of Solver::tear, the last
+/// stage of end_step, which (for a model with tearing) runs Model::tear (tearing.hpp) on a
+/// private copy of the model and grows the state with the split vertices. Included by
+/// solver.hpp; the declaration is in the Solver class.
 #pragma once
 
 #include <memory>
@@ -16,6 +17,7 @@ void Solver<Real, Elements>::tear() {
   if constexpr (!ModelType::can_tear) {
     return;
   } else {
+    if (!m_model->has_tearing()) return;
     if (!m_owned_model) {
       // Copy on write: the shared rest data stays untouched for other solvers.
       m_owned_model = std::make_shared<ModelType>(*m_model);
