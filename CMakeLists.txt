@@ -164,6 +164,11 @@ endif()
 if(VBD_BUILD_APPS)
   add_subdirectory(apps)
 endif()
+# The engine-embedding examples (apps/examples/): the core library alone (vbd::vbd), none of
+# the app's packages; built with the tests (which run them) or the apps.
+if(VBD_BUILD_TESTS OR VBD_BUILD_APPS)
+  add_subdirectory(apps/examples)
+endif()
 if(VBD_BUILD_TESTS)
   add_subdirectory(tests)
 endif()

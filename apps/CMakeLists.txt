@@ -180,5 +180,4 @@ endif()
                CLEAN ${vtu_dir})
 endif()
 
-# Engine-embedding examples (built and run as tests).
-add_subdirectory(examples)
+# The engine-embedding examples (examples/) are added by the top-level CMakeLists.txt.
