@@ -276,7 +276,7 @@ double parse_real_arg(std::string_view opt, std::string_view s, double lo, doubl
 bool is_frame_file(const std::filesystem::path& p, std::string_view stem_prefix) {
   const std::string name = p.filename().string();
   const std::string ext = p.extension().string();
-  return name.starts_with(stem_prefix) && (ext == ".obj" || ext == ".ply");
+  return name.starts_with(stem_prefix) && (ext == ".obj" || ext == ".ply" || ext == ".vtu");
 }
 
 std::vector<std::filesystem::path> files_with_prefix(const std::filesystem::path& dir,
@@ -399,11 +399,11 @@ io::RgbImage render_image(std::span<const RenderMesh* const> meshes, const Camer
 void print_render_usage(std::FILE* f) {
   std::fprintf(f,
                "Usage:\n"
-               "  vbd render FRAME.obj|FRAME.ply [-o OUT.png] [options]\n"
+               "  vbd render FRAME.obj|FRAME.ply|FRAME.vtu [-o OUT.png] [options]\n"
                "      one picture (default OUT: the frame's name with .png); for a frame_* file,\n"
                "      the collider_* files next to it are drawn too\n"
                "  vbd render DIR [--every N] [-o OUTDIR] [options]\n"
-               "      every N-th DIR/frame_*.obj|ply to OUTDIR/frame_*.png (default OUTDIR: DIR),\n"
+               "      every N-th DIR/frame_*.obj|ply|vtu to OUTDIR/frame_*.png (default OUTDIR: DIR),\n"
                "      with one camera for all; DIR/collider_*.obj|ply are drawn in each\n\n"
                "Options:\n"
                "  -o, --out PATH      output file (one frame) or directory (DIR)\n"
@@ -517,7 +517,7 @@ int render_command(std::span<char*> args) {
 
   const auto all = files_with_prefix(in, "frame_");
   if (all.empty()) {
-    std::fprintf(stderr, "vbd: error: %s: no frame_*.obj or frame_*.ply files\n", printable(input).c_str());
+    std::fprintf(stderr, "vbd: error: %s: no frame_*.obj, frame_*.ply or frame_*.vtu files\n", printable(input).c_str());
     return 1;
   }
   const std::vector<RenderMesh> colliders = load_colliders(in);

@@ -1,5 +1,5 @@
 // Frame readers: a simulation frame as `vbd run` writes it (OBJ `v`/`vn`/`f`/`l`, ASCII PLY
-// with vertex/face/edge elements), kept as written. Unlike the surface readers nothing is
+// with vertex/face/edge elements, .vtu through the library's VTU reader), kept as written. Unlike the surface readers nothing is
 // welded, transformed or removed, and line segments are kept: vertex i of the file is vertex
 // i of the FrameMesh. Binary PLY goes through load_surface_mesh (assimp), triangles only.
 #include <cstdint>
@@ -10,6 +10,8 @@
 #include "io_text.hpp"
 #include "vbd/core/error.hpp"
 #include "vbd/io/surface_io.hpp"
+#include "vbd/io/vtu.hpp"
+#include "vbd/mesh/mesh.hpp"
 
 namespace vbd {
 
@@ -256,9 +258,25 @@ FrameMesh parse_ply_frame(std::string_view content, std::string_view name) {
 
 FrameMesh read_frame_mesh(const std::filesystem::path& path) {
   const std::string ext = lower(path.extension().string());
-  if (ext != ".obj" && ext != ".ply")
+  if (ext != ".obj" && ext != ".ply" && ext != ".vtu")
     fail(path.string(), "unsupported frame file extension " + quote(path.extension().string()) +
-                            " (expected .obj or .ply)");
+                            " (expected .obj, .ply or .vtu)");
+  if (ext == ".vtu") {
+    // The library's VTU reader (vbd/io/vtu.hpp); a tet body is drawn by its boundary.
+    io::VtuFrame v = io::read_vtu_cells(path);
+    FrameMesh m;
+    m.tris = std::move(v.triangles);
+    if (!v.tets.empty()) {
+      TetMesh t;
+      t.X = v.x;
+      t.tets = std::move(v.tets);
+      const auto boundary = boundary_triangles(t);
+      m.tris.insert(m.tris.end(), boundary.begin(), boundary.end());
+    }
+    m.X = std::move(v.x);
+    m.lines = std::move(v.lines);
+    return m;
+  }
   const std::string content = read_file(path);
   if (ext == ".obj") return parse_obj_frame(content, path.string());
   // Binary PLY (the header's format line says so): the surface reader (assimp), without

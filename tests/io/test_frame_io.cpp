@@ -3,6 +3,7 @@
 // order kept, nothing welded or removed; bad frames give an error naming the file and line.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <cstring>
@@ -14,7 +15,9 @@
 
 #include "vbd/core/error.hpp"
 #include "vbd/io/surface_io.hpp"
+#include "vbd/io/vtu.hpp"
 #include "vbd/mesh/builders.hpp"
+#include "vbd/mesh/mesh.hpp"
 
 namespace vbd {
 namespace {
@@ -163,9 +166,85 @@ TEST(FrameIo, ReadFrameMeshRoundTripsTheLibraryWriters) {
   }
 }
 
+// A .vtu frame as `vbd run --format vtu` writes it (io::write_vtu_cells): a tet, a triangle
+// and a line, read back through io::read_vtu_cells; the tet is drawn by its 4 faces.
+TEST(FrameIo, ReadFrameMeshReadsTheLibrarysVtuFrames) {
+  const std::vector<Vec3d> x = {{{0, 0, 0}}, {{1, 0, 0}}, {{0, 1, 0}}, {{0, 0, 1}},
+                                {{2, 0, 0}}, {{2, 1, 0}}, {{3, 0.5, 0.25}}};
+  const std::vector<std::array<Index, 4>> tets = {{0, 1, 2, 3}};
+  const std::vector<std::array<Index, 3>> tris = {{4, 5, 6}};
+  const std::vector<std::array<Index, 2>> lines = {{3, 6}};
+  const std::vector<Vec3d> v(x.size(), Vec3d{{0.5, 0, -1}});
+  io::VtuCells cells;
+  cells.x = x;
+  cells.tets = tets;
+  cells.triangles = tris;
+  cells.lines = lines;
+  cells.velocity = v;
+  cells.time = 0.125;
+  const auto path = temp_file("frame_0003.vtu");
+  io::write_vtu_cells(path.string(), cells);
+  const FrameMesh m = read_frame_mesh(path);
+  const io::VtuFrame f = io::read_vtu_cells(path);
+  std::filesystem::remove(path);
+  EXPECT_TRUE(same_points(m.X, x));
+  ASSERT_EQ(m.tris.size(), 5U);  // the triangle, then the tet's boundary
+  EXPECT_EQ(m.tris[0], tris[0]);
+  TetMesh t;
+  t.X = x;
+  t.tets = tets;
+  const auto boundary = boundary_triangles(t);
+  const std::vector<std::array<Index, 3>> drawn(m.tris.begin() + 1, m.tris.end());
+  EXPECT_EQ(drawn, boundary);
+  EXPECT_EQ(m.lines, lines);
+  EXPECT_EQ(f.tets, tets);
+  EXPECT_TRUE(same_points(f.velocity, v));
+  EXPECT_EQ(f.time, 0.125);
+}
+
+TEST(FrameIo, VtuErrorsNameTheFileAndLine) {
+  io::VtuCells cells;
+  const std::vector<Vec3d> x = {{{0, 0, 0}}, {{1, 0, 0}}, {{0, 1, 0}}};
+  const std::vector<std::array<Index, 3>> tris = {{0, 1, 2}};
+  cells.x = x;
+  cells.triangles = tris;
+  const std::string good = io::vtu_cells_text(cells);
+  auto err = [](const std::string& text) {
+    return error_of([&] { io::parse_vtu_cells(text, "bad.vtu"); });
+  };
+  auto line_of = [&](const std::string& what) {
+    return std::to_string(1 + std::count(good.begin(), good.begin() + std::ptrdiff_t(good.find(what)), '\n'));
+  };
+  EXPECT_EQ(err(good), "(no error)");
+  std::string s = good;
+  s.replace(s.find("0 1 2\n"), 6, "0 1 7\n");  // the connectivity
+  EXPECT_NE(err(s).find("bad.vtu:" + line_of("Name=\"connectivity\"") +
+                        ": cell 0: vertex index 7 out of range [0, 3)"),
+            std::string::npos)
+      << err(s);
+  s = good;
+  s.replace(s.find("NumberOfPoints=\"3\""), 18, "NumberOfPoints=\"4\"");
+  EXPECT_NE(err(s).find("bad.vtu:" + line_of("<DataArray type=\"Float64\" Name=\"Points\"") +
+                        ": <Points>: expected 4 points"),
+            std::string::npos)
+      << err(s);
+  s = good;
+  const std::string types = "Name=\"types\" format=\"ascii\">\n5\n";
+  s.replace(s.find(types), types.size(), "Name=\"types\" format=\"ascii\">\n12\n");  // a hexahedron
+  EXPECT_NE(err(s).find(": cell 0: VTK cell type 12 is not read"), std::string::npos) << err(s);
+  s = good;
+  s.replace(s.find("format=\"ascii\"", s.find("Name=\"Points\"")), 14, "format=\"binary\"");
+  EXPECT_NE(err(s).find("expected \"ascii\""), std::string::npos) << err(s);
+  EXPECT_NE(err("<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\">\n").find("bad.vtu:2: not a VTK UnstructuredGrid"),
+            std::string::npos)
+      << err("<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\">\n");
+  EXPECT_NE(err(good.substr(0, good.find("<Cells>"))).find("no <Cells> DataArray \"connectivity\""),
+            std::string::npos);
+}
+
 TEST(FrameIo, ReadFrameMeshRefusesOtherFilesByName) {
   EXPECT_NE(error_of([] { read_frame_mesh("frame_0001.stl"); })
-                .find("frame_0001.stl: unsupported frame file extension '.stl' (expected .obj or .ply)"),
+                .find("frame_0001.stl: unsupported frame file extension '.stl' (expected .obj, .ply or .vtu)"),
             std::string::npos);
   EXPECT_NE(error_of([] { read_frame_mesh("/nonexistent/frame.obj"); }).find("/nonexistent/frame.obj"),
             std::string::npos);

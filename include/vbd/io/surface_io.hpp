@@ -98,9 +98,11 @@ FrameMesh parse_obj_frame(std::string_view content, std::string_view name);
 /// other elements and properties are checked to be numbers and skipped. Binary PLY is refused
 /// here (read_frame_mesh reads it). InvalidInput names `name`, the line and what was expected.
 FrameMesh parse_ply_frame(std::string_view content, std::string_view name);
-/// Reads a `.obj` or `.ply` frame file (by extension, any case). Binary PLY goes through
-/// load_surface_mesh without welding (assimp builds only): triangles only, and, unlike the
-/// text formats, degenerate triangles and vertices no triangle uses are removed.
+/// Reads a `.obj`, `.ply` or `.vtu` frame file (by extension, any case). Binary PLY goes
+/// through load_surface_mesh without welding (assimp builds only): triangles only, and, unlike
+/// the text formats, degenerate triangles and vertices no triangle uses are removed. A `.vtu`
+/// frame goes through io::read_vtu_cells (vbd/io/vtu.hpp): its triangles, then the boundary
+/// triangles of its tets (boundary_triangles), and its lines.
 FrameMesh read_frame_mesh(const std::filesystem::path& path);
 
 /// Writers. `x`: empty, or #V positions written instead of mesh.X (a frame of a simulation).

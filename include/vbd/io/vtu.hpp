@@ -13,9 +13,12 @@
 #pragma once
 
 #include <array>
+#include <filesystem>
 #include <limits>
 #include <span>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "vbd/core/types.hpp"
 
@@ -40,5 +43,27 @@ std::string vtu_cells_text(const VtuCells& frame, const std::string& name = "vtu
 /// Writes vtu_cells_text(frame, path) to path; InvalidInput naming the path when the file
 /// cannot be written.
 void write_vtu_cells(const std::string& path, const VtuCells& frame);
+
+/// A frame read back from a .vtu file: what vtu_cells_text (or tet_io.hpp's write_vtu) wrote,
+/// cells in file order by kind.
+struct VtuFrame {
+  std::vector<Vec3d> x;                          ///< #V positions
+  std::vector<std::array<Index, 4>> tets;        ///< VTK_TETRA cells
+  std::vector<std::array<Index, 3>> triangles;   ///< VTK_TRIANGLE cells
+  std::vector<std::array<Index, 2>> lines;       ///< VTK_LINE cells
+  std::vector<Vec3d> velocity;                   ///< the "velocity" point data, or empty
+  double time = std::numeric_limits<double>::quiet_NaN();  ///< "TimeValue", NaN when absent
+};
+
+/// Reads an ASCII VTK XML UnstructuredGrid of one Piece: the Points array, the Cells arrays
+/// (connectivity, offsets, types; only VTK_TETRA 10, VTK_TRIANGLE 5 and VTK_LINE 3 cells),
+/// and, when present, the "velocity" point data and the "TimeValue" field; other arrays are
+/// skipped. InvalidInput "<name>:<line>: <what was expected>" for anything else (binary or
+/// appended data, a count that does not match, an index out of range, a non-finite value).
+VtuFrame parse_vtu_cells(std::string_view text, std::string_view name = "vtu");
+
+/// Reads the file (regular files up to max_mesh_file_bytes, vbd/io/input_file.hpp) and
+/// parses it as parse_vtu_cells does, naming the path in errors.
+VtuFrame read_vtu_cells(const std::filesystem::path& path);
 
 }  // namespace vbd::io
