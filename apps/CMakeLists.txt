@@ -85,24 +85,27 @@ endif()
   vbd_app_test(vbd_app.unknown_scene RC 2 ARGS run nosuchscene
                REGEX "unknown scene 'nosuchscene'")
   vbd_app_test(vbd_app.bad_number RC 2 ARGS run beam --frames abc
-               REGEX "--frames expects an integer")
+               REGEX "--frames: Value abc not in range 1 to 10000000")
   vbd_app_test(vbd_app.help RC 0 ARGS run --help REGEX "cube_drop")
-  # The command-line grammar (CLI11, apps/cli.cpp) with the app's own messages.
+  # The command line (CLI11, apps/cli/) with the project's messages where CLI11 has none.
   vbd_app_test(vbd_app.equals_form RC 0 ARGS run beam --frames=2 --quiet
                REGEX "steps: +2 \\(2 frames x")
   vbd_app_test(vbd_app.unknown_option_suggestion RC 2 ARGS run beam --framez 3
                REGEX "unknown option '--framez' \\(did you mean '--frames'\\?\\)")
+  vbd_app_test(vbd_app.help_wins RC 0 ARGS run beam --frames abc --help REGEX "usage: vbd run")
+  vbd_app_test(vbd_app.unknown_command RC 2 ARGS rnu
+               REGEX "unknown command 'rnu' \\(did you mean 'run'\\?\\)")
   vbd_app_test(vbd_app.missing_value RC 2 ARGS run beam --frames
-               REGEX "--frames is missing its value N: frames to simulate")
+               REGEX "--frames: 1 required N:INT in \\[1 - 10000000\\] missing")
   vbd_app_test(vbd_app.flag_takes_no_value RC 2 ARGS run beam --quiet=1
-               REGEX "--quiet takes no value")
+               REGEX "quiet was given a disallowed flag override")
   vbd_app_test(vbd_app.second_scene RC 2 ARGS run beam chain
                REGEX "unexpected argument 'chain' \\(the scene is already 'beam'\\)")
   vbd_app_test(vbd_app.render_negative_value RC 2 ARGS render x.obj --floor -1e13
-               REGEX "--floor expects a number in")
+               REGEX "--floor: expected a number in \\[-1e\\+12, 1e\\+12\\], got '-1e13'")
   # --backend: the device backend where it is linked (the OpenMP system's without CUDA).
   vbd_app_test(vbd_app.bad_backend RC 2 ARGS run beam --backend gpu
-               REGEX "--backend expects 'cpu', 'cuda' or 'omp', got 'gpu'")
+               REGEX "--backend: gpu not in {cpu,cuda,omp}")
   if(TARGET vbd_cuda_omp AND NOT TARGET vbd_cuda)
     vbd_app_test(vbd_app.run_beam_backend_omp RC 0 ARGS run beam --frames 3 --quiet --backend omp
                  REGEX "solver: +20 iterations, double, [0-9]+ threads?, backend omp")
@@ -169,7 +172,7 @@ endif()
   vbd_app_test(vbd_app.render_missing_file RC 1 ARGS render ${render_dir}/nosuchframe.obj
                REGEX "nosuchframe.obj: no such file")
   vbd_app_test(vbd_app.render_bad_option RC 2 ARGS render x.obj --width abc
-               REGEX "--width expects an integer")
+               REGEX "--width: Value abc not in range 16 to 8192")
   vbd_app_test(vbd_app.render_every_needs_out RC 2 ARGS run beam --render-every 2
                REGEX "--render-every needs --out")
   set(vtu_dir ${CMAKE_CURRENT_BINARY_DIR}/smoke_vtu_frames)

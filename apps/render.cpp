@@ -34,18 +34,6 @@ Vec3d unit(const Vec3d& v) {
   return n > 0 ? (1.0 / n) * v : v;
 }
 
-// ---- option values -------------------------------------------------------------------------
-
-bool parse_double(std::string_view s, double& v) {
-  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
-  return r.ec == std::errc() && r.ptr == s.data() + s.size() && std::isfinite(v);
-}
-
-bool parse_long(std::string_view s, long long& v) {
-  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
-  return r.ec == std::errc() && r.ptr == s.data() + s.size();
-}
-
 // ---- rasterizer -----------------------------------------------------------------------------
 
 struct Frame {
@@ -257,22 +245,6 @@ void fit(const std::vector<Vec3d>& pts, const Vec3d& center, const Vec3d& back, 
   shift_y = lo_y < hi_y ? 0.5 * (lo_y + hi_y) * dist : 0.0;
 }
 
-int parse_int_arg(std::string_view opt, std::string_view s, int lo, int hi) {
-  long long v = 0;
-  if (!parse_long(s, v) || v < lo || v > hi)
-    throw UsageError(std::string(opt) + " expects an integer in [" + std::to_string(lo) + ", " +
-                      std::to_string(hi) + "], got " + quote(s));
-  return int(v);
-}
-
-double parse_real_arg(std::string_view opt, std::string_view s, double lo, double hi) {
-  double v = 0;
-  if (!parse_double(s, v) || v < lo || v > hi)
-    throw UsageError(std::string(opt) + " expects a number in [" + std::to_string(lo) + ", " +
-                      std::to_string(hi) + "], got " + quote(s));
-  return v;
-}
-
 bool is_frame_file(const std::filesystem::path& p, std::string_view stem_prefix) {
   const std::string name = p.filename().string();
   const std::string ext = p.extension().string();
@@ -396,87 +368,51 @@ io::RgbImage render_image(std::span<const RenderMesh* const> meshes, const Camer
   return img;
 }
 
-void print_render_usage(std::FILE* f) {
-  std::fprintf(f,
-               "Usage:\n"
-               "  vbd render FRAME.obj|FRAME.ply|FRAME.vtu [-o OUT.png] [options]\n"
-               "      one picture (default OUT: the frame's name with .png); for a frame_* file,\n"
-               "      the collider_* files next to it are drawn too\n"
-               "  vbd render DIR [--every N] [-o OUTDIR] [options]\n"
-               "      every N-th DIR/frame_*.obj|ply|vtu to OUTDIR/frame_*.png (default OUTDIR: DIR),\n"
-               "      with one camera for all; DIR/collider_*.obj|ply are drawn in each\n\n"
-               "Options:\n"
-               "  -o, --out PATH      output file (one frame) or directory (DIR)\n"
-               "  --every N           render frames 0, N, 2N, ... of DIR (default 1)\n"
-               "  --width W           picture width in pixels (default 640)\n"
-               "  --height H          picture height in pixels (default 480)\n"
-               "  --view X,Y,Z        direction from the scene to the camera, y up (default 0.9,0.55,1.5)\n"
-               "  --fov DEG           vertical field of view (default 30)\n"
-               "  --floor Y           floor height (default: the lowest vertex)\n"
-               "  --no-floor          no floor and no shadows\n"
-               "  --samples S         supersampling per axis, 1..8 (default 3)\n"
-               "  --no-colliders      do not draw the collider_* files next to the frames\n");
+void add_render_options(CLI::App& cmd, RenderCommand& c) {
+  RenderOptions& o = c.options;
+  cmd.footer(
+      "Usage:\n"
+      "  vbd render FRAME.obj|FRAME.ply|FRAME.vtu [-o OUT.png] [options]\n"
+      "      one picture (default OUT: the frame's name with .png); for a frame_* file,\n"
+      "      the collider_* files next to it are drawn too\n"
+      "  vbd render DIR [--every N] [-o OUTDIR] [options]\n"
+      "      every N-th DIR/frame_*.obj|ply|vtu to OUTDIR/frame_*.png (default OUTDIR: DIR),\n"
+      "      with one camera for all; DIR/collider_*.obj|ply are drawn in each");
+  cmd.add_option("input", c.input, "a frame file (.obj, .ply, .vtu) or a run directory")
+      ->type_name("FRAME|DIR")->required();
+  cmd.add_option("-o,--out", c.out, "output file (one frame) or directory (DIR)")->type_name("PATH");
+  cmd.add_option("--every", c.every, "render frames 0, N, 2N, ... of DIR (default 1)")
+      ->type_name("N")->check(CLI::Range(1, 1'000'000));
+  cmd.add_option("--width", o.width, "picture width in pixels (default 640)")
+      ->type_name("W")->check(CLI::Range(16, 8192));
+  cmd.add_option("--height", o.height, "picture height in pixels (default 480)")
+      ->type_name("H")->check(CLI::Range(16, 8192));
+  cmd.add_option_function<std::vector<double>>(
+         "--view", [&o](const std::vector<double>& d) { o.view = Vec3d{{d[0], d[1], d[2]}}; },
+         "direction from the scene to the camera, y up (default 0.9,0.55,1.5)")
+      ->type_name("X,Y,Z")->expected(3)->delimiter(',')->check(number_in());
+  cmd.add_option("--fov", o.fov_deg, "vertical field of view in degrees (default 30)")
+      ->type_name("DEG")->check(number_in(1, false, 170, false));
+  cmd.add_option_function<double>("--floor", [&o](const double& y) { o.floor_y = y; },
+                                  "floor height (default: the lowest vertex)")
+      ->type_name("Y")->check(number_in(-1e12, false, 1e12, false));
+  cmd.add_flag_callback("--no-floor", [&o] { o.floor = false; }, "no floor and no shadows")
+      ->disable_flag_override();
+  cmd.add_option("--samples", o.supersample, "supersampling per axis (default 3)")
+      ->type_name("S")->check(CLI::Range(1, 8));
+  cmd.add_flag_callback("--no-colliders", [&c] { c.colliders_too = false; },
+                        "do not draw the collider_* files next to the frames")
+      ->disable_flag_override();
 }
 
-// The options of print_render_usage (parse_args reads them; --help is handled first).
-constexpr OptionInfo RENDER_OPTIONS[] = {
-    {"--out", "PATH", "output file (one frame) or directory (DIR)", "-o"},
-    {"--every", "N", "render frames 0, N, 2N, ... of DIR"},
-    {"--width", "W", "picture width in pixels"},
-    {"--height", "H", "picture height in pixels"},
-    {"--view", "X,Y,Z", "direction from the scene to the camera, y up"},
-    {"--fov", "DEG", "vertical field of view"},
-    {"--floor", "Y", "floor height"},
-    {"--no-floor", "", "no floor and no shadows"},
-    {"--samples", "S", "supersampling per axis, 1..8"},
-    {"--no-colliders", "", "do not draw the collider_* files next to the frames"},
-    {"--help", "", "show this help"},
-};
-
-int render_command(std::span<char*> args) {
-  RenderOptions o;
-  std::string input, out;
-  int every = 1;
-  bool colliders_too = true;
-  try {
-    for (std::size_t i = 0; i < args.size(); ++i) {
-      std::string_view a = args[i];
-      if (a == "--help" || a == "-h") {
-        print_render_usage(stdout);
-        return 0;
-      }
-    }
-    const ParsedArgs parsed = parse_args(args, RENDER_OPTIONS);
-    if (parsed.positionals.size() > 1)
-      throw UsageError("unexpected argument " + quote(parsed.positionals[1]));
-    if (!parsed.positionals.empty()) input = parsed.positionals[0];
-    for (const auto& [name, value_text] : parsed.options) {
-      const std::string_view value = value_text;
-      if (name == "--out") out = std::string(value);
-      else if (name == "--every") every = parse_int_arg(name, value, 1, 1'000'000);
-      else if (name == "--width") o.width = parse_int_arg(name, value, 16, 8192);
-      else if (name == "--height") o.height = parse_int_arg(name, value, 16, 8192);
-      else if (name == "--fov") o.fov_deg = parse_real_arg(name, value, 1, 170);
-      else if (name == "--floor") o.floor_y = parse_real_arg(name, value, -1e12, 1e12);
-      else if (name == "--no-floor") o.floor = false;
-      else if (name == "--no-colliders") colliders_too = false;
-      else if (name == "--samples") o.supersample = parse_int_arg(name, value, 1, 8);
-      else if (name == "--view") {
-        Vec3d d;
-        std::size_t at = 0;
-        for (int k = 0; k < 3; ++k) {
-          const std::size_t comma = k < 2 ? value.find(',', at) : value.size();
-          if (comma == std::string_view::npos || !parse_double(value.substr(at, comma - at), d[k]))
-            throw UsageError("--view expects three numbers X,Y,Z, got " + quote(value));
-          at = comma + 1;
-        }
-        if (norm(d) == 0) throw UsageError("--view must not be 0,0,0");
-        o.view = d;
-      }
-    }
-    if (input.empty()) throw UsageError("render needs a frame file or a run directory");
-  } catch (const UsageError& e) {
-    std::fprintf(stderr, "vbd: error: %s\nRun 'vbd render --help' for the options.\n", printable(e.what()).c_str());
+int render_command(const RenderCommand& c) {
+  const RenderOptions& o = c.options;
+  const std::string& input = c.input;
+  const std::string& out = c.out;
+  const int every = c.every;
+  const bool colliders_too = c.colliders_too;
+  if (norm(o.view) == 0) {  // a direction: CLI11 has no check of the three together
+    std::fprintf(stderr, "vbd: error: --view must not be 0,0,0\nRun 'vbd render --help' for the options.\n");
     return 2;
   }
 

@@ -23,6 +23,10 @@
 #include "vbd/mesh/mesh.hpp"
 #include "vbd_png/png.hpp"
 
+namespace CLI {
+class App;
+}
+
 namespace vbd::app {
 
 struct RenderOptions {
@@ -63,10 +67,20 @@ Camera frame_camera(std::span<const RenderMesh* const> meshes, const RenderOptio
 io::RgbImage render_image(std::span<const RenderMesh* const> meshes, const Camera& camera,
                           const RenderOptions& options);
 
-// `vbd render ARGS...` (the arguments after "render"); returns the exit code. Errors are
-// reported on stderr.
-int render_command(std::span<char*> args);
-void print_render_usage(std::FILE* f);
+// What `vbd render` draws, and how.
+struct RenderCommand {
+  RenderOptions options;
+  std::string input;  // a frame file or a run directory
+  std::string out;    // -o: the picture, or the pictures' directory; empty: next to the input
+  int every = 1;      // every N-th frame of a directory
+  bool colliders_too = true;
+};
+
+// Declares `vbd render`'s positional and options on `cmd` (CLI11), bound to `c`.
+void add_render_options(CLI::App& cmd, RenderCommand& c);
+
+// Draws what `c` names; returns the exit code. Errors are reported on stderr.
+int render_command(const RenderCommand& c);
 
 // Pictures written while `vbd run` simulates (--render-every): the camera is framed on the
 // first state (with the floor plane, if the scene has one) and kept for the whole run.

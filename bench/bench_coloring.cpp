@@ -34,12 +34,15 @@ std::vector<Index> make_tet_grid(Index n) {
   return tets;
 }
 
-constexpr const char* USAGE = "usage: bench_coloring [max_vertices]   (default 1100000)\n";
-
-long parse(vbd::bench::Args& a) {
+long parse(int argc, char** argv) {
   long max_vertices = 1100000;
-  if (a.next()) max_vertices = vbd::bench::parse_integer<long>("max_vertices", a.flag(), 1);
-  if (a.next()) a.unknown();  // "unexpected argument" for a second positional
+  CLI::App app{"Colors the vertex graph of structured tet grids of about 10K, 100K and 1M "
+               "vertices, one CSV line per grid.",
+               "bench_coloring"};
+  vbd::app::set_help(app);
+  app.add_option("max_vertices", max_vertices, "the largest grid's vertices (default 1100000)")
+      ->check(vbd::app::at_least(1));
+  vbd::bench::parse_or_exit(app, argc, argv);
   return max_vertices;
 }
 
@@ -49,7 +52,7 @@ using Clock = vbd::bench::WallClock;
 }  // namespace
 
 int main(int argc, char** argv) {
-  const long max_vertices = vbd::bench::parse_or_exit(argc, argv, USAGE, {}, parse);
+  const long max_vertices = parse(argc, argv);
   std::printf("vertices,edges,colors,balance_ratio,graph_build_seconds,coloring_seconds\n");
   // 22^3 = 10648, 47^3 = 103823, 100^3 = 1000000 vertices
   for (const Index n : {21, 46, 99}) {

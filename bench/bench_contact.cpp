@@ -82,32 +82,29 @@ struct Options {
   std::string csv = "bench/results/contact_shares.csv";
 };
 
-// The options parse() reads (a value follows each but the flags).
-constexpr bench::Option OPTIONS[] = {
-    {"--cases"}, {"--steps"}, {"--warmup"}, {"--iterations"}, {"--ccd-interval"}, {"--threads"},
-    {"--csv"}};
-
-constexpr const char* USAGE =
-    "usage: bench_contact [--cases cloth64,cloth256,cubes] [--steps 24,3,30]\n"
-    "         [--warmup 1] [--iterations 10] [--ccd-interval 5] [--threads 1]\n"
-    "         [--csv bench/results/contact_shares.csv]   (--csv \"\": no file)\n";
-
-Options parse(bench::Args& a) {
+Options parse(int argc, char** argv) {
   Options o;
-  while (a.next()) {
-    if (a.is("--cases")) o.cases = a.names({"cloth64", "cloth256", "cubes"});
-    else if (a.is("--steps")) o.steps = a.integers(0);
-    else if (a.is("--warmup")) o.warmup = a.integer(0);
-    else if (a.is("--iterations")) o.iterations = a.integer(1);
-    else if (a.is("--ccd-interval")) o.ccd_interval = a.integer(0);
-    else if (a.is("--threads")) o.threads = a.integer(1);
-    else if (a.is("--csv")) o.csv = a.value();
-    else a.unknown();
-  }
-  if (o.steps.size() != o.cases.size())
-    throw bench::UsageError("--steps: expected one count per case (" +
-                            std::to_string(o.cases.size()) + " in --cases), got " +
-                            std::to_string(o.steps.size()));
+  CLI::App app{"Shares of a step with mesh contacts: broad phase, narrow phase, contact response "
+               "and the rest of the solver.",
+               "bench_contact"};
+  app::set_help(app);
+  app.add_option("--cases", o.cases, "cases (default cloth64,cloth256,cubes)")
+      ->delimiter(',')->check(CLI::IsMember({"cloth64", "cloth256", "cubes"}));
+  app.add_option("--steps", o.steps, "timed steps, one count per case (default 24,3,30)")
+      ->delimiter(',')->check(app::at_least(0));
+  app.add_option("--warmup", o.warmup, "untimed steps first (default 1)")->check(app::at_least(0));
+  app.add_option("--iterations", o.iterations, "sweeps per step (default 10)")->check(app::at_least(1));
+  app.add_option("--ccd-interval", o.ccd_interval, "sweeps between CCD passes (default 5)")
+      ->check(app::at_least(0));
+  app.add_option("--threads", o.threads, "threads (default 1)")->check(app::at_least(1));
+  app.add_option("--csv", o.csv, "the CSV file, \"\": none (default bench/results/contact_shares.csv)");
+  // One count per case: a check of two options together, which CLI11 has no validator for.
+  bench::parse_or_exit(app, argc, argv, [&o] {
+    if (o.steps.size() != o.cases.size())
+      throw bench::UsageError("--steps: expected one count per case (" +
+                              std::to_string(o.cases.size()) + " in --cases), got " +
+                              std::to_string(o.steps.size()));
+  });
   return o;
 }
 
@@ -326,7 +323,7 @@ CaseResult run_case(Case c, int steps, const Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Options o = bench::parse_or_exit(argc, argv, USAGE, OPTIONS, parse);
+  const Options o = parse(argc, argv);
   set_num_threads(o.threads);
   const std::string load_before = bench::load_average();
 

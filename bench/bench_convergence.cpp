@@ -40,42 +40,30 @@ struct Options {
   std::string csv = "bench/results/convergence.csv";
 };
 
-// The options parse() reads (a value follows each but the flags).
-constexpr bench::Option OPTIONS[] = {
-    {"--E"}, {"--nu"}, {"--cells"}, {"--size"}, {"--sweeps"}, {"--rhos"}, {"--warmup"},
-    {"--no-guard", false}, {"--csv"}};
-
-constexpr const char* USAGE =
-    "usage: bench_convergence [--E 1e5] [--nu 0.3] [--cells 20,5,5]\n"
-    "         [--size 1,0.25,0.25] [--sweeps 100] [--rhos 0.8,0.9,0.95] [--warmup 0]\n"
-    "         [--no-guard] [--csv PATH]\n";
-
-Options parse(bench::Args& a) {
+Options parse(int argc, char** argv) {
   Options o;
-  while (a.next()) {
-    if (a.is("--E")) o.youngs = a.number(true);
-    else if (a.is("--nu")) o.nu = a.number();
-    else if (a.is("--cells")) {
-      const auto v = a.integers(1, 3);
-      o.nx = v[0];
-      o.ny = v[1];
-      o.nz = v[2];
-    } else if (a.is("--size")) {
-      const auto v = a.numbers(3);
-      for (int d = 0; d < 3; ++d) {
-        if (!(v[d] > 0)) a.fail("expected 3 positive lengths sx,sy,sz");
-        o.size[d] = v[d];
-      }
-    } else if (a.is("--sweeps")) o.sweeps = a.integer(1);
-    else if (a.is("--rhos")) {
-      o.rhos = a.numbers();
-      for (double r : o.rhos)
-        if (!(r > 0 && r < 1)) a.fail("every rho must lie in (0, 1)");
-    } else if (a.is("--warmup")) o.warmup = a.integer(0);
-    else if (a.is("--no-guard")) o.guard = false;
-    else if (a.is("--csv")) o.csv = a.value();
-    else a.unknown();
-  }
+  CLI::App app{"Residual reduction per sweep, plain VBD vs Chebyshev-accelerated, on one implicit "
+               "Euler step of a clamped stable Neo-Hookean beam.",
+               "bench_convergence"};
+  app::set_help(app);
+  app.add_option("--E", o.youngs, "Young's modulus in Pa (default 1e5)")->check(app::positive_number());
+  app.add_option("--nu", o.nu, "Poisson ratio (default 0.3)")->check(app::number_in());
+  app.add_option_function<std::vector<int>>(
+         "--cells", [&o](const std::vector<int>& v) { o.nx = v[0], o.ny = v[1], o.nz = v[2]; },
+         "cells nx,ny,nz (default 20,5,5)")
+      ->type_name("NX,NY,NZ")->expected(3)->delimiter(',')->check(app::at_least(1));
+  app.add_option_function<std::vector<double>>(
+         "--size", [&o](const std::vector<double>& v) { o.size = Vec3d{{v[0], v[1], v[2]}}; },
+         "lengths sx,sy,sz in m (default 1,0.25,0.25)")
+      ->type_name("SX,SY,SZ")->expected(3)->delimiter(',')->check(app::positive_number());
+  app.add_option("--sweeps", o.sweeps, "sweeps (default 100)")->check(app::at_least(1));
+  app.add_option("--rhos", o.rhos, "Chebyshev spectral radii (default 0.8,0.9,0.95)")
+      ->delimiter(',')->check(app::number_in(0, true, 1, true));
+  app.add_option("--warmup", o.warmup, "untimed runs first (default 0)")->check(app::at_least(0));
+  app.add_flag_callback("--no-guard", [&o] { o.guard = false; }, "no initial-guess energy guard")
+      ->disable_flag_override();
+  app.add_option("--csv", o.csv, "the CSV file (default bench/results/convergence.csv)");
+  bench::parse_or_exit(app, argc, argv);
   return o;
 }
 
@@ -131,7 +119,7 @@ int sweeps_to(const std::vector<double>& rel, double tol) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Options o = bench::parse_or_exit(argc, argv, USAGE, OPTIONS, parse);
+  const Options o = parse(argc, argv);
   bench::CsvWriter out = bench::open_csv_or_exit(o.csv);
   std::vector<Run> runs;
   try {

@@ -51,30 +51,26 @@ struct Options {
   std::string csv = "bench/results/cuda.csv";
 };
 
-// The options parse() reads (a value follows each but the flags).
-constexpr bench::Option OPTIONS[] = {
-    {"--scenes"}, {"--scale"}, {"--steps"}, {"--warmup"}, {"--iterations"}, {"--reals"},
-    {"--cpu", false}, {"--csv"}};
-
-constexpr const char* USAGE =
-    "usage: bench_cuda [--scenes beams,ball,cloth] [--scale S] [--steps 5] [--warmup 2]\n"
-    "         [--iterations N] [--reals float,double] [--cpu] [--csv PATH]\n"
-    "  --scale: multiplies the scenes' cell counts (1: 94,864, 250,047, 66,049 vertices)\n"
-    "  --cpu: also time vbd::Solver on the same scene\n";
-
-Options parse(bench::Args& a) {
+Options parse(int argc, char** argv) {
   Options o;
-  while (a.next()) {
-    if (a.is("--scenes")) o.scenes = a.names({"beams", "ball", "cloth"});
-    else if (a.is("--scale")) o.scale = a.number(true);
-    else if (a.is("--steps")) o.steps = a.integer(1);
-    else if (a.is("--warmup")) o.warmup = a.integer(0);
-    else if (a.is("--iterations")) o.iterations = a.integer(1);
-    else if (a.is("--reals")) o.reals = a.names({"float", "double"});
-    else if (a.is("--cpu")) o.cpu = true;
-    else if (a.is("--csv")) o.csv = a.value();
-    else a.unknown();
-  }
+  CLI::App app{"The device backend: ms per step and us per vertex update on the paper's scene "
+               "classes, device memory per vertex and per element.",
+               "bench_cuda"};
+  app::set_help(app);
+  app.add_option("--scenes", o.scenes, "scenes (default beams,ball,cloth)")
+      ->delimiter(',')->check(CLI::IsMember({"beams", "ball", "cloth"}));
+  app.add_option("--scale", o.scale,
+                 "multiplies the scenes' cell counts (1: 94,864, 250,047, 66,049 vertices)")
+      ->type_name("S")->check(app::positive_number());
+  app.add_option("--steps", o.steps, "timed steps (default 5)")->check(app::at_least(1));
+  app.add_option("--warmup", o.warmup, "untimed steps first (default 2)")->check(app::at_least(0));
+  app.add_option("--iterations", o.iterations, "sweeps per step (default: the scene's)")
+      ->check(app::at_least(1));
+  app.add_option("--reals", o.reals, "precisions (default float)")
+      ->delimiter(',')->check(CLI::IsMember({"float", "double"}));
+  app.add_flag("--cpu", o.cpu, "also time vbd::Solver on the same scene")->disable_flag_override();
+  app.add_option("--csv", o.csv, "the CSV file (default bench/results/cuda.csv)");
+  bench::parse_or_exit(app, argc, argv);
   return o;
 }
 
@@ -159,7 +155,7 @@ double time_steps(SolverT& solver, double h, int warmup, int steps, bool& ok) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Options o = bench::parse_or_exit(argc, argv, USAGE, OPTIONS, parse);
+  const Options o = parse(argc, argv);
   if (!cuda::device_available()) {
     std::printf("bench_cuda: no device for the %s build (no GPU on this machine): nothing measured\n",
                 cuda::device_system());

@@ -84,44 +84,35 @@ struct Options {
   std::vector<double> rhos{0.9, 0.95, 0.99};
 };
 
-// The options parse() reads (a value follows each but the flags).
-constexpr bench::Option OPTIONS[] = {
-    {"--scenes"}, {"--quick", false}, {"--out"}, {"--threads"}, {"--reps"}, {"--max-sweeps"},
-    {"--newton-max"}, {"--rep-limit"}, {"--rhos"}};
-
-constexpr const char* USAGE =
-    "usage: bench_error_time [--scenes a,b,...] [--quick] [--out DIR] [--threads N]\n"
-    "         [--reps N] [--max-sweeps N] [--newton-max N] [--rhos 0.9,0.95,0.99]\n"
-    "         [--rep-limit SECONDS]\n"
-    "scenes: beam_sag beam_twist beam_stiff beam_fine ball_drop random_init cloth_drape\n"
-    "--quick: 1 rep, at most 32 sweeps and 6 Newton iterations, one rho\n";
-
-Options parse(bench::Args& a) {
+Options parse(int argc, char** argv) {
   Options o;
-  bool reps_set = false, sweeps_set = false, newton_set = false, rhos_set = false;
-  while (a.next()) {
-    if (a.is("--scenes")) o.scenes = a.names(ALL_SCENES);
-    else if (a.is("--quick")) o.quick = true;
-    else if (a.is("--out")) o.out = a.value();
-    else if (a.is("--threads")) o.threads = a.integer(1);
-    else if (a.is("--reps")) o.reps = a.integer(1), reps_set = true;
-    else if (a.is("--max-sweeps")) o.max_sweeps = a.integer(1), sweeps_set = true;
-    else if (a.is("--newton-max")) o.newton_max = a.integer(1), newton_set = true;
-    else if (a.is("--rep-limit")) {
-      o.rep_limit_s = a.number();
-      if (!(o.rep_limit_s >= 0)) a.fail("expected a non-negative number of seconds");
-    } else if (a.is("--rhos")) {
-      o.rhos = a.numbers();
-      for (double r : o.rhos)
-        if (!(r > 0 && r < 1)) a.fail("every rho must lie in (0, 1)");
-      rhos_set = true;
-    } else a.unknown();
-  }
-  if (o.quick) {
-    if (!reps_set) o.reps = 1;
-    if (!sweeps_set) o.max_sweeps = 32;
-    if (!newton_set) o.newton_max = 6;
-    if (!rhos_set) o.rhos = {0.95};
+  CLI::App app{"Run time against error for one implicit Euler step: VBD configurations and the "
+               "reference methods, per scene; a CSV and a log-log PNG.",
+               "bench_error_time"};
+  app::set_help(app);
+  app.add_option("--scenes", o.scenes, "scenes (default: all)")
+      ->delimiter(',')
+      ->check(CLI::IsMember(std::vector<std::string>(std::begin(ALL_SCENES), std::end(ALL_SCENES))));
+  app.add_flag("--quick", o.quick, "1 rep, at most 32 sweeps and 6 Newton iterations, one rho")
+      ->disable_flag_override();
+  app.add_option("--out", o.out, "output directory")->type_name("DIR");
+  app.add_option("--threads", o.threads, "threads")->check(app::at_least(1));
+  CLI::Option* reps = app.add_option("--reps", o.reps, "repetitions (default 3)")->check(app::at_least(1));
+  CLI::Option* sweeps = app.add_option("--max-sweeps", o.max_sweeps, "most sweeps (default 1024)")
+                            ->check(app::at_least(1));
+  CLI::Option* newton = app.add_option("--newton-max", o.newton_max, "most Newton iterations (default 64)")
+                            ->check(app::at_least(1));
+  app.add_option("--rep-limit", o.rep_limit_s,
+                 "no further repetition after one that took longer, in seconds (default 1)")
+      ->type_name("SECONDS")->check(app::number_in(0, false, std::numeric_limits<double>::infinity(), true));
+  CLI::Option* rhos = app.add_option("--rhos", o.rhos, "Chebyshev spectral radii (default 0.9,0.95,0.99)")
+                          ->delimiter(',')->check(app::number_in(0, true, 1, true));
+  bench::parse_or_exit(app, argc, argv);
+  if (o.quick) {  // --quick sets what was not given
+    if (reps->count() == 0) o.reps = 1;
+    if (sweeps->count() == 0) o.max_sweeps = 32;
+    if (newton->count() == 0) o.newton_max = 6;
+    if (rhos->count() == 0) o.rhos = {0.95};
   }
   if (o.scenes.empty()) o.scenes.assign(std::begin(ALL_SCENES), std::end(ALL_SCENES));
   return o;
@@ -630,7 +621,7 @@ const Point* first_below(const Curve& c, double tol) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Options o = bench::parse_or_exit(argc, argv, USAGE, OPTIONS, parse);
+  const Options o = parse(argc, argv);
   set_num_threads(o.threads);
   const std::string cmd = bench::command_line(argc, argv);
   try {

@@ -21,14 +21,6 @@ using namespace vbd::bench;
 
 namespace {
 
-// The options parse() reads (a value follows each but the flags).
-constexpr Option OPTIONS[] = {
-    {"--sweeps"}, {"--nu"}, {"--coarse"}, {"--seconds"}, {"--csv"}};
-
-const char* kUsage =
-    "usage: bench_incompressible [--sweeps 20,100,500] [--nu 0.3,0.495,0.499,0.4995,0.4999,"
-    "0.49995,0.49999,0.4999999] [--coarse 0,1] [--seconds 10] [--csv PATH]\n";
-
 struct Options {
   std::vector<int> sweeps{20, 100, 500};
   std::vector<double> nu{0.3, 0.495, 0.499, 0.4995, 0.4999, 0.49995, 0.49999, 0.4999999};
@@ -55,29 +47,20 @@ double sag(std::span<const Vec3d> x) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Options o = parse_or_exit(argc, argv, kUsage, OPTIONS, [](Args& a) {
-    Options o;
-    while (a.next()) {
-      if (a.is("--sweeps")) {
-        o.sweeps = a.integers(1);
-      } else if (a.is("--nu")) {
-        o.nu = a.numbers();
-        for (double v : o.nu)
-          if (!(v >= 0.0 && v < 0.5)) a.fail("expected Poisson ratios in [0, 0.5)");
-      } else if (a.is("--coarse")) {
-        o.coarse = a.integers(0);
-        for (int v : o.coarse)
-          if (v > 1) a.fail("expected 0 (off) or 1 (on)");
-      } else if (a.is("--seconds")) {
-        o.seconds = a.number(true);
-      } else if (a.is("--csv")) {
-        o.csv = a.value();
-      } else {
-        a.unknown();
-      }
-    }
-    return o;
-  });
+  Options o;
+  CLI::App app{"Nearly incompressible tets at a fixed number of sweeps: a clamped beam settling "
+               "against its converged static sag.",
+               "bench_incompressible"};
+  app::set_help(app);
+  app.add_option("--sweeps", o.sweeps, "sweeps per step (default 20,100,500)")
+      ->delimiter(',')->check(app::at_least(1));
+  app.add_option("--nu", o.nu, "Poisson ratios (default 0.3,0.495,...,0.4999999)")
+      ->delimiter(',')->check(app::number_in(0, false, 0.5, true));
+  app.add_option("--coarse", o.coarse, "two-level correction: 0 (off), 1 (on) (default 0,1)")
+      ->delimiter(',')->check(CLI::Range(0, 1));
+  app.add_option("--seconds", o.seconds, "simulated seconds (default 10)")->check(app::positive_number());
+  app.add_option("--csv", o.csv, "the CSV file (default: none)");
+  parse_or_exit(app, argc, argv);
   CsvWriter csv = open_csv_or_exit(o.csv);
   csv.header("clamped beam settling at fixed sweeps against its converged static sag",
              command_line(argc, argv));

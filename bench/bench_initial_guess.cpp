@@ -41,33 +41,30 @@ struct Options {
   std::string csv = "bench/results/initial_guess.csv";
 };
 
-// The options parse() reads (a value follows each but the flags).
-constexpr bench::Option OPTIONS[] = {
-    {"--size"}, {"--sweeps"}, {"--reps"}, {"--warmup"}, {"--threads"}, {"--clock"}, {"--csv"}};
-
-constexpr const char* USAGE =
-    "usage: bench_initial_guess [--size 10000] [--sweeps 1,20] [--reps 15] [--warmup 3]\n"
-    "         [--threads 1] [--clock cpu|wall] [--csv PATH]\n";
-
-Options parse(bench::Args& a) {
+Options parse(int argc, char** argv) {
   Options o;
-  while (a.next()) {
-    if (a.is("--size")) o.size = a.integer<long>(8);
-    else if (a.is("--sweeps")) o.sweeps = a.integers(1);
-    else if (a.is("--reps")) o.reps = a.integer(1);
-    else if (a.is("--warmup")) o.warmup = a.integer(0);
-    else if (a.is("--threads")) o.threads = a.integer(1);
-    else if (a.is("--clock")) o.cpu_clock = a.choice({"wall", "cpu"}) == "cpu";
-    else if (a.is("--csv")) o.csv = a.value();
-    else a.unknown();
-  }
+  CLI::App app{"Cost of the energy guard on the adaptive initial guess per step: begin_step with "
+               "the guard on and off.",
+               "bench_initial_guess"};
+  app::set_help(app);
+  app.add_option("--size", o.size, "tet box vertices (default 10000)")->check(app::at_least(8));
+  app.add_option("--sweeps", o.sweeps, "sweeps per step (default 1,20)")
+      ->delimiter(',')->check(app::at_least(1));
+  app.add_option("--reps", o.reps, "timed repetitions (default 15)")->check(app::at_least(1));
+  app.add_option("--warmup", o.warmup, "untimed repetitions first (default 3)")->check(app::at_least(0));
+  app.add_option("--threads", o.threads, "threads (default 1)")->check(app::at_least(1));
+  app.add_option_function<std::string>("--clock", [&o](const std::string& c) { o.cpu_clock = c == "cpu"; },
+                                       "cpu (process CPU time) or wall (default cpu)")
+      ->check(CLI::IsMember({"wall", "cpu"}));
+  app.add_option("--csv", o.csv, "the CSV file");
+  bench::parse_or_exit(app, argc, argv);
   return o;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Options o = bench::parse_or_exit(argc, argv, USAGE, OPTIONS, parse);
+  const Options o = parse(argc, argv);
   bench::CsvWriter out = bench::open_csv_or_exit(o.csv);
   const bench::ClockKind clock = o.cpu_clock ? bench::ClockKind::cpu : bench::ClockKind::wall;
   const int saved_threads = max_threads();

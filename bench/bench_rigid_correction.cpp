@@ -16,13 +16,6 @@ using namespace vbd::bench;
 
 namespace {
 
-// The options parse() reads (a value follows each but the flags).
-constexpr Option OPTIONS[] = {
-    {"--cells"}, {"--reps"}, {"--clock"}, {"--csv"}};
-
-const char* kUsage =
-    "usage: bench_rigid_correction [--cells 8,21] [--reps 5] [--clock cpu|wall] [--csv PATH]\n";
-
 struct Options {
   std::vector<int> cells{8, 21};
   int reps = 5;
@@ -33,24 +26,20 @@ struct Options {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Options o = parse_or_exit(argc, argv, kUsage, OPTIONS, [](Args& a) {
-    Options o;
-    while (a.next()) {
-      if (a.is("--cells")) {
-        o.cells.clear();
-        for (const auto& s : split_list(a.value())) o.cells.push_back(parse_integer<int>("--cells", s, 1));
-      } else if (a.is("--reps")) {
-        o.reps = a.integer(1);
-      } else if (a.is("--clock")) {
-        o.clock = a.choice({"cpu", "wall"}) == "cpu" ? ClockKind::cpu : ClockKind::wall;
-      } else if (a.is("--csv")) {
-        o.csv = a.value();
-      } else {
-        a.unknown();
-      }
-    }
-    return o;
-  });
+  Options o;
+  CLI::App app{"Cost of the rigid-mode correction per step: a free tet box, with and without a "
+               "ground plane with friction.",
+               "bench_rigid_correction"};
+  app::set_help(app);
+  app.add_option("--cells", o.cells, "cells per side of the box (default 8,21)")
+      ->delimiter(',')->check(app::at_least(1));
+  app.add_option("--reps", o.reps, "timed repetitions (default 5)")->check(app::at_least(1));
+  app.add_option_function<std::string>(
+         "--clock", [&o](const std::string& c) { o.clock = c == "cpu" ? ClockKind::cpu : ClockKind::wall; },
+         "cpu (process CPU time) or wall (default cpu)")
+      ->check(CLI::IsMember({"cpu", "wall"}));
+  app.add_option("--csv", o.csv, "the CSV file (default: none)");
+  parse_or_exit(app, argc, argv);
   set_num_threads(1);
   CsvWriter csv = open_csv_or_exit(o.csv);
   csv.header("rigid-mode correction cost, free SNH box, 20 sweeps, h = 1/60, 1 thread, load " +

@@ -63,30 +63,25 @@ struct Options {
   std::string csv = "bench/results/skip_pairs.csv";
 };
 
-// The options parse() reads (a value follows each but the flags).
-constexpr bench::Option OPTIONS[] = {
-    {"--reps"}, {"--sweeps"}, {"--size"}, {"--cloth"}, {"--threads"}, {"--tolerance"}, {"--csv"},
-    {"--clock"}, {"--pairs"}};
-
-constexpr const char* USAGE =
-    "usage: bench_skip [--reps 21] [--sweeps 20] [--size 1000] [--cloth 48]\n"
-    "         [--threads 1] [--tolerance 0.03] [--clock cpu|wall] [--pairs a,b]\n"
-    "         [--csv PATH]\n";
-
-Options parse(bench::Args& a) {
+Options parse(int argc, char** argv) {
   Options o;
-  while (a.next()) {
-    if (a.is("--reps")) o.reps = a.integer(1);
-    else if (a.is("--sweeps")) o.sweeps = a.integer(1);
-    else if (a.is("--size")) o.size = a.integer<long>(8);
-    else if (a.is("--cloth")) o.cloth = a.integer(2);
-    else if (a.is("--threads")) o.threads = a.integer(1);
-    else if (a.is("--tolerance")) o.tolerance = a.number();
-    else if (a.is("--csv")) o.csv = a.value();
-    else if (a.is("--clock")) o.cpu_clock = a.choice({"cpu", "wall"}) == "cpu";
-    else if (a.is("--pairs")) o.only = a.names();
-    else a.unknown();
-  }
+  CLI::App app{"Pairs of configurations that must cost the same (the solver skips what the scene "
+               "does not need): time per sweep of each.",
+               "bench_skip"};
+  app::set_help(app);
+  app.add_option("--reps", o.reps, "timed repetitions (default 21)")->check(app::at_least(1));
+  app.add_option("--sweeps", o.sweeps, "sweeps per repetition (default 20)")->check(app::at_least(1));
+  app.add_option("--size", o.size, "tet box vertices (default 1000)")->check(app::at_least(8));
+  app.add_option("--cloth", o.cloth, "cloth quads per side (default 48)")->check(app::at_least(2));
+  app.add_option("--threads", o.threads, "threads (default 1)")->check(app::at_least(1));
+  app.add_option("--tolerance", o.tolerance, "relative difference a pair may show (default 0.03)")
+      ->check(app::number_in());
+  app.add_option("--csv", o.csv, "the CSV file (default bench/results/skip_pairs.csv)");
+  app.add_option_function<std::string>("--clock", [&o](const std::string& c) { o.cpu_clock = c == "cpu"; },
+                                       "cpu (process CPU time) or wall (default cpu)")
+      ->check(CLI::IsMember({"cpu", "wall"}));
+  app.add_option("--pairs", o.only, "run only these pairs (default: all)")->delimiter(',');
+  bench::parse_or_exit(app, argc, argv);
   return o;
 }
 
@@ -370,7 +365,7 @@ Row library_pair(const Options& o, const std::string& pair, const std::string& f
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Options o = bench::parse_or_exit(argc, argv, USAGE, OPTIONS, parse);
+  const Options o = parse(argc, argv);
   bench::CsvWriter out = bench::open_csv_or_exit(o.csv);
   set_num_threads(o.threads);
   g_clock = o.cpu_clock ? bench::ClockKind::cpu : bench::ClockKind::wall;

@@ -53,35 +53,33 @@ struct Options {
   double damping = 0.0;       // Rayleigh k_d of every element, seconds
 };
 
-// The options parse() reads (a value follows each but the flags).
-constexpr bench::Option OPTIONS[] = {
-    {"--sizes"}, {"--reals"}, {"--threads"}, {"--reps"}, {"--sweeps"}, {"--warmup"}, {"--E"},
-    {"--clock"}, {"--csv"}, {"--scene"}, {"--damping"}};
-
-constexpr const char* USAGE =
-    "usage: bench_vertex_update [--sizes 10000,100000] [--reals float,double]\n"
-    "         [--threads 1,2] [--reps 7] [--sweeps 10] [--warmup 3] [--E 1e5]\n"
-    "         [--clock wall|cpu] [--csv PATH] [--scene box|cloth] [--damping K_D]\n"
-    "  --damping: Rayleigh k_d in seconds (default 0) of every element\n"
-    "  --scene cloth: --sizes are quads per side (e.g. 64,256) of a 1 m StVK cloth\n"
-    "  with dihedral bending, pinned at two corners\n";
-
-Options parse(bench::Args& a) {
+Options parse(int argc, char** argv) {
   Options o;
-  while (a.next()) {
-    if (a.is("--sizes")) o.sizes = a.integers<long>(1);
-    else if (a.is("--reals")) o.reals = a.names({"float", "double"});
-    else if (a.is("--threads")) o.threads = a.integers(1);
-    else if (a.is("--reps")) o.reps = a.integer(1);
-    else if (a.is("--sweeps")) o.sweeps = a.integer(1);
-    else if (a.is("--warmup")) o.warmup = a.integer(0);
-    else if (a.is("--E")) o.youngs = a.number(true);
-    else if (a.is("--clock")) o.cpu_clock = a.choice({"wall", "cpu"}) == "cpu";
-    else if (a.is("--csv")) o.csv = a.value();
-    else if (a.is("--scene")) o.scene = a.choice({"box", "cloth"});
-    else if (a.is("--damping")) o.damping = a.number(false);
-    else a.unknown();
-  }
+  CLI::App app{"Time of the vertex update (docs/method.md 5) per vertex, for model sizes, "
+               "precisions and thread counts.",
+               "bench_vertex_update"};
+  app::set_help(app);
+  app.add_option("--sizes", o.sizes, "model sizes: vertices of the box, or quads per side of the cloth (default 10000,100000)")
+      ->delimiter(',')->check(app::at_least(1));
+  app.add_option("--reals", o.reals, "precisions (default float,double)")
+      ->delimiter(',')->check(CLI::IsMember({"float", "double"}));
+  app.add_option("--threads", o.threads, "thread counts (default 1,2)")
+      ->delimiter(',')->check(app::at_least(1));
+  app.add_option("--reps", o.reps, "timed repetitions (default 7)")->check(app::at_least(1));
+  app.add_option("--sweeps", o.sweeps, "sweeps per repetition (default 10)")->check(app::at_least(1));
+  app.add_option("--warmup", o.warmup, "untimed repetitions first (default 3)")->check(app::at_least(0));
+  app.add_option("--E", o.youngs, "Young's modulus in Pa (default 1e5)")->check(app::positive_number());
+  app.add_option_function<std::string>("--clock", [&o](const std::string& c) { o.cpu_clock = c == "cpu"; },
+                                       "wall or cpu (process CPU time) (default wall)")
+      ->check(CLI::IsMember({"wall", "cpu"}));
+  app.add_option("--csv", o.csv, "the CSV file (default bench/results/vertex_update.csv)");
+  app.add_option("--scene", o.scene,
+                 "box: an SNH tet box; cloth: a 1 m StVK cloth with dihedral bending, pinned at two "
+                 "corners (default box)")
+      ->check(CLI::IsMember({"box", "cloth"}));
+  app.add_option("--damping", o.damping, "Rayleigh k_d in seconds of every element (default 0)")
+      ->type_name("K_D")->check(app::number_in());
+  bench::parse_or_exit(app, argc, argv);
   return o;
 }
 
@@ -207,7 +205,7 @@ void run_real(const TetMesh& mesh, const TriMesh& cloth, const std::string& real
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Options o = bench::parse_or_exit(argc, argv, USAGE, OPTIONS, parse);
+  const Options o = parse(argc, argv);
   bench::CsvWriter out = bench::open_csv_or_exit(o.csv);
   const int saved_threads = max_threads();
   char head[320];

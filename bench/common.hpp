@@ -1,34 +1,24 @@
-// Pieces shared by the benchmark programs (bench/bench_*.cpp): command-line parsing with
-// clear error messages, comma-separated lists, the '#' comment lines of the CSV files (what
-// ran, the command line, hardware threads, load average), the CSV/stdout writer, clocks and
-// the median / minimum of repeated timings.
+// Pieces shared by the benchmark programs (bench/bench_*.cpp): the command line (CLI11, with
+// the project's messages: vbd_cli/cli.hpp), the '#' comment lines of the CSV files (what ran,
+// the command line, hardware threads, load average), the CSV/stdout writer, clocks and the
+// median / minimum of repeated timings.
 //
-// A program lists its options (name, and whether a value follows) and describes them in a
-// parse function over an Args cursor, handed both to parse_or_exit():
+// A program declares its options on a CLI::App, bound to its variables, and hands it to
+// parse_or_exit():
 //
-//   constexpr bench::Option OPTIONS[] = {{"--sizes"}, {"--clock"}, {"--quick", false}};
-//   Options parse(bench::Args& a) {
-//     Options o;
-//     while (a.next()) {
-//       if (a.is("--sizes")) o.sizes = a.integers<long>(1);
-//       else if (a.is("--clock")) o.cpu = a.choice({"wall", "cpu"}) == "cpu";
-//       else if (a.is("--quick")) o.quick = true;
-//       else a.unknown();
-//     }
-//     return o;
-//   }
-//   const Options o = bench::parse_or_exit(argc, argv, USAGE, OPTIONS, parse);
+//   Options o;
+//   CLI::App app{"what the program measures", "bench_x"};
+//   vbd::app::set_help(app);
+//   app.add_option("--sizes", o.sizes, "...")->delimiter(',')->check(vbd::app::at_least(1));
+//   app.add_option("--clock", o.clock, "...")->check(CLI::IsMember({"wall", "cpu"}));
+//   app.add_flag("--quick", o.quick, "...")->disable_flag_override();
+//   bench::parse_or_exit(app, argc, argv);
 //
-// The app's CLI11 front end (vbd_cli/cli.hpp) splits the command line against the list
-// (--name VALUE, --name=VALUE, flags, positionals, "--", unknown options with a suggestion);
-// the cursor walks the result in the order given and its typed accessors check the values. A bad value stops the program with "error: --sizes:
-// expected a comma-separated list of positive integers, got 'x'" and the usage text on stderr
-// (exit status 2); --help and -h print the usage text on stdout (exit status 0).
+// A bad value stops the program with "error: --sizes: expected a positive integer, got 'x'"
+// and the help on stderr (exit status 2); --help and -h print the help on stdout (exit 0).
 #pragma once
 
 #include <algorithm>
-#include <cctype>
-#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -36,15 +26,9 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
-#include <initializer_list>
-#include <iterator>
-#include <limits>
-#include <optional>
-#include <span>
 #include <stdexcept>
 #include <string>
 #include <thread>
-#include <type_traits>
 #include <vector>
 
 #include "vbd/core/simd.hpp"
@@ -52,258 +36,25 @@
 
 namespace vbd::bench {
 
-// ---- errors -------------------------------------------------------------------------------
+// ---- command line -------------------------------------------------------------------------
 
 // A bad command line: the message names the option and what was expected.
-struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
+using UsageError = app::UsageError;
 
-// --help or -h was given.
-struct HelpRequested {};
-
-// ---- values and lists ---------------------------------------------------------------------
-
-// The non-empty items of a comma-separated list ("a,,b" gives a and b).
-inline std::vector<std::string> split_list(const std::string& s) {
-  std::vector<std::string> out;
-  std::size_t begin = 0;
-  while (begin <= s.size()) {
-    std::size_t end = s.find(',', begin);
-    if (end == std::string::npos) end = s.size();
-    if (end > begin) out.push_back(s.substr(begin, end - begin));
-    begin = end + 1;
-  }
-  return out;
-}
-
-// "a positive integer", "a non-negative integer", "an integer >= 3"; plural: "... integers".
-inline std::string integer_bound_text(long long min, bool plural) {
-  const char* noun = plural ? "integers" : "integer";
-  if (min == 1) return std::string(plural ? "" : "a ") + "positive " + noun;
-  if (min == 0) return std::string(plural ? "" : "a ") + "non-negative " + noun;
-  if (min == std::numeric_limits<long long>::min()) return std::string(plural ? "" : "an ") + noun;
-  return std::string(plural ? "" : "an ") + noun + " >= " + std::to_string(min);
-}
-
-// The whole of `text` as an integer of type T (decimal, no trailing characters, in T's range).
-template <typename T>
-bool to_integer(const std::string& text, T& out) {
-  static_assert(std::is_integral_v<T>);
-  if (text.empty() || std::isspace((unsigned char)text[0])) return false;
-  errno = 0;
-  char* end = nullptr;
-  const long long v = std::strtoll(text.c_str(), &end, 10);
-  if (errno == ERANGE || *end != '\0' || v < (long long)std::numeric_limits<T>::min() ||
-      v > (long long)std::numeric_limits<T>::max())
-    return false;
-  out = T(v);
-  return true;
-}
-
-// The whole of `text` as a finite number.
-inline bool to_number(const std::string& text, double& out) {
-  if (text.empty() || std::isspace((unsigned char)text[0])) return false;
-  char* end = nullptr;
-  const double v = std::strtod(text.c_str(), &end);
-  if (*end != '\0' || !std::isfinite(v)) return false;
-  out = v;
-  return true;
-}
-
-// `text` as an integer >= min; `what` names the value in the error ("--reps", "max_vertices").
-template <typename T>
-T parse_integer(const std::string& what, const std::string& text,
-                long long min = std::numeric_limits<long long>::min()) {
-  T v{};
-  if (!to_integer(text, v) || (long long)v < min)
-    throw UsageError(what + ": expected " + integer_bound_text(min, false) + ", got '" + text +
-                     "'");
-  return v;
-}
-
-// ---- the command-line cursor ----------------------------------------------------------------
-
-// One option of a program's command line: its name, and whether a value follows it.
-struct Option {
-  const char* name;
-  bool value = true;
-};
-
-// Walks the command line one option (or positional argument) at a time, in the order given;
-// the typed accessors read the option's value and throw UsageError naming the option when it
-// is malformed. --help / -h anywhere throw HelpRequested from next(). The splitting is the
-// app's (vbd_cli/cli.hpp, CLI11): an unknown option, a missing value or a value given to a
-// flag is an error there, with a suggestion for a near miss.
-class Args {
- public:
-  Args(int argc, char** argv, std::span<const Option> options)
-      : Args(std::vector<std::string>(argv + 1, argv + std::max(argc, 1)), options) {}
-  Args(const std::vector<std::string>& args, std::span<const Option> options) {
-    for (const std::string& a : args)
-      if (a == "--help" || a == "-h") help_ = true;
-    if (help_) return;
-    std::vector<app::OptionInfo> table;
-    for (const Option& o : options) table.push_back({o.name, o.value ? "VALUE" : ""});
-    app::ParsedArgs parsed;
-    try {
-      parsed = app::parse_args(args, table);
-    } catch (const app::UsageError& e) {
-      throw UsageError(e.what());
-    }
-    for (auto& [name, value] : parsed.options) items_.push_back({std::string(name), value, false});
-    for (auto& p : parsed.positionals) items_.push_back({p, std::nullopt, true});
-  }
-
-  // Moves to the next option; false after the last one. --help / -h throw HelpRequested.
-  bool next() {
-    if (help_) throw HelpRequested{};
-    if (pos_ >= items_.size()) return false;
-    const Item& it = items_[pos_++];
-    flag_ = it.text;
-    value_ = it.value;
-    positional_ = it.positional;
-    return true;
-  }
-  const std::string& flag() const { return flag_; }
-  bool is(const char* name) const { return flag_ == name; }
-
-  [[noreturn]] void unknown() const {
-    throw UsageError((positional_ ? "unexpected argument '" : "unknown option '") + flag_ + "'");
-  }
-  // A message about the current option: "--cells: <what>".
-  [[noreturn]] void fail(const std::string& what) const { throw UsageError(flag_ + ": " + what); }
-
-  // The raw value after the option.
-  std::string value() {
-    if (!value_) throw UsageError(flag_ + " takes no value");  // a flag read as an option
-    std::string v = std::move(*value_);
-    value_.reset();
-    return v;
-  }
-
-  template <typename T = int>
-  T integer(long long min = std::numeric_limits<long long>::min()) {
-    return parse_integer<T>(flag_, value(), min);
-  }
-
-  // A finite number, > 0 when `positive`.
-  double number(bool positive = false) {
-    const std::string v = value();
-    double d = 0;
-    if (!to_number(v, d) || (positive && !(d > 0)))
-      fail(std::string("expected a ") + (positive ? "positive " : "") + "number, got '" + v + "'");
-    return d;
-  }
-
-  // One of `allowed`.
-  std::string choice(std::initializer_list<const char*> allowed) {
-    const std::string v = value();
-    if (!contains(allowed.begin(), allowed.end(), v))
-      fail("expected " + alternatives(allowed.begin(), allowed.end(), " or ") + ", got '" + v +
-           "'");
-    return v;
-  }
-
-  // A non-empty list of integers >= min; exactly `count` items when count > 0.
-  template <typename T = int>
-  std::vector<T> integers(long long min = std::numeric_limits<long long>::min(),
-                          std::size_t count = 0) {
-    const std::string v = value();
-    std::vector<T> out;
-    bool ok = true;
-    for (const std::string& item : split_list(v)) {
-      T x{};
-      ok = ok && to_integer(item, x) && (long long)x >= min;
-      out.push_back(x);
-    }
-    if (!ok || out.empty() || (count > 0 && out.size() != count))
-      fail("expected " + list_text(count) + integer_bound_text(min, true) + ", got '" + v + "'");
-    return out;
-  }
-
-  // A non-empty list of finite numbers; exactly `count` items when count > 0.
-  std::vector<double> numbers(std::size_t count = 0) {
-    const std::string v = value();
-    std::vector<double> out;
-    bool ok = true;
-    for (const std::string& item : split_list(v)) {
-      double x = 0;
-      ok = ok && to_number(item, x);
-      out.push_back(x);
-    }
-    if (!ok || out.empty() || (count > 0 && out.size() != count))
-      fail("expected " + list_text(count) + "numbers, got '" + v + "'");
-    return out;
-  }
-
-  // A list of names, possibly empty.
-  std::vector<std::string> names() { return split_list(value()); }
-
-  // A non-empty list of names, each one of `allowed`.
-  template <typename Range>
-  std::vector<std::string> names(const Range& allowed) {
-    const std::string v = value();
-    std::vector<std::string> out = split_list(v);
-    const auto b = std::begin(allowed), e = std::end(allowed);
-    bool ok = !out.empty();
-    for (const std::string& item : out) ok = ok && contains(b, e, item);
-    if (!ok)
-      fail("expected a comma-separated list of " + alternatives(b, e, ", ") + ", got '" + v +
-           "'");
-    return out;
-  }
-  std::vector<std::string> names(std::initializer_list<const char*> allowed) {
-    return names<std::initializer_list<const char*>>(allowed);
-  }
-
- private:
-  template <typename It>
-  static bool contains(It b, It e, const std::string& v) {
-    return std::any_of(b, e, [&](const char* a) { return v == a; });
-  }
-  template <typename It>
-  static std::string alternatives(It b, It e, const char* last) {
-    std::string s;
-    for (It it = b; it != e; ++it) {
-      if (it != b) s += std::next(it) == e ? last : ", ";
-      s += *it;
-    }
-    return s;
-  }
-  static std::string list_text(std::size_t count) {
-    return count > 0 ? std::to_string(count) + " comma-separated "
-                     : std::string("a comma-separated list of ");
-  }
-
-  struct Item {
-    std::string text;                  // the option's name, or a positional argument
-    std::optional<std::string> value;  // the option's value; none for a flag or a positional
-    bool positional = false;
-  };
-  std::vector<Item> items_;
-  bool help_ = false;
-  std::size_t pos_ = 0;
-  std::string flag_;
-  std::optional<std::string> value_;
-  bool positional_ = false;
-};
-
-// Runs parse(args) over the command line, split against `options`. A UsageError prints
-// "error: <message>" and `usage` on stderr and exits with status 2; --help / -h print `usage`
-// on stdout and exit with 0.
-template <typename Parse>
-auto parse_or_exit(int argc, char** argv, const char* usage, std::span<const Option> options,
-                   Parse&& parse) {
+// Parses the command line with `app`, then runs `check()` (checks of options together, which
+// throw UsageError). A UsageError prints "error: <message>" and the help on stderr and exits
+// with status 2; --help / -h print the help on stdout and exit with 0.
+template <typename Check = void (*)()>
+void parse_or_exit(CLI::App& app, int argc, char** argv, Check check = [] {}) {
   try {
-    Args args(argc, argv, options);
-    return parse(args);
-  } catch (const HelpRequested&) {
-    std::fputs(usage, stdout);
-    std::exit(0);
+    if (app::parse(app, argc, argv) != app::Parsed::run) {
+      std::fputs(app::help_text(app).c_str(), stdout);
+      std::exit(0);
+    }
+    check();
   } catch (const UsageError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
-    std::fputs(usage, stderr);
+    std::fputs(app::help_text(app).c_str(), stderr);
     std::exit(2);
   }
 }

@@ -1,10 +1,14 @@
 #include "vbd_cli/cli.hpp"
 
-#include <CLI/CLI.hpp>
-
 #include <algorithm>
 #include <cctype>
+#include <charconv>
+#include <cmath>
 #include <cstddef>
+#include <cstdio>
+#include <memory>
+#include <sstream>
+#include <system_error>
 
 #include "vbd/core/printable.hpp"
 
@@ -27,6 +31,71 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
   return row[b.size()];
 }
 
+// CLI11's help with "usage: ..." first (CLI11 puts the description first), so that the help
+// of every program starts with its usage line.
+class UsageFirst : public CLI::Formatter {
+ public:
+  std::string make_help(const CLI::App* app, std::string name, CLI::AppFormatMode mode) const override {
+    if (mode == CLI::AppFormatMode::Sub) return CLI::Formatter::make_help(app, name, mode);
+    std::stringstream out;
+    out << make_usage(app, name) << make_description(app) << make_positionals(app)
+        << make_groups(app, mode) << make_subcommands(app, mode) << '\n' << make_footer(app);
+    return out.str();
+  }
+};
+
+// "-3", "-.5": a value, not an option.
+bool is_number(std::string_view s) {
+  return s.size() > 1 && s[0] == '-' && (std::isdigit(static_cast<unsigned char>(s[1])) || s[1] == '.');
+}
+
+// The (sub)command the command line selected last.
+const CLI::App* selected(const CLI::App& app) {
+  const CLI::App* cmd = &app;
+  while (!cmd->get_subcommands().empty()) cmd = cmd->get_subcommands().front();
+  return cmd;
+}
+
+// CLI11 lists the arguments it did not expect ("The following arguments were not expected:
+// 3 --framez"); this names the first one, as an unknown option or command with the closest
+// known name, or as a positional too many with the one already given.
+std::string extras_message(const CLI::App& app, const std::vector<std::string>& extras) {
+  const CLI::App* cmd = selected(app);
+  const std::string& x = extras.front();
+  if (x.size() > 1 && x[0] == '-' && !is_number(x)) {
+    const std::string name = x.substr(0, x.find('='));
+    std::vector<std::string> names;
+    for (const CLI::Option* o : cmd->get_options()) {
+      for (const std::string& l : o->get_lnames()) names.push_back("--" + l);
+      for (const std::string& s : o->get_snames()) names.push_back("-" + s);
+    }
+    return "unknown option " + quote(name) + suggestion(name, names);
+  }
+  const auto subs = cmd->get_subcommands([](const CLI::App*) { return true; });
+  if (cmd == &app && !subs.empty()) {
+    std::vector<std::string> names;
+    std::string list;
+    for (const CLI::App* s : subs) {
+      names.push_back(s->get_name());
+      list += (list.empty() ? "'" : ", '") + s->get_name() + "'";
+    }
+    return "unknown command " + quote(x) + suggestion(x, names) + "; expected one of " + list;
+  }
+  std::string note;
+  for (const CLI::Option* o : cmd->get_options([](const CLI::Option* o) { return o->get_positional(); }))
+    if (o->count() > 0) {
+      note = " (the " + o->get_name() + " is already " + quote(o->results().front()) + ")";
+      break;
+    }
+  return "unexpected argument " + quote(x) + note;
+}
+
+std::string number_text(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
 }  // namespace
 
 std::string quote(std::string_view s) { return "'" + printable(s) + "'"; }
@@ -44,108 +113,97 @@ std::string suggestion(std::string_view given, std::span<const std::string_view>
   return best.empty() ? "" : " (did you mean '" + best + "'?)";
 }
 
-ParsedArgs parse_args(std::span<char*> args, std::span<const OptionInfo> table) {
-  const std::vector<std::string> copy(args.begin(), args.end());
-  return parse_args(copy, table);
+std::string suggestion(std::string_view given, const std::vector<std::string>& names) {
+  const std::vector<std::string_view> views(names.begin(), names.end());
+  return suggestion(given, std::span<const std::string_view>(views));
 }
 
-ParsedArgs parse_args(std::span<const std::string> args, std::span<const OptionInfo> table) {
-  auto find = [&](std::string_view name) -> const OptionInfo* {
-    for (const OptionInfo& o : table)
-      if (o.name == name || (!o.alias.empty() && o.alias == name)) return &o;
-    return nullptr;
-  };
-  auto missing = [](const OptionInfo& o) {
-    return UsageError(std::string(o.name) + " is missing its value" +
-                      (o.help.empty() ? "" : " " + std::string(o.value) + ": " + std::string(o.help)));
-  };
-  // Folded into --name=VALUE before CLI11 sees them: a value after a known option that starts
-  // with '-' but not "--" ("-x", "-.5"), which CLI11 would take for an option, and "--name="
-  // with nothing after it, which CLI11 would fill from the next argument. A flag given a value
-  // ("--quiet=1", "--quiet=true") is refused here: CLI11 takes "true" for a flag.
-  std::vector<std::string> argv;
-  bool positional_only = false;  // after "--"
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (positional_only || a == "--" || !a.starts_with("-")) {
-      positional_only = positional_only || a == "--";
-      argv.push_back(a);
-      continue;
-    }
-    const std::size_t eq = a.find('=');
-    const OptionInfo* o = find(std::string_view(a).substr(0, eq));
-    if (!o) {
-      argv.push_back(a);
-      continue;
-    }
-    if (o->value.empty()) {
-      if (eq != std::string::npos) throw UsageError(std::string(o->name) + " takes no value");
-      argv.push_back(std::string(o->name));
-    } else if (eq != std::string::npos) {
-      if (eq + 1 == a.size()) {
-        // --name= : an empty value, kept as one so the typed parser names it
-        argv.push_back(std::string(o->name) + "=" + std::string(1, '\0'));
-      } else {
-        argv.push_back(std::string(o->name) + a.substr(eq));
-      }
-    } else if (i + 1 < args.size() && !args[i + 1].starts_with("--")) {
-      argv.push_back(std::string(o->name) + "=" + (args[i + 1].empty() ? std::string(1, '\0') : args[i + 1]));
-      ++i;
-    } else {
-      throw missing(*o);
-    }
-  }
+void set_help(CLI::App& app) {
+  app.set_help_flag();
+  // Thrown as soon as it is read: CLI11's own help flag is looked at only after every value
+  // was converted and checked, so a mistake elsewhere on the line would hide the help.
+  app.add_flag_callback("-h,--help", [] { throw CLI::CallForHelp(); }, "show this help")
+      ->trigger_on_parse();
+  auto layout = std::make_shared<UsageFirst>();
+  layout->label("Usage", "usage");
+  layout->column_width(26);
+  app.formatter(layout);
+}
 
-  CLI::App app;
-  app.set_help_flag();  // --help belongs to the command (its text lists scenes and notes)
-  app.allow_extras();   // unknown options and positionals come back in order (below)
-  std::vector<std::pair<const CLI::Option*, const OptionInfo*>> options;
-  std::vector<std::string_view> names;
-  for (const OptionInfo& o : table) {
-    CLI::Option* opt = o.value.empty() ? app.add_flag(std::string(o.name))
-                                       : app.add_option(std::string(o.name))->expected(1);
-    opt->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-    options.emplace_back(opt, &o);
-    names.push_back(o.name);
-    if (!o.alias.empty()) names.push_back(o.alias);
-  }
-  std::vector<std::string> reversed(argv.rbegin(), argv.rend());  // CLI11 reads from the back
+Parsed parse(CLI::App& app, int argc, char** argv) {
+  return parse(app, std::vector<std::string>(argv + std::min(argc, 1), argv + std::max(argc, 1)));
+}
+
+Parsed parse(CLI::App& app, std::vector<std::string> args) {
+  std::reverse(args.begin(), args.end());  // CLI11 reads from the back
   try {
-    app.parse(reversed);
-  } catch (const CLI::Error& e) {
+    app.parse(args);
+  } catch (const CLI::CallForHelp&) {
+    return Parsed::help;
+  } catch (const CLI::CallForAllHelp&) {
+    return Parsed::help;
+  } catch (const CLI::CallForVersion&) {
+    return Parsed::version;
+  } catch (const CLI::ParseError& e) {
+    // An argument CLI11 did not expect is the first thing to name ("vbd rnu" is first of all
+    // an unknown command, then a missing one).
+    const std::vector<std::string> extras = app.remaining(true);
+    const bool extras_first = dynamic_cast<const CLI::ExtrasError*>(&e) != nullptr ||
+                              dynamic_cast<const CLI::RequiredError*>(&e) != nullptr;
+    if (extras_first && !extras.empty()) throw UsageError(extras_message(app, extras));
     throw UsageError(e.what());
   }
+  return Parsed::run;
+}
 
-  ParsedArgs r;
-  // Unknown options first: in "--framez 3" the 3 is left over as a positional. Positionals are
-  // CLI11's extras too, so that none is split ("[a,b]" is a list to a CLI11 positional).
-  bool after_dashes = false;
-  for (const std::string& extra : app.remaining()) {
-    after_dashes = after_dashes || extra == "--";
-    if (extra == "--") continue;
-    const bool number = extra.size() > 1 && (std::isdigit(static_cast<unsigned char>(extra[1])) ||
-                                              extra[1] == '.');
-    if (!after_dashes && extra.size() > 1 && extra[0] == '-' && !number) {
-      const std::string name = extra.substr(0, extra.find('='));
-      throw UsageError("unknown option " + quote(name) + suggestion(name, names));
-    }
-    r.positionals.push_back(extra);
-  }
-  // Back into the order given: each parsed occurrence takes its option's next result.
-  std::vector<std::size_t> used(options.size(), 0);
-  for (const CLI::Option* opt : app.parse_order()) {
-    for (std::size_t i = 0; i < options.size(); ++i) {
-      if (options[i].first != opt) continue;
-      const OptionInfo& info = *options[i].second;
-      if (info.value.empty()) {
-        r.options.emplace_back(info.name, std::string());
-      } else {
-        const std::string& v = opt->results().at(used[i]++);
-        r.options.emplace_back(info.name, v == std::string(1, '\0') ? std::string() : v);
-      }
-    }
-  }
-  return r;
+std::string help_text(const CLI::App& app) {
+  const CLI::App* cmd = selected(app);
+  return cmd == &app ? app.help() : cmd->help(cmd->get_parent()->get_name());  // "vbd run"
+}
+
+CLI::Validator at_least(long long min) {
+  const std::string what = min == 1   ? "a positive integer"
+                           : min == 0 ? "a non-negative integer"
+                                      : "an integer >= " + std::to_string(min);
+  return CLI::Validator(
+      [min, what](std::string& s) -> std::string {
+        long long v = 0;
+        const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+        if (s.empty() || r.ec != std::errc{} || r.ptr != s.data() + s.size() || v < min)
+          return "expected " + what + ", got " + quote(s);
+        return {};
+      },
+      "INT >= " + std::to_string(min));
+}
+
+CLI::Validator number_in(double lo, bool lo_open, double hi, bool hi_open) {
+  const bool bounded = std::isfinite(lo) || std::isfinite(hi);
+  const std::string range = std::string(lo_open ? "(" : "[") + number_text(lo) + ", " +
+                            number_text(hi) + (hi_open ? ")" : "]");
+  const std::string what = bounded ? "a number in " + range : "a finite number";
+  return CLI::Validator(
+      [=](std::string& s) -> std::string {
+        double v = 0;
+        const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+        const bool ok = !s.empty() && r.ec == std::errc{} && r.ptr == s.data() + s.size() &&
+                        std::isfinite(v) && (lo_open ? v > lo : v >= lo) &&
+                        (hi_open ? v < hi : v <= hi);
+        return ok ? std::string() : "expected " + what + ", got " + quote(s);
+      },
+      bounded ? "NUMBER in " + range : "NUMBER");
+}
+
+CLI::Validator positive_number() {
+  return CLI::Validator(
+      [](std::string& s) -> std::string {
+        double v = 0;
+        const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+        if (s.empty() || r.ec != std::errc{} || r.ptr != s.data() + s.size() || !std::isfinite(v) ||
+            !(v > 0))
+          return "expected a positive number, got " + quote(s);
+        return {};
+      },
+      "NUMBER > 0");
 }
 
 }  // namespace vbd::app
