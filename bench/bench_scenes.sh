@@ -38,7 +38,9 @@ builtin=$("$vbd" run --help | awk '/^Scenes/{s=1; next} s == 1 && /^  [a-z_]+ /{
   echo "# command: bash bench/bench_scenes.sh $vbd --frames $frames --threads $threads --csv $csv"
   echo "scene,threads,vertices,elements,ms_per_step,us_per_vertex_update,sweeps_per_step,contacts_max,relative_residual_max,stalled_steps,peak_rss_bytes_per_vertex"
 } >"$tmp/out.csv"
-field() { sed -n "s/^  \"$1\": \\(.*\\),\\{0,1\\}\$/\\1/p" "$2" | tr -d ',"'; }
+# A top-level field of the summary JSON (python3's json module: any layout); strings unquoted,
+# other values as JSON writes them (null, true, 0.25).
+field() { python3 -c 'import json, sys; v = json.load(open(sys.argv[2])).get(sys.argv[1], ""); print(v if isinstance(v, str) else json.dumps(v))' "$1" "$2"; }
 for scene in $builtin scenes/*.json; do
   for t in ${threads//,/ }; do
     name=$(basename "$scene" .json)
