@@ -147,3 +147,79 @@ TEST(RuntimeState, RestoreThenStepGivesTheSameBits) {
   Solver<double> other(std::move(small));
   EXPECT_THROW(other.restore_state(saved), InvalidInput);
 }
+
+namespace {
+
+// Steps `k` steps, saves, steps `n` more (the reference), lets `disturb` change the solver, restores
+// and steps `n` again: whether both runs end on the same bits.
+template <typename Disturb>
+bool restored_run_repeats(Solver<double>& s, int k, int n, Disturb&& disturb) {
+  for (int i = 0; i < k; ++i)
+    if (!s.step(1.0 / 60.0).ok()) return false;
+  const auto saved = s.save_state();
+  for (int i = 0; i < n; ++i)
+    if (!s.step(1.0 / 60.0).ok()) return false;
+  const std::vector<Vec3d> first(s.positions().begin(), s.positions().end());
+  disturb();
+  s.restore_state(saved);
+  for (int i = 0; i < n; ++i)
+    if (!s.step(1.0 / 60.0).ok()) return false;
+  return same_bits(first, s.positions());
+}
+
+}  // namespace
+
+// The drag per body is part of the state: changed after the save, it is restored with it.
+TEST(RuntimeState, RestoreKeepsTheDragPerBody) {
+  Model<double> m;
+  m.add_tet_mesh(make_tet_box(2, 2, 2, {{0.3, 0.3, 0.3}}, {{0.0, 1.0, 0.0}}), solid(1e6), "a");
+  m.add_tet_mesh(make_tet_box(2, 2, 2, {{0.3, 0.3, 0.3}}, {{1.0, 1.0, 0.0}}), solid(1e6), "b");
+  m.finalize();
+  ASSERT_EQ(m.num_bodies(), 2);
+  Solver<double> s(std::move(m));
+  s.set_body_drag(1, {2.0, 5.0});
+  EXPECT_TRUE(restored_run_repeats(s, 5, 10, [&] {
+    s.set_body_drag(1, {0.0, 0.0});
+    s.set_body_drag(0, {1.0, 0.0});
+  }));
+  EXPECT_EQ(s.body_drag(1), (BodyDrag{2.0, 5.0}));
+  EXPECT_EQ(s.body_drag(0), BodyDrag{});
+}
+
+// With the coarse correction on and its matrix reused for several steps, a restored run reuses
+// the matrix the saved state had, at the same age (docs/method.md §16).
+TEST(RuntimeState, RestoreKeepsTheCoarseMatrixAndItsAge) {
+  for (const int interval : {1, 3, 4}) {
+    SolverSettings st;
+    st.coarse_correction = true;
+    st.coarse_reassembly_interval = interval;
+    st.iterations = 5;
+    Solver<double> s(box(true), st);
+    EXPECT_TRUE(restored_run_repeats(s, 5, 7, [] {})) << "interval " << interval;
+  }
+}
+
+// A body falling onto a collider of a ContactSet (static: the colliders are the caller's to
+// set again): the restored run repeats the contacts and their friction bit for bit.
+TEST(RuntimeState, RestoreRepeatsAContactScene) {
+  Model<double> m;
+  m.add_tet_mesh(make_tet_box(2, 2, 2, {{0.2, 0.2, 0.2}}, {{0.0, 0.02, 0.0}}), solid(1e5));
+  m.finalize();
+  Solver<double> s(std::move(m));
+  auto cs = std::make_shared<ContactSet<double>>();
+  std::vector<std::array<Index, 3>> tris;
+  std::vector<Index> body;
+  collision_surface(s.model(), tris, body);
+  cs->set_surface(s.model().num_vertices(), tris, body);
+  ContactParams p;
+  p.k_c = 1e4;
+  p.d_hat = 0.01;
+  p.mu_c = 0.3;
+  cs->set_params(p);
+  const std::vector<Vec3d> X{{{-1, 0, -1}}, {{2, 0, -1}}, {{2, 0, 2}}, {{-1, 0, 2}}};
+  const Index id = cs->add_collider(X, {{0, 2, 1}, {0, 3, 2}});
+  cs->set_collider_pose(id, X);
+  s.set_contacts(cs, 1);
+  EXPECT_TRUE(restored_run_repeats(s, 10, 15, [] {}));
+  EXPECT_GT(s.report().contacts, 0);  // it rests on the collider
+}

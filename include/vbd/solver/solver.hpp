@@ -171,22 +171,24 @@ class Solver {
   // ---- drag per body (docs/method.md §1, "Drag per body") --------------------------------
   /// Sets body `body`'s drag (Model::bodies()), on top of SolverSettings::drag, from the next
   /// step on: mass-proportional and per unit area of surface (BodyDrag). Exact in implicit
-  /// Euler and free per vertex update, as the global drag. Like the settings it is not part of
-  /// save_state(). Throws InvalidInput for a body out of range, a value out of range (see
-  /// validate(BodyDrag)) or during a step.
+  /// Euler and free per vertex update, as the global drag. Part of save_state(). Throws
+  /// InvalidInput for a body out of range, a value out of range (see validate(BodyDrag)) or
+  /// during a step.
   void set_body_drag(Index body, const BodyDrag& drag);
   /// Body `body`'s drag (zero unless set). Throws InvalidInput for a body out of range.
   BodyDrag body_drag(Index body) const;
 
   // ---- save / restore ---------------------------------------------------------------------
-  /// Everything a step reads besides the Model, settings and contacts: stepping from a restored
-  /// state gives the same bits as stepping from the state when it was saved. A state is tied to
-  /// the vertex count it was saved with (tearing grows it). Defined in state.hpp.
+  /// Everything a step reads besides the Model, settings and contacts (the drag per body and
+  /// the coarse correction's matrix included): stepping from a restored state gives the same
+  /// bits as stepping from the state when it was saved. The ContactSet's colliders are the
+  /// caller's to set again. A state is tied to the vertex count it was saved with (tearing
+  /// grows it). Defined in state.hpp.
   struct State;
   /// The current state. Throws InvalidInput during a step.
   State save_state() const;
   /// Returns to a saved state. Throws InvalidInput during a step, or for a state of another
-  /// vertex or plane count or with a non-finite value.
+  /// vertex, plane or body count or with a non-finite or out-of-range value.
   void restore_state(const State& s);
 
   // ---- threads ------------------------------------------------------------------------

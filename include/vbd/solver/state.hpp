@@ -1,17 +1,23 @@
 /// \file
 /// The state between steps (docs/method.md §9): Solver::State and the definitions of
-/// Solver::save_state, restore_state, set_positions and set_velocities. Included by
+/// Solver::save_state, restore_state (the drag per body and the coarse matrix included),
+/// set_positions and set_velocities. Included by
 /// solver.hpp; the declarations are in the Solver class.
 #pragma once
 
 #include <string>
 #include <vector>
 
+#include "vbd/solver/body_drag.hpp"
 #include "vbd/solver/solver.hpp"
 
 namespace vbd {
 
-/// Everything a step reads besides the Model, settings and contacts (Solver::save_state).
+/// Everything a step reads besides the Model, the settings and the ContactSet
+/// (Solver::save_state): stepping from a restored state gives the same bits as stepping on from
+/// the state when it was saved. The ContactSet is the caller's (set_contacts) and its colliders
+/// are not in it: a caller that moves colliders (set_collider_pose, set_collider_transform,
+/// set_collider_motion, set_collider_enabled) sets them again as they were when it restores.
 template <typename Real, typename Elements>
 struct Solver<Real, Elements>::State {
   /// Per vertex (#V): positions, velocities v^t and v^{t−1}, fixed vertices' targets and the
@@ -26,6 +32,20 @@ struct Solver<Real, Elements>::State {
   bool guard_energy_valid = false;            ///< whether guard_energy may be compared
   Vec3d guard_gravity = Vec3d::zero();        ///< the gravity guard_energy was taken with
   std::size_t guard_vertices = 0;             ///< the vertex count it was taken with
+  bool constraints_changed = false;  ///< constraints changed since the last step began
+  std::vector<BodyDrag> body_drag;   ///< the drag per body (set_body_drag)
+  /// The coarse correction's matrix as the next step finds it (docs/method.md §16): its grid,
+  /// the coarse_cells it was built with, the Cholesky factor and whether it holds one, its age
+  /// in steps (−1: reassemble) and the step size, inertia weight and drag it was made with.
+  /// Kept so that with coarse_reassembly_interval > 1 a restored run reuses the same matrix.
+  ///@{
+  CoarseSpace coarse_space;
+  int coarse_cells = 0;
+  std::vector<double> coarse_factor;
+  bool coarse_factored = false;
+  int coarse_age = -1;
+  double coarse_h = 0.0, coarse_inv_h2 = 0.0, coarse_drag = 0.0;
+  ///@}
 };
 
 template <typename Real, typename Elements>
@@ -73,12 +93,21 @@ typename Solver<Real, Elements>::State Solver<Real, Elements>::save_state() cons
   s.guard_energy_valid = m_guard_energy_valid;
   s.guard_gravity = m_guard_gravity;
   s.guard_vertices = m_guard_vertices;
+  s.constraints_changed = m_groups_dirty;
+  s.body_drag = m_body_drag;
+  s.coarse_space = m_coarse;
+  s.coarse_cells = m_coarse_built_cells;
+  s.coarse_factor = m_coarse_l;
+  s.coarse_factored = m_coarse_factored;
+  s.coarse_age = m_coarse_age;
+  s.coarse_h = m_coarse_h;
+  s.coarse_inv_h2 = m_coarse_inv_h2;
+  s.coarse_drag = m_coarse_drag;
   return s;
 }
 
 template <typename Real, typename Elements>
 void Solver<Real, Elements>::restore_state(const State& s) {
-  m_coarse_age = -1;
   if (m_in_step) throw InvalidInput("restore_state: not during a step (call it between steps)");
   const std::size_t n = m_x.size();
   if (s.x.size() != n || s.v.size() != n || s.v_prev.size() != n || s.target.size() != n ||
@@ -92,6 +121,12 @@ void Solver<Real, Elements>::restore_state(const State& s) {
     if (!all_finite(s.x[i]) || !all_finite(s.v[i]) || !all_finite(s.v_prev[i]) ||
         !all_finite(s.target[i]) || !all_finite(s.axis[i]))
       throw InvalidInput("restore_state: vertex " + std::to_string(i) + ": non-finite value");
+  if (s.body_drag.size() > std::size_t(m_model->num_bodies()))
+    throw InvalidInput("restore_state: the state has drag for " +
+                       std::to_string(s.body_drag.size()) + " bodies, the model " +
+                       std::to_string(m_model->num_bodies()));
+  for (std::size_t b = 0; b < s.body_drag.size(); ++b)
+    validate(s.body_drag[b], "restore_state: body " + std::to_string(b));
   m_x = s.x;
   m_v = s.v;
   m_v_prev = s.v_prev;
@@ -101,15 +136,33 @@ void Solver<Real, Elements>::restore_state(const State& s) {
   for (std::size_t k = 0; k < m_planes.size(); ++k)
     m_plane_start[k] = cast<double>(m_planes[k].point) -
                        double(m_planes[k].shift) * cast<double>(m_planes[k].normal);
-  if (m_cons != s.constraints) {
+  // The groups follow the saved constraints now; a change the saved state had not stepped yet
+  // is still due at the next step (which then starts the guard and the coarse matrix anew).
+  if (s.constraints_changed) {
     m_cons = s.constraints;
     m_groups_dirty = true;
+  } else {
+    if (m_groups_dirty || m_cons != s.constraints) {
+      m_cons = s.constraints;
+      build_groups();
+    }
+    m_groups_dirty = false;
   }
   m_time = s.time;
   m_guard_energy = s.guard_energy;
   m_guard_energy_valid = s.guard_energy_valid;
   m_guard_gravity = s.guard_gravity;
   m_guard_vertices = s.guard_vertices;
+  m_body_drag = s.body_drag;
+  m_body_drag_on = detail::any_body_drag(m_body_drag);
+  m_coarse = s.coarse_space;
+  m_coarse_built_cells = s.coarse_cells;
+  m_coarse_l = s.coarse_factor;
+  m_coarse_factored = s.coarse_factored;
+  m_coarse_age = s.coarse_age;
+  m_coarse_h = s.coarse_h;
+  m_coarse_inv_h2 = s.coarse_inv_h2;
+  m_coarse_drag = s.coarse_drag;
 }
 
 }  // namespace vbd
