@@ -363,8 +363,7 @@ void cloth_sweep_matches_element_path(double damping = 0.0) {
   auto plain = std::make_shared<Model<Real>>(*fast);
   ASSERT_FALSE(fast->template block<StVKMembrane<Real>>().local.empty());
   ASSERT_FALSE(fast->template block<DihedralBending<Real>>().local.empty());
-  std::get<ElementBlock<StVKMembrane<Real>>>(plain->blocks()).local.clear();
-  std::get<ElementBlock<DihedralBending<Real>>>(plain->blocks()).local.clear();
+  plain->clear_vertex_records();
   Solver<Real> a(fast), b(plain);
   for (auto* s : {&a, &b}) s->settings().iterations = 10;
   for (int step = 0; step < 5; ++step) {
@@ -381,14 +380,15 @@ void cloth_sweep_matches_element_path(double damping = 0.0) {
   if (damping > 0) {
     // The damping acted: the same records with the damping removed end elsewhere.
     auto undamped = std::make_shared<Model<Real>>(*fast);
-    auto& mb = std::get<ElementBlock<StVKMembrane<Real>>>(undamped->blocks());
-    auto& hb = std::get<ElementBlock<DihedralBending<Real>>>(undamped->blocks());
-    ASSERT_FALSE(mb.local_k_d.empty());
-    ASSERT_FALSE(hb.local_k_d.empty());
-    mb.local_k_d.clear();
-    hb.local_k_d.clear();
-    for (auto& e : mb.elements) e.k_d = Real(0);
-    for (auto& e : hb.elements) e.k_d = Real(0);
+    ASSERT_FALSE(undamped->template block<StVKMembrane<Real>>().local_k_d.empty());
+    ASSERT_FALSE(undamped->template block<DihedralBending<Real>>().local_k_d.empty());
+    undamped->edit_blocks([](auto& blocks) {
+      for (auto& e : std::get<ElementBlock<StVKMembrane<Real>>>(blocks).elements) e.k_d = Real(0);
+      for (auto& e : std::get<ElementBlock<DihedralBending<Real>>>(blocks).elements) e.k_d = Real(0);
+    });
+    // the records were rebuilt without damping
+    ASSERT_TRUE(undamped->template block<StVKMembrane<Real>>().local_k_d.empty());
+    ASSERT_FALSE(undamped->template block<StVKMembrane<Real>>().local.empty());
     Solver<Real> u(undamped);
     u.settings().iterations = 10;
     for (int step = 0; step < 5; ++step) ASSERT_TRUE(u.step(1.0 / 60.0).ok());
@@ -417,7 +417,7 @@ void tet_sweep_matches_element_path(double damping) {
   using E = StableNeoHookeanTet<double>;
   const auto fast = clamped_box(damping);
   auto plain = std::make_shared<Model<double>>(*fast);
-  std::get<ElementBlock<E>>(plain->blocks()).local.clear();
+  plain->clear_vertex_records();
   ASSERT_FALSE(fast->block<E>().local.empty());
   Solver<double> a(fast), b(plain);
   for (auto* s : {&a, &b}) s->settings().iterations = 10;
@@ -436,10 +436,11 @@ void tet_sweep_matches_element_path(double damping) {
   if (damping > 0) {
     // The damping acted: the same records with the damping removed end elsewhere.
     auto undamped = std::make_shared<Model<double>>(*fast);
-    auto& tb = std::get<ElementBlock<E>>(undamped->blocks());
-    ASSERT_FALSE(tb.local_k_d.empty());
-    tb.local_k_d.clear();
-    for (auto& e : tb.elements) e.k_d = 0.0;
+    ASSERT_FALSE(undamped->block<E>().local_k_d.empty());
+    undamped->edit_blocks([](auto& blocks) {
+      for (auto& e : std::get<ElementBlock<E>>(blocks).elements) e.k_d = 0.0;
+    });
+    ASSERT_TRUE(undamped->block<E>().local_k_d.empty());
     Solver<double> u(undamped);
     u.settings().iterations = 10;
     for (int step = 0; step < 5; ++step) ASSERT_TRUE(u.step(1.0 / 60.0).ok());

@@ -61,7 +61,7 @@ TEST(VertexKernel, ForcesAndBlocksAreTheDerivativesOfTheLocalObjective) {
   for (const double mu : {0.0, 0.5}) {
     SolverSettings set;
     set.psd_projection = false;  // the exact blocks
-    const auto solver = mid_step(mixed_model(0.0, mu), set);
+    auto solver = mid_step(mixed_model(0.0, mu), set);
     auto view = solver.kernel_view();
     std::vector<Vec3d> x(solver.positions().begin(), solver.positions().end());
     view.x = x.data();  // differences move one vertex of this copy

@@ -22,7 +22,7 @@ template <typename Real, typename Elements>
 void Solver<Real, Elements>::forces_into(std::vector<Vec3>& f) const {
   f.resize(m_x.size());
   const auto& cell = m_coarse.cell;
-  const View view = kernel_view();
+  const View view = read_view();
   parallel_for(m_exec, m_x.size(), 512, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       if (cell[i] < 0) {

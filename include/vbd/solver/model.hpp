@@ -292,9 +292,31 @@ class Model {
     }(std::make_index_sequence<std::tuple_size_v<Blocks>>{});
     return out;
   }
-  /// The blocks, to edit element data in place. After finalize() nothing is rebuilt: keep
-  /// each element's vertices, and clear `local` where rest data changed.
-  Blocks& blocks() { return m_blocks; }
+  /// The blocks, to edit element data in place before finalize(). Throws InvalidInput after
+  /// it: the vertex-centric records copy element data (local, local_k_d), so edit a finalized
+  /// model through edit_blocks, which rebuilds them.
+  Blocks& blocks() {
+    if (m_finalized)
+      throw InvalidInput("Model::blocks(): the model is finalized, and an edit through it would "
+                         "leave the vertex records (local, local_k_d) stale; use edit_blocks(f)");
+    return m_blocks;
+  }
+  /// Calls f(blocks) to edit element data in place (material, k_d, rest shape), then rebuilds
+  /// the vertex-centric records of a finalized model. f must keep each element's vertices (the
+  /// incidence and the coloring are not rebuilt). Solvers built on the model before the edit
+  /// keep what they derived from it (max_lame_ratio): edit before building them.
+  template <typename F>
+  void edit_blocks(F&& f) {
+    f(m_blocks);
+    if (m_finalized) std::apply([&](auto&... block) { (build_local(block), ...); }, m_blocks);
+  }
+  /// Drops the vertex-centric records of every block (until the next edit_blocks or tear): the
+  /// kernel then reads the elements through the incidence, the path the records are checked
+  /// against (docs/method.md §9, "The vertex kernel").
+  void clear_vertex_records() {
+    std::apply([](auto&... block) { ((block.local.clear(), block.local_k_d.clear()), ...); },
+               m_blocks);
+  }
   /// The block of element type E (one of Elements).
   template <typename E>
   const ElementBlock<E>& block() const { return std::get<ElementBlock<E>>(m_blocks); }

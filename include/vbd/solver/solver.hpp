@@ -232,8 +232,9 @@ class Solver {
   /// until the next step after set_body_drag (its `mass` then points at the drag weights);
   /// the kernel writes the iterate through it.
   using View = typename ModelType::SystemView;
-  /// The view of the model and of the current state (see View).
-  View kernel_view() const;
+  /// The view of the model and of the current state (see View); writes through its x move the
+  /// iterate, hence not const.
+  View kernel_view();
   /// The update parameters of the current settings (see View).
   kernel::UpdateParams<Real> update_params() const;
 
@@ -321,6 +322,9 @@ class Solver {
   void set_iterate(std::span<const Vec3> x);
 
  private:
+  /// kernel_view() for the const queries, which only read through it (the kernel's read
+  /// functions never write x).
+  View read_view() const;
   /// The mesh contacts as the vertex kernel's extra term (vertex_kernel.hpp: Extra).
   struct ContactTerm;
   /// f_i, H_i of G at the iterate: the kernel's terms plus the mesh contacts.
@@ -876,11 +880,16 @@ void Solver<Real, Elements>::guard_initial_guess() {
 }
 
 template <typename Real, typename Elements>
-typename Solver<Real, Elements>::View Solver<Real, Elements>::kernel_view() const {
+typename Solver<Real, Elements>::View Solver<Real, Elements>::kernel_view() {
+  return read_view();
+}
+
+template <typename Real, typename Elements>
+typename Solver<Real, Elements>::View Solver<Real, Elements>::read_view() const {
   View s;
   s.num_vertices = Index(m_x.size());
   s.mass = inertia_mass();  // the inertia weights (the masses without body drag)
-  // The kernel's update writes the iterate; the const queries never do.
+  // Writable for kernel_view() (the sweep's updates); the const queries only read through it.
   s.x = const_cast<Vec3*>(m_x.data());
   s.x_t = m_x_prev.data();
   s.y = m_y.data();
@@ -991,7 +1000,7 @@ void Solver<Real, Elements>::vertex_system(Index i, Vec3& f, Mat3& H) const {
   if (i < 0 || i >= m_model->num_vertices())
     throw InvalidInput("vertex_system: vertex index " + std::to_string(i) + " out of range");
   bool contact = false;
-  const View s = kernel_view();
+  const View s = read_view();
   if (m_settings.psd_projection) accumulate_vertex<true>(s, i, f, H, contact);
   else accumulate_vertex<false>(s, i, f, H, contact);
 }
@@ -1013,7 +1022,7 @@ void Solver<Real, Elements>::set_iterate(std::span<const Vec3> x) {
 
 template <typename Real, typename Elements>
 typename Solver<Real, Elements>::Real Solver<Real, Elements>::local_objective(Index i, const Vec3& xi) const {
-  Real g = kernel::local_objective(kernel_view(), i, xi);
+  Real g = kernel::local_objective(read_view(), i, xi);
   if (m_contacts) g += m_contacts->local_energy(i, xi, m_x_prev);
   return g;
 }
@@ -1054,7 +1063,7 @@ typename Solver<Real, Elements>::Real Solver<Real, Elements>::objective() const 
 template <typename Real, typename Elements>
 double Solver<Real, Elements>::residual_norm() const {
   const auto& cons = m_cons;
-  const View view = kernel_view();
+  const View view = read_view();
   const double s = chunked_sum(m_x.size(), [&](std::size_t i) {
     if (cons[i] == VertexConstraint::fixed) return 0.0;
     Vec3 f;
@@ -1295,7 +1304,7 @@ bool Solver<Real, Elements>::check_progress() {
 
 template <typename Real, typename Elements>
 double Solver<Real, Elements>::residual_rounding_floor() const {
-  const View view = kernel_view();
+  const View view = read_view();
   return std::sqrt(chunked_sum(
       m_x.size(), [&](std::size_t i) { return kernel::residual_rounding_term(view, Index(i)); }));
 }
