@@ -236,7 +236,6 @@ std::vector<std::int64_t> integers(const VtuText& in, const Array& a, const char
 std::vector<Vec3d> points(const VtuText& in, const Array& a, const char* what) {
   std::vector<Vec3d> out;
   Vec3d x{};
-  std::size_t last = a.begin;
   for_each_token(in, a, [&](std::string_view tok, std::size_t pos, std::size_t k) {
     double v = 0;
     if (!detail::io::parse_double(tok, v)) in.fail(pos, detail::io::bad_number(what, tok));
@@ -244,9 +243,7 @@ std::vector<Vec3d> points(const VtuText& in, const Array& a, const char* what) {
       in.fail(pos, std::string(what) + " " + detail::io::quote(tok) + " is not finite");
     x[int(k % 3)] = v;
     if (k % 3 == 2) out.push_back(x);
-    last = pos;
   });
-  (void)last;
   return out;
 }
 
