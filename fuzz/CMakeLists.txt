@@ -1,5 +1,5 @@
 # libFuzzer targets for the mesh readers, the OBJ file path the app uses (fuzz_obj_file), the
-# frame readers `vbd render` uses (fuzz_frame), the
+# frame readers `vbd render` uses (fuzz_frame: OBJ and PLY; fuzz_vtu: .vtu), the
 # scene-file parser and a scene stepped by the solver (fuzz_scene_step) (VBD_BUILD_FUZZERS=ON,
 # clang only). Each parses its input from memory and checks the invariants of what it read; the mesh
 # targets also check that write → read reproduces it bit for bit. fuzz/run_fuzzers.sh configures
@@ -11,7 +11,7 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   return()
 endif()
 
-foreach(target fuzz_msh fuzz_tetgen fuzz_vtk fuzz_obj fuzz_obj_file fuzz_frame fuzz_scene fuzz_scene_step)
+foreach(target fuzz_msh fuzz_tetgen fuzz_vtk fuzz_obj fuzz_obj_file fuzz_frame fuzz_vtu fuzz_scene fuzz_scene_step)
   add_executable(${target} ${target}.cpp)
   target_link_libraries(${target} PRIVATE vbd::vbd vbd::io vbd::scene vbd_warnings)
   target_compile_options(${target} PRIVATE -fsanitize=fuzzer)

@@ -3,8 +3,8 @@
 # build-fuzz/ and runs each for N seconds (default 30):
 #
 #   bash fuzz/run_fuzzers.sh [seconds] [target...]      targets: fuzz_msh fuzz_tetgen fuzz_vtk
-#                                                        fuzz_obj fuzz_obj_file fuzz_frame fuzz_scene
-#                                                        fuzz_scene_step
+#                                                        fuzz_obj fuzz_obj_file fuzz_frame fuzz_vtu
+#                                                        fuzz_scene fuzz_scene_step
 #
 # Seeds come from fuzz/corpus/<target>/ (read only); what the fuzzer learns goes to
 # build-fuzz/corpus/<target>/. Exits non-zero when any fuzzer finds a crash, a sanitizer
@@ -19,7 +19,7 @@ seconds="${1:-30}"
 if [[ $# -gt 0 ]]; then shift; fi
 targets=("$@")
 if [[ ${#targets[@]} -eq 0 ]]; then
-  targets=(fuzz_msh fuzz_tetgen fuzz_vtk fuzz_obj fuzz_obj_file fuzz_frame fuzz_scene fuzz_scene_step)
+  targets=(fuzz_msh fuzz_tetgen fuzz_vtk fuzz_obj fuzz_obj_file fuzz_frame fuzz_vtu fuzz_scene fuzz_scene_step)
 fi
 if ! [[ "$seconds" =~ ^[0-9]+$ ]] || [[ "$seconds" -lt 1 ]]; then
   echo "run_fuzzers.sh: seconds must be a positive integer, got '$seconds'" >&2
