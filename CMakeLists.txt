@@ -86,6 +86,7 @@ add_library(vbd_io
   src/io_vtk.cpp
   src/io_frame.cpp
   src/io_obj.cpp
+  src/io_ply.cpp
   src/io_surface.cpp
   src/io_vtu.cpp
 )

@@ -1,6 +1,7 @@
-// libFuzzer target: the frame readers (parse_obj_frame, parse_ply_frame) on the same input.
-// Every index read is in range and every coordinate finite; an OBJ frame's triangles written
-// with write_obj read back bit for bit (write_ply likewise through parse_ply_frame).
+// libFuzzer target: the readers read_frame_mesh uses for OBJ and ASCII PLY frames (parse_obj
+// with ObjReadOptions, parse_ply) on the same input; fuzz_vtu covers .vtu frames. Every index
+// read is in range and every coordinate finite; a frame's triangles written with write_obj read
+// back bit for bit (write_ply likewise through parse_ply).
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -29,11 +30,11 @@ void round_trip(const vbd::FrameMesh& m) {
   t.tris = m.tris;
   std::ostringstream obj, ply;
   vbd::write_obj(obj, t);
-  const vbd::FrameMesh a = vbd::parse_obj_frame(obj.str(), "roundtrip.obj");
-  vbd::fuzz::check(vbd::fuzz::same(m, a, &vbd::FrameMesh::tris), "write_obj -> parse_obj_frame");
+  const vbd::FrameMesh a = vbd::parse_obj(obj.str(), "roundtrip.obj", vbd::ObjReadOptions{});
+  vbd::fuzz::check(vbd::fuzz::same(m, a, &vbd::FrameMesh::tris), "write_obj -> parse_obj");
   vbd::write_ply(ply, t);
-  const vbd::FrameMesh b = vbd::parse_ply_frame(ply.str(), "roundtrip.ply");
-  vbd::fuzz::check(vbd::fuzz::same(m, b, &vbd::FrameMesh::tris), "write_ply -> parse_ply_frame");
+  const vbd::FrameMesh b = vbd::parse_ply(ply.str(), "roundtrip.ply");
+  vbd::fuzz::check(vbd::fuzz::same(m, b, &vbd::FrameMesh::tris), "write_ply -> parse_ply");
 }
 
 }  // namespace
@@ -44,7 +45,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   for (const bool ply : {false, true}) {
     FrameMesh m;
     try {
-      m = ply ? parse_ply_frame(text, "fuzz.ply") : parse_obj_frame(text, "fuzz.obj");
+      m = ply ? parse_ply(text, "fuzz.ply") : parse_obj(text, "fuzz.obj", ObjReadOptions{});
     } catch (const InvalidInput&) {
       continue;
     }

@@ -1,6 +1,7 @@
-// Frame readers (read_frame_mesh, parse_obj_frame, parse_ply_frame in
-// include/vbd/io/surface_io.hpp): a frame is read as written, line segments included, vertex
-// order kept, nothing welded or removed; bad frames give an error naming the file and line.
+// Frame readers (read_frame_mesh, and the library readers it uses: parse_obj with
+// ObjReadOptions, parse_ply, in include/vbd/io/surface_io.hpp): a frame is read as written,
+// line segments included, vertex order kept, nothing welded or removed; bad frames give an
+// error naming the file and line.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -54,7 +55,7 @@ constexpr const char* OBJ_FRAME =
     "l 3 5\n";
 
 TEST(FrameIo, ObjKeepsLinesOrderAndUnusedVertices) {
-  const FrameMesh m = parse_obj_frame(OBJ_FRAME, "a.obj");
+  const FrameMesh m = parse_obj(OBJ_FRAME, "a.obj", ObjReadOptions{});
   ASSERT_EQ(m.X.size(), 5U);
   EXPECT_EQ(m.X[4][0], 2.0);  // used by the line only: kept, in place
   ASSERT_EQ(m.tris.size(), 2U);
@@ -64,8 +65,8 @@ TEST(FrameIo, ObjKeepsLinesOrderAndUnusedVertices) {
 }
 
 TEST(FrameIo, ObjPolygonsPolylinesAndRelativeIndices) {
-  const FrameMesh m = parse_obj_frame(
-      "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf -4 -3 -2 -1\nl 1/1 2 3 4\n", "b.obj");
+  const FrameMesh m = parse_obj(
+      "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf -4 -3 -2 -1\nl 1/1 2 3 4\n", "b.obj", ObjReadOptions{});
   ASSERT_EQ(m.tris.size(), 2U);  // the quad, fan-triangulated
   EXPECT_EQ(m.tris[0], (std::array<Index, 3>{0, 1, 2}));
   EXPECT_EQ(m.tris[1], (std::array<Index, 3>{0, 2, 3}));
@@ -73,11 +74,47 @@ TEST(FrameIo, ObjPolygonsPolylinesAndRelativeIndices) {
   EXPECT_EQ(m.lines[2], (std::array<Index, 2>{2, 3}));
 }
 
+// The OBJ reader's options: `l` kept or ignored, polygons split or refused, and a file of
+// lines only (springs) is a frame, not an error as it is for the surface reader.
+TEST(FrameIo, ObjReadOptions) {
+  const std::string text = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\nl 1 3\n";
+  ObjReadOptions o;
+  o.lines = false;
+  FrameMesh m = parse_obj(text, "c.obj", o);
+  EXPECT_EQ(m.tris.size(), 2U);
+  EXPECT_TRUE(m.lines.empty());
+  o = {};
+  o.triangulate = false;
+  EXPECT_NE(error_of([&] { parse_obj(text, "c.obj", o); })
+                .find("c.obj:5: face has 4 vertices and triangulate is off"),
+            std::string::npos);
+  m = parse_obj("v 0 0 0\nv 1 0 0\nl 1 2\n", "springs.obj", ObjReadOptions{});
+  EXPECT_EQ(m.X.size(), 2U);
+  EXPECT_TRUE(m.tris.empty());
+  ASSERT_EQ(m.lines.size(), 1U);
+  EXPECT_EQ(m.lines[0], (std::array<Index, 2>{0, 1}));
+  // A triangle repeating a vertex is kept as written (the surface reader drops it).
+  m = parse_obj("v 0 0 0\nv 1 0 0\nf 1 2 2\n", "d.obj", ObjReadOptions{});
+  ASSERT_EQ(m.tris.size(), 1U);
+  EXPECT_EQ(m.tris[0], (std::array<Index, 3>{0, 1, 1}));
+  // The same file through the TriMesh overload (default options): unchanged behaviour.
+  EXPECT_NE(error_of([] { parse_obj("v 0 0 0\nv 1 0 0\nl 1 2\n", "springs.obj"); })
+                .find("springs.obj:3: no triangles found"),
+            std::string::npos);
+}
+
 TEST(FrameIo, ObjErrorsNameTheFileAndLine) {
-  auto err = [](const char* text) { return error_of([&] { parse_obj_frame(text, "bad.obj"); }); };
-  EXPECT_NE(err("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n").find("bad.obj:4: face triangle 0: vertex index 8 out of range [0, 3)"),
+  auto err = [](const char* text) {
+    return error_of([&] { parse_obj(text, "bad.obj", ObjReadOptions{}); });
+  };
+  EXPECT_NE(err("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n").find("bad.obj:4: face vertex index 9 out of range (3 vertices in the file)"),
             std::string::npos)
       << err("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
+  EXPECT_NE(err("v 0 0 0\nv 1 0 0\nl 1 2\nl 2 7\nv 0 1 0\n").find("bad.obj:4: line vertex index 7 out of range (3 vertices in the file)"),
+            std::string::npos)
+      << err("v 0 0 0\nv 1 0 0\nl 1 2\nl 2 7\nv 0 1 0\n");
+  EXPECT_NE(err("v 0 0 0\nv 1 0 0\nl 1 2/1/1/1\n").find("bad.obj:3: line item '2/1/1/1'"),
+            std::string::npos);
   EXPECT_NE(err("v 0 0 0\nl 1\n").find("bad.obj:2: line has 1 vertices, expected at least 2"),
             std::string::npos);
   EXPECT_NE(err("v 0 0 0\nv 0 0 1\nl 0 1\n").find("bad.obj:3: line vertex index 0"),
@@ -86,7 +123,7 @@ TEST(FrameIo, ObjErrorsNameTheFileAndLine) {
             std::string::npos);
   EXPECT_NE(err("v 0 nan 0\n").find("bad.obj:1:"), std::string::npos);
   EXPECT_NE(err("v 0 0\n").find("bad.obj:1: expected 'v x y z'"), std::string::npos);
-  EXPECT_NE(err("v 0 0 0\nv 0 0 1\nl 1 x\n").find("bad.obj:3: line vertex index 'x'"),
+  EXPECT_NE(err("v 0 0 0\nv 0 0 1\nl 1 x\n").find("bad.obj:3: line vertex index 'x' is not an integer"),
             std::string::npos);
 }
 
@@ -103,8 +140,8 @@ constexpr const char* PLY_FRAME =
     "2 4\n";
 
 TEST(FrameIo, PlyKeepsEdgesAndOrder) {
-  const FrameMesh m = parse_ply_frame(PLY_FRAME, "a.ply");
-  const FrameMesh o = parse_obj_frame(OBJ_FRAME, "a.obj");
+  const FrameMesh m = parse_ply(PLY_FRAME, "a.ply");
+  const FrameMesh o = parse_obj(OBJ_FRAME, "a.obj", ObjReadOptions{});
   EXPECT_TRUE(same_points(m.X, o.X));
   EXPECT_EQ(m.tris, o.tris);
   EXPECT_EQ(m.lines, o.lines);
@@ -112,7 +149,7 @@ TEST(FrameIo, PlyKeepsEdgesAndOrder) {
 
 TEST(FrameIo, PlyErrorsNameTheFileAndLine) {
   auto err = [](const std::string& text) {
-    return error_of([&] { parse_ply_frame(text, "bad.ply"); });
+    return error_of([&] { parse_ply(text, "bad.ply"); });
   };
   const std::string head =
       "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"

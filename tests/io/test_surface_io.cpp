@@ -235,6 +235,35 @@ TEST(SurfaceIo, PlyWriterHeaderAndBody) {
   expect_error([&] { write_ply(s, bad); }, {"write_ply: triangle 1", "out of range"});
 }
 
+// parse_ply / read_ply read back what write_ply writes, bit for bit, with the frame
+// positions, and keep a vertex no triangle uses (the assimp reader removes it).
+TEST(SurfaceIo, PlyRoundTripIsBitExactAndTakesFramePositions) {
+  TriMesh m = awkward_surface();
+  m.X.push_back(Vec3d{{-0.0, 1e-300, 3.0 / 11.0}});  // used by no triangle
+  std::ostringstream s;
+  write_ply(s, m);
+  const FrameMesh r = parse_ply(s.str(), "rt.ply");
+  ASSERT_EQ(r.X.size(), m.X.size());
+  for (std::size_t i = 0; i < m.X.size(); ++i)
+    for (int d = 0; d < 3; ++d) EXPECT_EQ(r.X[i][d], m.X[i][d]);
+  EXPECT_TRUE(std::signbit(r.X.back()[0]));
+  EXPECT_EQ(r.tris, m.tris);
+  EXPECT_TRUE(r.lines.empty());
+
+  std::vector<Vec3d> x = m.X;
+  for (Vec3d& p : x) p[2] += 1.5;
+  TempDir dir;
+  write_ply(dir / "frame.ply", m, x);
+  const FrameMesh f = read_ply(dir / "frame.ply");
+  ASSERT_EQ(f.X.size(), x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) EXPECT_EQ(f.X[i][2], x[i][2]);
+  EXPECT_EQ(f.tris, m.tris);
+  expect_error([&] { read_ply(dir / "missing.ply"); }, {"missing.ply", "cannot open"});
+  std::string text = s.str();
+  text.replace(text.find("format ascii"), 12, "format binary_little_endian");
+  expect_error([&] { parse_ply(text, "b.ply"); }, {"b.ply:2: binary PLY"});
+}
+
 // ---- load_surface_mesh --------------------------------------------------------------------
 
 TEST(SurfaceIo, LoadSurfaceMeshReadsObj) {
