@@ -421,7 +421,7 @@ TEST(ContactScenes, MassRatioStackIsStable) {
 }
 
 // With no collider and self-contact off (one body) the ContactSet is empty(): the solver
-// drops it and no detection ever runs.
+// keeps it attached (a collider added later counts) but runs no detection while it is empty.
 TEST(ContactScenes, NothingDetectedWhenNothingCanTouch) {
   Model<double> m;
   m.add_cloth(make_cloth_grid(4, 4, 0.2, 0.2), ClothMaterial{});
@@ -431,7 +431,7 @@ TEST(ContactScenes, NothingDetectedWhenNothingCanTouch) {
   p.self_contact = false;
   auto cs = attach_contacts(s, p, {});
   EXPECT_TRUE(cs->empty());
-  EXPECT_EQ(s.contacts(), nullptr);
+  EXPECT_EQ(s.contacts(), cs.get());
   cs->detect_dcd(s.positions(), 0.01);
   EXPECT_EQ(cs->stats().vt_candidates + cs->stats().ee_candidates, 0u);
   EXPECT_EQ(cs->size(), 0u);

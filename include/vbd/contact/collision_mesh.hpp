@@ -151,10 +151,46 @@ Index ContactSet<Real>::add_collider(const std::vector<Vec3d>& vertices,
 }
 
 template <typename Real>
+void ContactSet<Real>::check_collider(Index id, const char* what) const {
+  if (id < 0 || id >= num_colliders())
+    throw InvalidInput(std::string(what) + ": collider " + std::to_string(id) +
+                       " out of range [0, " + std::to_string(num_colliders()) + ")");
+  if (m_colliders[std::size_t(id)].removed)
+    throw InvalidInput(std::string(what) + ": collider " + std::to_string(id) +
+                       " was removed (remove_collider)");
+}
+
+template <typename Real>
+void ContactSet<Real>::remove_collider(Index id) {
+  check_collider(id, "remove_collider");
+  Collider& c = m_colliders[std::size_t(id)];
+  const auto first = std::ptrdiff_t(c.vertex_offset), count = std::ptrdiff_t(c.num_vertices);
+  m_col_x0.erase(m_col_x0.begin() + first, m_col_x0.begin() + first + count);
+  m_col_x1.erase(m_col_x1.begin() + first, m_col_x1.begin() + first + count);
+  for (Collider& o : m_colliders)
+    if (o.vertex_offset > c.vertex_offset) o.vertex_offset -= c.num_vertices;
+  c.num_vertices = 0;
+  c.triangles = {};
+  c.local = {};
+  c.enabled = false;
+  c.removed = true;
+  // The contacts and every kept pair name collider vertices by number: all of it goes.
+  clear();
+  m_dirty = true;
+}
+
+template <typename Real>
+bool ContactSet<Real>::collider_removed(Index id) const {
+  if (id < 0 || id >= num_colliders())
+    throw InvalidInput("collider_removed: collider " + std::to_string(id) + " out of range [0, " +
+                       std::to_string(num_colliders()) + ")");
+  return m_colliders[std::size_t(id)].removed;
+}
+
+template <typename Real>
 void ContactSet<Real>::set_collider_pose(Index id, std::span<const Vec3d> x_start,
                                          std::span<const Vec3d> x_end) {
-  if (id < 0 || id >= num_colliders())
-    throw InvalidInput("set_collider_pose: collider " + std::to_string(id) + " out of range");
+  check_collider(id, "set_collider_pose");
   const Collider& c = m_colliders[id];
   if (x_start.size() != std::size_t(c.num_vertices) || x_end.size() != std::size_t(c.num_vertices))
     throw InvalidInput("set_collider_pose: collider " + std::to_string(id) + " has " +
@@ -171,8 +207,7 @@ void ContactSet<Real>::set_collider_pose(Index id, std::span<const Vec3d> x_star
 
 template <typename Real>
 void ContactSet<Real>::set_collider_transform(Index id, const Pose& at_start, const Pose& at_end) {
-  if (id < 0 || id >= num_colliders())
-    throw InvalidInput("set_collider_transform: collider " + std::to_string(id) + " out of range");
+  check_collider(id, "set_collider_transform");
   const std::string what = "set_collider_transform: collider " + std::to_string(id);
   validate(at_start, what + ": the pose at t");
   validate(at_end, what + ": the pose at t + h");
@@ -198,8 +233,7 @@ void ContactSet<Real>::set_collider_motion(Index id, const Pose& pose, const Vec
 
 template <typename Real>
 void ContactSet<Real>::set_collider_enabled(Index id, bool enabled) {
-  if (id < 0 || id >= num_colliders())
-    throw InvalidInput("set_collider_enabled: collider " + std::to_string(id) + " out of range");
+  check_collider(id, "set_collider_enabled");
   m_colliders[id].enabled = enabled;
   m_keep_valid = false;
   // (the displacement bound depends on none of it: its kept pairs stay)
@@ -207,15 +241,13 @@ void ContactSet<Real>::set_collider_enabled(Index id, bool enabled) {
 
 template <typename Real>
 bool ContactSet<Real>::collider_enabled(Index id) const {
-  if (id < 0 || id >= num_colliders())
-    throw InvalidInput("collider_enabled: collider " + std::to_string(id) + " out of range");
+  check_collider(id, "collider_enabled");
   return m_colliders[id].enabled;
 }
 
 template <typename Real>
 auto ContactSet<Real>::collider_positions(Index id) const -> std::span<const Vec3> {
-  if (id < 0 || id >= num_colliders())
-    throw InvalidInput("collider_positions: collider " + std::to_string(id) + " out of range");
+  check_collider(id, "collider_positions");
   const Collider& c = m_colliders[id];
   return {m_col_x1.data() + c.vertex_offset, std::size_t(c.num_vertices)};
 }
@@ -234,8 +266,7 @@ Index ContactSet<Real>::collider_of_vertex(Index u) const {
 
 template <typename Real>
 void ContactSet<Real>::set_collider_thickness(Index id, double thickness) {
-  if (id < 0 || id >= num_colliders())
-    throw InvalidInput("set_collider_thickness: collider " + std::to_string(id) + " out of range");
+  check_collider(id, "set_collider_thickness");
   if (!std::isfinite(thickness) || thickness < 0)
     throw InvalidInput("set_collider_thickness: collider " + std::to_string(id) + ": thickness " +
                        std::to_string(thickness) + ", expected a finite value >= 0");
@@ -246,8 +277,7 @@ void ContactSet<Real>::set_collider_thickness(Index id, double thickness) {
 
 template <typename Real>
 Index ContactSet<Real>::collider_vertex_offset(Index id) const {
-  if (id < 0 || id >= num_colliders())
-    throw InvalidInput("collider_vertex_offset: collider " + std::to_string(id) + " out of range");
+  check_collider(id, "collider_vertex_offset");
   return m_nv + m_colliders[id].vertex_offset;
 }
 

@@ -191,6 +191,7 @@
 #include "vbd/core/parallel.hpp"
 #include "vbd/core/pose.hpp"
 #include "vbd/core/types.hpp"
+#include "vbd/mesh/mesh.hpp"
 
 namespace vbd {
 
@@ -225,7 +226,10 @@ struct ContactParams {
 };
 
 /// The primitives of a contact: vertex–triangle (VT) or edge–edge (EE).
-enum class ContactKind : std::uint8_t { vertex_triangle, edge_edge };
+/// The kind of a contact: a ContactSet holds vertex–triangle and edge–edge pairs; `plane`
+/// (a vertex inside a half space) appears only in the contact lists an engine reads
+/// (ContactInfo, Solver::contact_list).
+enum class ContactKind : std::uint8_t { vertex_triangle, edge_edge, plane };
 
 /// One contact (see the top of this file). Vertex indices below ContactSet::num_vertices()
 /// are model vertices; the others are collider vertices (ContactSet::collider_vertex_offset).
@@ -353,7 +357,21 @@ class ContactSet {
 
   /// A static or kinematic collider triangle mesh (vertices #V_c, triangles #T_c in the
   /// collider's own indices), at rest at `vertices` until set_collider_pose. Returns its id.
+  /// It may be called between steps: the collider takes part from the next detection on.
   Index add_collider(const std::vector<Vec3d>& vertices, const std::vector<Triangle>& triangles);
+  /// The same from a triangle mesh (vbd/mesh/builders.hpp: make_box_surface, make_icosphere,
+  /// make_capsule_surface, ...).
+  Index add_collider(const TriMesh& mesh) { return add_collider(mesh.X, mesh.tris); }
+  /// Removes collider `id` for good, between steps: its vertices and triangles are freed and
+  /// the contacts are dropped (the next detection finds the others again). The other ids stay;
+  /// the vertex numbering of the colliders added after it moves down
+  /// (collider_vertex_offset). Every call with a removed id throws InvalidInput, and
+  /// add_collider never reuses it. set_collider_enabled(id, false) is the way to take a
+  /// collider out for a while.
+  void remove_collider(Index id);
+  /// Whether collider `id` was removed (remove_collider). Throws InvalidInput for an id
+  /// outside [0, num_colliders()).
+  bool collider_removed(Index id) const;
   /// The collider's vertex positions at the step's start (t) and end (t + h), #V_c each;
   /// a static collider passes the same positions (or uses the one-argument form).
   void set_collider_pose(Index id, std::span<const Vec3d> x_start, std::span<const Vec3d> x_end);
@@ -373,7 +391,7 @@ class ContactSet {
   void set_collider_motion(Index id, const Pose& pose, const Vec3d& linear_velocity,
                            const Vec3d& angular_velocity, double h);
   /// A disabled collider forms no contacts (detection skips its pairs) until enabled again;
-  /// its id and vertex numbering stay valid. This is how a collider is removed between steps.
+  /// its id and vertex numbering stay valid (remove_collider frees it for good).
   void set_collider_enabled(Index id, bool enabled);
   /// Whether collider `id` forms contacts (true from add_collider on). Throws InvalidInput
   /// for an out-of-range id.
@@ -382,7 +400,8 @@ class ContactSet {
   std::span<const Vec3> collider_positions(Index id) const;
   /// The collider of vertex u of Contact::v (u >= num_vertices()), or −1 for a model vertex.
   Index collider_of_vertex(Index u) const;
-  /// Number of colliders added, enabled or not: their ids are [0, num_colliders()).
+  /// Number of colliders added, enabled, disabled or removed: their ids are
+  /// [0, num_colliders()).
   Index num_colliders() const { return Index(m_colliders.size()); }
   /// Collider vertex k of collider `id` is vertex collider_vertex_offset(id) + k in Contact::v.
   Index collider_vertex_offset(Index id) const;
@@ -485,6 +504,11 @@ class ContactSet {
   Real energy(std::span<const Vec3> x) const;
   /// Σ_c μ_c λ_c f₀(‖u_c‖), the lagged friction potential (0 when μ_c = 0).
   Real friction_energy(std::span<const Vec3> x, std::span<const Vec3> x_t) const;
+  /// The lagged friction force of contact `c` (one of contacts()) on its first side (the VT
+  /// vertex, the EE first edge), N: −μ_c λ f₁(‖u‖)/‖u‖ u with u the tangential relative motion
+  /// from x^t to x (docs/method.md §5); zero without friction. The second side gets its
+  /// opposite.
+  Vec3 friction_force(const ContactType& c, std::span<const Vec3> x, std::span<const Vec3> x_t) const;
 
   // ---- reading ------------------------------------------------------------------------
   /// Number of contacts in the list, covered ones included.
@@ -530,7 +554,10 @@ class ContactSet {
     double thickness = -1;            ///< < 0: d_hat / 2
     std::vector<Vec3d> local;         ///< the vertices as given (set_collider_transform)
     bool enabled = true;
+    bool removed = false;  ///< remove_collider: no vertices, no triangles, id kept
   };
+  /// Throws InvalidInput naming `what` for an id out of range or removed.
+  void check_collider(Index id, const char* what) const;
   enum Set { VD = 0, VC, TD, TC, ED, EC, NUM_SETS };
 
   void rebuild_topology();

@@ -2,7 +2,8 @@
 /// The contact potentials (docs/method.md §5): the penalty ½ k_c d² of each contact and its
 /// lagged friction (contact/friction.hpp), as the vertex update's forces and blocks, the line
 /// search's local energy and the whole set's energies. The definitions of ContactSet::snapshot,
-/// accumulate, local_energy, energy and friction_energy; included by contact_set.hpp.
+/// accumulate, local_energy, energy, friction_energy and friction_force; included by
+/// contact_set.hpp.
 #pragma once
 
 #include "vbd/contact/contact_set.hpp"
@@ -113,6 +114,19 @@ Real ContactSet<Real>::friction_energy(std::span<const Vec3> x, std::span<const 
                 friction_f0(std::sqrt(u1 * u1 + u2 * u2), m_eps_vh));
   }
   return Real(e);
+}
+
+template <typename Real>
+auto ContactSet<Real>::friction_force(const ContactType& c, std::span<const Vec3> x,
+                                      std::span<const Vec3> x_t) const -> Vec3 {
+  if (!(m_mu_c > Real(0)) || !(c.lambda > Real(0))) return Vec3::zero();
+  check_positions(x, "ContactSet::friction_force");
+  check_positions(x_t, "ContactSet::friction_force");
+  Vec3 dx = Vec3::zero();
+  for (int q = 0; q < 4; ++q) dx += c.w[q] * (position(c.v[q], x) - start_position(c.v[q], x_t));
+  const Real u1 = dot(c.t1, dx), u2 = dot(c.t2, dx);
+  const Real g = m_mu_c * c.lambda * friction_f1_over_s(std::sqrt(u1 * u1 + u2 * u2), m_eps_vh);
+  return (-g) * (u1 * c.t1 + u2 * c.t2);
 }
 
 }  // namespace vbd

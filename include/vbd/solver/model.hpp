@@ -233,9 +233,11 @@ class Model {
   /// Static half space; see Plane. Returns its index.
   Index add_plane(const Vec3d& point, const Vec3d& normal, double k_c = 1e6, double mu_c = 0.0,
                   double eps_v = 1e-3);
-  /// Axis-aligned world box [lo, hi]: six inward-facing planes.
-  void add_world_box(const Vec3d& lo, const Vec3d& hi, double k_c = 1e6, double mu_c = 0.0,
-                     double eps_v = 1e-3);
+  /// Axis-aligned world box [lo, hi]: six inward-facing planes, per axis a the one through lo
+  /// (normal +e_a) then the one through hi (normal −e_a). Returns the index of the first
+  /// (planes(); Solver::set_world_box moves the box).
+  Index add_world_box(const Vec3d& lo, const Vec3d& hi, double k_c = 1e6, double mu_c = 0.0,
+                      double eps_v = 1e-3);
 
   /// Builds the incidence and the coloring. Must be called after the last add_*.
   void finalize(const ColoringSettings& coloring = {});
@@ -701,10 +703,11 @@ Index Model<Real, Elements>::add_plane(const Vec3d& point, const Vec3d& normal, 
 }
 
 template <typename Real, typename Elements>
-void Model<Real, Elements>::add_world_box(const Vec3d& lo, const Vec3d& hi, double k_c, double mu_c,
-                                double eps_v) {
+Index Model<Real, Elements>::add_world_box(const Vec3d& lo, const Vec3d& hi, double k_c, double mu_c,
+                                 double eps_v) {
   for (int a = 0; a < 3; ++a)
     if (!(hi[a] > lo[a])) throw InvalidInput("add_world_box: hi must exceed lo on every axis");
+  const Index first = Index(m_planes.size());
   for (int a = 0; a < 3; ++a) {
     Vec3d n = Vec3d::zero();
     n[a] = 1.0;
@@ -712,6 +715,7 @@ void Model<Real, Elements>::add_world_box(const Vec3d& lo, const Vec3d& hi, doub
     n[a] = -1.0;
     add_plane(hi, n, k_c, mu_c, eps_v);
   }
+  return first;
 }
 
 template <typename Real, typename Elements>

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "vbd/contact/friction.hpp"  // friction_f0, friction_f1_over_s
+#include "vbd/core/macros.hpp"
 #include "vbd/core/types.hpp"
 
 namespace vbd {
@@ -42,6 +43,22 @@ VBD_HD inline Real plane_energy(const Plane<Real>& p, const Vec3T<Real>& x, cons
     }
   }
   return e;
+}
+
+/// The lagged friction of a half space at x (docs/method.md §5): when the plane has friction
+/// and x_t was inside it (λ = k_c d_t > 0), sets u to the tangential motion of x − x_t and
+/// returns c = μ_c λ f₁(‖u‖)/‖u‖, so that the friction force is −c u and its PSD block
+/// c (I − n nᵀ); else returns 0 and leaves u alone. The vertex update, the energy guard and
+/// the contact queries all take it from here.
+template <typename Real>
+VBD_HD VBD_FORCE_INLINE Real plane_friction(const Plane<Real>& p, const Vec3T<Real>& x,
+                                            const Vec3T<Real>& x_t, Real h, Vec3T<Real>& u) {
+  if (!(p.mu_c > Real(0))) return Real(0);
+  const Real d_t = dot(p.point - x_t, p.normal) - p.shift;
+  if (!(d_t > Real(0))) return Real(0);
+  const Vec3T<Real> dx = x - x_t;
+  u = dx - dot(dx, p.normal) * p.normal;
+  return p.mu_c * p.k_c * d_t * friction_f1_over_s(norm(u), p.eps_v * h);
 }
 
 }  // namespace vbd

@@ -63,19 +63,25 @@ struct BoundingBox {
   bool empty() const { return !(lo[0] <= hi[0]); }
 };
 
-/// One mesh contact as the step left it (ContactSet, docs/method.md §5).
+/// One contact as the step left it (docs/method.md §5): a mesh contact of a ContactSet or a
+/// vertex inside a half space.
 struct ContactInfo {
-  ContactKind kind = ContactKind::vertex_triangle;  ///< VT (vertex–triangle) or EE (edge–edge)
+  /// VT (vertex–triangle), EE (edge–edge) or plane (a vertex inside a half space)
+  ContactKind kind = ContactKind::vertex_triangle;
   /// VT: p, a, b, c; EE: p0, p1, q0, q1 (Contact::v: model vertices below the model's
-  /// vertex count, collider vertices above it).
+  /// vertex count, collider vertices above it); plane: the vertex, then −1, −1, −1.
   std::array<Index, 4> vertices{};
   /// The two sides' body (Model::bodies()) or −1 − collider id: VT vertex then triangle, EE
-  /// first edge then second.
+  /// first edge then second; plane: the vertex's body, then the half space's index
+  /// (Solver::planes()).
   std::array<Index, 2> owners{};
-  Vec3d normal{};            ///< unit, from the second side towards the first
-  double distance = 0.0;     ///< n · (x_a − x_b), m
+  Vec3d normal{};            ///< unit, from the second side towards the first (plane: its normal)
+  double distance = 0.0;     ///< n · (x_a − x_b), m (plane: n · (x − p), negative inside)
   double penetration = 0.0;  ///< max(0, τ − distance), m: how far inside the contact distance τ
   double force = 0.0;        ///< k_c · penetration, N: the normal force on the first side (along n)
+  /// The lagged friction force on the first side, N, tangential (docs/method.md §5): zero
+  /// without friction, or when the query had no step start positions x^t.
+  Vec3d friction{};
 };
 
 namespace detail {
@@ -112,11 +118,14 @@ Vec3T<Real> contact_position(const ContactSet<Real>& cs, std::span<const Vec3T<R
 }  // namespace detail
 
 /// The contacts of `contacts` at x (#num_vertices), uncovered ones only, into `out` (cleared;
-/// reuse it across frames to avoid allocations).
+/// reuse it across frames to avoid allocations). With the step's start positions x_t
+/// (#num_vertices, or empty) each contact's friction force is filled in too.
 template <typename Real, typename Elements>
 void contact_infos(const Model<Real, Elements>& model, const ContactSet<Real>& contacts,
-                   std::span<const Vec3T<Real>> x, std::vector<ContactInfo>& out) {
+                   std::span<const Vec3T<Real>> x, std::vector<ContactInfo>& out,
+                   std::span<const Vec3T<Real>> x_t = {}) {
   detail::check_body(model, all_bodies, x.size(), std::size_t(-1), "contact_infos");
+  if (!x_t.empty()) detail::check_body(model, all_bodies, x_t.size(), std::size_t(-1), "contact_infos");
   if (contacts.num_vertices() != model.num_vertices())
     throw InvalidInput("contact_infos: the contact set has " + std::to_string(contacts.num_vertices()) +
                        " model vertices, the model " + std::to_string(model.num_vertices()));
@@ -140,7 +149,43 @@ void contact_infos(const Model<Real, Elements>& model, const ContactSet<Real>& c
     info.distance = double(dot(c.n, gap));
     info.penetration = std::max(0.0, double(c.thickness) - info.distance);
     info.force = k_c * info.penetration;
+    if (!x_t.empty()) info.friction = cast<double>(contacts.friction_force(c, x, x_t));
     out.push_back(info);
+  }
+}
+
+/// Appends to `out` one ContactInfo per vertex inside a half space of `planes` at x
+/// (#num_vertices), with its normal force k_c d and, given the step's start positions x_t
+/// (#num_vertices, or empty), the lagged friction the vertex update applied (docs/method.md §5):
+/// −μ_c k_c d(x^t) f₁(‖u‖)/‖u‖ u, u the tangential motion from x^t.
+template <typename Real, typename Elements>
+void plane_contact_infos(const Model<Real, Elements>& model, std::span<const Plane<Real>> planes,
+                         std::span<const Vec3T<Real>> x, std::span<const Vec3T<Real>> x_t,
+                         Real h, std::vector<ContactInfo>& out) {
+  detail::check_body(model, all_bodies, x.size(), std::size_t(-1), "plane_contact_infos");
+  if (!x_t.empty())
+    detail::check_body(model, all_bodies, x_t.size(), std::size_t(-1), "plane_contact_infos");
+  const auto& body = model.body_of_vertex();
+  for (std::size_t k = 0; k < planes.size(); ++k) {
+    const Plane<Real>& p = planes[k];
+    for (Index i = 0; i < model.num_vertices(); ++i) {
+      const Real d = dot(p.point - x[i], p.normal);
+      if (!(d > Real(0))) continue;
+      ContactInfo info;
+      info.kind = ContactKind::plane;
+      info.vertices = {i, -1, -1, -1};
+      info.owners = {body[i], Index(k)};
+      info.normal = cast<double>(p.normal);
+      info.distance = -double(d);
+      info.penetration = double(d);
+      info.force = double(p.k_c) * double(d);
+      if (!x_t.empty()) {
+        Vec3T<Real> u;
+        const Real c = plane_friction(p, x[i], x_t[i], h, u);
+        if (c != Real(0)) info.friction = cast<double>((-c) * u);
+      }
+      out.push_back(info);
+    }
   }
 }
 

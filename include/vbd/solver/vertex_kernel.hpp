@@ -231,16 +231,12 @@ VBD_HD VBD_FORCE_INLINE bool accumulate_planes(const SystemView<Real, E...>& s, 
       f += (p.k_c * d) * p.normal;
       add_outer(H, p.k_c, p.normal, p.normal);
     }
-    if (p.mu_c > Real(0)) {
-      const Real d_t = dot(p.point - s.x_t[i], p.normal) - p.shift;
-      if (d_t > Real(0)) {
-        const Vec3 dx = xi - s.x_t[i];
-        const Vec3 u = dx - dot(dx, p.normal) * p.normal;
-        const Real c = p.mu_c * p.k_c * d_t * friction_f1_over_s(norm(u), p.eps_v * s.h);
-        f -= c * u;
-        add_diagonal(H, c);
-        add_outer(H, -c, p.normal, p.normal);
-      }
+    Vec3 u;
+    const Real c = plane_friction(p, xi, s.x_t[i], s.h, u);
+    if (c != Real(0)) {
+      f -= c * u;
+      add_diagonal(H, c);
+      add_outer(H, -c, p.normal, p.normal);
     }
   }
   return touching;
