@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <string>
 #include <vector>
 
 #include "fixtures/scenes.hpp"
@@ -131,4 +133,46 @@ TEST(ErrorMeasures, BadInput) {
   s.begin_step(0.01);
   const std::vector<Vec3d> short_x(2);
   EXPECT_THROW(measure_step_error(s, short_x, x, x), InvalidInput);
+}
+
+// newton_minimize reads the model's planes and the masses: a solver whose plane was moved, or
+// that has drag, is refused by name instead of being measured against another G.
+TEST(ErrorMeasures, NewtonRefusesMovedPlanesAndDrag) {
+  auto make = [] {
+    Model<double> m;
+    m.add_spring_mesh(make_spring_chain(3, 0.1), 0.05, 100.0);
+    m.add_plane({{0.0, -1.0, 0.0}}, {{0.0, 1.0, 0.0}});
+    m.finalize();
+    return std::make_shared<const Model<double>>(std::move(m));
+  };
+  auto expect_refused = [](Solver<double>& s, const char* word) {
+    s.begin_step(0.01);
+    try {
+      (void)newton_minimize(s);
+      ADD_FAILURE() << "accepted (" << word << ")";
+    } catch (const InvalidInput& e) {
+      EXPECT_NE(std::string(e.what()).find(word), std::string::npos) << e.what();
+    }
+  };
+  {
+    Solver<double> s(make());
+    s.begin_step(0.01);
+    EXPECT_NO_THROW((void)newton_minimize(s));
+  }
+  {
+    Solver<double> s(make());
+    s.set_plane(0, {{0.0, -0.5, 0.0}}, {{0.0, 1.0, 0.0}});
+    expect_refused(s, "set_plane");
+  }
+  {
+    SolverSettings st;
+    st.drag = 0.5;
+    Solver<double> s(make(), st);
+    expect_refused(s, "drag");
+  }
+  {
+    Solver<double> s(make());
+    s.set_body_drag(0, {0.0, 0.3});
+    expect_refused(s, "drag");
+  }
 }

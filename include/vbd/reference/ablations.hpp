@@ -25,8 +25,9 @@
 /// search: the first α = α₀/2^k (k <= max_halvings) with G(x + α d) <= G(x) − c α ‖d‖²,
 /// where α₀ is `growth` times the last accepted α (the first call of a step: h²/m_min, the
 /// exact step for the lightest vertex's inertia term). Each trial costs one evaluation of G.
-/// G must be the potential of the forces: Rayleigh damping and plane friction (not gradients
-/// of G) are rejected with InvalidInput.
+/// G must be the potential of the forces it evaluates: Rayleigh damping (no potential) and
+/// plane friction (a term of G, docs/method.md §5, that this G leaves out) are rejected with
+/// InvalidInput.
 ///
 /// Both are deterministic for any thread count: per-vertex work is independent and every
 /// reduction runs serially in vertex order. They allocate only on the first call (workspace).
@@ -248,7 +249,7 @@ void GradientDescent<Real>::check_model(const Model<Real>& model) {
                   throw InvalidInput(std::string("GradientDescent: ") + E::NAME + " " +
                                      std::to_string(k) + " has Rayleigh damping k_d = " +
                                      std::to_string(double(block.elements[k].k_d)) +
-                                     ", which is not a gradient of G; expected k_d = 0");
+                                     ", which has no potential; expected k_d = 0");
             }(b),
             ...);
       },
@@ -257,7 +258,7 @@ void GradientDescent<Real>::check_model(const Model<Real>& model) {
     if (model.planes()[p].mu_c > Real(0))
       throw InvalidInput("GradientDescent: plane " + std::to_string(p) + " has friction mu_c = " +
                          std::to_string(double(model.planes()[p].mu_c)) +
-                         ", which is not a gradient of G; expected mu_c = 0");
+                         ", which this G leaves out; expected mu_c = 0");
   m_checked = &model;
 }
 

@@ -8,8 +8,10 @@
 /// per-element PSD-projected Hessian, then to a shifted one.
 ///
 /// Covers: every element type, inertia, fixed / line / plane vertices, plane contacts.
-/// Not covered (rejected with InvalidInput): Rayleigh damping and friction, which are not
-/// gradients of G.
+/// Not covered (rejected with InvalidInput): Rayleigh damping (a force with no potential) and
+/// plane friction (its lagged form is a term of G, docs/method.md §5, but this reference does
+/// not evaluate it); newton_minimize also refuses a solver whose planes were moved
+/// (set_plane) or that has drag, since the reference reads the model's planes and the masses.
 #pragma once
 
 #include <algorithm>
@@ -83,8 +85,9 @@ struct DofMap {
   }
 };
 
-/// Throws InvalidInput, naming `who`, for what is not a gradient of G: an element with
-/// Rayleigh damping (k_d ≠ 0) or a plane with friction (mu_c > 0).
+/// Throws InvalidInput, naming `who`, for what the reference does not evaluate: an element
+/// with Rayleigh damping (k_d ≠ 0: a force with no potential) or a plane with friction
+/// (mu_c > 0: a term of G the reference leaves out).
 template <typename ModelT>
 void require_gradient_model(const ModelT& model, const char* who) {
   bool damped = false;
@@ -99,10 +102,10 @@ void require_gradient_model(const ModelT& model, const char* who) {
       },
       model.blocks());
   if (damped)
-    throw InvalidInput(std::string(who) + ": Rayleigh damping is not a gradient of G; use k_d = 0");
+    throw InvalidInput(std::string(who) + ": Rayleigh damping has no potential; use k_d = 0");
   for (const auto& p : model.planes())
     if (p.mu_c > 0)
-      throw InvalidInput(std::string(who) + ": friction is not supported; use mu_c = 0");
+      throw InvalidInput(std::string(who) + ": plane friction is not in the reference's G; use mu_c = 0");
 }
 
 /// G(x) = Σ m_i/(2h²)‖x_i − y_i‖² over the free vertices + the half-space penalties + E(x),
@@ -345,6 +348,21 @@ NewtonResult<Real> newton_minimize(const Solver<Real, Elements>& solver,
     throw InvalidInput(
         "newton_minimize: the solver's run-time constraints differ from the model's; the "
         "reference solves with the model's constraints only");
+  const auto sp = solver.planes();
+  const auto& mp = solver.model().planes();
+  for (std::size_t k = 0; k < sp.size() && k < mp.size(); ++k)
+    for (int c = 0; c < 3; ++c)
+      if (sp[k].point[c] != mp[k].point[c] || sp[k].normal[c] != mp[k].normal[c])
+        throw InvalidInput("newton_minimize: plane " + std::to_string(k) +
+                           " was moved (set_plane); the reference solves with the model's planes");
+  bool drag = solver.settings().drag != 0.0;
+  for (Index b = 0; b < solver.model().num_bodies() && !drag; ++b) {
+    const BodyDrag d = solver.body_drag(b);
+    drag = d.rate != 0.0 || d.area != 0.0;
+  }
+  if (drag)
+    throw InvalidInput("newton_minimize: the solver has drag (SolverSettings::drag or "
+                       "set_body_drag); the reference's inertia term uses the masses only");
   NewtonReference<Real, Elements> ref(solver.model(), solver.inertial_target(), solver.step_size());
   return ref.solve(solver.positions(), s, ref.gradient(solver.inertial_target()).norm());
 }
