@@ -5,7 +5,7 @@
 /// Solver's state (no copy) and on a downloaded device state alike; Solver has members that
 /// call them with its own state, planes and contacts.
 ///
-/// Definitions (docs/method.md §1, §5):
+/// Definitions (docs/method.md §19; the terms of §1 and §5):
 ///   kinetic   ½ Σ m_i ‖v_i‖²
 ///   elastic   Σ_e E_e(x) over the elements (membranes, bending, springs, tets, user types)
 ///   gravity   −Σ m_i a_ext · x_i (zero at the origin)
