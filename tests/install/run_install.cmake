@@ -23,7 +23,9 @@ foreach(f
     ${VBD_INCLUDEDIR}/vbd/core/types.hpp
     ${VBD_LIBDIR}/cmake/vbd/vbdConfig.cmake
     ${VBD_LIBDIR}/cmake/vbd/vbdConfigVersion.cmake
-    ${VBD_LIBDIR}/cmake/vbd/vbdTargets.cmake)
+    ${VBD_LIBDIR}/cmake/vbd/vbdTargets.cmake
+    ${VBD_LIBDIR}/cmake/vbd/vbdIoTargets.cmake
+    ${VBD_LIBDIR}/cmake/vbd/vbdSceneTargets.cmake)
   if(NOT EXISTS ${VBD_PREFIX}/${f})
     message(FATAL_ERROR "not installed: ${VBD_PREFIX}/${f}")
   endif()
@@ -37,6 +39,15 @@ file(READ ${VBD_PREFIX}/${VBD_LIBDIR}/cmake/vbd/vbdTargets.cmake targets)
 if(targets MATCHES "vbd_warnings|-Wall")
   message(FATAL_ERROR "vbdTargets.cmake mentions the build-only warnings")
 endif()
+# One targets file per library (cmake/vbd_install.cmake): the core's (vbdTargets*.cmake) names
+# neither Eigen nor assimp, nor another vbd library, so loading it needs neither package.
+file(GLOB core_files ${VBD_PREFIX}/${VBD_LIBDIR}/cmake/vbd/vbdTargets*.cmake)
+foreach(f ${core_files})
+  file(READ ${f} content)
+  if(content MATCHES "[Ee]igen|assimp|vbd::(io|scene|reference)[^A-Za-z_]")
+    message(FATAL_ERROR "${f} (the core's targets) mentions Eigen, assimp or another vbd library")
+  endif()
+endforeach()
 # PNG pictures are the programs' (vbd::png, libpng): the package neither ships the header nor
 # names the target or libpng.
 if(EXISTS ${VBD_PREFIX}/${VBD_INCLUDEDIR}/vbd/io/png.hpp OR EXISTS ${VBD_PREFIX}/${VBD_INCLUDEDIR}/vbd_png)
