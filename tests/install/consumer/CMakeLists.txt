@@ -1,12 +1,29 @@
-# A minimal user of vbd, built by the `install` tests in two modes:
-#   -DVBD_CONSUMER_MODE=package       find_package(vbd CONFIG REQUIRED) (CMAKE_PREFIX_PATH)
+# Users of vbd, built by the `install` tests (tests/install/CMakeLists.txt) in two modes:
+#   -DVBD_CONSUMER_MODE=package       find_package(vbd CONFIG ...) (CMAKE_PREFIX_PATH)
 #   -DVBD_CONSUMER_MODE=subdirectory  add_subdirectory(${VBD_SOURCE_DIR})
+# and two sets of programs:
+#   -DVBD_CONSUMER_PARTS=all   vbd_consumer, consumer_simulate (vbd::vbd), consumer_io
+#                              (vbd::io), consumer_scene (vbd::scene), consumer_reference
+#                              (vbd::reference; VBD_CONSUMER_COMPONENTS names it)
+#   -DVBD_CONSUMER_PARTS=core  vbd_consumer and consumer_simulate only, through find_package
+#                              without components (configured with assimp not to be found)
+# Each program is a test of this project; `ctest` here runs them. With VBD_CHECK_LINKED
+# (tests/install/check_linked.cmake) consumer_simulate is also checked to contain no assimp,
+# libpng or Eigen code.
 cmake_minimum_required(VERSION 3.22)
 project(vbd_consumer LANGUAGES CXX)
 
 set(VBD_CONSUMER_MODE "package" CACHE STRING "package or subdirectory")
+set(VBD_CONSUMER_PARTS "all" CACHE STRING "all or core")
+set(VBD_CONSUMER_COMPONENTS "io,scene" CACHE STRING
+    "Package mode, parts all: the components to ask for (and build a program for), a,b,c")
+string(REPLACE "," ";" VBD_CONSUMER_COMPONENTS "${VBD_CONSUMER_COMPONENTS}")
 set(VBD_EXPECTED_VERSION "" CACHE STRING "Version the found vbd must have (empty: any)")
 set(VBD_EXPECTED_PREFIX "" CACHE PATH "Prefix the found package must come from (empty: any)")
+set(VBD_CHECK_LINKED "" CACHE FILEPATH "check_linked.cmake, to check consumer_simulate's binary")
+if(NOT VBD_CONSUMER_PARTS MATCHES "^(all|core)$")
+  message(FATAL_ERROR "VBD_CONSUMER_PARTS must be all or core")
+endif()
 
 if(VBD_CONSUMER_MODE STREQUAL "package")
   # SameMajorVersion: a request for another major version must not find this package.
@@ -14,8 +31,42 @@ if(VBD_CONSUMER_MODE STREQUAL "package")
   if(vbd_FOUND)
     message(FATAL_ERROR "find_package(vbd 9999) accepted vbd ${vbd_VERSION}")
   endif()
-  find_package(vbd 0.1 CONFIG REQUIRED)
-  message(STATUS "found vbd ${vbd_VERSION} in ${vbd_DIR}")
+  # An unknown component is refused (and does not stop the calls below).
+  find_package(vbd 0.1 CONFIG QUIET COMPONENTS no_such_component)
+  if(vbd_FOUND)
+    message(FATAL_ERROR "find_package(vbd COMPONENTS no_such_component) succeeded")
+  endif()
+  if(VBD_CONSUMER_PARTS STREQUAL "core")
+    # Without components: the core, and whatever can be loaded besides. Where the package
+    # needs assimp for vbd::io (a static libvbd_io built with it), io and scene are skipped
+    # quietly, and asking for io is an error.
+    find_package(vbd 0.1 CONFIG REQUIRED)
+    if(vbd_STATIC_LIBRARY AND vbd_WITH_ASSIMP)
+      if(TARGET vbd::io OR TARGET vbd::scene OR vbd_io_FOUND OR vbd_scene_FOUND)
+        message(FATAL_ERROR "vbd::io or vbd::scene was loaded though assimp cannot be found")
+      endif()
+      if(TARGET assimp::assimp)
+        message(FATAL_ERROR "assimp was found: this consumer must be configured without it")
+      endif()
+      find_package(vbd 0.1 CONFIG QUIET COMPONENTS io)
+      if(vbd_FOUND OR vbd_io_FOUND)
+        message(FATAL_ERROR "find_package(vbd COMPONENTS io) succeeded without assimp")
+      endif()
+      message(STATUS "vbd::io skipped without assimp, as it must be")
+    endif()
+    # And only the core, by name.
+    find_package(vbd 0.1 CONFIG REQUIRED COMPONENTS core)
+  else()
+    # Without components every library of the package that can be loaded is; then by name.
+    find_package(vbd 0.1 CONFIG REQUIRED)
+    foreach(c ${VBD_CONSUMER_COMPONENTS})
+      if(NOT vbd_${c}_FOUND OR NOT TARGET vbd::${c})
+        message(FATAL_ERROR "find_package(vbd) without components did not load vbd::${c}")
+      endif()
+    endforeach()
+    find_package(vbd 0.1 CONFIG REQUIRED COMPONENTS ${VBD_CONSUMER_COMPONENTS})
+  endif()
+  message(STATUS "found vbd ${vbd_VERSION} in ${vbd_DIR} (components: ${vbd_COMPONENTS})")
   if(VBD_EXPECTED_PREFIX)
     file(REAL_PATH "${vbd_DIR}" found_dir)
     file(REAL_PATH "${VBD_EXPECTED_PREFIX}" expected_prefix)
@@ -54,5 +105,83 @@ if(vbd_opts)
   message(FATAL_ERROR "vbd::vbd exports compile options: ${vbd_opts}")
 endif()
 
+# What vbd::vbd gives its users carries no Eigen, assimp, libpng and none of the other vbd
+# libraries: its link libraries, include directories and definitions, and those of every
+# target it links for use ($<LINK_ONLY:...> entries, a static library's PRIVATE links, give
+# no usage requirements: only their names are checked; FCL's own interface names Eigen).
+set(vbd_forbidden_names "[Ee]igen|assimp|PNG::|png|vbd::(io|scene|reference|png)$|vbd_(io|scene|reference|png)$")
+set(vbd_forbidden_dirs "/([Ee]igen[0-9]*|assimp|libpng[0-9]*)(/|$)")
+function(vbd_check_interface target seen)
+  foreach(prop INTERFACE_LINK_LIBRARIES INTERFACE_INCLUDE_DIRECTORIES
+               INTERFACE_SYSTEM_INCLUDE_DIRECTORIES INTERFACE_LINK_DIRECTORIES
+               INTERFACE_COMPILE_DEFINITIONS INTERFACE_LINK_OPTIONS)
+    get_target_property(values ${target} ${prop})
+    if(NOT values)
+      continue()
+    endif()
+    foreach(v ${values})
+      if(prop STREQUAL "INTERFACE_LINK_LIBRARIES")
+        set(bad "${vbd_forbidden_names}")
+      elseif(prop MATCHES "DIRECTORIES$")
+        set(bad "${vbd_forbidden_dirs}")
+      else()
+        set(bad "EIGEN|[Aa]ssimp|PNG")
+      endif()
+      if(v MATCHES "${bad}")
+        message(FATAL_ERROR "vbd::vbd's interface (${target} ${prop}) has '${v}'")
+      endif()
+      if(prop STREQUAL "INTERFACE_LINK_LIBRARIES" AND NOT v MATCHES "^\\$<LINK_ONLY:")
+        string(REGEX REPLACE "^\\$<BUILD_INTERFACE:(.*)>$" "\\1" name "${v}")
+        if(TARGET "${name}" AND NOT "${name}" IN_LIST seen)
+          list(APPEND seen "${name}")
+          vbd_check_interface("${name}" "${seen}")
+        endif()
+      endif()
+    endforeach()
+  endforeach()
+endfunction()
+vbd_check_interface(vbd::vbd "vbd::vbd")
+message(STATUS "vbd::vbd's interface: no Eigen, assimp, libpng or other vbd library")
+
+enable_testing()
+
 add_executable(vbd_consumer main.cpp)
 target_link_libraries(vbd_consumer PRIVATE vbd::vbd)
+add_test(NAME consumer.core COMMAND vbd_consumer)
+
+# A program that only simulates: vbd::vbd and nothing else.
+add_executable(consumer_simulate simulate.cpp)
+target_link_libraries(consumer_simulate PRIVATE vbd::vbd)
+# Eigen/Core must not be found, unless the compiler finds it without vbd's help.
+set(eigen_in_default_path OFF)
+foreach(dir ${CMAKE_CXX_IMPLICIT_INCLUDE_DIRECTORIES})
+  if(EXISTS "${dir}/Eigen/Core")
+    set(eigen_in_default_path ON)
+  endif()
+endforeach()
+if(NOT eigen_in_default_path)
+  target_compile_definitions(consumer_simulate PRIVATE VBD_CONSUMER_CHECK_NO_EIGEN)
+endif()
+add_test(NAME consumer.simulate COMMAND consumer_simulate)
+if(VBD_CHECK_LINKED)
+  add_test(NAME consumer.simulate_links_core_only
+    COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:consumer_simulate>
+            -DREADELF=${CMAKE_READELF} -DNM=${CMAKE_NM} -P ${VBD_CHECK_LINKED})
+endif()
+
+if(VBD_CONSUMER_PARTS STREQUAL "all")
+  set(programs io scene)
+  if(VBD_CONSUMER_MODE STREQUAL "package" AND "reference" IN_LIST VBD_CONSUMER_COMPONENTS)
+    list(APPEND programs reference)
+  elseif(VBD_CONSUMER_MODE STREQUAL "subdirectory" AND TARGET vbd::reference)
+    list(APPEND programs reference)
+  endif()
+  foreach(p ${programs})
+    if(NOT TARGET vbd::${p})
+      message(FATAL_ERROR "no target vbd::${p}")
+    endif()
+    add_executable(consumer_${p} ${p}.cpp)
+    target_link_libraries(consumer_${p} PRIVATE vbd::${p})
+    add_test(NAME consumer.${p} COMMAND consumer_${p})
+  endforeach()
+endif()
