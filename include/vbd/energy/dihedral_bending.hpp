@@ -58,6 +58,7 @@
 #include "vbd/core/prefetch.hpp"
 #include "vbd/core/types.hpp"
 #include "vbd/energy/records.hpp"
+#include "vbd/energy/traits.hpp"
 #include "vbd/math/atan2.hpp"
 #include "vbd/math/small_matrix.hpp"
 
@@ -72,6 +73,7 @@ struct DihedralBending {
   static constexpr int VERTICES = 4;                        ///< vertices per element
   static constexpr const char* NAME = "dihedral_bending";   ///< type name in messages
   static constexpr bool RIGID_INVARIANT = true;  ///< traits.hpp
+  static constexpr TearRole TEAR = TearRole::hinge;  ///< traits.hpp: wings (v0 v1 v2), (v0 v1 v3)
   static constexpr Real PI = Real(3.14159265358979323846);  ///< π, the bound of θ and δ
   /// Relative triangle height (height/‖e‖) below which the hinge is treated as degenerate.
   static constexpr Real DEGENERATE = sizeof(Real) <= 4 ? Real(1e-5) : Real(1e-12);

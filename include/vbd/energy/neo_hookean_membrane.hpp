@@ -73,6 +73,7 @@ struct NeoHookeanMembrane {
   static constexpr const char* NAME = "neo_hookean_membrane";    ///< type name in messages
   static constexpr bool RIGID_INVARIANT = true;  ///< traits.hpp
   static constexpr SurfaceKind SURFACE = SurfaceKind::triangle;  ///< traits.hpp
+  static constexpr TearRole TEAR = TearRole::triangle;           ///< traits.hpp
   /// Area ratio below which log J is extended quadratically (in s = J²), see above.
   static constexpr Real J_MIN = Real(1e-3);
   static constexpr Real S_MIN = J_MIN * J_MIN;  ///< s_min = J_MIN², where the extension starts
@@ -88,6 +89,15 @@ struct NeoHookeanMembrane {
     ///@}
     Real k_d;         ///< Rayleigh damping
   };
+
+  /// Tearing's hooks (traits.hpp), as StVKMembrane's: the largest principal stretch squared
+  /// at x, the rest area.
+  ///@{
+  static Real max_stretch_squared(const Element& e, const Vec3* x) {
+    return detail::membrane_max_stretch_squared(e.Dm_inv, x);
+  }
+  static double rest_area(const Element& e) { return double(e.area); }
+  ///@}
 
   /// Rest data computed in double from the rest positions, then cast, as
   /// StVKMembrane::make_element (a degenerate triangle yields an inert element).

@@ -38,6 +38,9 @@ struct StableNeoHookeanTet {
   static constexpr const char* NAME = "stable_neo_hookean_tet";     ///< type name in messages
   static constexpr bool RIGID_INVARIANT = true;  ///< traits.hpp
   static constexpr SurfaceKind SURFACE = SurfaceKind::tetrahedron;  ///< traits.hpp
+  /// traits.hpp: ahead of the other tets in collision_surface, the face (and contact) order
+  /// of models with both tet types since the first release.
+  static constexpr int SURFACE_ORDER = -1;
 
   /// One tetrahedron: vertices, rest data and material (set_material() fills the latter).
   struct Element {

@@ -53,6 +53,17 @@ VBD_HD constexpr Mat<Real, 3, 2> membrane_deformation_gradient(const Mat2T<Real>
   return Ds * Dm_inv;
 }
 
+/// The square of the largest principal stretch of the triangle at x: the larger eigenvalue of
+/// FᵀF (the membranes' max_stretch_squared, traits.hpp; tearing compares it, docs/method.md §8).
+template <typename Real>
+VBD_HD Real membrane_max_stretch_squared(const Mat2T<Real>& Dm_inv, const Vec3T<Real>* x) {
+  using std::sqrt;
+  const auto F = membrane_deformation_gradient(Dm_inv, x);
+  const Vec3T<Real> f0 = F.col(0), f1 = F.col(1);
+  const Real a = dot(f0, f0), c = dot(f1, f1), bb = dot(f0, f1);
+  return Real(0.5) * (a + c + sqrt((a - c) * (a - c) + Real(4) * bb * bb));
+}
+
 template <typename Real>
 VBD_HD constexpr Vec2T<Real> membrane_shape_gradient(const Mat2T<Real>& Dm_inv, int i) {
   if (i > 0) return Dm_inv.row(i - 1);
@@ -119,6 +130,7 @@ struct StVKMembrane {
   static constexpr const char* NAME = "stvk_membrane";           ///< type name in messages
   static constexpr bool RIGID_INVARIANT = true;  ///< traits.hpp
   static constexpr SurfaceKind SURFACE = SurfaceKind::triangle;  ///< traits.hpp
+  static constexpr TearRole TEAR = TearRole::triangle;           ///< traits.hpp
 
   /// One triangle: vertices, rest data and material (make_element() fills it).
   struct Element {
@@ -131,6 +143,14 @@ struct StVKMembrane {
     ///@}
     Real k_d;         ///< Rayleigh damping
   };
+
+  /// Tearing's hooks (traits.hpp): the largest principal stretch squared at x, the rest area.
+  ///@{
+  static Real max_stretch_squared(const Element& e, const Vec3* x) {
+    return detail::membrane_max_stretch_squared(e.Dm_inv, x);
+  }
+  static double rest_area(const Element& e) { return double(e.area); }
+  ///@}
 
   /// Rest data computed in double from the rest positions, then cast. Throws nothing: the
   /// caller validates (a degenerate triangle yields an inert element, see membrane_rest).

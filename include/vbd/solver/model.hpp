@@ -28,6 +28,7 @@
 #include "vbd/energy/spring.hpp"
 #include "vbd/energy/stvk_membrane.hpp"
 #include "vbd/energy/stvk_tet.hpp"
+#include "vbd/energy/traits.hpp"
 #include "vbd/math/small_matrix.hpp"
 #include "vbd/mesh/mesh.hpp"
 #include "vbd/solver/coloring.hpp"
@@ -107,6 +108,12 @@ template <typename E, typename... T>
 struct TupleHas<E, std::tuple<T...>> {
   static constexpr bool value = (std::is_same_v<E, T> || ...);
 };
+template <typename Tuple>
+struct AnyTears;
+template <typename... E>
+struct AnyTears<std::tuple<E...>> {
+  static constexpr bool value = ((tear_role<E>() == TearRole::triangle) || ...);
+};
 template <typename Real, typename Tuple>
 struct SystemViewOf;
 template <typename Real, typename... E>
@@ -172,11 +179,10 @@ class Model {
   /// Whether E is one of the model's element types.
   template <typename E>
   static constexpr bool has_type = detail::TupleHas<E, Elements>::value;
-  /// Tearing (tear()) splits the built-in membranes and their hinges: a list without them
-  /// never tears.
-  static constexpr bool can_tear = has_type<StVKMembrane<Real>> &&
-                                   has_type<NeoHookeanMembrane<Real>> &&
-                                   has_type<DihedralBending<Real>>;
+  /// Tearing (tear()) tears the elements of the types whose TEAR trait is triangle (the
+  /// membranes) and edits those whose TEAR is hinge (energy/traits.hpp): a list without a
+  /// triangle type never tears.
+  static constexpr bool can_tear = detail::AnyTears<Elements>::value;
 
   // ---- building -----------------------------------------------------------------------
   /// Appends vertices at rest positions X with masses (kg, >= 0) as a new body named `name`
@@ -337,21 +343,23 @@ class Model {
   Real elastic_energy(std::span<const Vec3> x) const;
 
   // ---- topology changes (tearing, docs/method.md §8) ---------------------------------------------
-  /// True when some membrane element has a tear threshold.
+  /// True when some element of a type whose TEAR trait is triangle (energy/traits.hpp: the
+  /// membranes) has a tear threshold (ElementBlock::tear_stretch > 0).
   bool has_tearing() const;
   /// What one tear() call changed.
   struct TearResult {
-    Index torn_elements = 0;   ///< membrane triangles removed
-    Index removed_hinges = 0;  ///< bending hinges that lost a triangle
+    Index torn_elements = 0;   ///< triangles (TEAR = triangle: membranes) removed
+    Index removed_hinges = 0;  ///< hinges (TEAR = hinge: bending) that lost a triangle
     Index new_vertices = 0;    ///< duplicates created by vertex splits
   };
-  /// Removes every membrane triangle whose largest principal stretch at positions x exceeds
-  /// its threshold, the hinges that used it, and splits each vertex whose remaining
-  /// triangles form several edge-connected fans: every fan but the first moves to a new
-  /// vertex appended at the end, which inherits the original's color (no recoloring: its
-  /// neighbours are a subset of the original's), rest position, constraint and kinematic
-  /// group, and the fan's share of its mass (by rest area: mass is conserved). Springs and
-  /// tets stay on the original. Incidence is edited in place. x is read only before the first
+  /// Removes every triangle (TEAR = triangle, energy/traits.hpp) whose largest principal
+  /// stretch at positions x exceeds its threshold, the hinges (TEAR = hinge) that used it,
+  /// and splits each vertex whose remaining triangles form several edge-connected fans:
+  /// every fan but the first moves to a new vertex appended at the end, which inherits the
+  /// original's color (no recoloring: its neighbours are a subset of the original's), rest
+  /// position, constraint and kinematic group, and the fan's share of its mass (by rest area:
+  /// mass is conserved). Elements of the other types (springs, tets: TEAR none) stay on the
+  /// original. Incidence is edited in place. x is read only before the first
   /// on_split call (the caller may grow it there). on_split(original, duplicate)
   /// is called for each new vertex so owners of per-vertex state can grow it.
   template <typename OnSplit>
@@ -428,6 +436,9 @@ void Model<Real, Elements>::add_elements(std::span<const typename E::Element> el
   }
   auto& block = std::get<ElementBlock<E>>(m_blocks);
   block.elements.insert(block.elements.end(), elements.begin(), elements.end());
+  // Thresholds stay one per element: the new ones never tear (edit tear_stretch through
+  // blocks() before finalize to give them one).
+  if (!block.tear_stretch.empty()) block.tear_stretch.resize(block.elements.size(), Real(0));
 }
 
 template <typename Real, typename Elements>
@@ -729,6 +740,21 @@ template <typename Real, typename Elements>
 void Model<Real, Elements>::finalize(const ColoringSettings& coloring) {
   require_not_finalized("finalize");
   const Index nv = num_vertices();
+  std::apply(
+      [&](auto&... block) {
+        (
+            [&](auto& b) {
+              using E = typename std::remove_reference_t<decltype(b)>::Type;
+              if (!b.tear_stretch.empty() && b.tear_stretch.size() != b.elements.size())
+                throw InvalidInput(std::string("finalize: ") + E::NAME + ": " +
+                                   std::to_string(b.tear_stretch.size()) +
+                                   " tear_stretch values for " +
+                                   std::to_string(b.elements.size()) +
+                                   " elements, expected one each (or none)");
+            }(block),
+            ...);
+      },
+      m_blocks);
   std::apply(
       [&](auto&... block) {
         (

@@ -4,7 +4,9 @@
 /// triangles (body_surface) and each vertex's share of the area (surface_vertex_areas).
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cstddef>
 #include <span>
 #include <tuple>
 #include <type_traits>
@@ -15,9 +17,11 @@
 
 namespace vbd {
 
-/// The collidable surface of a model for ContactSet::set_surface: every membrane triangle and
-/// every boundary face of the tets (faces used by one tet, outward), and a body id per vertex
-/// (connected components of the vertex graph).
+/// The collidable surface of a model for ContactSet::set_surface: every element of the types
+/// whose SURFACE trait is triangle (the membranes) and every boundary face of the elements of
+/// the types whose SURFACE is tetrahedron (faces used by one tet, outward), types taken by
+/// SURFACE_ORDER (energy/traits.hpp), and a body id per vertex (connected components of the
+/// vertex graph).
 template <typename Real, typename Elements>
 void collision_surface(const Model<Real, Elements>& model, std::vector<std::array<Index, 3>>& triangles,
                        std::vector<Index>& body_of_vertex) {
@@ -36,18 +40,22 @@ void collision_surface(const Model<Real, Elements>& model, std::vector<std::arra
       for (const auto& e : b.elements) tets.tets.push_back({e.v[0], e.v[1], e.v[2], e.v[3]});
     }
   };
-  // Stable Neo-Hookean tets first, as before the list was open (the face order, and so the
-  // contacts' order, of a model with both tet types stays the same), then the list in order.
-  if constexpr (Model<Real, Elements>::template has_type<StableNeoHookeanTet<Real>>)
-    gather(model.template block<StableNeoHookeanTet<Real>>());
+  // The types by their SURFACE_ORDER, ties in list order (the face order, and so the
+  // contacts' order, follows it).
   std::apply(
       [&](const auto&... block) {
-        (
-            [&](const auto& b) {
-              using E = typename std::remove_cvref_t<decltype(b)>::Type;
-              if constexpr (!std::is_same_v<E, StableNeoHookeanTet<Real>>) gather(b);
-            }(block),
-            ...);
+        std::array<int, sizeof...(block)> orders{
+            surface_order<typename std::remove_cvref_t<decltype(block)>::Type>()...};
+        std::sort(orders.begin(), orders.end());
+        for (std::size_t k = 0; k < orders.size(); ++k) {
+          if (k > 0 && orders[k] == orders[k - 1]) continue;
+          (
+              [&](const auto& b) {
+                using E = typename std::remove_cvref_t<decltype(b)>::Type;
+                if (surface_order<E>() == orders[k]) gather(b);
+              }(block),
+              ...);
+        }
       },
       model.blocks());
   for (const auto& t : boundary_triangles(tets)) triangles.push_back(t);

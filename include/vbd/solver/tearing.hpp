@@ -3,14 +3,31 @@
 /// topology edits it makes (remove an element, move an incidence entry, duplicate a vertex).
 /// Included by model.hpp; the declarations are in the Model class.
 ///
-/// Tearing removes over-stretched membrane triangles (and the hinges that lose a wing) and
-/// splits vertices whose remaining triangles fall into several fans; a duplicate inherits its
-/// original's color, so the coloring stays valid without recoloring.
+/// Tearing removes over-stretched triangles (and the hinges that lose a wing) and splits
+/// vertices whose remaining triangles fall into several fans; a duplicate inherits its
+/// original's color, so the coloring stays valid without recoloring. Which types are the
+/// triangles and which the hinges is their TEAR trait (energy/traits.hpp): the element list
+/// is walked in order, no type is named.
 #pragma once
 
+#include <cstddef>
+#include <tuple>
+#include <utility>
+
+#include "vbd/energy/traits.hpp"
 #include "vbd/solver/model.hpp"
 
 namespace vbd {
+
+namespace detail {
+/// Calls f(block) for the block at position `which` of blocks (a std::tuple).
+template <typename Blocks, typename F>
+void with_block(Blocks& blocks, int which, F&& f) {
+  [&]<std::size_t... I>(std::index_sequence<I...>) {
+    ((int(I) == which ? void(f(std::get<I>(blocks))) : void()), ...);
+  }(std::make_index_sequence<std::tuple_size_v<std::remove_const_t<Blocks>>>{});
+}
+}  // namespace detail
 
 template <typename Real, typename Elements>
 bool Model<Real, Elements>::has_tearing() const {
@@ -18,12 +35,14 @@ bool Model<Real, Elements>::has_tearing() const {
     return false;
   } else {
     auto any = [](const auto& b) {
-      for (auto t : b.tear_stretch)
-        if (t > 0) return true;
+      using E = typename std::remove_cvref_t<decltype(b)>::Type;
+      if constexpr (tear_role<E>() == TearRole::triangle) {
+        for (auto t : b.tear_stretch)
+          if (t > 0) return true;
+      }
       return false;
     };
-    return any(std::get<ElementBlock<StVKMembrane<Real>>>(m_blocks)) ||
-           any(std::get<ElementBlock<NeoHookeanMembrane<Real>>>(m_blocks));
+    return std::apply([&](const auto&... b) { return (any(b) || ...); }, m_blocks);
   }
 }
 
@@ -112,34 +131,33 @@ typename Model<Real, Elements>::TearResult Model<Real, Elements>::tear(std::span
   std::vector<Index> touched;
   // Triangles (as sorted vertex triples) removed, to find the hinges that used them.
   std::vector<std::array<Index, 3>> removed;
+  // The triangle types (TEAR = triangle), in list order.
   auto tear_block = [&](auto& b) {
     using E = typename std::remove_reference_t<decltype(b)>::Type;
-    if (b.tear_stretch.empty()) return;
-    std::vector<Index> doomed;
-    for (Index el = 0; el < Index(b.elements.size()); ++el) {
-      const Real limit = b.tear_stretch[el];
-      if (!(limit > 0)) continue;
-      const auto& e = b.elements[el];
-      const Vec3 xs[3] = {x[e.v[0]], x[e.v[1]], x[e.v[2]]};
-      const auto F = detail::membrane_deformation_gradient(e.Dm_inv, xs);
-      const Vec3 f0 = F.col(0), f1 = F.col(1);
-      const Real a = dot(f0, f0), c = dot(f1, f1), bb = dot(f0, f1);
-      using std::sqrt;
-      const Real lmax = Real(0.5) * (a + c + sqrt((a - c) * (a - c) + Real(4) * bb * bb));
-      if (lmax > limit * limit) doomed.push_back(el);
+    if constexpr (tear_role<E>() == TearRole::triangle) {
+      static_assert(TearableTriangle<E>,
+                    "TEAR = triangle needs 3 vertices, max_stretch_squared and rest_area");
+      if (b.tear_stretch.empty()) return;
+      std::vector<Index> doomed;
+      for (Index el = 0; el < Index(b.elements.size()); ++el) {
+        const Real limit = b.tear_stretch[el];
+        if (!(limit > 0)) continue;
+        const auto& e = b.elements[el];
+        const Vec3 xs[3] = {x[e.v[0]], x[e.v[1]], x[e.v[2]]};
+        const Real lmax = E::max_stretch_squared(e, xs);
+        if (lmax > limit * limit) doomed.push_back(el);
+      }
+      for (auto it = doomed.rbegin(); it != doomed.rend(); ++it) {
+        std::array<Index, 3> t{b.elements[*it].v[0], b.elements[*it].v[1], b.elements[*it].v[2]};
+        for (Index v : t) touched.push_back(v);
+        std::sort(t.begin(), t.end());
+        removed.push_back(t);
+        remove_element(b, *it);
+        ++out.torn_elements;
+      }
     }
-    for (auto it = doomed.rbegin(); it != doomed.rend(); ++it) {
-      std::array<Index, 3> t{b.elements[*it].v[0], b.elements[*it].v[1], b.elements[*it].v[2]};
-      for (Index v : t) touched.push_back(v);
-      std::sort(t.begin(), t.end());
-      removed.push_back(t);
-      remove_element(b, *it);
-      ++out.torn_elements;
-    }
-    (void)sizeof(E);
   };
-  tear_block(std::get<ElementBlock<StVKMembrane<Real>>>(m_blocks));
-  tear_block(std::get<ElementBlock<NeoHookeanMembrane<Real>>>(m_blocks));
+  std::apply([&](auto&... b) { (tear_block(b), ...); }, m_blocks);
   if (out.torn_elements == 0) return out;
 
   auto sorted3 = [](Index a, Index b, Index c) {
@@ -147,28 +165,33 @@ typename Model<Real, Elements>::TearResult Model<Real, Elements>::tear(std::span
     std::sort(t.begin(), t.end());
     return t;
   };
-  // Hinges that lost a triangle.
-  auto& hinges = std::get<ElementBlock<DihedralBending<Real>>>(m_blocks);
+  // Hinges (TEAR = hinge) that lost a triangle.
   std::sort(removed.begin(), removed.end());
-  if (!hinges.empty()) {
-    std::vector<Index> dead;
-    for (const auto& t : removed)
-      for (const Incidence inc : hinges.incident(t[0])) {
-        const auto& h = hinges.elements[inc.element].v;
-        if (sorted3(h[0], h[1], h[2]) == t || sorted3(h[0], h[1], h[3]) == t)
-          dead.push_back(inc.element);
-      }
-    std::sort(dead.begin(), dead.end());
-    dead.erase(std::unique(dead.begin(), dead.end()), dead.end());
-    for (auto it = dead.rbegin(); it != dead.rend(); ++it) remove_element(hinges, *it);
-    out.removed_hinges = Index(dead.size());
-  }
+  auto drop_hinges = [&](auto& hinges) {
+    using E = typename std::remove_reference_t<decltype(hinges)>::Type;
+    if constexpr (tear_role<E>() == TearRole::hinge) {
+      static_assert(E::VERTICES == 4, "TEAR = hinge needs 4 vertices {v0, v1, v2, v3}");
+      if (hinges.empty()) return;
+      std::vector<Index> dead;
+      for (const auto& t : removed)
+        for (const Incidence inc : hinges.incident(t[0])) {
+          const auto& h = hinges.elements[inc.element].v;
+          if (sorted3(h[0], h[1], h[2]) == t || sorted3(h[0], h[1], h[3]) == t)
+            dead.push_back(inc.element);
+        }
+      std::sort(dead.begin(), dead.end());
+      dead.erase(std::unique(dead.begin(), dead.end()), dead.end());
+      for (auto it = dead.rbegin(); it != dead.rend(); ++it) remove_element(hinges, *it);
+      out.removed_hinges += Index(dead.size());
+    }
+  };
+  std::apply([&](auto&... b) { (drop_hinges(b), ...); }, m_blocks);
 
   // Split vertices whose remaining triangles form several fans.
   std::sort(touched.begin(), touched.end());
   touched.erase(std::unique(touched.begin(), touched.end()), touched.end());
   struct Tri {
-    int block;  // 0 StVK, 1 Neo-Hookean
+    int block;  // the block's position in Elements
     Index element;
     Index v[3];
     double area;
@@ -176,13 +199,17 @@ typename Model<Real, Elements>::TearResult Model<Real, Elements>::tear(std::span
   for (Index v : touched) {
     std::vector<Tri> tris;
     auto gather = [&](auto& b, int which) {
-      for (const Incidence inc : b.incident(v)) {
-        const auto& e = b.elements[inc.element];
-        tris.push_back({which, inc.element, {e.v[0], e.v[1], e.v[2]}, double(e.area)});
+      using E = typename std::remove_reference_t<decltype(b)>::Type;
+      if constexpr (tear_role<E>() == TearRole::triangle) {
+        for (const Incidence inc : b.incident(v)) {
+          const auto& e = b.elements[inc.element];
+          tris.push_back({which, inc.element, {e.v[0], e.v[1], e.v[2]}, E::rest_area(e)});
+        }
       }
     };
-    gather(std::get<ElementBlock<StVKMembrane<Real>>>(m_blocks), 0);
-    gather(std::get<ElementBlock<NeoHookeanMembrane<Real>>>(m_blocks), 1);
+    [&]<std::size_t... I>(std::index_sequence<I...>) {
+      (gather(std::get<I>(m_blocks), int(I)), ...);
+    }(std::make_index_sequence<std::tuple_size_v<Blocks>>{});
     std::sort(tris.begin(), tris.end(), [](const Tri& p, const Tri& q) {
       return p.block != q.block ? p.block < q.block : p.element < q.element;
     });
@@ -225,28 +252,33 @@ typename Model<Real, Elements>::TearResult Model<Real, Elements>::tear(std::span
       on_split(v, d);
       for (std::size_t k = 0; k < tris.size(); ++k) {
         if (comp[k] != c) continue;
-        if (tris[k].block == 0)
-          move_entry(std::get<ElementBlock<StVKMembrane<Real>>>(m_blocks), v, d, tris[k].element);
-        else
-          move_entry(std::get<ElementBlock<NeoHookeanMembrane<Real>>>(m_blocks), v, d, tris[k].element);
+        detail::with_block(m_blocks, tris[k].block, [&](auto& b) {
+          using E = typename std::remove_reference_t<decltype(b)>::Type;
+          if constexpr (tear_role<E>() == TearRole::triangle) move_entry(b, v, d, tris[k].element);
+        });
       }
       // Hinges at v follow the triangle of theirs that contains v.
-      if (!hinges.empty()) {
-        std::vector<Index> moving;
-        for (const Incidence inc : hinges.incident(v)) {
-          const auto& h = hinges.elements[inc.element].v;
-          const std::array<Index, 3> t1 = sorted3(h[0], h[1], h[2]), t2 = sorted3(h[0], h[1], h[3]);
-          for (std::size_t k = 0; k < tris.size(); ++k) {
-            if (comp[k] != c) continue;
-            const auto tk = sorted3(tris[k].v[0], tris[k].v[1], tris[k].v[2]);
-            if (tk == t1 || tk == t2) {
-              moving.push_back(inc.element);
-              break;
+      auto move_hinges = [&](auto& hinges) {
+        using E = typename std::remove_reference_t<decltype(hinges)>::Type;
+        if constexpr (tear_role<E>() == TearRole::hinge) {
+          if (hinges.empty()) return;
+          std::vector<Index> moving;
+          for (const Incidence inc : hinges.incident(v)) {
+            const auto& h = hinges.elements[inc.element].v;
+            const std::array<Index, 3> t1 = sorted3(h[0], h[1], h[2]), t2 = sorted3(h[0], h[1], h[3]);
+            for (std::size_t k = 0; k < tris.size(); ++k) {
+              if (comp[k] != c) continue;
+              const auto tk = sorted3(tris[k].v[0], tris[k].v[1], tris[k].v[2]);
+              if (tk == t1 || tk == t2) {
+                moving.push_back(inc.element);
+                break;
+              }
             }
           }
+          for (Index el : moving) move_entry(hinges, v, d, el);
         }
-        for (Index el : moving) move_entry(hinges, v, d, el);
-      }
+      };
+      std::apply([&](auto&... b) { (move_hinges(b), ...); }, m_blocks);
       for (std::size_t k = 0; k < tris.size(); ++k)
         if (comp[k] == c)
           for (Index& q : tris[k].v)
