@@ -129,23 +129,35 @@ class Progress {
   bool m_open_line = false;
 };
 
-// Every cell of the model over all its vertices, for .vtu frames: tets, membrane triangles
-// and springs (bending hinges are not cells). Re-read each frame: tearing changes the model.
+// Calls f(block) for each block of the model, in the order of its element list.
+template <typename Real, typename Elements, typename F>
+void for_each_block(const Model<Real, Elements>& model, F&& f) {
+  std::apply([&](const auto&... block) { (f(block), ...); }, model.blocks());
+}
+
+// The element type of a block.
+template <typename B>
+using type_of = typename std::remove_cvref_t<B>::Type;
+
+// Every cell of the model over all its vertices, for .vtu frames, by the element types'
+// traits (energy/traits.hpp): tets (SURFACE tetrahedron), triangles (SURFACE triangle: the
+// membranes) and two-vertex elements (springs) as lines; the rest (bending hinges) are not
+// cells. Re-read each frame: tearing changes the model.
 template <typename Real>
 OutputTopology model_cells(const Model<Real>& model) {
   OutputTopology t;
   t.vertices.resize(std::size_t(model.num_vertices()));
   for (std::size_t v = 0; v < t.vertices.size(); ++v) t.vertices[v] = Index(v);
-  for (const auto& e : model.template block<StVKTet<Real>>().elements)
-    t.tets.push_back({e.v[0], e.v[1], e.v[2], e.v[3]});
-  for (const auto& e : model.template block<StableNeoHookeanTet<Real>>().elements)
-    t.tets.push_back({e.v[0], e.v[1], e.v[2], e.v[3]});
-  for (const auto& e : model.template block<StVKMembrane<Real>>().elements)
-    t.triangles.push_back({e.v[0], e.v[1], e.v[2]});
-  for (const auto& e : model.template block<NeoHookeanMembrane<Real>>().elements)
-    t.triangles.push_back({e.v[0], e.v[1], e.v[2]});
-  for (const auto& e : model.template block<Spring<Real>>().elements)
-    t.lines.push_back({e.v[0], e.v[1]});
+  for_each_block(model, [&](const auto& b) {
+    using E = type_of<decltype(b)>;
+    if constexpr (surface_kind<E>() == SurfaceKind::tetrahedron) {
+      for (const auto& e : b.elements) t.tets.push_back({e.v[0], e.v[1], e.v[2], e.v[3]});
+    } else if constexpr (surface_kind<E>() == SurfaceKind::triangle) {
+      for (const auto& e : b.elements) t.triangles.push_back({e.v[0], e.v[1], e.v[2]});
+    } else if constexpr (E::VERTICES == 2) {
+      for (const auto& e : b.elements) t.lines.push_back({e.v[0], e.v[1]});
+    }
+  });
   return t;
 }
 
@@ -173,18 +185,17 @@ std::string element_breakdown(const Model<Real>& model) {
   return s;
 }
 
-// The membrane triangles (StVK and Neo-Hookean) of the model as it is now, over the vertices
-// they use (in model order). Tearing changes both between frames, so cloth scenes call this
-// for every frame they write.
+// The membrane triangles (the types whose SURFACE trait is triangle) of the model as it is
+// now, over the vertices they use (in model order). Tearing changes both between frames, so
+// cloth scenes call this for every frame they write.
 template <typename Real>
 OutputTopology membrane_topology(const Model<Real>& model) {
   OutputTopology t;
   std::vector<std::array<Index, 3>> tris;
-  auto collect = [&](const auto& block) {
-    for (const auto& e : block.elements) tris.push_back({e.v[0], e.v[1], e.v[2]});
-  };
-  collect(model.template block<StVKMembrane<Real>>());
-  collect(model.template block<NeoHookeanMembrane<Real>>());
+  for_each_block(model, [&](const auto& b) {
+    if constexpr (surface_kind<type_of<decltype(b)>>() == SurfaceKind::triangle)
+      for (const auto& e : b.elements) tris.push_back({e.v[0], e.v[1], e.v[2]});
+  });
   std::vector<Index> local(std::size_t(model.num_vertices()), -1);
   for (const auto& tri : tris)
     for (Index v : tri) local[v] = 0;
@@ -198,19 +209,25 @@ OutputTopology membrane_topology(const Model<Real>& model) {
   return t;
 }
 
+// Membrane triangles (SURFACE triangle) of the model as it is now.
 template <typename Real>
 std::size_t membrane_count(const Model<Real>& model) {
-  return model.template block<StVKMembrane<Real>>().elements.size() +
-         model.template block<NeoHookeanMembrane<Real>>().elements.size();
+  std::size_t n = 0;
+  for_each_block(model, [&](const auto& b) {
+    if constexpr (surface_kind<type_of<decltype(b)>>() == SurfaceKind::triangle)
+      n += b.elements.size();
+  });
+  return n;
 }
 
+// Bending hinges (TEAR hinge: the elements tearing moves with the triangles).
 template <typename Real>
-bool can_tear(const Model<Real>& model) {
-  for (const auto* limits : {&model.template block<StVKMembrane<Real>>().tear_stretch,
-                             &model.template block<NeoHookeanMembrane<Real>>().tear_stretch})
-    for (Real l : *limits)
-      if (l > Real(0)) return true;
-  return false;
+std::size_t hinge_count(const Model<Real>& model) {
+  std::size_t n = 0;
+  for_each_block(model, [&](const auto& b) {
+    if constexpr (tear_role<type_of<decltype(b)>>() == TearRole::hinge) n += b.elements.size();
+  });
+  return n;
 }
 
 // Elements the step tore, where the library's StepReport says (a `torn_elements` count or
@@ -535,8 +552,7 @@ int run_scene(const RunOptions& o) {
   std::printf("elements:       %zu (%s)\n", model.num_elements(), element_breakdown(model).c_str());
   if (scene.cloth) {
     std::printf("triangles:      %zu membranes\n", membrane_count(model));
-    std::printf("hinges:         %zu dihedral bending\n",
-                model.template block<DihedralBending<Real>>().elements.size());
+    std::printf("hinges:         %zu dihedral bending\n", hinge_count(model));
   }
   std::printf("colors:         %d\n", model.coloring().num_colors());
   std::printf("steps:          %lld (%d frames x %d substeps, h = %.4g s, simulated %.4g s)\n",
@@ -560,7 +576,7 @@ int run_scene(const RunOptions& o) {
                 last.relative_residual);
   else
     std::printf("rel. residual:  not measured\n");
-  if (scene.cloth && can_tear(model)) {
+  if (scene.cloth && model.has_tearing()) {
     const long long removed = (long long)triangles_at_start - (long long)membrane_count(model);
     const long long added = (long long)model.num_vertices() - (long long)vertices_at_start;
     std::printf("tearing:        %lld triangles removed, %lld vertices added", removed, added);
