@@ -162,11 +162,8 @@ struct GuardVertexF {
     }
     double d = 0.5 * double(mass[i]) * double(squared_norm(v[i]));
     const double u = -double(mass[i]) * double(dot(g, x - X[i]));
-    for (int k = 0; k < num_planes; ++k) {
-      const Plane<Real>& p = planes[k];
-      const Real a = dot(p.point - x, p.normal);
-      if (a > Real(0)) d += 0.5 * double(p.k_c) * double(a) * double(a);
-    }
+    for (int k = 0; k < num_planes; ++k)
+      d += plane_penalty(double(planes[k].k_c), double(plane_depth(planes[k], x)));
     out[i] = d + u;
   }
 };

@@ -6,7 +6,8 @@
 /// Li et al. 2020, "Incremental Potential Contact", eq. 15, with ε = ε_v h: the potential of a
 /// contact with lagged normal force λ and tangential motion u over the step is μ λ f0(‖u‖),
 ///   f0(s) = −s³/(3ε²) + s²/ε + ε/3   for s < ε,   s otherwise   (C¹, f0(0) = ε/3),
-/// its force −μ λ f1(s) u/s with f1 = f0', and f1(s)/s finite as s → 0 (2/ε).
+/// its force −μ λ f1(s) u/s with f1 = f0', and f1(s)/s finite as s → 0 (2/ε); f1' for the
+/// exact block along the motion.
 #pragma once
 
 #include "vbd/core/macros.hpp"
@@ -25,6 +26,14 @@ VBD_HD inline Real friction_f0(Real s, Real eps) {
 template <typename Real>
 VBD_HD inline Real friction_f1_over_s(Real s, Real eps) {
   return s < eps ? Real(2) / eps - s / (eps * eps) : Real(1) / s;
+}
+
+/// f1'(s) = f0''(s), 1/m: 2/ε − 2s/ε² for s < ε, 0 otherwise (a sliding contact's force is
+/// constant along its motion). The exact friction block along û = u/s is μ λ f1'(s) ûûᵀ
+/// (solver/plane.hpp plane_friction_force_exact, the rigid correction's Newton step).
+template <typename Real>
+VBD_HD inline Real friction_f1_prime(Real s, Real eps) {
+  return s < eps ? Real(2) / eps - Real(2) * s / (eps * eps) : Real(0);
 }
 
 }  // namespace vbd

@@ -118,10 +118,8 @@ double step_objective(const ModelT& model, const DofMap<typename ModelT::Real>& 
   for (Index i = 0; i < model.num_vertices(); ++i) {
     if (dofs.count[i] > 0)
       g += 0.5 * inv_h2 * double(model.masses()[i]) * double(squared_norm(x[i] - y[i]));
-    for (const auto& p : model.planes()) {
-      const double d = double(dot(p.point - x[i], p.normal));
-      if (d > 0) g += 0.5 * double(p.k_c) * d * d;
-    }
+    for (const auto& p : model.planes())
+      g += plane_penalty(double(p.k_c), double(plane_depth(p, x[i])));
   }
   return g + double(model.elastic_energy(x));
 }
@@ -207,11 +205,14 @@ class NewtonReference {
       g[i] += inv_h2 * m * Eigen::Vector3d(d[0], d[1], d[2]);
       Eigen::Matrix3d Hi = inv_h2 * m * Eigen::Matrix3d::Identity();
       for (const auto& p : m_model.planes()) {
-        const double pen = double(dot(p.point - x[i], p.normal));
-        if (pen <= 0) continue;
-        const Eigen::Vector3d n(p.normal[0], p.normal[1], p.normal[2]);
-        g[i] -= double(p.k_c) * pen * n;
-        Hi += double(p.k_c) * n * n.transpose();
+        Vec3d fp = Vec3d::zero();
+        Mat3d Hp = Mat3d::zero();
+        if (!plane_penalty_force(double(p.k_c), double(plane_depth(p, x[i])), cast<double>(p.normal),
+                                 fp, Hp))
+          continue;
+        g[i] -= Eigen::Vector3d(fp[0], fp[1], fp[2]);
+        for (int r = 0; r < 3; ++r)
+          for (int q = 0; q < 3; ++q) Hi(r, q) += Hp(r, q);
       }
       if (H) blocks.push_back({{i, i}, Hi});
     }

@@ -24,6 +24,7 @@
 
 #include "vbd/contact/contact_set.hpp"
 #include "vbd/solver/model.hpp"
+#include "vbd/solver/plane.hpp"
 
 namespace vbd {
 
@@ -169,7 +170,7 @@ void plane_contact_infos(const Model<Real, Elements>& model, std::span<const Pla
   for (std::size_t k = 0; k < planes.size(); ++k) {
     const Plane<Real>& p = planes[k];
     for (Index i = 0; i < model.num_vertices(); ++i) {
-      const Real d = dot(p.point - x[i], p.normal);
+      const Real d = plane_depth(p, x[i]);
       if (!(d > Real(0))) continue;
       ContactInfo info;
       info.kind = ContactKind::plane;
@@ -206,10 +207,7 @@ MechanicalEnergy mechanical_energy(const Model<Real, Elements>& model, std::span
     const Vec3d xi = cast<double>(x[i]);
     e.kinetic += 0.5 * double(m[i]) * squared_norm(cast<double>(v[i]));
     e.gravity -= double(m[i]) * dot(gravity, xi);
-    for (const auto& p : planes) {
-      const double d = dot(cast<double>(p.point) - xi, cast<double>(p.normal));
-      if (d > 0) e.planes += 0.5 * double(p.k_c) * d * d;
-    }
+    for (const auto& p : planes) e.planes += plane_penalty_energy(plane_cast<double>(p), xi);
   }
   std::apply(
       [&](const auto&... block) {

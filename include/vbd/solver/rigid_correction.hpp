@@ -215,19 +215,11 @@ VBD_HD inline double rigid_energy_term(const RigidStepView<Real>& s, Index i, co
   const Vec3d xi = cast<double>(s.x[i]);
   const Vec3d z = c + R * (xi - c) + t;
   double e = 0.5 * double(s.mass[i]) * s.inv_h2 * squared_norm(z - cast<double>(s.y[i]));
+  const Vec3d xt = cast<double>(s.x_t[i]);
   for (int p = 0; p < s.num_planes; ++p) {
-    const auto& pl = s.planes[p];
-    const Vec3d nn = cast<double>(pl.normal), pp = cast<double>(pl.point);
-    const double d = dot(pp - z, nn);
-    if (d > 0.0) e += 0.5 * double(pl.k_c) * d * d;
-    if (pl.mu_c > Real(0)) {
-      const double d0 = dot(pp - cast<double>(s.x_t[i]), nn) - double(pl.shift);  // λ lagged at x^t
-      if (d0 > 0.0) {
-        const Vec3d dx = z - cast<double>(s.x_t[i]);
-        const Vec3d u = dx - dot(dx, nn) * nn;
-        e += double(pl.mu_c) * double(pl.k_c) * d0 * friction_f0(norm(u), double(pl.eps_v) * s.h);
-      }
-    }
+    const Plane<double> pl = plane_cast<double>(s.planes[p]);
+    e += plane_penalty_energy(pl, z);
+    e += plane_friction_energy(pl, z, xt, s.h);  // λ lagged at x^t
   }
   return e;
 }
@@ -237,41 +229,19 @@ template <typename Real>
 VBD_HD inline RigidSystem rigid_system_term(const RigidStepView<Real>& s, Index i, const Vec3d& c) {
   const Vec3d xi = cast<double>(s.x[i]);
   const double mh = double(s.mass[i]) * s.inv_h2;
-  Vec3d gi = mh * (xi - cast<double>(s.y[i]));
+  // f = −∇_i G, the force, as the half-space module (plane.hpp) adds to it; the negations are
+  // exact, so gi below is the gradient summed in the same order.
+  Vec3d f = -(mh * (xi - cast<double>(s.y[i])));
   Mat3d Hi = mh * Mat3d::identity();
+  const Vec3d xt = cast<double>(s.x_t[i]);
   for (int p = 0; p < s.num_planes; ++p) {
-    const auto& pl = s.planes[p];
-    const Vec3d nn = cast<double>(pl.normal);
-    const double d = dot(cast<double>(pl.point) - xi, nn);
-    const double kc = double(pl.k_c);
-    if (d > 0.0) {
-      gi -= (kc * d) * nn;
-      for (int r = 0; r < 3; ++r)
-        for (int q = 0; q < 3; ++q) Hi(r, q) += kc * nn[r] * nn[q];
-    }
-    const double d_t = dot(cast<double>(pl.point) - cast<double>(s.x_t[i]), nn) - double(pl.shift);
-    if (pl.mu_c > Real(0) && d_t > 0.0) {
-      // D = μ λ f0(‖u‖), λ = k_c d held fixed: ∇D = μ λ f1(s)/s u and, in the tangent
-      // plane, ∇²D = μ λ (f1'(s) ûûᵀ + f1(s)/s (I − ûûᵀ − nnᵀ)). The exact form matters
-      // here: along the sliding direction û a sliding contact's force is constant
-      // (f1' = 0), and the vertex update's isotropic f1(s)/s there would shrink the
-      // body's sliding step to almost nothing at low speed.
-      const Vec3d dx = xi - cast<double>(s.x_t[i]);
-      const Vec3d u = dx - dot(dx, nn) * nn;
-      const double sn = norm(u), eh = double(pl.eps_v) * s.h;
-      const double ml = double(pl.mu_c) * kc * d_t;
-      const double f1s = friction_f1_over_s(sn, eh);
-      const double df1 = sn < eh ? 2.0 / eh - 2.0 * sn / (eh * eh) : 0.0;
-      gi += (ml * f1s) * u;
-      const Vec3d uh = sn > 0.0 ? (1.0 / sn) * u : Vec3d::zero();
-      const double par = sn > 0.0 ? ml * df1 : ml * f1s;  // at s = 0: isotropic, 2/ε
-      for (int r = 0; r < 3; ++r)
-        for (int q = 0; q < 3; ++q) {
-          const double tan = (r == q ? 1.0 : 0.0) - nn[r] * nn[q];
-          Hi(r, q) += ml * f1s * (tan - uh[r] * uh[q]) + par * uh[r] * uh[q];
-        }
-    }
+    const Plane<double> pl = plane_cast<double>(s.planes[p]);
+    plane_penalty_force(pl, xi, f, Hi);
+    // The friction's exact block (f1' along the sliding direction), not the vertex update's
+    // PSD one: see plane_friction_force_exact.
+    plane_friction_force_exact(pl, xi, xt, s.h, f, Hi);
   }
+  const Vec3d gi = -f;
   const Vec3d r = xi - c;
   const Mat3d X = cross_matrix(r);
   const Vec3d tq = cross(r, gi);

@@ -816,10 +816,7 @@ void Solver<Real, Elements>::guard_initial_guess() {
     const Vec3& x = m_x_prev[i];
     double d = 0.5 * double(mass[i]) * double(squared_norm(m_v[i]));
     const double u = -double(mass[i]) * double(dot(g, x - X[i]));
-    for (const auto& p : m_planes) {
-      const Real a = dot(p.point - x, p.normal);
-      if (a > Real(0)) d += 0.5 * double(p.k_c) * double(a) * double(a);
-    }
+    for (const auto& p : m_planes) d += plane_penalty(double(p.k_c), double(plane_depth(p, x)));
     return d + u;
   });
   scale += chunked_sum(m_x_prev.size(), [&](std::size_t i) {

@@ -220,24 +220,12 @@ VBD_HD VBD_FORCE_INLINE void accumulate_elements(const SystemView<Real, E...>& s
 template <typename Real, typename... E>
 VBD_HD VBD_FORCE_INLINE bool accumulate_planes(const SystemView<Real, E...>& s, Index i,
                                                Vec3T<Real>& f, Mat3T<Real>& H) {
-  using Vec3 = Vec3T<Real>;
-  const Vec3 xi = s.x[i];
+  const Vec3T<Real> xi = s.x[i];
   bool touching = false;
   for (int k = 0; k < s.num_planes; ++k) {
     const Plane<Real>& p = s.planes[k];
-    const Real d = dot(p.point - xi, p.normal);
-    if (d > Real(0)) {
-      touching = true;
-      f += (p.k_c * d) * p.normal;
-      add_outer(H, p.k_c, p.normal, p.normal);
-    }
-    Vec3 u;
-    const Real c = plane_friction(p, xi, s.x_t[i], s.h, u);
-    if (c != Real(0)) {
-      f -= c * u;
-      add_diagonal(H, c);
-      add_outer(H, -c, p.normal, p.normal);
-    }
+    if (plane_penalty_force(p, xi, f, H)) touching = true;
+    plane_friction_force(p, xi, s.x_t[i], s.h, f, H);
   }
   return touching;
 }
