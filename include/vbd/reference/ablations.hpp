@@ -201,7 +201,8 @@ bool JacobiVbd<Real>::iterate(Solver<Real>& solver) {
   const Real eps = std::max(Real(solver.settings().singular_epsilon),
                             Real(10) * std::numeric_limits<Real>::epsilon());
   const Real w = Real(m_settings.omega);
-  parallel_for(n, 256, [&](std::size_t b, std::size_t e) {
+  // The solver's executor (Solver::set_executor), so that a host's task system runs this too.
+  parallel_for(solver.executor(), n, 256, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       m_x[i] = x[i];
       m_flag[i] = 0;
@@ -279,7 +280,7 @@ bool GradientDescent<Real>::iterate(Solver<Real>& solver) {
   m_trial.resize(n);
   const auto cons = solver.constraints();  // the solver's run-time constraints
   const auto axes = solver.constraint_axes();
-  parallel_for(n, 256, [&](std::size_t b, std::size_t e) {
+  parallel_for(solver.executor(), n, 256, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       if (cons[i] == VertexConstraint::fixed) {
         m_d[i] = Vec3::zero();
