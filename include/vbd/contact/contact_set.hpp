@@ -173,7 +173,6 @@
 
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -644,6 +643,9 @@ class ContactSet {
   std::vector<Index> m_keep_slot;  ///< per unified vertex: its m_now_box index (−1: none)
   std::vector<IndexPair> m_keep_vt, m_keep_ee;
   std::vector<char> m_keep_flag;
+  /// per chunk of a containment check's parallel loop (detect, refresh_bounds): 1 when every
+  /// box of the chunk passed; each chunk writes its own, reduced after the loop (no atomics)
+  std::vector<char> m_chunk_ok;
   DetectionCount m_detection_count;
   std::vector<IndexPair> m_pairs, m_cand_vt, m_cand_ee, m_sort_tmp;
   std::vector<Index> m_sort_count;

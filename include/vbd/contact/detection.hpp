@@ -234,9 +234,13 @@ void ContactSet<Real>::detect(std::span<const Vec3> x_t, std::span<const Vec3> x
       return false;
     const std::size_t n = keep_count(m_keep_colliders);
     if (m_keep_box.size() != n) return false;
-    std::atomic<bool> inside{true};
-    parallel_for(m_exec, n, 4096, [&](std::size_t b, std::size_t e) {
-      for (std::size_t k = b; k < e && inside.load(std::memory_order_relaxed); ++k) {
+    // Each chunk stops at its first box outside and writes its own flag, reduced after the
+    // loop: what is visited and the answer depend on n alone, not on the threads' timing.
+    constexpr std::size_t grain = 4096;
+    m_chunk_ok.assign((n + grain - 1) / grain, 1);
+    parallel_for(m_exec, n, grain, [&](std::size_t b, std::size_t e) {
+      char inside = 1;
+      for (std::size_t k = b; k < e && inside; ++k) {
         const Index u = keep_vertex(k);
         if (disabled_collider_vertex(u)) continue;
         const Aabb& now = m_now_box[k];
@@ -244,35 +248,39 @@ void ContactSet<Real>::detect(std::span<const Vec3> x_t, std::span<const Vec3> x
         for (int d = 0; d < 3; ++d) {
           const double s = 1e-9 * (std::abs(kept.lo[d]) + std::abs(kept.hi[d]) + m_keep_tau);
           if (!(now.lo[d] >= kept.lo[d] + s && now.hi[d] <= kept.hi[d] - s)) {
-            inside.store(false, std::memory_order_relaxed);
+            inside = 0;
             break;
           }
         }
       }
+      m_chunk_ok[b / grain] = inside;
     });
-    return inside.load();
+    return std::find(m_chunk_ok.begin(), m_chunk_ok.end(), char(0)) == m_chunk_ok.end();
   };
   // Stores the motion boxes grown by the margin, which the next detections are checked
   // against; false (nothing to keep) when a box is not finite or reaches 1e29 in magnitude.
   auto keep_motion_boxes = [&]() {
     const std::size_t n = keep_count(collider_pairs);
     m_keep_box.resize(n);
-    std::atomic<bool> ok{true};
-    parallel_for(m_exec, n, 4096, [&](std::size_t b, std::size_t e) {
+    constexpr std::size_t grain = 4096;  // a flag per chunk, reduced after the loop
+    m_chunk_ok.assign((n + grain - 1) / grain, 1);
+    parallel_for(m_exec, n, grain, [&](std::size_t b, std::size_t e) {
+      char ok = 1;
       for (std::size_t k = b; k < e; ++k) {
         Aabb box = m_now_box[k];
         const bool checked = !disabled_collider_vertex(keep_vertex(k));  // as in the check
         for (int d = 0; d < 3; ++d) {
           box.lo[d] -= margin;
           box.hi[d] += margin;
-          if (checked && !(std::abs(box.lo[d]) < 1e29 && std::abs(box.hi[d]) < 1e29))
-            ok.store(false, std::memory_order_relaxed);
+          if (checked && !(std::abs(box.lo[d]) < 1e29 && std::abs(box.hi[d]) < 1e29)) ok = 0;
         }
         m_keep_box[k] = box;
       }
+      m_chunk_ok[b / grain] = ok;
     });
     m_keep_tau = tau_max;
-    return ok.load() && std::isfinite(margin);
+    return std::find(m_chunk_ok.begin(), m_chunk_ok.end(), char(0)) == m_chunk_ok.end() &&
+           std::isfinite(margin);
   };
   const bool reuse = margin > 0 && kept_candidates_cover();
   m_stats.candidates_reused = reuse;

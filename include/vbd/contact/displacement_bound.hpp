@@ -215,23 +215,31 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
     if (!m_bkeep_valid) return false;
     for (int s = 0; s < 3; ++s)
       if (m_bkeep_box[s].size() != set_size[s]) return false;
-    std::atomic<bool> inside{true};
-    for (int s = 0; s < 3 && inside.load(); ++s) {
+    // Each chunk stops at its first box outside and writes its own flag, reduced after the
+    // set's loop: what is visited and the answer depend on the sizes alone, not on the
+    // threads' timing.
+    constexpr std::size_t grain = 4096;
+    for (int s = 0; s < 3; ++s) {
       const BoxF* kept = m_bkeep_box[s].data();
       Aabb* out = boxes + set_first[s];
-      parallel_for(m_exec, set_size[s], 4096, [&](std::size_t b, std::size_t e) {
-        for (std::size_t k = b; k < e && inside.load(std::memory_order_relaxed); ++k) {
+      m_chunk_ok.assign((set_size[s] + grain - 1) / grain, 1);
+      parallel_for(m_exec, set_size[s], grain, [&](std::size_t b, std::size_t e) {
+        char inside = 1;
+        for (std::size_t k = b; k < e && inside; ++k) {
           const Aabb now = bound_box(s, k);
           out[k] = now;
           for (int d = 0; d < 3; ++d)
             if (!(now.lo[d] >= double(kept[k].lo[d]) && now.hi[d] <= double(kept[k].hi[d]))) {
-              inside.store(false, std::memory_order_relaxed);
+              inside = 0;
               break;
             }
         }
+        m_chunk_ok[b / grain] = inside;
       });
+      if (std::find(m_chunk_ok.begin(), m_chunk_ok.end(), char(0)) != m_chunk_ok.end())
+        return false;
     }
-    return inside.load();
+    return true;
   };
   // Growing is possible when every grown coordinate stays below 1e28 in magnitude (a broad
   // phase may clamp coordinates at 1e30, where its pairs could differ from the exact test).
