@@ -8,6 +8,7 @@
 #include <thread>
 #include <vector>
 
+#include "fixtures/scenes.hpp"
 #include "vbd/contact/contact_set.hpp"
 #include "vbd/core/parallel.hpp"
 #include "vbd/mesh/builders.hpp"
@@ -133,6 +134,102 @@ TEST(Executor, SerialOpenMPAndATaskSystemGiveTheSameBits) {
     expect_same(serial, simulate(tasks, 1, contacts), "task system, 3 workers");
     EXPECT_GT(pool.chunks_run.load(), 0) << "the task system was never handed a loop";
   }
+}
+
+namespace {
+
+// A run of `steps` steps of `model` on executor ex with `threads` OpenMP threads: positions,
+// counters, residuals, and what tearing did.
+struct RunOutcome : Outcome {
+  Index torn = 0, split = 0;
+};
+
+RunOutcome run_scene(Model<double> model, const SolverSettings& set, const Executor& ex,
+                     int threads, int steps) {
+  set_num_threads(threads);
+  Solver<double> solver(std::move(model), set);
+  solver.set_executor(ex);
+  RunOutcome r;
+  for (int k = 0; k < steps; ++k) {
+    const StepReport rep = solver.step(1.0 / 60.0);
+    EXPECT_TRUE(rep.ok()) << rep.message;
+    r.skipped += rep.skipped_vertex_updates;
+    r.chebyshev_restarts += rep.chebyshev_restarts;
+    r.plane_contacts += rep.active_plane_contacts;
+    r.residuals.push_back(rep.relative_residual);
+    r.torn += rep.torn_elements;
+    r.split += rep.split_vertices;
+  }
+  r.x.assign(solver.positions().begin(), solver.positions().end());
+  set_num_threads(2);
+  return r;
+}
+
+// Serial, then OpenMP and a task system with 1 and 2 OpenMP threads, all the same bits.
+template <typename MakeModel>
+RunOutcome expect_same_for_every_executor(MakeModel make, const SolverSettings& set, int steps,
+                                          const char* scene) {
+  const RunOutcome serial = run_scene(make(), set, Executor::serial(), 1, steps);
+  for (const int threads : {1, 2}) {
+    const std::string t = std::string(scene) + ", " + std::to_string(threads) + " thread(s)";
+    const RunOutcome omp = run_scene(make(), set, Executor::openmp(), threads, steps);
+    expect_same(serial, omp, (t + ", OpenMP").c_str());
+    EXPECT_EQ(serial.torn, omp.torn) << t << ", OpenMP";
+    EXPECT_EQ(serial.split, omp.split) << t << ", OpenMP";
+    ThreadPool pool;
+    const Executor tasks = Executor::callback(&ThreadPool::run, &pool, pool.workers);
+    const RunOutcome cb = run_scene(make(), set, tasks, threads, steps);
+    expect_same(serial, cb, (t + ", task system").c_str());
+    EXPECT_EQ(serial.torn, cb.torn) << t << ", task system";
+    EXPECT_EQ(serial.split, cb.split) << t << ", task system";
+    EXPECT_GT(pool.chunks_run.load(), 0) << "the task system was never handed a loop";
+  }
+  return serial;
+}
+
+}  // namespace
+
+// The coarse correction (SolverSettings::coarse_correction, docs/method.md §16) on a damped,
+// clamped beam with Chebyshev: its assembly, solve and prolongation on every executor.
+TEST(Executor, CoarseCorrectionGivesTheSameBitsOnEveryExecutor) {
+  auto make = [] {
+    SolidMaterial mat;
+    mat.damping = 0.01;
+    return fixtures::clamped_beam<double>(24, 4, 4, {{1.0, 0.1, 0.1}}, mat);
+  };
+  SolverSettings set;
+  set.chebyshev = true;
+  set.iterations = 12;
+  set.min_chunk_vertices = 16;
+  set.coarse_correction = true;
+  set.coarse_correction_interval = 4;
+  const RunOutcome on = expect_same_for_every_executor(make, set, 6, "coarse correction");
+  set.coarse_correction = false;
+  const RunOutcome off = run_scene(make(), set, Executor::serial(), 1, 6);
+  ASSERT_EQ(on.x.size(), off.x.size());
+  bool differ = false;
+  for (std::size_t i = 0; i < on.x.size(); ++i)
+    for (int k = 0; k < 3; ++k) differ = differ || on.x[i][k] != off.x[i][k];
+  EXPECT_TRUE(differ) << "the coarse correction changed nothing: the test would prove little";
+}
+
+// A tearing cloth (tests/fixtures pulled_cloth): the tears and vertex splits at the ends of the
+// steps, and the sweeps over the grown model, on every executor.
+TEST(Executor, TearingGivesTheSameBitsOnEveryExecutor) {
+  auto make = [] {
+    ClothMaterial mat;
+    mat.youngs_modulus = 1e6;
+    mat.thickness = 1e-3;
+    mat.areal_density = 0.2;
+    mat.tear_stretch = 1.3;
+    return fixtures::pulled_cloth(20, mat);
+  };
+  SolverSettings set;
+  set.gravity = Vec3d::zero();
+  set.min_chunk_vertices = 16;
+  const RunOutcome r = expect_same_for_every_executor(make, set, 60, "tearing");
+  EXPECT_GT(r.torn, 0) << "nothing tore: the test would prove little";
+  EXPECT_GT(r.split, 0);
 }
 
 // The step counters come from per-chunk slots merged after each loop: a vertex whose system is
