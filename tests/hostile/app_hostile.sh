@@ -74,7 +74,7 @@ printf '{"fps": 1e-300, "objects": [{"shape": {"type": "tet_box", "cells": [1, 1
 "$VBD" run "$WORK/fps.json" >"$WORK/fps.log" 2>&1
 [ $? = 1 ] && grep -q "fps.json:1:9: fps: expected" "$WORK/fps.log" || fail "fps 1e-300: $(cat "$WORK/fps.log")"
 "$VBD" run beam --fps 1e-300 >"$WORK/cli.log" 2>&1
-[ $? = 2 ] && grep -q -- "--fps expects" "$WORK/cli.log" || fail "--fps 1e-300: $(cat "$WORK/cli.log")"
+[ $? = 2 ] && grep -q -- "--fps: expected" "$WORK/cli.log" || fail "--fps 1e-300: $(cat "$WORK/cli.log")"
 
 # 6. A step whose residual does not fall is reported (a warning, a count, the summary field),
 #    and the run still succeeds: a stiff clamped beam at 2 sweeps per step.
