@@ -417,3 +417,31 @@ TEST(SolverContact, WorldBoxKeepsABodyInside) {
   EXPECT_LT(worst, bound);
   EXPECT_GT(worst, 0.0);  // it did hit a wall
 }
+
+// With damped elements the line search judges a step by the damping's frozen-K⁺ quadratic
+// too (docs/method.md §2, §3): the damped update's Newton step of G_i plus that quadratic is
+// accepted, so a line-searched run reaches the same damped implicit Euler step as a plain one.
+// Judged by G_i alone it would refuse the steps where the damping pulls against the elastic
+// descent and stall away from it.
+TEST(SolverDescent, LineSearchSeesTheDamping) {
+  auto run = [](bool line_search) {
+    SolidMaterial mat = soft(1e5);
+    mat.damping = 0.2;  // strong: k_d/h = 12 times the stiffness
+    SolverSettings st;
+    st.iterations = 400;
+    st.line_search = line_search;
+    st.initialization = Initialization::inertial_target;
+    Solver<double> s(fixtures::clamped_beam<double>(6, 2, 2, {{1.0, 0.2, 0.2}}, mat), st);
+    std::vector<Vec3d> v(s.positions().size(), Vec3d{{0.0, -2.0, 0.5}});  // a fast start
+    s.set_velocities(v);
+    const auto r = s.step(1.0 / 60.0);
+    EXPECT_TRUE(r.ok()) << r.message;
+    return std::vector<Vec3d>(s.positions().begin(), s.positions().end());
+  };
+  const auto plain = run(false), searched = run(true);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < plain.size(); ++i)
+    worst = std::max(worst, norm(plain[i] - searched[i]));
+  std::printf("damped step, line search against none: %.3g m apart\n", worst);
+  EXPECT_LT(worst, 1e-9);
+}

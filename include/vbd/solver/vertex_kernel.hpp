@@ -353,6 +353,46 @@ VBD_HD inline Real local_objective(const SystemView<Real, E...>& s, Index i, con
   return g;
 }
 
+/// The Rayleigh damping of the elements of the list b incident to vertex i at the positions
+/// s.x (§3), summed over the damped ones: r += Σ (k_d/h) K⁺_i· (x − x^t) and
+/// K += Σ (k_d/h) K⁺_ii. With K⁺ frozen there, the damping force of x_i' is
+/// −r − K (x_i' − x_i), the gradient of the quadratic (x_i' − x_i)·r + ½ (x_i' − x_i)ᵀK(x_i' − x_i):
+/// the line search adds it to the local objective, so it judges a step by the function whose
+/// gradient and block the update used.
+///@{
+template <typename Real, typename... All>
+VBD_HD inline void add_block_damping(const BlockViews<>&, const SystemView<Real, All...>&, Index,
+                                     Vec3T<Real>&, Mat3T<Real>&) {}
+template <typename E, typename... Rest, typename Real, typename... All>
+VBD_HD inline void add_block_damping(const BlockViews<E, Rest...>& b,
+                                     const SystemView<Real, All...>& s, Index i, Vec3T<Real>& r,
+                                     Mat3T<Real>& K) {
+  const BlockView<E>& v = b.head;
+  if constexpr (requires(const typename E::Element& e, const Vec3T<Real>* x, Vec3T<Real>& kd,
+                         Mat3T<Real>& kii) { E::damping(e, x, 0, x, kd, kii); }) {
+    if (v.num_elements > 0) {
+      for (Index k = v.first[i]; k < v.last[i]; ++k) {
+        const Incidence inc = v.entries[k];
+        const auto& e = v.elements[inc.element];
+        if (e.k_d == Real(0)) continue;
+        Vec3T<Real> xs[E::VERTICES], ds[E::VERTICES];
+        for (int q = 0; q < E::VERTICES; ++q) {
+          xs[q] = s.x[e.v[q]];
+          ds[q] = xs[q] - s.x_t[e.v[q]];
+        }
+        Vec3T<Real> Kd;
+        Mat3T<Real> Kii;
+        E::damping(e, xs, int(inc.local), ds, Kd, Kii);
+        const Real c = e.k_d * s.inv_h;
+        r += c * Kd;
+        K += c * Kii;
+      }
+    }
+  }
+  add_block_damping(b.tail, s, i, r, K);
+}
+///@}
+
 // ---- the update -----------------------------------------------------------------------------
 
 /// One VBD update of vertex i in place in s.x; a fixed vertex stays where it is (rejected).
@@ -378,10 +418,17 @@ VBD_HD VBD_FORCE_INLINE UpdateOutcome update_vertex(const SystemView<Real, E...>
   if (!all_finite(dx)) return UpdateOutcome::non_finite;
   if (p.line_search) {
     const Real g0 = local_objective(s, i, xi) + extra.energy(i, xi);
+    // The damping's quadratic at xi (zero there), so that the search sees the damping the
+    // update solved with.
+    Vec3 damp_r = Vec3::zero();
+    Mat3T<Real> damp_K = Mat3T<Real>::zero();
+    add_block_damping(s.blocks, s, i, damp_r, damp_K);  // nothing for undamped elements
     Real alpha = Real(1);
     for (int k = 0; k <= p.line_search_max_halvings; ++k, alpha *= Real(0.5)) {
-      const Vec3 xn = xi + alpha * dx;
-      if (local_objective(s, i, xn) + extra.energy(i, xn) < g0) {
+      const Vec3 step = alpha * dx;
+      const Vec3 xn = xi + step;
+      const Real damping = dot(step, damp_r) + Real(0.5) * dot(step, damp_K * step);
+      if (local_objective(s, i, xn) + extra.energy(i, xn) + damping < g0) {
         s.x[i] = xn;
         extra.after_update(i, s.x[i]);
         return UpdateOutcome::moved;
