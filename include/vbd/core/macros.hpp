@@ -22,6 +22,17 @@
 /// A pragma for the loop that follows, such as `VBD_PRAGMA_SIMD("omp simd reduction(+ : s)")`:
 /// active where OpenMP (-fopenmp) or its SIMD subset (-fopenmp-simd, VBD_OPENMP_SIMD: the vbd
 /// target adds both to its own sources for GCC and Clang) is on, and never in CUDA device code.
+/// Keeps a cold path (the optional line search) out of the hot function that calls it, so that
+/// its code does not crowd the sweep's registers (the sweep's AVX2 copy inlines every call it
+/// can, vbd/core/simd.hpp).
+#if defined(__CUDACC__)
+#define VBD_NOINLINE __noinline__
+#elif defined(__GNUC__) || defined(__clang__)
+#define VBD_NOINLINE __attribute__((noinline))
+#else
+#define VBD_NOINLINE
+#endif
+
 #if (defined(_OPENMP) || defined(VBD_OPENMP_SIMD)) && !defined(__CUDA_ARCH__)
 #define VBD_PRAGMA_SIMD(text) _Pragma(text)
 #else

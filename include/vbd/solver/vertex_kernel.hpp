@@ -395,6 +395,34 @@ VBD_HD inline void add_block_damping(const BlockViews<E, Rest...>& b,
 
 // ---- the update -----------------------------------------------------------------------------
 
+/// The backtracking line search of update_vertex (docs/method.md §2): x_i + α dx for
+/// α = 1, ½, … while G_i (plus the damping's frozen quadratic) does not fall below its value
+/// at x_i. Kept out of line: it is off by default and large.
+template <typename Real, typename... E, typename Extra>
+VBD_HD VBD_NOINLINE UpdateOutcome line_search_update(const SystemView<Real, E...>& s, Index i,
+                                                     const Vec3T<Real>& xi, const Vec3T<Real>& dx,
+                                                     int max_halvings, Extra& extra) {
+  using Vec3 = Vec3T<Real>;
+  const Real g0 = local_objective(s, i, xi) + extra.energy(i, xi);
+  // The damping's quadratic at xi (zero there), so that the search sees the damping the
+  // update solved with.
+  Vec3 damp_r = Vec3::zero();
+  Mat3T<Real> damp_K = Mat3T<Real>::zero();
+  add_block_damping(s.blocks, s, i, damp_r, damp_K);  // nothing for undamped elements
+  Real alpha = Real(1);
+  for (int k = 0; k <= max_halvings; ++k, alpha *= Real(0.5)) {
+    const Vec3 step = alpha * dx;
+    const Vec3 xn = xi + step;
+    const Real damping = dot(step, damp_r) + Real(0.5) * dot(step, damp_K * step);
+    if (local_objective(s, i, xn) + extra.energy(i, xn) + damping < g0) {
+      s.x[i] = xn;
+      extra.after_update(i, s.x[i]);
+      return UpdateOutcome::moved;
+    }
+  }
+  return UpdateOutcome::rejected;
+}
+
 /// One VBD update of vertex i in place in s.x; a fixed vertex stays where it is (rejected).
 /// in_contact reports a half space or an extra term touching the vertex.
 template <bool PROJECT, typename Real, typename... E, typename Extra>
@@ -416,26 +444,7 @@ VBD_HD VBD_FORCE_INLINE UpdateOutcome update_vertex(const SystemView<Real, E...>
   if (!solve_vertex(s.constraint[i], s.axis[i], H, f, eps, dx))
     return all_finite(f) && all_finite(H) ? UpdateOutcome::singular : UpdateOutcome::non_finite;
   if (!all_finite(dx)) return UpdateOutcome::non_finite;
-  if (p.line_search) {
-    const Real g0 = local_objective(s, i, xi) + extra.energy(i, xi);
-    // The damping's quadratic at xi (zero there), so that the search sees the damping the
-    // update solved with.
-    Vec3 damp_r = Vec3::zero();
-    Mat3T<Real> damp_K = Mat3T<Real>::zero();
-    add_block_damping(s.blocks, s, i, damp_r, damp_K);  // nothing for undamped elements
-    Real alpha = Real(1);
-    for (int k = 0; k <= p.line_search_max_halvings; ++k, alpha *= Real(0.5)) {
-      const Vec3 step = alpha * dx;
-      const Vec3 xn = xi + step;
-      const Real damping = dot(step, damp_r) + Real(0.5) * dot(step, damp_K * step);
-      if (local_objective(s, i, xn) + extra.energy(i, xn) + damping < g0) {
-        s.x[i] = xn;
-        extra.after_update(i, s.x[i]);
-        return UpdateOutcome::moved;
-      }
-    }
-    return UpdateOutcome::rejected;
-  }
+  if (p.line_search) return line_search_update(s, i, xi, dx, p.line_search_max_halvings, extra);
   s.x[i] = xi + dx;
   extra.after_update(i, s.x[i]);
   return UpdateOutcome::moved;
