@@ -7,6 +7,7 @@
 // Exit codes: 0 success, 1 the run failed (a failed step, I/O or library error),
 // 2 bad command line, 130 / 143 stopped by SIGINT / SIGTERM (after the current step; the
 // frames written are complete, the summary says "interrupted").
+#include <cctype>
 #include <cstdio>
 #include <exception>
 #include <functional>
@@ -78,7 +79,14 @@ CLI::Option* flag(CLI::App& cmd, const std::string& name, std::function<void()> 
 // A file or directory name: not empty.
 CLI::Validator file_name(const std::string& what) {
   return CLI::Validator(
-      [what](std::string& s) { return s.empty() ? "expected " + what + ", got ''" : std::string(); },
+      [what](std::string& s) {
+        if (s.empty()) return "expected " + what + ", got ''";
+        // CLI11 takes the next argument as the value even when it is an option.
+        if (s.size() > 1 && s[0] == '-' && !std::isdigit(static_cast<unsigned char>(s[1])))
+          return "expected " + what + ", got the option '" + s + "' (write ./" + s +
+                 " for a name that starts with '-')";
+        return std::string();
+      },
       "");
 }
 

@@ -79,7 +79,8 @@ struct DeviceBlocksOf<std::tuple<E...>> {
 
 // ---- the functors each stage launches (one index each) ------------------------------------
 
-// Solver::predict, per vertex. moved[i]: a fixed vertex's target differs from x^t.
+// Solver::predict_inertial_target and make_initial_guess, per vertex. moved[i]: a fixed
+// vertex's target differs from x^t.
 template <typename Real>
 struct PredictF {
   using Vec3 = Vec3T<Real>;
@@ -94,7 +95,7 @@ struct PredictF {
   unsigned char* moved;
   Vec3 g, g_dir;
   Real g_norm, h;
-  Real drag;       // 1/(1 + c h) with SolverSettings::drag c > 0 (as Solver::predict)
+  Real drag;       // 1/(1 + c h) with SolverSettings::drag c > 0 (as Solver::predict_inertial_target)
   bool has_drag;
   const Real* factor;  // per-vertex drag factors instead of `drag` (body drag), or null
   Initialization init;

@@ -5,7 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "vbd/core/pose.hpp"
@@ -226,11 +228,20 @@ TEST(ColliderLifecycle, WorldBoxMovesAsABox) {
   m->add_tet_mesh(make_tet_box(2, 2, 2, {{0.2, 0.2, 0.2}}, {{-0.1, 0.0, -0.1}}), rubber(1e6));
   const Index ground = m->add_plane({{0.0, -5.0, 0.0}}, {{0.0, 1.0, 0.0}});
   const Index box = m->add_world_box({{-1.0, 0.0, -1.0}}, {{1.0, 2.0, 1.0}});
+  m->add_plane({{0.0, 3.0, 0.0}}, {{0.0, -1.0, 0.0}});  // a ceiling after the box: plane 7
   m->finalize();
   EXPECT_EQ(ground, 0);
   EXPECT_EQ(box, 1);
   Solver<double> s(m);
-  EXPECT_THROW(s.set_world_box(2, {{-1, 0, -1}}, {{1, 2, 1}}), InvalidInput);  // not a box
+  try {  // planes 2..7 are in range but not a box's six faces in add_world_box's order
+    s.set_world_box(2, {{-1, 0, -1}}, {{1, 2, 1}});
+    ADD_FAILURE() << "planes 2..7 taken for a box";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("is not face"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(s.set_world_box(3, {{-1, 0, -1}}, {{1, 2, 1}}), InvalidInput);  // out of range
+  EXPECT_THROW(s.set_world_box(box, {{-1, 0, -1}}, {{std::numeric_limits<double>::infinity(), 2, 1}}),
+               InvalidInput);
   EXPECT_THROW(s.set_world_box(0, {{-1, 0, -1}}, {{1, 2, 1}}), InvalidInput);
   EXPECT_THROW(s.set_world_box(-1, {{-1, 0, -1}}, {{1, 2, 1}}), InvalidInput);
   EXPECT_THROW(s.set_world_box(box, {{1, 0, -1}}, {{-1, 2, 1}}), InvalidInput);

@@ -432,11 +432,11 @@ TEST(ContactScenes, NothingDetectedWhenNothingCanTouch) {
   auto cs = attach_contacts(s, p, {});
   EXPECT_TRUE(cs->empty());
   EXPECT_EQ(s.contacts(), cs.get());
-  cs->detect_dcd(s.positions(), 0.01);
-  EXPECT_EQ(cs->stats().vt_candidates + cs->stats().ee_candidates, 0u);
-  EXPECT_EQ(cs->size(), 0u);
-  ASSERT_TRUE(s.step(0.01).ok());
+  for (int k = 0; k < 3; ++k) ASSERT_TRUE(s.step(0.01).ok());
   EXPECT_EQ(s.report().contacts, 0);
+  EXPECT_EQ(cs->size(), 0u);
+  EXPECT_EQ(cs->stats().total_ms, 0.0);  // no detection ever ran (it times itself)
+  EXPECT_EQ(cs->stats().vt_candidates + cs->stats().ee_candidates, 0u);
 }
 
 // μ_c = 0 builds no friction term (no lagged λ, no tangent basis); μ_c > 0 does.

@@ -58,7 +58,7 @@ set(bad_regex
   "(^| )[A-Za-z] ai[A-Z][A-Za-z]*(@|$)"
   "(^| )[A-Za-z] png_[A-Za-z_]+(@|$)"
   "vbd::png"
-  "vbd::(read|write|parse|load)_(msh|tetgen|vtk|vtu|pvd|obj|ply|scene|tet_mesh|surface_mesh|frame_mesh|json)"
+  "vbd::(io::)?(read|write|parse|load)_(msh|tetgen|vtk|vtu|vtu_cells|pvd|obj|ply|scene|tet_mesh|surface_mesh|frame_mesh|json)"
   "vbd::build_scene")
 set(hits)
 foreach(line ${lines})

@@ -224,7 +224,6 @@ struct ContactParams {
   double candidate_margin = 1.0;
 };
 
-/// The primitives of a contact: vertex–triangle (VT) or edge–edge (EE).
 /// The kind of a contact: a ContactSet holds vertex–triangle and edge–edge pairs; `plane`
 /// (a vertex inside a half space) appears only in the contact lists an engine reads
 /// (ContactInfo, Solver::contact_list).

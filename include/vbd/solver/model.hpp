@@ -585,6 +585,8 @@ BodyHandle Model<Real, Elements>::add_cloth(const TriMesh& mesh, const ClothMate
   const double mu = lame.mu * material.thickness, lambda = lame.lambda * material.thickness;
   auto add_membranes = [&](auto& block) {
     using E = typename std::remove_reference_t<decltype(block)>::Type;
+    // One threshold per element: elements added before (add_elements) never tear.
+    block.tear_stretch.resize(block.elements.size(), Real(0));
     for (const auto& t : mesh.tris) {
       block.elements.push_back(E::make_element(mesh.X[t[0]], mesh.X[t[1]], mesh.X[t[2]],
                                                first + t[0], first + t[1], first + t[2], mu,

@@ -118,8 +118,8 @@ VBD_HD inline Real plane_energy(const Plane<Real>& p, const Vec3T<Real>& x, cons
 /// The lagged friction of a half space at x (docs/method.md §5): when the plane has friction
 /// and x_t was inside it (λ = k_c d_t > 0), sets u to the tangential motion of x − x_t and
 /// returns c = μ_c λ f₁(‖u‖)/‖u‖, so that the friction force is −c u and its PSD block
-/// c (I − n nᵀ); else returns 0 and leaves u alone. The vertex update, the energy guard and
-/// the contact queries all take it from here.
+/// c (I − n nᵀ); else returns 0 and leaves u alone. The vertex update and the contact queries
+/// take it from here.
 template <typename Real>
 VBD_HD VBD_FORCE_INLINE Real plane_friction(const Plane<Real>& p, const Vec3T<Real>& x,
                                             const Vec3T<Real>& x_t, Real h, Vec3T<Real>& u) {

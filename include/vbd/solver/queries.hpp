@@ -180,7 +180,7 @@ void plane_contact_infos(const Model<Real, Elements>& model, std::span<const Pla
       info.distance = -double(d);
       info.penetration = double(d);
       info.force = double(p.k_c) * double(d);
-      if (!x_t.empty()) {
+      if (!x_t.empty() && h > Real(0)) {
         Vec3T<Real> u;
         const Real c = plane_friction(p, x[i], x_t[i], h, u);
         if (c != Real(0)) info.friction = cast<double>((-c) * u);

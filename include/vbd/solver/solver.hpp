@@ -285,14 +285,17 @@ class Solver {
   }
   /// Replaces `out` with the contacts of the last step at the current positions: the mesh
   /// contacts of the ContactSet (if any), then each vertex inside a half space
-  /// (ContactKind::plane), with their normal forces and the lagged friction forces of that
-  /// step (x^t = step_start_positions()). Between steps it reads the colliders and planes
-  /// where they are now: call it before moving them for the next step.
+  /// (ContactKind::plane, the half spaces as that step used them), with their normal forces
+  /// and the lagged friction forces of that step (x^t = step_start_positions()). The mesh
+  /// contacts read the colliders where they are now: call it before moving them for the next
+  /// step. Before the first step the planes are the current ones and there is no friction.
   void contact_list(std::vector<ContactInfo>& out) const {
     out.clear();
     const std::span<const Vec3> x(m_x), x_t(m_x_prev);
     if (m_contacts) contact_infos(*m_model, *m_contacts, x, out, x_t);
-    plane_contact_infos(*m_model, std::span<const Plane<Real>>(m_planes), x, x_t, m_h, out);
+    const bool stepped = m_step_planes.size() == m_planes.size() && m_h > Real(0);
+    plane_contact_infos(*m_model, std::span<const Plane<Real>>(stepped ? m_step_planes : m_planes),
+                        x, stepped ? x_t : std::span<const Vec3>(), m_h, out);
   }
   /// G_i: the terms of G (objective()) that depend on x_i, with x_i = xi, the other vertices
   /// at the current iterate (mesh contacts: from the ContactSet's snapshot).
@@ -448,6 +451,7 @@ class Solver {
   const Real* inertia_mass() const { return m_inertia_active ? m_inertia.data() : m_model->masses().data(); }
   void build_drag_weights();  ///< m_inertia, m_drag_factor for m_h (docs/method.md §1)
   std::vector<Plane<Real>> m_planes;  ///< the Model's, moved by set_plane
+  std::vector<Plane<Real>> m_step_planes;  ///< m_planes as the last step used them (contact_list)
   std::vector<Vec3d> m_plane_start;   ///< each plane's point at the step's start (its shift)
   double m_time = 0.0;
   int m_sweeps = 0;
@@ -1368,6 +1372,7 @@ void Solver<Real, Elements>::update_velocities() {
 /// End stage: moved planes at rest at t + h (their friction's shift back to zero), t ← t + h.
 template <typename Real, typename Elements>
 void Solver<Real, Elements>::advance_time() {
+  m_step_planes.assign(m_planes.begin(), m_planes.end());  // as the step used them
   for (std::size_t k = 0; k < m_planes.size(); ++k) {
     m_planes[k].shift = Real(0);
     m_plane_start[k] = cast<double>(m_planes[k].point);
@@ -1428,7 +1433,11 @@ void Solver<Real, Elements>::set_world_box(Index first_plane, const Vec3d& lo, c
                        std::to_string(first_plane + 5) + " out of range (the solver has " +
                        std::to_string(m_planes.size()) + " planes)");
   for (int a = 0; a < 3; ++a)
-    if (!(hi[a] > lo[a]))
+    if (!std::isfinite(double(Real(lo[a]))) || !std::isfinite(double(Real(hi[a]))))
+      throw InvalidInput("set_world_box: lo and hi must be finite in the scalar type (axis " +
+                         std::to_string(a) + ")");
+  for (int a = 0; a < 3; ++a)
+    if (!(Real(hi[a]) > Real(lo[a])))
       throw InvalidInput("set_world_box: hi must exceed lo on every axis (axis " +
                          std::to_string(a) + ": lo " + std::to_string(lo[a]) + ", hi " +
                          std::to_string(hi[a]) + ")");

@@ -127,6 +127,24 @@ void Solver<Real, Elements>::restore_state(const State& s) {
                        std::to_string(m_model->num_bodies()));
   for (std::size_t b = 0; b < s.body_drag.size(); ++b)
     validate(s.body_drag[b], "restore_state: body " + std::to_string(b));
+  for (std::size_t k = 0; k < s.planes.size(); ++k) {
+    const Plane<Real>& p = s.planes[k];
+    const double nn = double(dot(p.normal, p.normal));
+    if (!all_finite(p.point) || !all_finite(p.normal) || !(std::abs(nn - 1.0) < 1e-3) ||
+        !std::isfinite(double(p.shift)) || p.k_c != m_planes[k].k_c || p.mu_c != m_planes[k].mu_c ||
+        p.eps_v != m_planes[k].eps_v)
+      throw InvalidInput("restore_state: plane " + std::to_string(k) +
+                         ": expected a finite point, a unit normal, a finite shift and this "
+                         "solver's k_c, mu_c and eps_v");
+  }
+  if (s.coarse_factored) {
+    const std::size_t nc = 3 * std::size_t(s.coarse_space.num_nodes);
+    if (s.coarse_space.cell.size() != m_x.size() || s.coarse_factor.size() != nc * nc)
+      throw InvalidInput("restore_state: the coarse correction's factor has " +
+                         std::to_string(s.coarse_factor.size()) + " entries, expected " +
+                         std::to_string(nc * nc) + " for " + std::to_string(nc / 3) +
+                         " nodes over " + std::to_string(m_x.size()) + " vertices");
+  }
   m_x = s.x;
   m_v = s.v;
   m_v_prev = s.v_prev;

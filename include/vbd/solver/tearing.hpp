@@ -207,9 +207,8 @@ typename Model<Real, Elements>::TearResult Model<Real, Elements>::tear(std::span
         }
       }
     };
-    [&]<std::size_t... I>(std::index_sequence<I...>) {
-      (gather(std::get<I>(m_blocks), int(I)), ...);
-    }(std::make_index_sequence<std::tuple_size_v<Blocks>>{});
+    int which = 0;  // the block's position in Elements (the comma fold runs left to right)
+    std::apply([&](auto&... b) { (gather(b, which++), ...); }, m_blocks);
     std::sort(tris.begin(), tris.end(), [](const Tri& p, const Tri& q) {
       return p.block != q.block ? p.block < q.block : p.element < q.element;
     });

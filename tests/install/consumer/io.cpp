@@ -35,11 +35,20 @@ int main() {
   if (cloth_read.X.size() != cloth.X.size() || cloth_read.tris.size() != cloth.tris.size()) return 3;
 
   write_ply(dir / "cloth.ply", cloth);
-  const TriMesh ply_read = load_surface_mesh(dir / "cloth.ply");
-  if (ply_read.X.size() != cloth.X.size() || ply_read.tris.size() != cloth.tris.size()) return 4;
+  // assimp's reader where the build has it, else only the library's own ASCII PLY reader.
+  std::size_t ply_vertices = 0, ply_tris = 0;
+  if (surface_io_uses_assimp()) {
+    const TriMesh m = load_surface_mesh(dir / "cloth.ply");
+    ply_vertices = m.X.size();
+    ply_tris = m.tris.size();
+  }
+  const FrameMesh own = read_ply(dir / "cloth.ply");
+  if (surface_io_uses_assimp() && (ply_vertices != own.X.size() || ply_tris != own.tris.size()))
+    return 4;
+  if (own.X.size() != cloth.X.size() || own.tris.size() != cloth.tris.size()) return 4;
 
   std::printf("io: %zu tets and %zu + %zu triangles back (surface reader: %s)\n",
-              box_read.tets.size(), cloth_read.tris.size(), ply_read.tris.size(),
+              box_read.tets.size(), cloth_read.tris.size(), own.tris.size(),
               surface_io_uses_assimp() ? "assimp" : "built-in");
   return 0;
 }
