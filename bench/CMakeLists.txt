@@ -32,6 +32,9 @@ foreach(src ${VBD_BENCH_SOURCES})
   endif()
   if(name STREQUAL "bench_error_time")
     target_link_libraries(${name} PRIVATE vbd::png)  # its log-log plots
+    if(TARGET vbd_cholmod)
+      target_link_libraries(${name} PRIVATE vbd_cholmod)  # TunedNewton's CHOLMOD factorization
+    endif()
   endif()
 endforeach()
 

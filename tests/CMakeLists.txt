@@ -17,6 +17,9 @@ add_executable(vbd_tests ${VBD_UNIT_TEST_SOURCES} ${VBD_TEST_FIXTURES})
 target_include_directories(vbd_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(vbd_tests PRIVATE vbd::vbd vbd::io vbd::scene vbd::reference GTest::gtest GTest::gtest_main vbd_warnings)
 target_link_libraries(vbd_tests PRIVATE vbd::png PNG::PNG ZLIB::ZLIB)  # tests/io/test_png.cpp
+if(TARGET vbd_cholmod)
+  target_link_libraries(vbd_tests PRIVATE vbd_cholmod)  # TunedNewton's CHOLMOD factorization
+endif()
 # Small committed sample files of the IO tests (tests may run from any working directory).
 target_compile_definitions(vbd_tests PRIVATE VBD_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/io/data")
 gtest_discover_tests(vbd_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)

@@ -166,3 +166,42 @@ TEST(TunedNewton, PatternOfConstrainedVertices) {
     EXPECT_EQ(r.x[1][1], 0.0);
   }
 }
+
+// The CHOLMOD supernodal factorization (where the build has it) reaches the same minimizer on
+// the mixed scene, step after step. LLᵀ refuses an indefinite exact Hessian, where LDLᵀ may
+// still find a descent direction in it, so the iteration counts may differ a little.
+TEST(TunedNewton, CholmodSupernodalSameMinimizer) {
+  if (!cholmod_available()) {
+    EXPECT_THROW((TunedNewton<double>{mixed_scene(), NewtonFactorization::cholmod_supernodal}),
+                 InvalidInput);
+    GTEST_SKIP() << "this build has no CHOLMOD (VBD_HAVE_CHOLMOD = 0)";
+  }
+  Model<double> model = mixed_scene();
+  SolverSettings set;
+  set.initialization = Initialization::inertia;
+  Solver<double> s(std::move(model), set);
+  TunedNewton<double> chol(s.model(), NewtonFactorization::cholmod_supernodal);
+  EXPECT_EQ(chol.factorization(), NewtonFactorization::cholmod_supernodal);
+  const double h = 1.0 / 60.0;
+  NewtonSettings ns;
+  ns.tolerance = 1e-10;
+  for (int step = 0; step < 4; ++step) {
+    s.begin_step(h);
+    const std::vector<Vec3d> y(s.inertial_target().begin(), s.inertial_target().end());
+    const std::vector<Vec3d> x0(s.positions().begin(), s.positions().end());
+    const auto ref = newton_minimize(s, ns);
+    NewtonReference<double> nr(s.model(), y, h);
+    const auto fast = chol.solve(y, h, x0, ns, nr.gradient(y).norm());
+    ASSERT_TRUE(ref.converged) << "step " << step;
+    ASSERT_TRUE(fast.converged) << "step " << step;
+    const double moved = distance(ref.x, x0);
+    const double d = distance(fast.x, ref.x);
+    std::printf("step %d: reference %d iterations, CHOLMOD %d, |x_chol - x_ref| / |x_ref - x0| = %.2e\n",
+                step, ref.iterations, fast.iterations, d / moved);
+    EXPECT_LT(d, 1e-8 * moved) << "step " << step;
+    EXPECT_LE(std::abs(fast.iterations - ref.iterations), 3) << "step " << step;
+    EXPECT_NEAR(fast.objective, ref.objective, 1e-9 * std::abs(ref.objective)) << "step " << step;
+    s.set_iterate(ref.x);
+    s.end_step();
+  }
+}

@@ -124,6 +124,16 @@ double step_objective(const ModelT& model, const DofMap<typename ModelT::Real>& 
   return g + double(model.elastic_energy(x));
 }
 
+/// Replaces the symmetric matrix A by its PSD projection: its eigenvalues clamped at 0.
+template <int M>
+void project_psd(Eigen::Matrix<double, M, M>& A) {
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, M, M>> es(A);
+  auto w = es.eigenvalues();
+  if (w.minCoeff() >= 0.0) return;
+  for (int k = 0; k < M; ++k) w[k] = std::max(w[k], 0.0);
+  A = es.eigenvectors() * w.asDiagonal() * es.eigenvectors().transpose();
+}
+
 /// The dense 3N×3N Hessian of element e at its vertices' positions xs (blocks (p, q) from
 /// E::hessian_block), in double; `project`: its eigenvalues clamped at 0 (the per-element PSD
 /// projection).
@@ -138,12 +148,27 @@ void element_hessian(const typename E::Element& e, const Vec3T<typename E::Real>
       for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 3; ++c) He(3 * p + r, 3 * q + c) = double(Hpq(r, c));
     }
-  if (!project) return;
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 3 * N, 3 * N>> es(He);
-  auto w = es.eigenvalues();
-  if (w.minCoeff() >= 0.0) return;
-  for (int k = 0; k < 3 * N; ++k) w[k] = std::max(w[k], 0.0);
-  He = es.eigenvectors() * w.asDiagonal() * es.eigenvectors().transpose();
+  if (project) project_psd(He);
+}
+
+/// Inertia and half-space terms of G at vertex i (x_i, its target y_i, inv_h2 = 1/h²): adds
+/// their gradient m_i/h² (x_i − y_i) − Σ k_c depth n to g (when given) and returns their
+/// Hessian m_i/h² I + Σ k_c n nᵀ over the planes x_i is below.
+template <typename ModelT, typename Vec3>
+Eigen::Matrix3d vertex_terms(const ModelT& model, std::span<const Vec3> y, double inv_h2,
+                             std::span<const Vec3> x, Index i, Eigen::Vector3d* g) {
+  const double m = double(model.masses()[i]);
+  const Vec3 d = x[i] - y[i];
+  if (g) *g += inv_h2 * m * Eigen::Vector3d(d[0], d[1], d[2]);
+  Eigen::Matrix3d Hi = inv_h2 * m * Eigen::Matrix3d::Identity();
+  for (const auto& p : model.planes()) {
+    const double pen = double(dot(p.point - x[i], p.normal));
+    if (pen <= 0) continue;
+    const Eigen::Vector3d nn(p.normal[0], p.normal[1], p.normal[2]);
+    if (g) *g -= double(p.k_c) * pen * nn;
+    Hi += double(p.k_c) * nn * nn.transpose();
+  }
+  return Hi;
 }
 
 /// The Newton iteration's backtracking (Armijo) line search on G: α = 1, 1/2, ... at most

@@ -19,6 +19,15 @@
 /// one when that gives no descent direction, then a diagonal shift; an Armijo line search on G.
 /// So both reach the same minimizer; the tests check that they agree.
 ///
+/// Two factorizations (NewtonFactorization): Eigen's SimplicialLDLT (the default, always
+/// there) and, where the build found SuiteSparse (VBD_HAVE_CHOLMOD = 1: the tests and
+/// bench_error_time, never the vbd::vbd library), CHOLMOD's supernodal Cholesky (LLᵀ, through
+/// Eigen's CholmodSupport; ordering and supernodal analysis once, numeric factorization per
+/// iteration). LLᵀ refuses an indefinite matrix (CHOLMOD stops at the first non-positive
+/// pivot), so with CHOLMOD an exact Hessian that is not positive definite goes straight to the
+/// per-element PSD projection, where LDLᵀ may still find a descent direction in it; the
+/// iteration is otherwise the same.
+///
 /// Covers what NewtonReference covers (every element type, inertia, fixed / line / plane
 /// vertices, plane contacts) and refuses what it refuses (Rayleigh damping, friction). The
 /// model's constraints are used; a Solver's run-time constraints are not seen.
@@ -29,6 +38,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <memory>
 #include <span>
 #include <tuple>
 #include <utility>
@@ -36,7 +46,27 @@
 
 #include "vbd/reference/newton.hpp"
 
+/// \def VBD_HAVE_CHOLMOD
+/// 1 where the build links CHOLMOD (SuiteSparse) and compiles its factorization into
+/// TunedNewton (CMake defines it for the tests and bench_error_time when it finds cholmod.h
+/// and libcholmod, option VBD_WITH_CHOLMOD); 0 otherwise.
+#ifndef VBD_HAVE_CHOLMOD
+#define VBD_HAVE_CHOLMOD 0
+#endif
+#if VBD_HAVE_CHOLMOD
+#include <Eigen/CholmodSupport>
+#endif
+
 namespace vbd {
+
+/// The sparse factorization TunedNewton refactorizes each iteration.
+enum class NewtonFactorization {
+  simplicial_ldlt,     ///< Eigen SimplicialLDLT (AMD ordering), always available
+  cholmod_supernodal,  ///< CHOLMOD supernodal LLᵀ; only where VBD_HAVE_CHOLMOD is 1
+};
+
+/// Whether this build has the CHOLMOD factorization (VBD_HAVE_CHOLMOD).
+constexpr bool cholmod_available() { return VBD_HAVE_CHOLMOD != 0; }
 
 /// Newton's method on G with the symbolic analysis done once per model (see the top of this
 /// file). Build it once for a model and call solve() for each step.
@@ -46,12 +76,27 @@ class TunedNewton {
   using Vec3 = Vec3T<Real>;  ///< position vector of the model's scalar type
 
   /// Builds the pattern and the symbolic factorization for `model` (kept by reference: it
-  /// must outlive this object). Throws InvalidInput for an element with Rayleigh damping
-  /// (k_d ≠ 0) or a plane with friction (mu_c > 0), as NewtonReference does.
-  explicit TunedNewton(const Model<Real, Elements>& model) : m_model(model), m_dofs(model) {
+  /// must outlive this object) with factorization `f`. Throws InvalidInput for an element
+  /// with Rayleigh damping (k_d ≠ 0) or a plane with friction (mu_c > 0), as NewtonReference
+  /// does, and for NewtonFactorization::cholmod_supernodal in a build without CHOLMOD.
+  explicit TunedNewton(const Model<Real, Elements>& model,
+                       NewtonFactorization f = NewtonFactorization::simplicial_ldlt)
+      : m_model(model), m_dofs(model), m_factorization(f) {
     detail::require_gradient_model(model, "TunedNewton");
+    if (f == NewtonFactorization::cholmod_supernodal && !cholmod_available())
+      throw InvalidInput("TunedNewton: this build has no CHOLMOD (VBD_HAVE_CHOLMOD = 0)");
+#if VBD_HAVE_CHOLMOD
+    if (f == NewtonFactorization::cholmod_supernodal) {
+      m_cholmod = std::make_unique<Cholmod>();
+      m_cholmod->cholmod().print = 0;  // a refused indefinite matrix is expected, not news
+      m_cholmod->cholmod().quick_return_if_not_posdef = 1;
+    }
+#endif
     build_pattern();
   }
+
+  /// The factorization this solver uses.
+  NewtonFactorization factorization() const { return m_factorization; }
 
   /// Number of free directions (rows of the reduced Hessian).
   int num_dofs() const { return m_dofs.num_dofs; }
@@ -90,10 +135,7 @@ class TunedNewton {
           for (const int k : m_diag_slot) dmax = std::max(dmax, std::abs(m_H.valuePtr()[k]));
           for (const int k : m_diag_slot) m_H.valuePtr()[k] += 1e-3 * dmax;
         }
-        m_ldlt.factorize(m_H);
-        if (m_ldlt.info() != Eigen::Success) continue;
-        m_dir = m_ldlt.solve(-m_g);
-        if (m_ldlt.info() != Eigen::Success || !m_dir.allFinite()) continue;
+        if (!factorize_and_solve()) continue;
         found = m_g.dot(m_dir) < 0;
       }
       if (!found) m_dir = -m_g;
@@ -193,7 +235,13 @@ class TunedNewton {
     m_diag_slot.clear();
     for (int d = 0; d < nd; ++d) m_diag_slot.push_back(find_slot(d, d));
     for_blocks([&](const auto& b, Slots& s) { fill_slots(b, s); });
-    if (nd > 0) m_ldlt.analyzePattern(m_H);  // nothing to order without a free direction
+    if (nd > 0) {  // nothing to order without a free direction
+#if VBD_HAVE_CHOLMOD
+      if (m_cholmod) m_cholmod->analyzePattern(m_H);
+      else
+#endif
+        m_ldlt.analyzePattern(m_H);
+    }
     m_g.resize(nd);
   }
 
@@ -233,17 +281,8 @@ class TunedNewton {
     const double inv_h2 = 1.0 / (h * h);
     double* val = m_H.valuePtr();
     for (Index i = 0; i < n; ++i) {
-      const double m = double(m_model.masses()[i]);
-      const Vec3 d = x[i] - y[i];
-      if (gradient) m_gv[i] += inv_h2 * m * Eigen::Vector3d(d[0], d[1], d[2]);
-      Eigen::Matrix3d Hi = inv_h2 * m * Eigen::Matrix3d::Identity();
-      for (const auto& p : m_model.planes()) {
-        const double pen = double(dot(p.point - x[i], p.normal));
-        if (pen <= 0) continue;
-        const Eigen::Vector3d nn(p.normal[0], p.normal[1], p.normal[2]);
-        if (gradient) m_gv[i] -= double(p.k_c) * pen * nn;
-        Hi += double(p.k_c) * nn * nn.transpose();
-      }
+      const Eigen::Matrix3d Hi =
+          detail::vertex_terms(m_model, y, inv_h2, x, i, gradient ? &m_gv[i] : nullptr);
       if (!hessian || m_dofs.count[i] == 0) continue;
       const Eigen::Matrix3d R = reduce(i, i, Hi);
       for (int r = 0; r < 3; ++r)
@@ -292,6 +331,22 @@ class TunedNewton {
     }
   }
 
+  // Numeric factorization of m_H and m_dir = −H⁻¹ m_g; false when either fails.
+  bool factorize_and_solve() {
+#if VBD_HAVE_CHOLMOD
+    if (m_cholmod) {
+      m_cholmod->factorize(m_H);
+      if (m_cholmod->info() != Eigen::Success) return false;
+      m_dir = m_cholmod->solve(-m_g);
+      return m_cholmod->info() == Eigen::Success && m_dir.allFinite();
+    }
+#endif
+    m_ldlt.factorize(m_H);
+    if (m_ldlt.info() != Eigen::Success) return false;
+    m_dir = m_ldlt.solve(-m_g);
+    return m_ldlt.info() == Eigen::Success && m_dir.allFinite();
+  }
+
   double gradient_norm(std::span<const Vec3> y, double h, std::span<const Vec3> x) {
     m_g_saved = m_g;  // no allocation after the first call
     assemble(y, h, x, -1, true);
@@ -314,7 +369,12 @@ class TunedNewton {
   const Model<Real, Elements>& m_model;
   detail::DofMap<Real> m_dofs;
   Eigen::SparseMatrix<double> m_H;  // lower triangle of the reduced Hessian
+  NewtonFactorization m_factorization;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> m_ldlt;
+#if VBD_HAVE_CHOLMOD
+  using Cholmod = Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>, Eigen::Lower>;
+  std::unique_ptr<Cholmod> m_cholmod;  // set for NewtonFactorization::cholmod_supernodal
+#endif
   std::vector<int> m_vertex_slot, m_diag_slot;
   std::array<Slots, NB> m_slots;
   Eigen::VectorXd m_g, m_g_saved, m_dir;
