@@ -770,6 +770,9 @@ void Model<Real, Elements>::finalize(const ColoringSettings& coloring) {
               b.first.assign(count.begin(), count.end() - 1);
               b.last = b.first;
               b.entries.resize(b.elements.size() * N);
+              // The add_* calls grew the element array by doubling: give the slack back (up
+              // to half of it, 5 MB of a 97K-vertex box's 38 MB in float; bench_memory).
+              b.elements.shrink_to_fit();
               for (std::size_t el = 0; el < b.elements.size(); ++el)
                 for (int k = 0; k < N; ++k) {
                   const Index v = b.elements[el].v[k];
