@@ -28,6 +28,7 @@
 #include "vbd/io/scene.hpp"
 #include "vbd/io/tet_io.hpp"
 #include "vbd/solver/solver.hpp"
+#include "vbd_cli/cli.hpp"
 #if VBD_APP_DEVICE_BACKEND
 #include "vbd/cuda/solver.hpp"
 #endif
@@ -303,6 +304,8 @@ int run_scene(const RunOptions& o) {
                  double(z.bytes) / double(1 << 20));
   }
   SceneFileState file_state;  // initial state and settings of a .json scene file
+  // The summary's heap_bytes: what building and running the scene holds (vbd_cli/cli.hpp).
+  const long long heap_at_start = heap_bytes_in_use();
   Scene<Real> scene = is_scene_file(o.scene) ? load_scene_file<Real>(o.scene, file_state)
                                              : build_scene<Real>(o.scene);
   // Create the output directory before simulating, so a bad --out fails at once.
@@ -393,6 +396,12 @@ int run_scene(const RunOptions& o) {
     j["torn_elements"] = torn_reported ? nlohmann::ordered_json(torn) : nlohmann::ordered_json();
     j["vertices"] = solver.model().num_vertices();
     j["elements"] = solver.model().num_elements();
+    // Heap in use now minus before the scene was built (the scene, the solver, the output
+    // buffers); null where the C library cannot say.
+    const long long heap_now = heap_bytes_in_use();
+    j["heap_bytes"] = heap_at_start >= 0 && heap_now >= 0
+                          ? nlohmann::ordered_json(heap_now - heap_at_start)
+                          : nlohmann::ordered_json();
     j["output_dir"] =
         writer ? nlohmann::ordered_json(writer->directory().string()) : nlohmann::ordered_json();
     j["frame_format"] = writer ? nlohmann::ordered_json(std::string(extension(o.format)))

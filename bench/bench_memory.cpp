@@ -26,10 +26,6 @@
 #include <utility>
 #include <vector>
 
-#if defined(__GLIBC__)
-#include <malloc.h>
-#endif
-
 #include "common.hpp"
 #include "vbd/vbd.hpp"
 
@@ -63,15 +59,7 @@ Options parse(int argc, char** argv) {
   return o;
 }
 
-// Heap bytes in use now (0 where the C library cannot say).
-long long heap_in_use() {
-#if defined(__GLIBC__) && (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 33))
-  const struct mallinfo2 mi = mallinfo2();
-  return static_cast<long long>(mi.uordblks) + static_cast<long long>(mi.hblkhd);
-#else
-  return 0;
-#endif
-}
+long long heap_in_use() { return app::heap_bytes_in_use(); }
 
 template <typename V>
 long long bytes_of(const V& v) {
@@ -155,7 +143,7 @@ void run(const std::string& scene, long size, const std::string& real, const Opt
 
 int main(int argc, char** argv) {
   const Options o = parse(argc, argv);
-  if (heap_in_use() == 0) {
+  if (heap_in_use() < 0) {
     std::fprintf(stderr, "bench_memory: this C library does not report heap use (glibc >= 2.33 "
                          "needed); nothing measured\n");
     return 0;

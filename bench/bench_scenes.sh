@@ -3,7 +3,8 @@
 # and settings), at 1 and 2 threads: ms per step, µs per vertex update (ms per step / (sweeps
 # per step × vertices)), sweeps, contacts, the largest relative residual, stalled steps and
 # the peak resident memory per vertex (whole process, so small scenes carry the program's own
-# ~10 MB). Writes a CSV (default bench/results/scenes.csv) with the command and load in its
+# ~10 MB), and the heap the scene holds at the end of the run per vertex and per element (the
+# summary's heap_bytes: the scene, its solver and the run's buffers). Writes a CSV (default bench/results/scenes.csv) with the command and load in its
 # header, and echoes it.
 #
 #   bash bench/bench_scenes.sh [VBD_EXE] [--frames N] [--threads 1,2] [--csv PATH]
@@ -22,7 +23,7 @@ while [[ $# -gt 0 ]]; do
     --frames) frames=$2; shift 2 ;;
     --threads) threads=$2; shift 2 ;;
     --csv) csv=$2; shift 2 ;;
-    -h|--help) sed -n 2,12p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,13p "$0"; exit 0 ;;
     *) echo "bench_scenes.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -36,7 +37,7 @@ builtin=$("$vbd" run --help | awk '/^Scenes/{s=1; next} s == 1 && /^  [a-z_]+ /{
 {
   echo "# bench_scenes.sh: vbd run of every scene, $frames frames, $(date -u '+%Y-%m-%d %H:%M UTC'), load $(cut -d' ' -f1-3 /proc/loadavg), $(nproc) cores"
   echo "# command: bash bench/bench_scenes.sh $vbd --frames $frames --threads $threads --csv $csv"
-  echo "scene,threads,vertices,elements,ms_per_step,us_per_vertex_update,sweeps_per_step,contacts_max,relative_residual_max,stalled_steps,peak_rss_bytes_per_vertex"
+  echo "scene,threads,vertices,elements,ms_per_step,us_per_vertex_update,sweeps_per_step,contacts_max,relative_residual_max,stalled_steps,peak_rss_bytes_per_vertex,heap_bytes_per_vertex,heap_bytes_per_element"
 } >"$tmp/out.csv"
 # A top-level field of the summary JSON (python3's json module: any layout); strings unquoted,
 # other values as JSON writes them (null, true, 0.25).
@@ -51,7 +52,10 @@ for scene in $builtin scenes/*.json; do
     ms=$(field ms_per_step_mean "$s"); sw=$(field sweeps_per_step_mean "$s")
     us=$(awk -v ms="$ms" -v sw="$sw" -v nv="$nv" 'BEGIN{printf "%.3f", (sw > 0 && nv > 0) ? 1000 * ms / (sw * nv) : 0}')
     rss=$(awk -v kb="$(tail -1 "$tmp/rss")" -v nv="$nv" 'BEGIN{printf "%.0f", 1024 * kb / nv}')
-    echo "$name,$t,$nv,$ne,$ms,$us,$sw,$(field contacts_max "$s"),$(field relative_residual_max "$s"),$(field stalled_steps "$s"),$rss" >>"$tmp/out.csv"
+    heap=$(field heap_bytes "$s")
+    hv=$(awk -v b="$heap" -v n="$nv" 'BEGIN{if (b == "null" || b == "") print ""; else printf "%.0f", b / n}')
+    he=$(awk -v b="$heap" -v n="$ne" 'BEGIN{if (b == "null" || b == "" || n == 0) print ""; else printf "%.0f", b / n}')
+    echo "$name,$t,$nv,$ne,$ms,$us,$sw,$(field contacts_max "$s"),$(field relative_residual_max "$s"),$(field stalled_steps "$s"),$rss,$hv,$he" >>"$tmp/out.csv"
   done
 done
 mkdir -p "$(dirname "$csv")"

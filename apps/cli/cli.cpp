@@ -12,6 +12,10 @@
 
 #include "vbd/core/printable.hpp"
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 namespace vbd::app {
 namespace {
 
@@ -204,6 +208,15 @@ CLI::Validator positive_number() {
         return {};
       },
       "NUMBER > 0");
+}
+
+long long heap_bytes_in_use() {
+#if defined(__GLIBC__) && (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 33))
+  const struct mallinfo2 mi = mallinfo2();
+  return static_cast<long long>(mi.uordblks) + static_cast<long long>(mi.hblkhd);
+#else
+  return -1;
+#endif
 }
 
 }  // namespace vbd::app

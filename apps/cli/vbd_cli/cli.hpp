@@ -65,4 +65,9 @@ std::string suggestion(std::string_view given, const std::vector<std::string>& n
 // 'text', with control characters and invalid UTF-8 escaped.
 std::string quote(std::string_view s);
 
+// Heap bytes in use now, as the C library's allocator counts them (glibc >= 2.33: mallinfo2's
+// small and mmapped blocks); -1 where it cannot say. For memory figures of a run (vbd run's
+// summary, bench_memory), not for decisions.
+long long heap_bytes_in_use();
+
 }  // namespace vbd::app
