@@ -5,6 +5,7 @@
 /// dense factorization in coarse_space.hpp.
 #pragma once
 
+#include "vbd/energy/traits.hpp"
 #include "vbd/solver/solver.hpp"
 
 namespace vbd {
@@ -23,16 +24,24 @@ void Solver<Real, Elements>::forces_into(std::vector<Vec3>& f) const {
   f.resize(m_x.size());
   const auto& cell = m_coarse.cell;
   const View view = read_view();
+  // The sweep's instruction set (vbd/core/simd.hpp): the AVX2 copy inlines the whole vertex
+  // kernel. The forces are the same with or without the PSD projection, which only changes the
+  // block H_i (unused here); the projected form is the sweep's vectorized record loop, where
+  // the exact one evaluates, say, every hinge's full angle Hessian (2.3 sweeps a pass on
+  // cloth_hang).
+  const SimdLevel level = simd_level();
   parallel_for(m_exec, m_x.size(), 512, [&](std::size_t b, std::size_t e) {
-    for (std::size_t i = b; i < e; ++i) {
-      if (cell[i] < 0) {
-        f[i] = Vec3::zero();
-        continue;
+    detail::run_simd(level, [&] {
+      for (std::size_t i = b; i < e; ++i) {
+        if (cell[i] < 0) {
+          f[i] = Vec3::zero();
+          continue;
+        }
+        Mat3 H;
+        bool contact = false;
+        accumulate_vertex<true>(view, Index(i), f[i], H, contact);
       }
-      Mat3 H;
-      bool contact = false;
-      accumulate_vertex<false>(view, Index(i), f[i], H, contact);
-    }
+    });
   });
 }
 
@@ -57,92 +66,127 @@ void Solver<Real, Elements>::assemble_coarse() {
   m_coarse_drag = m_settings.drag;
   if (m_coarse.empty()) return;
   const int nc = 3 * m_coarse.num_nodes;
+  const std::size_t ncs = std::size_t(nc);
+  // Only the lower block triangle (coarse node a ≥ b) is accumulated: the factorization reads
+  // the lower triangle alone. A block for a < b goes in transposed, as the block (b, a).
   std::vector<double>& A = m_coarse_l;
-  A.assign(std::size_t(nc) * std::size_t(nc), 0.0);
-  auto add = [&](int a, int b, double w, const Mat3& B) {  // A[a-block, b-block] += w B
-    double* row = A.data() + std::size_t(3 * a) * std::size_t(nc) + std::size_t(3 * b);
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) row[std::size_t(r) * std::size_t(nc) + std::size_t(c)] += w * double(B(r, c));
+  A.assign(ncs * ncs, 0.0);  // the capacity stays: no allocation after the first assembly
+  auto add_block = [&](int a, int b, const Mat3& B) {
+    if (a >= b) {
+      double* row = A.data() + std::size_t(3 * a) * ncs + std::size_t(3 * b);
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) row[std::size_t(r) * ncs + std::size_t(c)] += double(B(r, c));
+    } else {
+      double* row = A.data() + std::size_t(3 * b) * ncs + std::size_t(3 * a);
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) row[std::size_t(r) * ncs + std::size_t(c)] += double(B(c, r));
+    }
   };
   const Real* mass = inertia_mass();  // the inertia weights (with body drag, not the masses)
   int node[8];
   double phi[8];
   for (std::size_t v = 0; v < m_x.size(); ++v) {
     if (m_coarse.cell[v] < 0) continue;
-    Mat3 B = Mat3::zero();
-    add_diagonal(B, mass[v] * m_inv_h2);  // (no half-space terms: skipped with planes)
+    const double w = double(mass[v] * m_inv_h2);  // (no half-space terms: skipped with planes)
     m_coarse.corners(Index(v), node, phi);
-    for (int a = 0; a < 8; ++a)
-      for (int b = 0; b < 8; ++b)
-        if (node[a] >= 0 && node[b] >= 0) add(node[a], node[b], phi[a] * phi[b], B);
+    // corners come in increasing node order (CoarseSpace::corners), so b ≤ a is the lower half
+    for (int a = 0; a < 8; ++a) {
+      if (node[a] < 0 || phi[a] == 0.0) continue;
+      double* row = A.data() + std::size_t(3 * node[a]) * ncs;
+      for (int b = 0; b <= a; ++b) {
+        if (node[b] < 0 || phi[b] == 0.0) continue;
+        const double wab = w * phi[a] * phi[b];
+        for (int r = 0; r < 3; ++r) row[std::size_t(r) * ncs + std::size_t(3 * node[b] + r)] += wab;
+      }
+    }
   }
   const Real inv_h = Real(1) / m_h;
-  std::apply(
-      [&](const auto&... block) {
-        (
-            [&](const auto& blk) {
-              if (blk.empty()) return;
-              using E = typename std::remove_cvref_t<decltype(blk)>::Type;
-              constexpr int N = E::VERTICES;
-              constexpr int L = 8 * N;  // coarse nodes an element can reach, at most
-              int nodes[L];             // the element's distinct coarse nodes
-              double W[N][L];           // W[p][l] = φ_l(X_p)
-              Mat3 T[N][L];             // T[p][l] = Σ_q H_pq W[q][l]
-              Mat3 Hpq;
-              Vec3 xs[N];
-              bool in[N];
-              for (const auto& e : blk.elements) {
-                int nl = 0;
-                for (int q = 0; q < N; ++q) {
-                  xs[q] = m_x[e.v[q]];
-                  in[q] = m_coarse.cell[std::size_t(e.v[q])] >= 0;
-                }
-                for (int q = 0; q < N; ++q)
-                  for (int l = 0; l < L; ++l) W[q][l] = 0.0;
-                for (int q = 0; q < N; ++q) {
-                  if (!in[q]) continue;
-                  int cn[8];
-                  double cp[8];
-                  m_coarse.corners(e.v[q], cn, cp);
-                  for (int a = 0; a < 8; ++a) {
-                    if (cn[a] < 0) continue;
-                    int l = 0;
-                    while (l < nl && nodes[l] != cn[a]) ++l;
-                    if (l == nl) nodes[nl++] = cn[a];
-                    W[q][l] += cp[a];
-                  }
-                }
-                if (nl == 0) continue;
-                const Real scale = Real(1) + e.k_d * inv_h;
-                for (int p = 0; p < N; ++p)
-                  for (int l = 0; l < nl; ++l) T[p][l] = Mat3::zero();
-                for (int p = 0; p < N; ++p) {
+  // Per element, Wᵀ H_e W, W[k][l] = φ_l(X_p) for the element's vertices p = ins[k] in the
+  // space and the coarse nodes l they weigh. An energy that translations leave unchanged has
+  // Σ_q H_pq = 0, so when every vertex is in the space W may be replaced by W − 1 W[0]: its
+  // row 0 drops out, and with it that vertex's Hessian blocks. The blocks H_pq are evaluated
+  // for p ≤ q only (H_qp = H_pqᵀ), then T[k][m] = Σ_j H_kj W[j][m] and C_lm = Σ_k W[k][l]
+  // T[k][m] for m ≤ l only. Run with the sweep's instruction set (serial all the same).
+  detail::run_simd(simd_level(), [&] {
+    std::apply(
+        [&](const auto&... block) {
+          (
+              [&](const auto& blk) {
+                if (blk.empty()) return;
+                using E = typename std::remove_cvref_t<decltype(blk)>::Type;
+                constexpr int N = E::VERTICES;
+                constexpr int L = 8 * N;  // coarse nodes an element can reach, at most
+                int nodes[L];             // the element's distinct coarse nodes
+                Real W[N][L];
+                Mat3 He[N][N];  // He[i][j] = H_pq, p = ins[i], q = ins[j] (times the damping scale)
+                Mat3 T[N][L];
+                Vec3 xs[N];
+                int ins[N];  // the element's vertices in the space
+                for (const auto& e : blk.elements) {
+                  int nl = 0, ni = 0;
                   for (int q = 0; q < N; ++q) {
-                    if (!in[q]) continue;
-                    E::hessian_block(e, xs, p, q, Hpq);
-                    for (int l = 0; l < nl; ++l)
-                      if (W[q][l] != 0.0) T[p][l] += (scale * Real(W[q][l])) * Hpq;
+                    xs[q] = m_x[e.v[q]];
+                    if (m_coarse.cell[std::size_t(e.v[q])] >= 0) ins[ni++] = q;
                   }
+                  if (ni == 0) continue;
+                  for (int k = 0; k < ni; ++k)
+                    for (int l = 0; l < L; ++l) W[k][l] = Real(0);
+                  for (int k = 0; k < ni; ++k) {
+                    int cn[8];
+                    double cp[8];
+                    m_coarse.corners(e.v[ins[k]], cn, cp);
+                    for (int a = 0; a < 8; ++a) {
+                      if (cn[a] < 0 || cp[a] == 0.0) continue;
+                      int l = 0;
+                      while (l < nl && nodes[l] != cn[a]) ++l;
+                      if (l == nl) nodes[nl++] = cn[a];
+                      W[k][l] += Real(cp[a]);
+                    }
+                  }
+                  if (nl == 0) continue;
+                  int k0 = 0;
+                  if constexpr (rigid_invariant<E>()) {
+                    if (ni == N) {
+                      for (int k = 1; k < ni; ++k)
+                        for (int l = 0; l < nl; ++l) W[k][l] -= W[0][l];
+                      k0 = 1;
+                    }
+                  }
+                  const Real scale = Real(1) + e.k_d * inv_h;
+                  for (int i = k0; i < ni; ++i)
+                    for (int j = i; j < ni; ++j) {
+                      E::hessian_block(e, xs, ins[i], ins[j], He[i][j]);
+                      He[i][j] = scale * He[i][j];
+                      if (j != i) He[j][i] = transpose(He[i][j]);
+                    }
+                  for (int i = k0; i < ni; ++i)
+                    for (int m = 0; m < nl; ++m) {
+                      Mat3 t = Mat3::zero();
+                      for (int j = k0; j < ni; ++j) t += W[j][m] * He[i][j];
+                      T[i][m] = t;
+                    }
+                  for (int l = 0; l < nl; ++l)
+                    for (int m = 0; m <= l; ++m) {
+                      Mat3 C = Mat3::zero();
+                      for (int k = k0; k < ni; ++k) C += W[k][l] * T[k][m];
+                      add_block(nodes[l], nodes[m], C);
+                    }
                 }
-                for (int l = 0; l < nl; ++l)
-                  for (int m = 0; m < nl; ++m) {
-                    Mat3 C = Mat3::zero();
-                    for (int p = 0; p < N; ++p)
-                      if (W[p][l] != 0.0) C += Real(W[p][l]) * T[p][m];
-                    add(nodes[l], nodes[m], 1.0, C);
-                  }
-              }
-            }(block),
-            ...);
-      },
-      m_model->blocks());
-  // symmetrize (element blocks are symmetric up to rounding) and factorize
-  for (int i = 0; i < nc; ++i)
-    for (int j = 0; j < i; ++j) {
-      const double v = 0.5 * (A[std::size_t(i) * nc + j] + A[std::size_t(j) * nc + i]);
-      A[std::size_t(i) * nc + j] = v;
-      A[std::size_t(j) * nc + i] = v;
-    }
+              }(block),
+              ...);
+        },
+        m_model->blocks());
+  });
+  // Symmetrize the diagonal blocks (an element's is symmetric up to rounding); the blocks off
+  // the diagonal were computed once, for the lower triangle.
+  for (int a = 0; a < m_coarse.num_nodes; ++a)
+    for (int r = 1; r < 3; ++r)
+      for (int c = 0; c < r; ++c) {
+        const std::size_t i = std::size_t(3 * a + r), j = std::size_t(3 * a + c);
+        const double v = 0.5 * (A[i * ncs + j] + A[j * ncs + i]);
+        A[i * ncs + j] = v;
+        A[j * ncs + i] = v;
+      }
   // An indefinite element Hessian (compression, near incompressibility) can make the sum
   // indefinite: shift the diagonal by a growing fraction of its largest entry until it
   // factorizes (a shifted matrix still gives a descent direction; the line search sizes it).
