@@ -98,13 +98,13 @@ struct SolverSettings {
   /// coarse_reassembly_interval steps. Gauss–Seidel sweeps move a pinned body's bending
   /// slowly: without it a clamped soft beam at 20 sweeps falls at a fifth of implicit Euler's speed at first and its tip
   /// is 0.37 m off after a second, with it 0.1 mm. Skipped with contacts (a ContactSet or a
-  /// half-space) and tearing. Off by default for now: it costs 1.9–2.0× the step on the
-  /// built-in pinned scenes (beam, cloth_hang, cloth_twist; docs/method.md §16).
+  /// half-space) and tearing. Off by default for now: it costs 1.4–1.6× the step on the
+  /// built-in pinned scenes (beam, cloth_hang, cloth_twist; instructions, docs/method.md §16).
   bool coarse_correction = false;
   int coarse_cells = 4;                 ///< in [1, 16]
   int coarse_correction_interval = 10;  ///< sweeps between corrections (0: only guess and end)
-  /// Steps a coarse matrix is used for (>= 1): measured on the built-in beam, 4 costs 1.34× the
-  /// step instead of 1.9× and leaves a clamped beam's tip 4 mm off implicit Euler, not 0.1 mm.
+  /// Steps a coarse matrix is used for (>= 1): measured on a clamped beam (E = 1e6), 2 leaves
+  /// its tip 0.26 mm off implicit Euler, 4 leaves it 4.2 mm off, 1 0.09 mm (docs/method.md §16).
   int coarse_reassembly_interval = 1;
 
   /// A vertex is skipped in a sweep when H_i is numerically singular:
