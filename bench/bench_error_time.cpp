@@ -33,7 +33,12 @@
 // (NewtonReference limited to k iterations: sparse LDLT with a fresh factorization each
 // iteration, Armijo line search; serial Eigen, double); newton_tuned (TunedNewton, the same
 // iteration with the pattern and the symbolic factorization built once per model, untimed,
-// and a numeric refactorization per iteration).
+// and a numeric refactorization per iteration); newton_cholmod (the same with CHOLMOD's
+// supernodal LLᵀ, where the build has CHOLMOD); newton_pcg_jacobi and newton_pcg_vbd
+// (NewtonPcg: inexact Newton, CG on the element-by-element PSD-projected Hessian,
+// Eisenstat–Walker forcing, preconditioned by block Jacobi or by one colored symmetric block
+// Gauss–Seidel (VBD) sweep). "Best Newton" at a tolerance is the fastest of the newton*
+// configurations there.
 //
 //   bench_error_time [--scenes a,b,...] [--quick] [--out DIR] [--threads N] [--reps N]
 //                    [--max-sweeps N] [--newton-max N] [--rhos 0.9,0.95,0.99]
@@ -58,6 +63,7 @@
 #include "vbd/reference/ablations.hpp"
 #include "vbd/reference/error.hpp"
 #include "vbd/reference/newton.hpp"
+#include "vbd/reference/newton_pcg.hpp"
 #include "vbd/reference/newton_tuned.hpp"
 #include "vbd/reference/xpbd.hpp"
 #include "vbd/vbd.hpp"
@@ -68,8 +74,10 @@ namespace {
 using namespace vbd;
 using Clock = bench::WallClock;
 
-const char* const ALL_SCENES[] = {"beam_sag",  "beam_twist",  "beam_stiff", "beam_fine",
-                                  "ball_drop", "random_init", "cloth_drape"};
+const char* const ALL_SCENES[] = {"beam_sag",    "beam_twist",     "beam_stiff",
+                                  "beam_fine",   "beam_stiff_10x", "ball_drop",
+                                  "random_init", "cloth_drape",    "cloth_drape_64",
+                                  "cloth_stiff_bending"};
 constexpr double TOLS[] = {1e-2, 1e-4, 1e-6};
 
 struct Options {
@@ -90,10 +98,10 @@ Options parse(int argc, char** argv) {
                "reference methods, per scene; a CSV and a log-log PNG.",
                "bench_error_time"};
   app::set_help(app);
-  app.add_option("--scenes", o.scenes, "scenes (default: all)")
+  CLI::Option* scenes = app.add_option("--scenes", o.scenes, "scenes (default: all; with --quick, all but beam_stiff_10x and cloth_drape_64)")
       ->delimiter(',')
       ->check(CLI::IsMember(std::vector<std::string>(std::begin(ALL_SCENES), std::end(ALL_SCENES))));
-  app.add_flag("--quick", o.quick, "1 rep, at most 32 sweeps and 6 Newton iterations, one rho")
+  app.add_flag("--quick", o.quick, "1 rep, at most 32 sweeps and 6 Newton iterations, one rho, not the two large scenes")
       ->disable_flag_override();
   app.add_option("--out", o.out, "output directory")->type_name("DIR");
   app.add_option("--threads", o.threads, "threads")->check(app::at_least(1));
@@ -115,6 +123,10 @@ Options parse(int argc, char** argv) {
     if (rhos->count() == 0) o.rhos = {0.95};
   }
   if (o.scenes.empty()) o.scenes.assign(std::begin(ALL_SCENES), std::end(ALL_SCENES));
+  if (o.quick && !scenes->count())  // the two large scenes' exact warm-up alone takes a minute
+    std::erase_if(o.scenes, [](const std::string& n) {
+      return n == "beam_stiff_10x" || n == "cloth_drape_64";
+    });
   return o;
 }
 
@@ -169,11 +181,12 @@ SolidMaterial snh(double E, double nu) {
   return m;
 }
 
-// res: cells across the beam's width (4: 20x4x4 cells; 8: 40x8x8, the high-resolution one).
-Scene beam_scene(const std::string& name, double E, bool twist, int res = 4) {
+// res: cells across the beam's width (4: 20x4x4 cells; 8: 40x8x8, the high-resolution one);
+// nx_cells > 0: nx_cells x res x res cells instead.
+Scene beam_scene(const std::string& name, double E, bool twist, int res = 4, int nx_cells = 0) {
   Scene s;
   s.name = name;
-  const int nx = 5 * res, ny = res, nz = res;
+  const int nx = nx_cells > 0 ? nx_cells : 5 * res, ny = res, nz = res;
   const Vec3d size{{1.0, 0.2, 0.2}};
   const TetMesh mesh = make_tet_box(nx, ny, nz, size, {{0.0, -0.1, -0.1}});
   const SolidMaterial mat = snh(E, 0.3);
@@ -246,10 +259,10 @@ Scene random_scene() {
   return s;
 }
 
-Scene cloth_scene() {
+// n x n quads; bending < 0: dihedral bending from E and t, else that hinge stiffness (N m).
+Scene cloth_scene(const std::string& name, int n = 20, double bending = -1.0) {
   Scene s;
-  s.name = "cloth_drape";
-  const int n = 20;
+  s.name = name;
   const TriMesh mesh = make_cloth_grid(n, n, 1.0, 1.0, {{-0.5, 1.5, 0.5}}, {{1.0, 0.0, 0.0}},
                                        {{0.0, 0.0, -1.0}});
   ClothMaterial mat;
@@ -258,16 +271,23 @@ Scene cloth_scene() {
   mat.thickness = 1e-3;
   mat.areal_density = 0.2;
   mat.model = MembraneModel::stvk;
-  mat.bending_stiffness = -1.0;
+  mat.bending_stiffness = bending;
   build_models(s, [&](auto& m) {
     m.add_cloth(mesh, mat, "cloth");
     m.fix_vertex(0);
     m.fix_vertex(n);
   });
   s.warmup = 20;
-  s.description = "1 x 1 m cloth, 20x20 quads (441 vertices), StVK membrane E = 1e6 Pa, "
-                  "nu = 0.3, t = 1 mm, 0.2 kg/m^2, dihedral bending from E and t, no damping, "
-                  "released horizontal, pinned at two corners; h = 1/60, " +
+  ClothMaterial thin = mat;
+  thin.bending_stiffness = -1.0;
+  s.description = "1 x 1 m cloth, " + std::to_string(n) + "x" + std::to_string(n) +
+                  " quads (" + std::to_string(mesh.X.size()) +
+                  " vertices), StVK membrane E = 1e6 Pa, nu = 0.3, t = 1 mm, 0.2 kg/m^2, " +
+                  (bending < 0 ? std::string("dihedral bending from E and t")
+                               : "stiff dihedral bending k = " + fmt("%g", bending) + " N m (" +
+                                     fmt("%.0f", bending / bending_stiffness_of(thin)) +
+                                     "x the value from E and t)") +
+                  ", no damping, released horizontal, pinned at two corners; h = 1/60, " +
                   std::to_string(s.warmup) + " warm-up steps (mid-swing)";
   return s;
 }
@@ -277,9 +297,13 @@ Scene make_scene(const std::string& name) {
   if (name == "beam_twist") return beam_scene(name, 1e5, true);
   if (name == "beam_stiff") return beam_scene(name, 1e6, false);
   if (name == "beam_fine") return beam_scene(name, 1e5, false, 8);
+  // beam_stiff with 10x its vertices: 42x10x10 cells, 5203 vertices (525 x 9.9).
+  if (name == "beam_stiff_10x") return beam_scene(name, 1e6, false, 10, 42);
   if (name == "ball_drop") return ball_scene();
   if (name == "random_init") return random_scene();
-  return cloth_scene();
+  if (name == "cloth_drape_64") return cloth_scene(name, 64);
+  if (name == "cloth_stiff_bending") return cloth_scene(name, 20, 1e-2);
+  return cloth_scene("cloth_drape");
 }
 
 // ---- state handling ----------------------------------------------------------------------
@@ -611,6 +635,34 @@ Curve measure_newton_tuned(const Scene& sc, const StartState& st, Reference& ref
                               });
 }
 
+// TunedNewton with CHOLMOD's supernodal LLᵀ (where the build has CHOLMOD): the analysis
+// (ordering, supernodes) once per model, untimed; a numeric factorization per iteration.
+Curve measure_newton_cholmod(const Scene& sc, const StartState& st, Reference& ref,
+                             const Options& o) {
+  Solver<double> s(sc.model_d, newton_settings(sc));
+  TunedNewton<double> tuned(s.model(), NewtonFactorization::cholmod_supernodal);
+  return measure_newton_curve(sc, st, ref, o, s, "newton_cholmod",
+                              [&](const Solver<double>& sv, const NewtonSettings& ns) {
+                                return tuned.solve(sv.inertial_target(), sc.h, sv.positions(),
+                                                   ns);
+                              });
+}
+
+// NewtonPcg (reference/newton_pcg.hpp), Eisenstat–Walker forcing, with preconditioner `pre`;
+// its per-model set-up (projections, storage) untimed.
+Curve measure_newton_pcg(const Scene& sc, const StartState& st, Reference& ref, const Options& o,
+                         PcgPreconditioner pre, const std::string& name) {
+  Solver<double> s(sc.model_d, newton_settings(sc));
+  NewtonPcgSettings ps;
+  ps.preconditioner = pre;
+  NewtonPcg<double> pcg(s.model(), ps);
+  return measure_newton_curve(sc, st, ref, o, s, name,
+                              [&](const Solver<double>& sv, const NewtonSettings& ns) {
+                                return NewtonResult<double>(pcg.solve(
+                                    sv.inertial_target(), sc.h, sv.positions(), ns));
+                              });
+}
+
 // First measured point reaching the tolerance (by relative position error).
 const Point* first_below(const Curve& c, double tol) {
   for (const Point& p : c.points)
@@ -711,6 +763,16 @@ int main(int argc, char** argv) {
       note(res.curves.back());
       res.curves.push_back(measure_newton_tuned(sc, st, ref, o));
       note(res.curves.back());
+      if (cholmod_available()) {
+        res.curves.push_back(measure_newton_cholmod(sc, st, ref, o));
+        note(res.curves.back());
+      }
+      res.curves.push_back(
+          measure_newton_pcg(sc, st, ref, o, PcgPreconditioner::block_jacobi, "newton_pcg_jacobi"));
+      note(res.curves.back());
+      res.curves.push_back(
+          measure_newton_pcg(sc, st, ref, o, PcgPreconditioner::vbd, "newton_pcg_vbd"));
+      note(res.curves.back());
       // Curves without a single point (a configuration that failed at k = 1) are dropped.
       std::erase_if(res.curves, [](const Curve& c) { return c.points.empty(); });
 
@@ -781,7 +843,9 @@ int main(int argc, char** argv) {
   sum.header("bench_error_time summary: first measured point whose relative position error is "
              "<= tol (time = median ms of the whole step; -1: not reached within the cap)",
              cmd);
-  sum.line("scene,config,tol,iterations,time_ms");
+  sum.comment("config best_newton: the fastest newton* configuration at that tolerance, named "
+              "in the column winner (empty on the other rows)");
+  sum.line("scene,config,tol,iterations,time_ms,winner");
   std::printf("Time per step (ms, median) to reach a relative position error of 1e-2 / 1e-4 / "
               "1e-6 (iterations in brackets; '-' = not reached within %d sweeps / %d Newton "
               "iterations). %d thread(s).\n\n",
@@ -793,16 +857,21 @@ int main(int argc, char** argv) {
       for (double tol : TOLS) {
         const Point* p = first_below(c, tol);
         sum.line(r.name + ',' + c.config + ',' + fmt("%g", tol) + ',' +
-                 std::to_string(p ? p->k : -1) + ',' + (p ? fmt("%.6g", p->t_median_ms) : "-1"));
+                 std::to_string(p ? p->k : -1) + ',' + (p ? fmt("%.6g", p->t_median_ms) : "-1") +
+                 ',');
         if (p) std::printf(" %.3g (%d) |", p->t_median_ms, p->k);
         else std::printf(" - |");
       }
       std::printf("\n");
     }
-  // Where VBD loses: best VBD configuration against the faster Newton per tolerance.
-  std::printf("\nBest VBD configuration against the faster Newton (newton or newton_tuned; "
-              "ratio = VBD time / Newton time):\n\n");
+  // Where VBD loses: best VBD configuration against the best Newton per tolerance.
+  std::printf("\nBest VBD configuration (vbd*, jacobi) against the best Newton (the fastest of "
+              "the newton* configurations at that tolerance; ratio = VBD time / Newton "
+              "time):\n\n");
   auto is_newton = [](const Curve& c) { return c.config.rfind("newton", 0) == 0; };
+  auto is_vbd = [](const Curve& c) {
+    return c.config.rfind("vbd", 0) == 0 || c.config == "jacobi";
+  };
   for (const SceneResult& r : results) {
     for (double tol : TOLS) {
       const Point* best = nullptr;
@@ -814,7 +883,7 @@ int main(int argc, char** argv) {
         if (!p) continue;
         if (is_newton(c)) {
           if (!np || p->t_median_ms < np->t_median_ms) np = p, np_c = &c;
-        } else if (!best || p->t_median_ms < best->t_median_ms) {
+        } else if (is_vbd(c) && (!best || p->t_median_ms < best->t_median_ms)) {
           best = p, best_c = &c;
         }
       }
@@ -825,6 +894,9 @@ int main(int argc, char** argv) {
       else line += ", newton not reached";
       if (best && np) line += " (ratio " + fmt("%.2f", best->t_median_ms / np->t_median_ms) + ")";
       std::printf("%s\n", line.c_str());
+      sum.line(r.name + ",best_newton," + fmt("%g", tol) + ',' + std::to_string(np ? np->k : -1) +
+               ',' + (np ? fmt("%.6g", np->t_median_ms) : "-1") + ',' +
+               (np ? np_c->config : std::string()));
     }
   }
   std::fprintf(stderr, "total %.1f s; wrote %s\n",
