@@ -4,6 +4,8 @@
 // cloth; and the VBD preconditioner must need fewer CG iterations than block Jacobi.
 #include <gtest/gtest.h>
 
+#include <string>
+
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -147,4 +149,17 @@ TEST(NewtonPcg, RefusesWhatIsNotAGradient) {
   m.add_tet_mesh(make_tet_box(1, 1, 1, {{0.1, 0.1, 0.1}}), s);
   m.finalize();
   EXPECT_THROW(NewtonPcg<double>{m}, InvalidInput);
+}
+
+// The preconditioner reads the incidence and the coloring: an unfinalized model is refused by
+// name, not read out of range.
+TEST(NewtonPcg, RefusesAnUnfinalizedModel) {
+  Model<double> m;
+  m.add_tet_mesh(make_tet_box(1, 1, 1, {{0.1, 0.1, 0.1}}), SolidMaterial{});
+  try {
+    NewtonPcg<double> pcg(m);
+    ADD_FAILURE() << "accepted an unfinalized model";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("finalize"), std::string::npos) << e.what();
+  }
 }

@@ -72,6 +72,9 @@ class NewtonPcg {
   /// plane with friction (mu_c > 0), as NewtonReference does.
   explicit NewtonPcg(const Model<Real, Elements>& model, const NewtonPcgSettings& settings = {})
       : m_model(model), m_dofs(model), m_set(settings) {
+    if (!model.finalized())
+      throw InvalidInput("NewtonPcg: finalize the model first (the preconditioner reads its "
+                         "incidence and coloring)");
     detail::require_gradient_model(model, "NewtonPcg");
     const Index n = model.num_vertices();
     m_P.resize(std::size_t(n));
@@ -225,9 +228,12 @@ class NewtonPcg {
         m_Dinv[i].setZero();
         continue;
       }
-      const auto B = m_dofs.basis[i].leftCols(k);
-      const Eigen::MatrixXd R = B.transpose() * m_D[i] * B;
-      m_Dinv[i] = B * R.inverse() * B.transpose();
+      // At most 3 × 3: fixed-size storage, nothing on the heap per vertex and iteration.
+      using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 3, 3>;
+      const Small B = m_dofs.basis[i].leftCols(k);
+      const Small R = B.transpose() * m_D[i] * B;
+      const Small Rinv = R.inverse();
+      m_Dinv[i] = B * Rinv * B.transpose();
     }
   }
 

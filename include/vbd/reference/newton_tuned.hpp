@@ -41,6 +41,7 @@
 #include <memory>
 #include <span>
 #include <tuple>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -237,8 +238,15 @@ class TunedNewton {
     for_blocks([&](const auto& b, Slots& s) { fill_slots(b, s); });
     if (nd > 0) {  // nothing to order without a free direction
 #if VBD_HAVE_CHOLMOD
-      if (m_cholmod) m_cholmod->analyzePattern(m_H);
-      else
+      if (m_cholmod) {
+        m_cholmod->analyzePattern(m_H);
+        // A failed analysis (out of memory, too many entries for CHOLMOD's int interface)
+        // leaves no factor: the first factorize would crash.
+        if (m_cholmod->info() != Eigen::Success)
+          throw InvalidInput("TunedNewton: CHOLMOD's symbolic analysis failed for a Hessian of " +
+                             std::to_string(nd) + " rows and " + std::to_string(m_H.nonZeros()) +
+                             " stored entries");
+      } else
 #endif
         m_ldlt.analyzePattern(m_H);
     }

@@ -105,11 +105,11 @@ if(vbd_opts)
   message(FATAL_ERROR "vbd::vbd exports compile options: ${vbd_opts}")
 endif()
 
-# What vbd::vbd gives its users carries no Eigen, assimp, libpng and none of the other vbd
+# What vbd::vbd gives its users carries no Eigen, assimp, libpng, CHOLMOD and none of the other vbd
 # libraries: its link libraries, include directories and definitions, and those of every
 # target it links for use ($<LINK_ONLY:...> entries, a static library's PRIVATE links, give
 # no usage requirements: only their names are checked; FCL's own interface names Eigen).
-set(vbd_forbidden_names "[Ee]igen|assimp|PNG::|png|vbd::(io|scene|reference|png)$|vbd_(io|scene|reference|png)$")
+set(vbd_forbidden_names "[Ee]igen|assimp|PNG::|png|cholmod|suitesparse|vbd::(io|scene|reference|png)$|vbd_(io|scene|reference|png|cholmod)$")
 set(vbd_forbidden_dirs "/([Ee]igen[0-9]*|assimp|libpng[0-9]*)(/|$)")
 function(vbd_check_interface target seen)
   foreach(prop INTERFACE_LINK_LIBRARIES INTERFACE_INCLUDE_DIRECTORIES
