@@ -404,6 +404,13 @@ int main(int argc, char** argv) {
                 r.c.name.c_str(), r.c.model->num_vertices(), r.steps.size(), sum.step / n,
                 sum.broad * s, sum.narrow * s, sum.bound * s, sum.response * s, sum.rest * s,
                 double(sum.contacts) / n, double(sum.candidates) / n, refreshes);
+    // the displacement bound's work over the whole run, warm-up included (docs/method.md §14)
+    const auto& dc = r.c.contacts->detection_count();
+    std::printf("%-9s bound refreshes: %zu full (%zu searches, %zu reuses), %zu incremental "
+                "(%zu fell back to the full one), %zu vertices re-anchored, %zu pair distances\n",
+                r.c.name.c_str(), dc.bound_searches + dc.bound_reuses, dc.bound_searches,
+                dc.bound_reuses, dc.bound_incremental, dc.bound_fallbacks, dc.bound_reanchored,
+                dc.bound_distances);
   }
   std::printf("(contacts: held at the end of a step, average; candidates: broad-phase pairs "
               "per step over its %s detections; refreshes: of the displacement bound per step, "

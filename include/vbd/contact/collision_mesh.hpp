@@ -65,6 +65,7 @@ void ContactSet<Real>::set_params(const ContactParams& p) {
   m_params = p;
   m_keep_valid = false;
   m_bkeep_valid = false;
+  m_inc_valid = false;  // the pair filter or γ_p may differ: the next refresh is full
   m_k_c = Real(p.k_c);
   m_mu_c = Real(p.mu_c);
 }
@@ -124,6 +125,7 @@ void ContactSet<Real>::set_body_contacts(Index body, bool enabled) {
   m_body_off[std::size_t(body)] = enabled ? 0 : 1;
   m_keep_valid = false;
   m_bkeep_valid = false;
+  m_inc_valid = false;
 }
 
 template <typename Real>
@@ -390,6 +392,7 @@ void ContactSet<Real>::rebuild_topology() {
   for (std::size_t k = 0; k < m_vc.size(); ++k) m_keep_slot[m_vc[k]] = Index(m_vd.size() + k);
   m_keep_valid = false;
   m_bkeep_valid = false;
+  m_inc_valid = false;
   m_witness.clear();
   m_dirty = false;
 }

@@ -222,6 +222,13 @@ struct ContactParams {
   /// (docs/method.md §14). The contacts and bounds are the same bits with any value; 0
   /// searches at every detection and refresh.
   double candidate_margin = 1.0;
+  /// Incremental refresh of the displacement bound (docs/method.md §14, "Incremental
+  /// refresh"): a refresh_bounds that follows clamps re-anchors only the clamped vertices
+  /// and the vertices of their near pairs, and keeps every other vertex's anchor and bound.
+  /// false (the default): every refresh recomputes all bounds (the full refresh). Off by
+  /// default because its pair list makes every full refresh dearer, which the scenes
+  /// measured so far do not win back (bench/results/bound_refresh_incremental_2026-12-25/).
+  bool incremental_bound = false;
 };
 
 /// The kind of a contact: a ContactSet holds vertex–triangle and edge–edge pairs; `plane`
@@ -429,6 +436,13 @@ class ContactSet {
   /// calls it on x^t. A bound stays valid until it is refreshed (x^det is intersection-free
   /// and the clamped iterate stays within it), so a caller refreshes it only to give a vertex
   /// that reached its bound new room (the solver: at a sweep's start after a clamp).
+  /// After clamp() moved a vertex (and with ContactParams::incremental_bound), the refresh is
+  /// incremental (docs/method.md §14, "Incremental refresh"): only the clamped vertices, any
+  /// vertex outside its ball, and the vertices of their near pairs whose bound would no
+  /// longer hold them get x^det_v ← x_v and a new bound; the other anchors stay, and their
+  /// bounds only shrink. It falls back to the full refresh when a re-anchored vertex drifted
+  /// farther from the last full refresh than its pair list covers. Without a clamp since the
+  /// last refresh it is the full refresh.
   void refresh_bounds(std::span<const Vec3> x);
   /// The largest displacement expected in this step (m, >= 0; non-finite counts as 0): the
   /// bound radius of the following refreshes is at least 3× it (see ContactParams::gamma_p).
@@ -451,9 +465,11 @@ class ContactSet {
   /// is not limited by the bound, only its deviation from it.
   void shift_bound_anchor(const Vec3& T) {
     for (auto& a : m_bound_x) a = a + T;
+    for (auto& a : m_inc_x) a = a + T;  // the incremental refresh's reference (§14)
   }
-  /// Clamps xi to the ball of radius b_i around x_i^det; returns whether it moved it. Thread
-  /// safe (reads only); nothing happens when inactive.
+  /// Clamps xi to the ball of radius b_i around x_i^det; returns whether it moved it, and
+  /// then records i as clamped for the next refresh_bounds (its incremental refresh). Thread
+  /// safe for distinct i (it writes only vertex i's flag); nothing happens when inactive.
   bool clamp(Index i, Vec3& xi) const {
     if (m_bound.empty()) return false;
     const Real b = m_bound[i];
@@ -462,6 +478,7 @@ class ContactSet {
     if (!(d2 > b * b)) return false;
     using std::sqrt;
     xi = m_bound_x[i] + (b / sqrt(d2)) * d;
+    if (std::size_t(i) < m_clamped.size()) m_clamped[std::size_t(i)] = 1;
     return true;
   }
 
@@ -530,6 +547,17 @@ class ContactSet {
     std::size_t bound_searches = 0;  ///< refresh_bounds calls that ran the broad phase
     std::size_t bound_reuses = 0;    ///< refresh_bounds calls that filtered the kept pairs
     double bound_ms = 0.0;           ///< wall time in refresh_bounds, ms
+    /// refresh_bounds calls done incrementally (docs/method.md §14, "Incremental refresh");
+    /// they are in neither bound_searches nor bound_reuses
+    std::size_t bound_incremental = 0;
+    /// incremental refreshes that fell back to the full refresh (counted in bound_searches or
+    /// bound_reuses too)
+    std::size_t bound_fallbacks = 0;
+    /// pair distances computed by all refreshes: probe and witness distances and the
+    /// distances of the near pairs (vertex-triangle and edge-edge)
+    std::size_t bound_distances = 0;
+    /// vertices re-anchored by the incremental refreshes
+    std::size_t bound_reanchored = 0;
   };
   /// The counts since construction (never reset: for benchmarks and tests).
   const DetectionCount& detection_count() const { return m_detection_count; }
@@ -560,6 +588,12 @@ class ContactSet {
 
   void rebuild_topology();
   void refresh_thickness();
+  /// The full refresh of the bound at x (every anchor and bound; docs/method.md §14).
+  void refresh_bounds_full(std::span<const Vec3> x);
+  /// The incremental refresh (§14, "Incremental refresh"): 0 when done; when it gave up (the
+  /// full refresh must follow: the bounds are left partly updated) 1 if more than half the
+  /// surface was clamped, 2 if a vertex drifted beyond the list, 3 after the last round.
+  int refresh_bounds_incremental(std::span<const Vec3> x);
   template <bool CCD>
   void detect(std::span<const Vec3> x_t, std::span<const Vec3> x, Real h);
   template <bool CCD>
@@ -629,6 +663,28 @@ class ContactSet {
   /// or (−1 − edge, edge) for an edge pair; NO_WITNESS when none did (see refresh_bounds)
   std::vector<IndexPair> m_witness;
   static constexpr IndexPair NO_WITNESS{-1, -1};
+  /// The incremental refresh (docs/method.md §14, "Incremental refresh"). Per model vertex,
+  /// whether clamp() moved it since the last refresh (written by clamp, distinct vertices from
+  /// distinct threads). From the last full refresh: whether its pair list is usable, its
+  /// radius r, the positions X it was made at (shifted with the anchors), and the list L of
+  /// the pairs whose boxes at X are closer than max ρ + (ρ_A + ρ_B)/2 (vertex-triangle pairs
+  /// as (vertex, triangle), then edge pairs), with the L pairs of each vertex (CSR, ids: VT
+  /// k, EE n_vt + k). Scratch of a refresh: its rounds' vertices, pairs and flags.
+  mutable std::vector<char> m_clamped;
+  bool m_inc_valid = false;
+  double m_inc_r = 0.0;
+  std::vector<Vec3> m_inc_x;
+  std::vector<IndexPair> m_inc_vt, m_inc_ee;
+  std::vector<Index> m_ilist_first, m_ilist;
+  std::vector<Index> m_inc_pending, m_inc_lowered, m_inc_work;
+  std::vector<Real> m_inc_d2;
+  std::vector<char> m_inc_in_r, m_inc_mark;
+  std::vector<std::uint32_t> m_inc_seen;
+  std::uint32_t m_inc_stamp = 0;
+  /// back-off after an incremental refresh gave up because most of the surface was clamped:
+  /// the next 1, 2, 4, ... 16 full refreshes make no list L (it would not be used)
+  int m_inc_backoff = 0, m_inc_wait = 0;
+  std::vector<std::size_t> m_probe_count;  ///< per chunk: probe and witness distances
   /// The squared distance at x of witness w (+∞ when its primitives may no longer collide).
   Real witness_distance2(std::span<const Vec3> x, const IndexPair& w) const;
   /// candidate reuse (ContactParams::candidate_margin): whether a kept list exists, whether

@@ -731,7 +731,7 @@ void ContactSet<Real>::detect_dcd(std::span<const Vec3> x_t, Real h) {
   check_positions(x_t, "detect_dcd");
   detect<false>(x_t, x_t, h);
   snapshot(x_t);
-  refresh_bounds(x_t);
+  refresh_bounds_full(x_t);  // every bound at x^t (§14), never the incremental refresh
 }
 
 template <typename Real>

@@ -67,9 +67,47 @@ inline bool witness_before(const IndexPair& a, const IndexPair& b) {
 template <typename Real>
 void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
   check_positions(x, "refresh_bounds");
+  // Incremental after a clamp (docs/method.md §14, "Incremental refresh"), when the last full
+  // refresh left a pair list for the same radius and nothing changed the pairs since.
+  bool any_clamped = false;
+  for (char c : m_clamped)
+    if (c) {
+      any_clamped = true;
+      break;
+    }
+  if (any_clamped && m_params.incremental_bound && m_inc_valid && !m_dirty &&
+      m_bound.size() == std::size_t(m_nv) && m_inc_x.size() == std::size_t(m_nv) &&
+      bound_radius_now() == m_inc_r && bounds_active()) {
+    const auto t_start = std::chrono::steady_clock::now();
+    const int why = refresh_bounds_incremental(x);
+    const bool done = why == 0;
+    m_detection_count.bound_ms +=
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start)
+            .count();
+    if (why == 1) {
+      // Most of the surface reached its bound: the lists of the next full refreshes would go
+      // unused (docs/method.md §14, "Incremental refresh").
+      m_inc_backoff = std::min(16, std::max(1, 2 * m_inc_backoff));
+      m_inc_wait = m_inc_backoff;
+    }
+    if (done) {
+      m_inc_backoff = 0;
+      ++m_detection_count.bound_incremental;
+      std::fill(m_clamped.begin(), m_clamped.end(), char(0));
+      return;
+    }
+    ++m_detection_count.bound_fallbacks;
+  }
+  refresh_bounds_full(x);
+}
+
+template <typename Real>
+void ContactSet<Real>::refresh_bounds_full(std::span<const Vec3> x) {
+  m_inc_valid = false;
   if (!bounds_active()) {
     m_bound.clear();
     m_bound_x.clear();
+    m_clamped.clear();
     return;
   }
   if (m_dirty) rebuild_topology();
@@ -86,6 +124,12 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
   const Real gamma = Real(m_params.gamma_p);
   m_bound_x.assign(x.begin(), x.end());
   m_bound.assign(std::size_t(m_nv), std::numeric_limits<Real>::infinity());
+  m_clamped.assign(std::size_t(m_nv), 0);
+  // With the incremental refresh, this refresh also lists the pairs L it may need (§14,
+  // "Incremental refresh"): every box is inflated by a further ρ/2 (its largest vertex
+  // radius; a power of two times ρ, exact, see below).
+  const bool incremental = m_params.incremental_bound && m_inc_wait == 0;
+  if (m_inc_wait > 0) --m_inc_wait;
   const Real cap = gamma * Real(r);
   // A body with contacts disabled forms no pair: nothing bounds its motion.
   for (Index v : m_vd) m_bound[v] = body_contacts(m_vertex_owner[v]) ? cap : std::numeric_limits<Real>::infinity();
@@ -104,7 +148,9 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
   // is skipped before its distance is computed.
   if (m_witness.size() != std::size_t(m_nv)) m_witness.assign(std::size_t(m_nv), NO_WITNESS);
   const Real r2 = Real(r) * Real(r);
+  m_probe_count.assign((m_vd.size() + 1023) / 1024, 0);
   parallel_for(m_exec, m_vd.size(), 1024, [&](std::size_t b, std::size_t e) {
+    std::size_t computed = 0;
     for (std::size_t k = b; k < e; ++k) {
       const Index u = m_vd[k];
       const Vec3& p = x[u];
@@ -112,6 +158,7 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
       IndexPair best = NO_WITNESS;
       const IndexPair w = m_witness[u];
       if (w[1] >= 0) {
+        ++computed;
         const Real d2 = witness_distance2(x, w);
         if (d2 < d2min) {
           d2min = d2;
@@ -133,6 +180,7 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
           if (g > Real(0)) gap2 += g * g;
         }
         if (!(gap2 < d2min * Real(1.0 + 1e-6))) continue;
+        ++computed;
         const Real d2 = point_triangle_squared_distance(p, a, bb, c);
         if (d2 < d2min || (d2 == d2min && best[1] >= 0 &&
                            detail::witness_before(IndexPair{u, t}, best))) {
@@ -146,7 +194,9 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
       m_rho[u] = std::min(Real(r), rho);
       m_witness[u] = bu < cap ? best : NO_WITNESS;
     }
+    m_probe_count[b / 1024] = computed;
   });
+  for (std::size_t c : m_probe_count) m_detection_count.bound_distances += c;
 
   // Boxes at x of primitives with largest vertex radius ρ, inflated by max(ρ − c, c) for a
   // common c ≥ 0 (plus the relative rounding margin of the contact boxes): the inflations of
@@ -190,7 +240,7 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
       }
       rho = std::max(rho, double(m_rho[vs[q]]));
     }
-    const double m = std::max(rho - c_half, c_half);
+    const double m = std::max(rho - c_half, c_half) + (incremental ? 0.5 * rho : 0.0);
     const double inflate = m + m * 0x1p-29;  // (1 + 1.9e-9) m
     for (int d = 0; d < 3; ++d) {
       box.lo[d] -= inflate + 0x1p-40 * std::abs(box.lo[d]);
@@ -350,6 +400,19 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
     const Real m = std::max(std::max(m_rho[a], m_rho[b]), std::max(m_rho[c], m_rho[d]));
     return m * m * Real(1.0 + 1e-6);
   };
+  // The reach of the list L (§14, "Incremental refresh"): max ρ + (ρ_A + ρ_B) / 2, ρ_A and
+  // ρ_B the largest radius on each side (a, b: side A's vertices, n_a of them, then B's).
+  auto list_reach2 = [&](const Index* v, int na) {
+    const Real ra = na == 1 ? m_rho[v[0]] : std::max(m_rho[v[0]], m_rho[v[1]]);
+    const Real rb = na == 1 ? std::max(m_rho[v[1]], std::max(m_rho[v[2]], m_rho[v[3]]))
+                            : std::max(m_rho[v[2]], m_rho[v[3]]);
+    const Real m = std::max(ra, rb) + Real(0.5) * (ra + rb);
+    return m * m * Real(1.0 + 1e-6);
+  };
+  if (incremental) {
+    m_inc_vt.clear();
+    m_inc_ee.clear();
+  }
   // The pairs that can lower a bound, in parallel flags and a serial compaction: with kept
   // pairs, those whose boxes at x overlap (the pairs a search at x gives, in another order,
   // which the minima below do not depend on), and of those, or of the search's pairs, the
@@ -364,25 +427,41 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
     parallel_for(m_exec, in.size(), 4096, [&](std::size_t b, std::size_t e) {
       for (std::size_t k = b; k < e; ++k) {
         const IndexPair& pr = in[k];
-        bool near = !filter || overlaps(ba[pr[0]], bb[pr[1]]);
-        if (near && vt) {
-          const Index p = m_vd[pr[0]];
-          const Triangle& t = m_tris[pr[1]];
-          near = box_gap2(&p, 1, t.data(), 3) < reach2(p, t[0], t[1], t[2]);
-        } else if (near) {
-          const Edge& ea = m_edges[pr[0]];
-          const Edge& eb = m_edges[pr[1]];
-          near = box_gap2(ea.data(), 2, eb.data(), 2) < reach2(ea[0], ea[1], eb[0], eb[1]);
+        // bit 0: near (its distance is computed), bit 1: in the list L (near ones are)
+        char f = 0;
+        if (!filter || overlaps(ba[pr[0]], bb[pr[1]])) {
+          Index v[4];
+          if (vt) {
+            const Triangle& t = m_tris[pr[1]];
+            v[0] = m_vd[pr[0]];
+            v[1] = t[0];
+            v[2] = t[1];
+            v[3] = t[2];
+          } else {
+            v[0] = m_edges[pr[0]][0];
+            v[1] = m_edges[pr[0]][1];
+            v[2] = m_edges[pr[1]][0];
+            v[3] = m_edges[pr[1]][1];
+          }
+          const int na = vt ? 1 : 2;
+          const Real g2 = box_gap2(v, na, v + na, 4 - na);
+          if (g2 < reach2(v[0], v[1], v[2], v[3])) f = 3;
+          else if (incremental && g2 < list_reach2(v, na)) f = 2;
         }
-        flag[k] = near ? 1 : 0;
+        flag[k] = f;
       }
     });
+    if (incremental) {
+      std::vector<IndexPair>& list = vt ? m_inc_vt : m_inc_ee;
+      for (std::size_t k = 0; k < in.size(); ++k)
+        if (flag[k] & 2) list.push_back(vt ? IndexPair{m_vd[in[k][0]], in[k][1]} : in[k]);
+    }
     std::size_t n = 0;
-    for (std::size_t k = 0; k < in.size(); ++k) n += std::size_t(flag[k]);
+    for (std::size_t k = 0; k < in.size(); ++k) n += std::size_t(flag[k] & 1);
     if (&in != &out) out.resize(n);
     std::size_t j = 0;
     for (std::size_t k = 0; k < in.size(); ++k)
-      if (flag[k]) out[j++] = vt ? IndexPair{m_vd[in[k][0]], in[k][1]} : in[k];
+      if (flag[k] & 1) out[j++] = vt ? IndexPair{m_vd[in[k][0]], in[k][1]} : in[k];
     out.resize(n);
   };
   select(m_bkeep_valid ? m_bkeep_vt : m_bound_vt, true, m_bound_vt);
@@ -391,6 +470,7 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
   // not depend on the pair order or the thread count
   m_bound_dvt.resize(m_bound_vt.size());
   m_bound_dee.resize(m_bound_ee.size());
+  m_detection_count.bound_distances += m_bound_vt.size() + m_bound_ee.size();
   parallel_for(m_exec, m_bound_vt.size(), 512, [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) {
       const Triangle& t = m_tris[m_bound_vt[k][1]];
@@ -435,6 +515,174 @@ void ContactSet<Real>::refresh_bounds(std::span<const Vec3> x) {
     lower(eb[0], b, w);
     lower(eb[1], b, w);
   }
+  if (!incremental) return;
+  // The list L by vertex (CSR) for the incremental refreshes, and X, the positions it is for.
+  const std::size_t nvt = m_inc_vt.size(), nl = nvt + m_inc_ee.size();
+  auto list_verts = [&](std::size_t id, Index* v) {
+    if (id < nvt) {
+      const IndexPair& pr = m_inc_vt[id];
+      const Triangle& t = m_tris[pr[1]];
+      v[0] = pr[0];
+      v[1] = t[0];
+      v[2] = t[1];
+      v[3] = t[2];
+    } else {
+      const IndexPair& pr = m_inc_ee[id - nvt];
+      v[0] = m_edges[pr[0]][0];
+      v[1] = m_edges[pr[0]][1];
+      v[2] = m_edges[pr[1]][0];
+      v[3] = m_edges[pr[1]][1];
+    }
+  };
+  m_ilist_first.assign(std::size_t(m_nv) + 1, 0);
+  for (std::size_t id = 0; id < nl; ++id) {
+    Index v[4];
+    list_verts(id, v);
+    for (Index q : v) ++m_ilist_first[std::size_t(q) + 1];
+  }
+  for (Index u = 0; u < m_nv; ++u) m_ilist_first[u + 1] += m_ilist_first[u];
+  m_ilist.resize(4 * nl);
+  m_inc_work.assign(m_ilist_first.begin(), m_ilist_first.end() - 1);  // fill positions
+  for (std::size_t id = 0; id < nl; ++id) {
+    Index v[4];
+    list_verts(id, v);
+    for (Index q : v) m_ilist[std::size_t(m_inc_work[q]++)] = Index(id);
+  }
+  m_inc_seen.assign(nl, 0);
+  m_inc_stamp = 0;
+  m_inc_x.assign(x.begin(), x.end());
+  m_inc_r = r;
+  m_inc_valid = true;
+}
+
+template <typename Real>
+int ContactSet<Real>::refresh_bounds_incremental(std::span<const Vec3> x) {
+  // docs/method.md §14, "Incremental refresh". Invariant kept for every pair P that can
+  // collide: max_{v∈A} b_v + max_{v∈B} b_v ≤ 2 γ d_P(x^det), the distance of P with each
+  // vertex at its own anchor, and ‖x_v − x^det_v‖ ≤ b_v for every vertex.
+  using std::sqrt;
+  const Real gamma = Real(m_params.gamma_p);
+  const std::size_t nvt = m_inc_vt.size();
+  auto list_verts = [&](Index id, Index* v) {
+    if (std::size_t(id) < nvt) {
+      const IndexPair& pr = m_inc_vt[std::size_t(id)];
+      const Triangle& t = m_tris[pr[1]];
+      v[0] = pr[0];
+      v[1] = t[0];
+      v[2] = t[1];
+      v[3] = t[2];
+    } else {
+      const IndexPair& pr = m_inc_ee[std::size_t(id) - nvt];
+      v[0] = m_edges[pr[0]][0];
+      v[1] = m_edges[pr[0]][1];
+      v[2] = m_edges[pr[1]][0];
+      v[3] = m_edges[pr[1]][1];
+    }
+  };
+  // Round 0: the clamped vertices and any vertex outside its ball (moved by the caller
+  // without clamp, e.g. a fixed vertex following its target).
+  m_inc_pending.clear();
+  for (Index v : m_vd) {
+    const Real b = m_bound[v];
+    if (!(b < std::numeric_limits<Real>::infinity())) continue;  // unbounded
+    if (m_clamped[v] || squared_norm(x[v] - m_bound_x[v]) > b * b) m_inc_pending.push_back(v);
+  }
+  // Re-anchoring most of the surface costs about what the full refresh costs, and the full
+  // one also renews the list L.
+  if (2 * m_inc_pending.size() > m_vd.size()) return 1;
+  m_inc_in_r.assign(std::size_t(m_nv), 0);
+  m_inc_mark.assign(std::size_t(m_nv), 0);
+  const auto& rho = m_rho;
+  for (int round = 0; !m_inc_pending.empty(); ++round) {
+    if (round == 16) return 3;
+    // Re-anchor this round's vertices at x, each with the cap γ ρ_v(X) of the full refresh
+    // (valid for every pair outside L while the anchor stays within ρ_v(X)/2 of X).
+    for (Index v : m_inc_pending) {
+      const Real g = Real(0.5) * rho[v];
+      if (squared_norm(x[v] - m_inc_x[v]) > g * g) return 2;  // beyond L's reach
+      m_bound_x[v] = x[v];
+      m_bound[v] = gamma * rho[v];
+      m_inc_in_r[v] = 1;
+    }
+    m_detection_count.bound_reanchored += m_inc_pending.size();
+    // The pairs of L with a vertex re-anchored in this round, each once.
+    if (++m_inc_stamp == 0) {
+      std::fill(m_inc_seen.begin(), m_inc_seen.end(), 0u);
+      m_inc_stamp = 1;
+    }
+    m_inc_work.clear();
+    for (Index v : m_inc_pending)
+      for (Index j = m_ilist_first[v]; j < m_ilist_first[v + 1]; ++j) {
+        const Index id = m_ilist[j];
+        if (m_inc_seen[id] == m_inc_stamp) continue;
+        m_inc_seen[id] = m_inc_stamp;
+        m_inc_work.push_back(id);
+      }
+    // Distances at the anchors (pure functions of the pair, in parallel); a pair whose
+    // boxes are farther than its largest bound / γ (with a relative slack far above
+    // rounding) cannot lower a bound and gets +∞.
+    const std::size_t nw = m_inc_work.size();
+    m_inc_d2.resize(nw);
+    m_probe_count.assign((nw + 511) / 512, 0);
+    const Vec3* a = m_bound_x.data();
+    parallel_for(m_exec, nw, 512, [&](std::size_t b, std::size_t e) {
+      std::size_t computed = 0;
+      for (std::size_t k = b; k < e; ++k) {
+        Index v[4];
+        const Index id = m_inc_work[k];
+        list_verts(id, v);
+        const int na = std::size_t(id) < nvt ? 1 : 2;
+        Real bmax = Real(0);
+        for (Index q : v) bmax = std::max(bmax, m_bound[q]);
+        Real g2 = Real(0);
+        for (int d = 0; d < 3; ++d) {
+          Real alo = a[v[0]][d], ahi = alo, blo = a[v[na]][d], bhi = blo;
+          for (int q = 1; q < na; ++q) {
+            alo = std::min(alo, a[v[q]][d]);
+            ahi = std::max(ahi, a[v[q]][d]);
+          }
+          for (int q = na + 1; q < 4; ++q) {
+            blo = std::min(blo, a[v[q]][d]);
+            bhi = std::max(bhi, a[v[q]][d]);
+          }
+          const Real gap = std::max(blo - ahi, alo - bhi);
+          if (gap > Real(0)) g2 += gap * gap;
+        }
+        if (!(gamma * gamma * g2 < bmax * bmax * Real(1.0 + 1e-6))) {
+          m_inc_d2[k] = std::numeric_limits<Real>::infinity();
+          continue;
+        }
+        ++computed;
+        m_inc_d2[k] = na == 1 ? point_triangle_squared_distance(a[v[0]], a[v[1]], a[v[2]], a[v[3]])
+                              : edge_edge_squared_distance(a[v[0]], a[v[1]], a[v[2]], a[v[3]]);
+      }
+      m_probe_count[b / 512] = computed;
+    });
+    for (std::size_t c : m_probe_count) m_detection_count.bound_distances += c;
+    // Serial min over the pairs (order-independent values). A vertex not re-anchored whose
+    // bound shrank below its distance from its anchor is re-anchored in the next round.
+    m_inc_lowered.clear();
+    for (std::size_t k = 0; k < nw; ++k) {
+      if (!(m_inc_d2[k] < std::numeric_limits<Real>::infinity())) continue;
+      const Real b = gamma * sqrt(m_inc_d2[k]);
+      Index v[4];
+      list_verts(m_inc_work[k], v);
+      for (Index q : v)
+        if (b < m_bound[q]) {
+          m_bound[q] = b;
+          if (!m_inc_in_r[q] && !m_inc_mark[q]) {
+            m_inc_mark[q] = 1;
+            m_inc_lowered.push_back(q);
+          }
+        }
+    }
+    m_inc_pending.clear();
+    for (Index q : m_inc_lowered) {
+      m_inc_mark[q] = 0;
+      if (squared_norm(x[q] - m_bound_x[q]) > m_bound[q] * m_bound[q]) m_inc_pending.push_back(q);
+    }
+  }
+  return 0;
 }
 
 }  // namespace vbd
