@@ -36,6 +36,7 @@ struct DeviceBlock {
   Buffer<Local> local;
   Buffer<IndexRange> local_range;
   Buffer<Real> local_k_d;
+  bool local_k_d_uniform = false;  // ElementBlock::local_k_d_uniform
 
   void upload(const ElementBlock<E>& b) {
     elements.assign(b.elements);
@@ -46,6 +47,7 @@ struct DeviceBlock {
       local.assign(b.local);
       local_range.assign(b.local_range);
       local_k_d.assign(b.local_k_d);
+      local_k_d_uniform = b.local_k_d_uniform;
     }
   }
   kernel::BlockView<E> view() const {
@@ -60,6 +62,7 @@ struct DeviceBlock {
         v.local = local.data();
         v.local_range = local_range.data();
         v.local_k_d = local_k_d.size() > 0 ? local_k_d.data() : nullptr;
+        v.local_k_d_uniform = local_k_d_uniform;
       }
     }
     return v;

@@ -330,12 +330,70 @@ TEST(VertexLocal, ModelStoresOneRecordPerIncidenceInSweepOrder) {
 
   EXPECT_TRUE(b.local_k_d.empty());  // undamped: the undamped record loops
 
-  // Damped elements keep their records; local_k_d holds each record's k_d.
+  // Damped elements keep their records. One material: local_k_d holds its k_d once per record
+  // of the busiest vertex, not once per record.
   const auto damped = clamped_box(1e-3);
   const auto& bd = damped->block<E>();
   ASSERT_EQ(bd.local.size(), bd.entries.size());
-  ASSERT_EQ(bd.local_k_d.size(), bd.local.size());
+  ASSERT_TRUE(bd.local_k_d_uniform);
+  Index most = 0;
+  for (Index v = 0; v < damped->num_vertices(); ++v)
+    most = std::max(most, bd.local_range[v].end - bd.local_range[v].begin);
+  ASSERT_EQ(bd.local_k_d.size(), std::size_t(most));
+  EXPECT_LT(bd.local_k_d.size(), bd.local.size());
   for (double k_d : bd.local_k_d) EXPECT_EQ(k_d, 1e-3);
+  EXPECT_TRUE(bd.view().local_k_d_uniform);
+
+  // Two materials in one block: one k_d per record, each its element's.
+  const TetMesh mesh = make_tet_box(2, 2, 2, {{0.5, 0.5, 0.5}});
+  TetMesh moved = mesh;
+  for (auto& x : moved.X) x[0] += 2.0;
+  Model<double> two;
+  two.add_tet_mesh(mesh, snh(1e-3), "a");
+  two.add_tet_mesh(moved, snh(4e-3), "b");
+  two.finalize();
+  const auto& b2 = two.block<E>();
+  EXPECT_FALSE(b2.local_k_d_uniform);
+  ASSERT_EQ(b2.local_k_d.size(), b2.local.size());
+  for (Index v = 0; v < two.num_vertices(); ++v) {
+    const IndexRange r = b2.local_range[v];
+    const Index inc0 = b2.first[v];
+    for (Index k = r.begin; k < r.end; ++k)
+      EXPECT_EQ(b2.local_k_d[std::size_t(k)],
+                b2.elements[b2.entries[inc0 + (k - r.begin)].element].k_d)
+          << "vertex " << v << " record " << k - r.begin;
+  }
+}
+
+// The uniform k_d array gives every vertex's records the same damping terms as one k_d per
+// record would: the record loops over each vertex of a damped box, both ways, bit for bit.
+TEST(VertexLocal, UniformDampingCoefficientMatchesPerRecord) {
+  using E = StableNeoHookeanTet<double>;
+  const auto damped = clamped_box(2e-3);
+  const auto& b = damped->block<E>();
+  ASSERT_TRUE(b.local_k_d_uniform);
+  const std::vector<double> per_record(b.local.size(), 2e-3);
+  // A deformed, moving configuration: x^t the rest shape, x displaced.
+  const auto& X = damped->rest_positions();
+  std::vector<Vec3d> x(X.begin(), X.end());
+  for (std::size_t i = 0; i < x.size(); ++i)
+    x[i] += Vec3d{{0.01 * std::sin(3.0 * double(i)), -0.02 * X[i][0], 0.005 * std::cos(double(i))}};
+  for (Index v = 0; v < damped->num_vertices(); ++v) {
+    const IndexRange r = b.local_range[v];
+    Vec3d f1 = Vec3d::zero(), f2 = Vec3d::zero();
+    SymMat3T<double> H1 = SymMat3T<double>::zero(), H2 = SymMat3T<double>::zero();
+    const RecordDamping<double> uniform{X.data(), b.local_k_d.data(), x[v] - X[v], 60.0};
+    const RecordDamping<double> each{X.data(), per_record.data() + r.begin, x[v] - X[v], 60.0};
+    accumulate_records<E, false, true>(b.local.data() + r.begin, r.end - r.begin, x[v], x.data(),
+                                       f1, H1, uniform);
+    accumulate_records<E, false, true>(b.local.data() + r.begin, r.end - r.begin, x[v], x.data(),
+                                       f2, H2, each);
+    for (int c = 0; c < 3; ++c) ASSERT_EQ(f1[c], f2[c]) << "vertex " << v;
+    ASSERT_NE(norm(f1), 0.0);
+    const double a[6] = {H1.xx, H1.yy, H1.zz, H1.xy, H1.xz, H1.yz};
+    const double c6[6] = {H2.xx, H2.yy, H2.zz, H2.xy, H2.xz, H2.yz};
+    for (int k = 0; k < 6; ++k) ASSERT_EQ(a[k], c6[k]) << "vertex " << v;
+  }
 }
 
 // A step through the records against the same step through the elements (records removed

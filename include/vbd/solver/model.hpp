@@ -68,8 +68,13 @@ struct ElementBlock {
   /// Per vertex (#vertices): its records' range in `local`.
   std::vector<IndexRange> local_range;
   /// k_d of each record's element, aligned with `local`; empty when no element of the block is
-  /// damped, so that the sweep runs the undamped record loops (records/RecordDamping).
+  /// damped, so that the sweep runs the undamped record loops (records/RecordDamping). When
+  /// every element of the block has the same k_d (one material: the usual case) it holds that
+  /// value once per record of the vertex with the most records instead, and
+  /// `local_k_d_uniform` is set: every vertex reads its k_d from the start of the array.
   std::vector<typename E::Real> local_k_d;
+  /// Whether `local_k_d` holds the block's one k_d (see there) rather than one per record.
+  bool local_k_d_uniform = false;
   /// Whether the block has no element.
   bool empty() const { return elements.empty(); }
   /// Vertex v's incidence entries (after finalize); valid until the block changes.
@@ -89,6 +94,7 @@ struct ElementBlock {
         b.local = local.data();
         b.local_range = local_range.data();
         b.local_k_d = local_k_d.empty() ? nullptr : local_k_d.data();
+        b.local_k_d_uniform = local_k_d_uniform;
       }
     }
     return b;
@@ -803,11 +809,26 @@ void Model<Real, Elements>::build_local(B& b) const {
   b.local.clear();
   b.local_range.clear();
   b.local_k_d.clear();
+  b.local_k_d_uniform = false;
   if constexpr (HasVertexLocal<E>) {
     if (b.elements.empty()) return;
-    bool damped = false;
-    for (const auto& e : b.elements) damped = damped || e.k_d != Real(0);
+    bool damped = false, uniform = true;
+    for (const auto& e : b.elements) {
+      damped = damped || e.k_d != Real(0);
+      uniform = uniform && e.k_d == b.elements.front().k_d;
+    }
     b.local.reserve(b.entries.size());
+    if (damped && uniform) {
+      // One k_d for the block: as many copies as the busiest vertex has records (the record
+      // loops read k_d[k] for their k-th record), not one per record (bench_memory: 75 B per
+      // vertex of a float tet box, 150 in double).
+      Index most = 0;
+      for (Index v = 0; v < num_vertices(); ++v) most = std::max(most, b.last[v] - b.first[v]);
+      b.local_k_d.assign(std::size_t(most), b.elements.front().k_d);
+      b.local_k_d.shrink_to_fit();
+      b.local_k_d_uniform = true;
+      damped = false;  // nothing per record below
+    }
     if (damped) b.local_k_d.reserve(b.entries.size());
     b.local_range.assign(std::size_t(num_vertices()), IndexRange{0, 0});
     for (int c = 0; c < m_coloring.num_colors(); ++c)

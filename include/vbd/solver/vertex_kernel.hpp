@@ -45,6 +45,9 @@ struct BlockView {
   const Local* local = nullptr;        ///< null: no records (the incidence path runs)
   const IndexRange* local_range = nullptr;  ///< one per vertex
   const Real* local_k_d = nullptr;     ///< null: no element of the block is damped
+  /// local_k_d holds the block's one k_d for every record of any vertex (read from its start),
+  /// not one per record (ElementBlock::local_k_d).
+  bool local_k_d_uniform = false;
 };
 
 /// One BlockView per element type, as a recursive list (device code has no std::tuple).
@@ -162,7 +165,8 @@ VBD_HD inline void accumulate_block(const BlockView<E>& b,
       if (!b.local_k_d) {
         accumulate_records<E, PROJECT, false>(b.local + r0, r1 - r0, xi, x, f, Hs, {});
       } else {
-        const RecordDamping<Real> damp{s.x_t, b.local_k_d + r0, xi - s.x_t[i], s.inv_h};
+        const Real* k_d = b.local_k_d_uniform ? b.local_k_d : b.local_k_d + r0;
+        const RecordDamping<Real> damp{s.x_t, k_d, xi - s.x_t[i], s.inv_h};
         accumulate_records<E, PROJECT, true>(b.local + r0, r1 - r0, xi, x, f, Hs, damp);
       }
       add_to(H, Hs);
