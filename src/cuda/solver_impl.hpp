@@ -227,10 +227,13 @@ struct ObjectiveVertexF {
 };
 
 // Solver::residual_norm's terms ‖P_i f_i‖², and measure_initial_residual's force scale terms.
+// The sweep's form of the accumulation (`project`: SolverSettings::psd_projection), as the
+// CPU solver's residual_norm.
 template <typename Real, typename View>
 struct ResidualF {
   View s;
   double* out;
+  bool project;
   VBD_HD void operator()(Index i) const {
     if (s.constraint[i] == VertexConstraint::fixed) {
       out[i] = 0.0;
@@ -238,7 +241,8 @@ struct ResidualF {
     }
     Vec3T<Real> f;
     Mat3T<Real> H;
-    kernel::accumulate_vertex<false>(s, i, f, H);
+    if (project) kernel::accumulate_vertex<true>(s, i, f, H);
+    else kernel::accumulate_vertex<false>(s, i, f, H);
     out[i] = double(squared_norm(kernel::project_to_subspace(s.constraint[i], s.axis[i], f)));
   }
 };
@@ -805,7 +809,7 @@ struct CudaSolver<Real>::Impl {
   }
 
   double residual_norm() {
-    detail::launch(n(), detail::ResidualF<Real, View>{view(), terms.data()});
+    detail::launch(n(), detail::ResidualF<Real, View>{view(), terms.data(), settings.psd_projection});
     return std::sqrt(total(n()));
   }
 

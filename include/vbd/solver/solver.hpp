@@ -1065,12 +1065,18 @@ template <typename Real, typename Elements>
 double Solver<Real, Elements>::residual_norm() const {
   const auto& cons = m_cons;
   const View view = read_view();
+  // The sweep's form of the accumulation (projected or exact): f is the same force either
+  // way, and the projected record loops skip what only the exact 3×3 block needs (a hinge's
+  // full angle Hessian: with the exact form the two residual passes were 23 % of a
+  // cloth_hang step, callgrind).
+  const bool project = m_settings.psd_projection;
   const double s = chunked_sum(m_x.size(), [&](std::size_t i) {
     if (cons[i] == VertexConstraint::fixed) return 0.0;
     Vec3 f;
     Mat3 H;
     bool contact = false;
-    accumulate_vertex<false>(view, Index(i), f, H, contact);
+    if (project) accumulate_vertex<true>(view, Index(i), f, H, contact);
+    else accumulate_vertex<false>(view, Index(i), f, H, contact);
     return double(squared_norm(project_to_subspace(Index(i), f)));
   });
   return std::sqrt(s);
