@@ -84,6 +84,11 @@ endif()
                  "k_d = 0.01 s.*stvk_cloth_bending_pinned,25,"
                  FILE ${out}/vu_damped.csv ARGS --scene cloth --sizes 4 --reals float --reps 1
                  --sweeps 1 --warmup 1 --threads 1 --damping 0.01 --csv ${out}/vu_damped.csv)
+  vbd_bench_test(memory_tiny bench_memory 0 "snh_box_clamped,27,[0-9]+,float,model:records,[0-9]+,.*snh_box_clamped,27,[0-9]+,float,library,[1-9][0-9]*,"
+                 FILE ${out}/memory.csv ARGS --scene box --sizes 3 --reals float --steps 1
+                 --csv ${out}/memory.csv)
+  vbd_bench_test(memory_bad_scene bench_memory 2 "error: --scene: ball not in \\{box,cloth\\}"
+                 ARGS --scene ball)
   vbd_bench_test(vertex_update_help bench_vertex_update 0 "^usage: bench_vertex_update" ARGS --help)
   vbd_bench_test(vertex_update_bad_sizes bench_vertex_update 2
                  "error: --sizes: expected a positive integer, got 'x'\nusage: "
