@@ -12,18 +12,13 @@
 #include <vector>
 
 #include "vbd/mesh/builders.hpp"
+#include "fixtures/scenes.hpp"
 #include "vbd/reference/newton.hpp"
 #include "vbd/reference/newton_pcg.hpp"
 
 using namespace vbd;
 
 namespace {
-
-double distance(std::span<const Vec3d> a, std::span<const Vec3d> b) {
-  double s = 0.0;
-  for (std::size_t i = 0; i < a.size(); ++i) s += squared_norm(a[i] - b[i]);
-  return std::sqrt(s);
-}
 
 // A stiff stable Neo-Hookean beam, 10×2×2 cells, clamped at x = 0, one vertex of its free end
 // on a line and one on a plane.
@@ -81,14 +76,14 @@ std::array<int, 2> check_scene(Model<double> model, const char* name, int steps)
     EXPECT_TRUE(ref.converged) << name << " step " << step;
     NewtonReference<double> nr(s.model(), y, h);
     const double scale = nr.gradient(y).norm();
-    const double moved = distance(ref.x, x0);
+    const double moved = fixtures::distance<double>(ref.x, x0);
     EXPECT_GT(moved, 1e-4) << name << ": the step moves nothing, the test would prove little";
     NewtonPcg<double>* solvers[2] = {&jacobi, &vbdp};
     const char* names[2] = {"block Jacobi", "VBD"};
     for (int v = 0; v < 2; ++v) {
       const auto r = solvers[v]->solve(y, h, x0, ns, scale);
       EXPECT_TRUE(r.converged) << name << " " << names[v] << " step " << step;
-      const double d = distance(r.x, ref.x);
+      const double d = fixtures::distance<double>(r.x, ref.x);
       std::printf("%s step %d, %s: reference %d iterations, Newton-PCG %d (%d CG), "
                   "|x - x_ref| / |x_ref - x0| = %.2e\n",
                   name, step, names[v], ref.iterations, r.iterations, r.cg_iterations, d / moved);

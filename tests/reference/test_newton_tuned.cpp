@@ -8,18 +8,13 @@
 #include <vector>
 
 #include "vbd/mesh/builders.hpp"
+#include "fixtures/scenes.hpp"
 #include "vbd/reference/newton.hpp"
 #include "vbd/reference/newton_tuned.hpp"
 
 using namespace vbd;
 
 namespace {
-
-double distance(std::span<const Vec3d> a, std::span<const Vec3d> b) {
-  double s = 0.0;
-  for (std::size_t i = 0; i < a.size(); ++i) s += squared_norm(a[i] - b[i]);
-  return std::sqrt(s);
-}
 
 // A stiff Neo-Hookean and a StVK box side by side, each held by its first 9 vertices (the
 // first row of its bottom face and two of the next), one vertex on a line and one on a plane, over a ground plane they are pushed into; a cloth with bending
@@ -75,9 +70,9 @@ TEST(TunedNewton, SameMinimizerAsTheReferenceStepAfterStep) {
     const auto fast = tuned.solve(y, h, x0, ns, nr.gradient(y).norm());
     ASSERT_TRUE(ref.converged) << "step " << step;
     ASSERT_TRUE(fast.converged) << "step " << step;
-    const double moved = distance(ref.x, x0);
+    const double moved = fixtures::distance<double>(ref.x, x0);
     ASSERT_GT(moved, 1e-4) << "the step moves nothing: the test would prove little";
-    const double d = distance(fast.x, ref.x);
+    const double d = fixtures::distance<double>(fast.x, ref.x);
     std::printf("step %d: reference %d iterations, tuned %d, |x_tuned - x_ref| / |x_ref - x0| = %.2e\n",
                 step, ref.iterations, fast.iterations, d / moved);
     EXPECT_LT(d, 1e-8 * moved) << "step " << step;
@@ -194,8 +189,8 @@ TEST(TunedNewton, CholmodSupernodalSameMinimizer) {
     const auto fast = chol.solve(y, h, x0, ns, nr.gradient(y).norm());
     ASSERT_TRUE(ref.converged) << "step " << step;
     ASSERT_TRUE(fast.converged) << "step " << step;
-    const double moved = distance(ref.x, x0);
-    const double d = distance(fast.x, ref.x);
+    const double moved = fixtures::distance<double>(ref.x, x0);
+    const double d = fixtures::distance<double>(fast.x, ref.x);
     std::printf("step %d: reference %d iterations, CHOLMOD %d, |x_chol - x_ref| / |x_ref - x0| = %.2e\n",
                 step, ref.iterations, fast.iterations, d / moved);
     EXPECT_LT(d, 1e-8 * moved) << "step " << step;
