@@ -228,6 +228,9 @@ struct ContactParams {
   /// false (the default): every refresh recomputes all bounds (the full refresh). Off by
   /// default because its pair list makes every full refresh dearer, which the scenes
   /// measured so far do not win back (bench/results/bound_refresh_incremental_2026-12-25/).
+  /// With it on, the bounds also depend on the ContactSet's past (its back-off counters and
+  /// each vertex's witness pair carry over between steps), so stepping from a state restored
+  /// with Solver::restore_state is safe but not the same bits as the run it was saved from.
   bool incremental_bound = false;
 };
 
