@@ -451,8 +451,11 @@ TEST(ColliderMotion, DisabledBodyIsIgnored) {
       if (k == disabled_steps) cs->set_body_contacts(1, true);
       ASSERT_TRUE(s.step(kH).ok()) << "step " << k;
       s.contact_list(list);
-      if (k < disabled_steps)
-        for (const auto& c : list) ASSERT_TRUE(c.owners[0] != 1 && c.owners[1] != 1) << "step " << k;
+      if (k < disabled_steps) {
+        for (const auto& c : list) {
+          ASSERT_TRUE(c.owners[0] != 1 && c.owners[1] != 1) << "step " << k;
+        }
+      }
     }
     EXPECT_GT(s.bounds(0).lo[1], -0.01);  // resting on the floor
     if (disabled_steps < 80) {
