@@ -11,6 +11,7 @@
 #include <memory>
 #include <vector>
 
+#include "fixtures/contact_fixtures.hpp"
 #include "fixtures/scenes.hpp"
 
 using namespace vbd;
@@ -43,18 +44,7 @@ Collider icosphere(double r, int levels, const Vec3d& center) {
 std::shared_ptr<ContactSet<double>> attach_contacts(Solver<double>& s, const ContactParams& p,
                                                     const std::vector<Collider>& colliders,
                                                     int ccd_interval = 1) {
-  auto cs = std::make_shared<ContactSet<double>>();
-  std::vector<Tri> tris;
-  std::vector<Index> body;
-  collision_surface(s.model(), tris, body);
-  cs->set_surface(s.model().num_vertices(), tris, body);
-  cs->set_params(p);
-  for (const auto& c : colliders) {
-    const Index id = cs->add_collider(c.X, c.tris);
-    cs->set_collider_pose(id, c.X);
-  }
-  s.set_contacts(cs, ccd_interval);
-  return cs;
+  return fixtures::attach_contact_set(s, p, colliders, ccd_interval);
 }
 
 SolidMaterial solid(double E, double density = 1000.0) {
@@ -623,8 +613,7 @@ TEST(ContactScenes, DisplacementBoundDoesNotSlowFreeMotion) {
   };
   SolverSettings st;
   st.iterations = 10;
-  // The rigid-mode and coarse corrections do not run with a ContactSet: compare the bound
-  // alone.
+  // Compare the bound alone: without the rigid-mode and coarse corrections.
   st.rigid_correction = false;
   st.coarse_correction = false;
   Solver<double> free_fall(make(), st);

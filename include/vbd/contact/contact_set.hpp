@@ -24,8 +24,8 @@
 ///   fixed frame, and PSD: the Gauss–Newton Hessian of the nonlinear contact)
 ///
 /// Friction, IPC-style lagged and smoothed (docs/method.md §5), when μ_c > 0 (at μ_c = 0 nothing of it is
-/// built or evaluated): with the tangent basis T = [t₁ t₂] ⊥ n̂ and λ = k_c min(d, τ) taken at
-/// detection (DCD: at x^t; CCD: at the current iterate x) and held fixed until the next one,
+/// built or evaluated): with the tangent basis T = [t₁ t₂] ⊥ n̂ and λ = k_c min(d, τ), d taken
+/// at x^t in the contact's frame at each detection (DCD and CCD) and held until the next one,
 ///
 ///   δx = Σ_k w_k (x_k − x_k^t),  u = Tᵀ δx,  D = μ_c λ f₀(‖u‖),  f₀' = f₁,
 ///   f₁(s) = 2 s/(ε_v h) − s²/(ε_v h)²  (s < ε_v h),  1 otherwise,
@@ -423,7 +423,7 @@ class ContactSet {
   ///   detect_dcd: pairs closer than τ at x^t (colliders at t); frame and λ at x^t.
   ///   detect_ccd: pairs whose distance may reach τ during x^t → x (colliders t → t + h, the
   ///               additive CCD of vbd/contact/ccd.hpp; already closer at x^t: toi 0); frame at
-  ///               the toi, λ at x.
+  ///               the toi, λ at x^t.
   /// Both end with snapshot() of the positions they were given (x^t for DCD, x for CCD);
   /// detect_dcd then refreshes the displacement bound at x^t (refresh_bounds).
   void detect_dcd(std::span<const Vec3> x_t, Real h);
@@ -528,6 +528,23 @@ class ContactSet {
   /// opposite.
   Vec3 friction_force(const ContactType& c, std::span<const Vec3> x, std::span<const Vec3> x_t) const;
 
+  // ---- one contact as a function of its gap (the rigid-mode correction, docs/method.md §13)
+  // A contact's penalty and friction depend on its vertices only through the gap
+  // s = Σ_q w_q x_q (d = τ − n·s; the friction's motion is s − s^t), so a rigid motion of
+  // some of its vertices changes them through s alone. In double.
+  /// s = Σ_q w_q x_q of contact c, model vertices from x (#num_vertices), colliders at t + h.
+  Vec3d gap(const ContactType& c, std::span<const Vec3> x) const;
+  /// The same at the step's start (model vertices from x_t, colliders at t): s^t.
+  Vec3d start_gap(const ContactType& c, std::span<const Vec3> x_t) const;
+  /// ½ k_c d² (d = τ − n·s > 0) + μ_c λ f₀(‖u‖), u the tangential part of s − s^t: the
+  /// contact's energy at gap s (covered contacts included: the caller skips them).
+  double gap_energy(const ContactType& c, const Vec3d& s, const Vec3d& s_t) const;
+  /// Adds that energy's gradient with respect to s to g and its Hessian to H: the penalty's
+  /// k_c n nᵀ and the friction's exact block (f₁' along the motion, as
+  /// plane_friction_force_exact has it).
+  void gap_derivatives(const ContactType& c, const Vec3d& s, const Vec3d& s_t, Vec3d& g,
+                       Mat3d& H) const;
+
   // ---- reading ------------------------------------------------------------------------
   /// Number of contacts in the list, covered ones included.
   std::size_t size() const { return m_contacts.size(); }
@@ -597,6 +614,8 @@ class ContactSet {
   /// full refresh must follow: the bounds are left partly updated) 1 if more than half the
   /// surface was clamped, 2 if a vertex drifted beyond the list, 3 after the last round.
   int refresh_bounds_incremental(std::span<const Vec3> x);
+  /// The four vertices of pair `id` of the incremental refresh's list (VT pairs, then EE).
+  void incremental_pair_vertices(std::size_t id, Index v[4]) const;
   template <bool CCD>
   void detect(std::span<const Vec3> x_t, std::span<const Vec3> x, Real h);
   template <bool CCD>
@@ -668,7 +687,8 @@ class ContactSet {
   static constexpr IndexPair NO_WITNESS{-1, -1};
   /// The incremental refresh (docs/method.md §14, "Incremental refresh"). Per model vertex,
   /// whether clamp() moved it since the last refresh (written by clamp, distinct vertices from
-  /// distinct threads). From the last full refresh: whether its pair list is usable, its
+  /// distinct threads; empty, and not written, with incremental_bound off). From the last
+  /// full refresh: whether its pair list is usable, its
   /// radius r, the positions X it was made at (shifted with the anchors), and the list L of
   /// the pairs whose boxes at X are closer than max ρ + (ρ_A + ρ_B)/2 (vertex-triangle pairs
   /// as (vertex, triangle), then edge pairs), with the L pairs of each vertex (CSR, ids: VT

@@ -463,11 +463,13 @@ void ContactSet<Real>::detect(std::span<const Vec3> x_t, std::span<const Vec3> x
     c.t1 = Vec3::zero();
     c.t2 = Vec3::zero();
     if (friction) {
-      // λ at the detection's positions: x^t (DCD) or the current iterate x (CCD), with d
-      // clamped to [0, τ] (an iterate that passed through would give an unphysical normal
-      // force; DCD's d never exceeds τ).
+      // λ lagged at the step's start x^t for DCD and CCD alike (the iterate's depth is a
+      // guess's, not a force: an initial guess or a rigid correction that moves into the
+      // contact band before the sweeps push it out would give friction thousands of times
+      // the weight it carries), with d clamped to [0, τ]. A pair that closes during the step
+      // gets its friction from the next step on (docs/method.md §5).
       Vec3 gap = Vec3::zero();
-      for (int q = 0; q < 4; ++q) gap += c.w[q] * b[q];
+      for (int q = 0; q < 4; ++q) gap += c.w[q] * a[q];
       const Real d = std::min(tau, tau - dot(c.n, gap));
       c.lambda = d > Real(0) ? k_c * d : Real(0);
       detail::tangent_basis(c.n, c.t1, c.t2);

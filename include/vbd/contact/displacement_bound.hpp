@@ -124,7 +124,9 @@ void ContactSet<Real>::refresh_bounds_full(std::span<const Vec3> x) {
   const Real gamma = Real(m_params.gamma_p);
   m_bound_x.assign(x.begin(), x.end());
   m_bound.assign(std::size_t(m_nv), std::numeric_limits<Real>::infinity());
-  m_clamped.assign(std::size_t(m_nv), 0);
+  // the clamp flags only where an incremental refresh reads them (clamp() writes none when empty)
+  if (m_params.incremental_bound) m_clamped.assign(std::size_t(m_nv), 0);
+  else m_clamped.clear();
   // With the incremental refresh, this refresh also lists the pairs L it may need (§14,
   // "Incremental refresh"): every box is inflated by a further ρ/2 (its largest vertex
   // radius; a power of two times ρ, exact, see below).
@@ -518,26 +520,10 @@ void ContactSet<Real>::refresh_bounds_full(std::span<const Vec3> x) {
   if (!incremental) return;
   // The list L by vertex (CSR) for the incremental refreshes, and X, the positions it is for.
   const std::size_t nvt = m_inc_vt.size(), nl = nvt + m_inc_ee.size();
-  auto list_verts = [&](std::size_t id, Index* v) {
-    if (id < nvt) {
-      const IndexPair& pr = m_inc_vt[id];
-      const Triangle& t = m_tris[pr[1]];
-      v[0] = pr[0];
-      v[1] = t[0];
-      v[2] = t[1];
-      v[3] = t[2];
-    } else {
-      const IndexPair& pr = m_inc_ee[id - nvt];
-      v[0] = m_edges[pr[0]][0];
-      v[1] = m_edges[pr[0]][1];
-      v[2] = m_edges[pr[1]][0];
-      v[3] = m_edges[pr[1]][1];
-    }
-  };
   m_ilist_first.assign(std::size_t(m_nv) + 1, 0);
   for (std::size_t id = 0; id < nl; ++id) {
     Index v[4];
-    list_verts(id, v);
+    incremental_pair_vertices(std::size_t(id), v);
     for (Index q : v) ++m_ilist_first[std::size_t(q) + 1];
   }
   for (Index u = 0; u < m_nv; ++u) m_ilist_first[u + 1] += m_ilist_first[u];
@@ -545,7 +531,7 @@ void ContactSet<Real>::refresh_bounds_full(std::span<const Vec3> x) {
   m_inc_work.assign(m_ilist_first.begin(), m_ilist_first.end() - 1);  // fill positions
   for (std::size_t id = 0; id < nl; ++id) {
     Index v[4];
-    list_verts(id, v);
+    incremental_pair_vertices(std::size_t(id), v);
     for (Index q : v) m_ilist[std::size_t(m_inc_work[q]++)] = Index(id);
   }
   m_inc_seen.assign(nl, 0);
@@ -556,6 +542,25 @@ void ContactSet<Real>::refresh_bounds_full(std::span<const Vec3> x) {
 }
 
 template <typename Real>
+void ContactSet<Real>::incremental_pair_vertices(std::size_t id, Index v[4]) const {
+  const std::size_t nvt = m_inc_vt.size();
+  if (id < nvt) {
+    const IndexPair& pr = m_inc_vt[id];
+    const Triangle& t = m_tris[pr[1]];
+    v[0] = pr[0];
+    v[1] = t[0];
+    v[2] = t[1];
+    v[3] = t[2];
+  } else {
+    const IndexPair& pr = m_inc_ee[id - nvt];
+    v[0] = m_edges[pr[0]][0];
+    v[1] = m_edges[pr[0]][1];
+    v[2] = m_edges[pr[1]][0];
+    v[3] = m_edges[pr[1]][1];
+  }
+}
+
+template <typename Real>
 int ContactSet<Real>::refresh_bounds_incremental(std::span<const Vec3> x) {
   // docs/method.md §14, "Incremental refresh". Invariant kept for every pair P that can
   // collide: max_{v∈A} b_v + max_{v∈B} b_v ≤ 2 γ d_P(x^det), the distance of P with each
@@ -563,22 +568,6 @@ int ContactSet<Real>::refresh_bounds_incremental(std::span<const Vec3> x) {
   using std::sqrt;
   const Real gamma = Real(m_params.gamma_p);
   const std::size_t nvt = m_inc_vt.size();
-  auto list_verts = [&](Index id, Index* v) {
-    if (std::size_t(id) < nvt) {
-      const IndexPair& pr = m_inc_vt[std::size_t(id)];
-      const Triangle& t = m_tris[pr[1]];
-      v[0] = pr[0];
-      v[1] = t[0];
-      v[2] = t[1];
-      v[3] = t[2];
-    } else {
-      const IndexPair& pr = m_inc_ee[std::size_t(id) - nvt];
-      v[0] = m_edges[pr[0]][0];
-      v[1] = m_edges[pr[0]][1];
-      v[2] = m_edges[pr[1]][0];
-      v[3] = m_edges[pr[1]][1];
-    }
-  };
   // Round 0: the clamped vertices and any vertex outside its ball (moved by the caller
   // without clamp, e.g. a fixed vertex following its target).
   m_inc_pending.clear();
@@ -630,7 +619,7 @@ int ContactSet<Real>::refresh_bounds_incremental(std::span<const Vec3> x) {
       for (std::size_t k = b; k < e; ++k) {
         Index v[4];
         const Index id = m_inc_work[k];
-        list_verts(id, v);
+        incremental_pair_vertices(std::size_t(id), v);
         const int na = std::size_t(id) < nvt ? 1 : 2;
         Real bmax = Real(0);
         for (Index q : v) bmax = std::max(bmax, m_bound[q]);
@@ -666,7 +655,7 @@ int ContactSet<Real>::refresh_bounds_incremental(std::span<const Vec3> x) {
       if (!(m_inc_d2[k] < std::numeric_limits<Real>::infinity())) continue;
       const Real b = gamma * sqrt(m_inc_d2[k]);
       Index v[4];
-      list_verts(m_inc_work[k], v);
+      incremental_pair_vertices(std::size_t(m_inc_work[k]), v);
       for (Index q : v)
         if (b < m_bound[q]) {
           m_bound[q] = b;

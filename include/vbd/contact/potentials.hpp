@@ -129,4 +129,60 @@ auto ContactSet<Real>::friction_force(const ContactType& c, std::span<const Vec3
   return (-g) * (u1 * c.t1 + u2 * c.t2);
 }
 
+template <typename Real>
+Vec3d ContactSet<Real>::gap(const ContactType& c, std::span<const Vec3> x) const {
+  Vec3d s = Vec3d::zero();
+  for (int q = 0; q < 4; ++q) s += double(c.w[q]) * cast<double>(position(c.v[q], x));
+  return s;
+}
+
+template <typename Real>
+Vec3d ContactSet<Real>::start_gap(const ContactType& c, std::span<const Vec3> x_t) const {
+  Vec3d s = Vec3d::zero();
+  for (int q = 0; q < 4; ++q) s += double(c.w[q]) * cast<double>(start_position(c.v[q], x_t));
+  return s;
+}
+
+template <typename Real>
+double ContactSet<Real>::gap_energy(const ContactType& c, const Vec3d& s, const Vec3d& s_t) const {
+  const Vec3d n = cast<double>(c.n);
+  const double d = double(c.thickness) - dot(n, s);
+  double e = d > 0.0 ? 0.5 * double(m_k_c) * d * d : 0.0;
+  if (m_mu_c > Real(0) && c.lambda > Real(0)) {
+    const Vec3d ds = s - s_t;
+    const double u1 = dot(cast<double>(c.t1), ds), u2 = dot(cast<double>(c.t2), ds);
+    e += double(m_mu_c) * double(c.lambda) *
+         friction_f0(std::sqrt(u1 * u1 + u2 * u2), double(m_eps_vh));
+  }
+  return e;
+}
+
+template <typename Real>
+void ContactSet<Real>::gap_derivatives(const ContactType& c, const Vec3d& s, const Vec3d& s_t,
+                                       Vec3d& g, Mat3d& H) const {
+  const Vec3d n = cast<double>(c.n);
+  const double d = double(c.thickness) - dot(n, s);
+  if (d > 0.0) {
+    g -= (double(m_k_c) * d) * n;
+    add_outer(H, double(m_k_c), n, n);
+  }
+  if (!(m_mu_c > Real(0) && c.lambda > Real(0))) return;
+  const Vec3d t1 = cast<double>(c.t1), t2 = cast<double>(c.t2);
+  const Vec3d ds = s - s_t;
+  const double u1 = dot(t1, ds), u2 = dot(t2, ds);
+  const double len = std::sqrt(u1 * u1 + u2 * u2), eh = double(m_eps_vh);
+  const double ml = double(m_mu_c) * double(c.lambda);
+  const double f1s = friction_f1_over_s(len, eh);
+  const Vec3d u = u1 * t1 + u2 * t2;
+  g += (ml * f1s) * u;
+  // the tangent plane's projector t1 t1ᵀ + t2 t2ᵀ, less ûûᵀ, at f₁/s; ûûᵀ at f₁' (isotropic
+  // 2/ε at rest)
+  add_outer(H, ml * f1s, t1, t1);
+  add_outer(H, ml * f1s, t2, t2);
+  if (len > 0.0) {
+    const Vec3d uh = (1.0 / len) * u;
+    add_outer(H, ml * (friction_f1_prime(len, eh) - f1s), uh, uh);
+  }
+}
+
 }  // namespace vbd

@@ -86,9 +86,18 @@ struct SolverSettings {
   /// stiff cube at 20 sweeps falls about 10 % short in a second and slides several times too
   /// slowly. Each correction is a descent step of G (accepted only when G falls), costs a few
   /// passes over the body's vertices and no element work; a converged step is left as it is.
+  /// With mesh contacts it runs only with rigid_correction_contacts (below).
   bool rigid_correction = true;
-  int rigid_correction_interval = 5;    ///< sweeps between corrections (0: only guess and end)
+  int rigid_correction_interval = 5;    ///< sweeps between corrections (0: only guess and end; guess only with mesh contacts)
   int rigid_correction_iterations = 3;  ///< Gauss–Newton steps per correction, at most
+  /// With mesh contacts (a ContactSet): whether the rigid correction runs, with the contacts'
+  /// exact rigid-mode terms and the displacement bound (docs/method.md §13, "With mesh
+  /// contacts"). On, a stiff cube falls and a block slides down a collider incline as exact
+  /// implicit Euler (within 0.5 % of g (sin θ − μ cos θ) at 20 sweeps, against 95–99 % too
+  /// slow without it, and a free fall 26–99.8 % short), but bodies resting on each other or on
+  /// a collider mesh do not settle: a cloth on a collider and a light cube on a heavy one keep
+  /// vertices moving at 0.15–0.18 m/s (0.003–0.006 m/s without it). Off by default for that.
+  bool rigid_correction_contacts = false;
 
   /// Two-level (coarse) correction of the long-wavelength deformation (docs/method.md §16): a
   /// Newton step on G restricted to the trilinear displacement fields of a coarse grid laid

@@ -16,16 +16,19 @@
 ///     begin_coarse_correction  the coarse matrix when due and the guess's correction (§16)
 ///     start_acceleration       Chebyshev history (§7)
 ///   sweep()
-///     update_contacts       CCD / snapshot, bound refresh
+///     update_contacts       CCD / snapshot, bound refresh, and the rigid correction due
+///                           with mesh contacts (before the CCD without a bound)
 ///     sweep_colors          for each color (in sequence), for each of its vertices (in parallel
 ///                           chunks through the executor): kernel::update_vertex
 ///                           (vertex_kernel.hpp: f_i, H_i from inertia, elements, damping,
 ///                           planes and friction, + mesh contacts; Δx_i = H_i⁻¹ f_i,
 ///                           restricted for constrained vertices; optional line search)
 ///     accelerate            Chebyshev extrapolation with its G guard
-///     correct_low_modes     rigid-mode and coarse corrections at their intervals
+///     correct_low_modes     rigid-mode (without mesh contacts) and coarse corrections at their
+///                           intervals
 ///   end_step()
-///     finish_corrections     the rigid-mode and coarse corrections the last sweep did not run
+///     finish_corrections     the rigid-mode (without mesh contacts) and coarse corrections the
+///                            last sweep did not run
 ///     measure_final_residual the final and relative residual (when reported)
 ///     check_progress         the step's figures and status (§15); a failure restores x^t
 ///     update_velocities      v ← (x − x^t)/h, the plane contacts counted
@@ -60,6 +63,7 @@
 #include "vbd/solver/free_groups.hpp"
 #include "vbd/solver/model.hpp"
 #include "vbd/solver/queries.hpp"
+#include "vbd/solver/rigid_contacts.hpp"
 #include "vbd/solver/rigid_correction.hpp"
 #include "vbd/solver/settings.hpp"
 #include "vbd/solver/step_checks.hpp"
@@ -369,6 +373,9 @@ class Solver {
   /// Rigid-mode correction of the free bodies (SolverSettings::rigid_correction); with
   /// `history` the Chebyshev history moves along. Returns the decrease of G.
   double correct_rigid_modes(bool history);
+  /// With mesh contacts: the correction due at the start of a sweep; whether it moved a body.
+  bool correct_rigid_before_sweep();
+  void refresh_clamped_bounds();      ///< the bound around x after a clamp (§14)
   /// Two-level correction (SolverSettings::coarse_correction, docs/method.md §16): whether it
   /// runs this step, the coarse matrix at the current iterate (every
   /// coarse_reassembly_interval steps) and one
@@ -404,6 +411,9 @@ class Solver {
   Index m_num_free = 0;                      ///< free vertices (all colors)
   BodyPartition m_bodies;                    ///< free bodies (rigid correction)
   std::vector<double> m_body_scratch;        ///< per-body decrease of G
+  std::vector<Index> m_body_of;              ///< per vertex: its free body, or −1
+  std::vector<Index> m_body_contact_offsets; ///< per body: its first term (rigid with contacts)
+  std::vector<RigidContactTerm> m_body_contacts;  ///< the bodies' contact terms, body by body
   int m_rigid_at_sweep = -1;                 ///< sweep count of the last correction
   double m_force_scale = 0.0;                ///< max(‖m a_ext‖, ‖M (x_init − y)‖/h²) (stall test)
   double m_max_lame_ratio = 0.0;             ///< largest λ/μ of the tets (max_lame_ratio)
@@ -524,6 +534,9 @@ void Solver<Real, Elements>::build_groups() {
   m_num_free = 0;
   for (const auto& g : m_groups) m_num_free += Index(g.size());
   m_bodies = detail::rigid_free_bodies(*m_model, std::span<const VertexConstraint>(m_cons));
+  m_body_of.assign(std::size_t(m_model->num_vertices()), -1);
+  for (Index b = 0; b < m_bodies.num_bodies(); ++b)
+    for (Index v : m_bodies.body(b)) m_body_of[std::size_t(v)] = b;
 }
 
 template <typename Real, typename Elements>
@@ -557,8 +570,7 @@ void Solver<Real, Elements>::begin_step(double h) {
   guard_initial_guess();
   detect_contacts();
   // ‖∇G(x_init)‖ at the guess itself, with the step's contacts and before the corrections of
-  // the guess (part of the solve). Those are off with mesh contacts (§13, §16), so detection
-  // sees the same guess either way.
+  // the guess (part of the solve). Detection runs on x^t, which the corrections do not move.
   measure_initial_residual();
   correct_rigid_modes(false);
   begin_coarse_correction(h);
@@ -1106,16 +1118,29 @@ bool Solver<Real, Elements>::sweep() {
 }
 
 /// Sweep stage: the contacts of this sweep. CCD on the iterate every ccd_interval sweeps (else
-/// a snapshot of x), and a new displacement bound around x once a vertex was clamped to it.
+/// a snapshot of x), a new displacement bound around x once a vertex was clamped to it, and
+/// the rigid correction due (§13) with mesh contacts: before the detection without a bound,
+/// after the refresh with one.
 template <typename Real, typename Elements>
 void Solver<Real, Elements>::update_contacts() {
   if (!m_contacts) return;
+  // The rigid correction due (§13): without a displacement bound before the detection, so
+  // that CCD sees its motion; with one after the bound's refresh, which keeps it safe (and a
+  // vertex clamped onto its ball does not block it), then a new snapshot.
+  if (!m_bounded) correct_rigid_before_sweep();
   if (m_ccd_interval > 0 && m_sweeps % m_ccd_interval == 0)
     m_contacts->detect_ccd(m_x_prev, m_x, m_h);  // CCD on the iterate (snapshots x)
   else
     m_contacts->snapshot(m_x);
+  refresh_clamped_bounds();
+  if (m_bounded && correct_rigid_before_sweep()) m_contacts->snapshot(m_x);
+}
+
+/// A new displacement bound around x once a vertex was clamped to it (§14).
+template <typename Real, typename Elements>
+void Solver<Real, Elements>::refresh_clamped_bounds() {
   if (m_bounded && m_flags.clamped) {
-    m_contacts->refresh_bounds(m_x);  // a clamped vertex gets a new bound around x
+    m_contacts->refresh_bounds(m_x);
     m_flags.clamped = false;
   }
 }
@@ -1220,7 +1245,7 @@ void Solver<Real, Elements>::accelerate() {
 template <typename Real, typename Elements>
 void Solver<Real, Elements>::correct_low_modes() {
   const int every = m_settings.rigid_correction_interval;
-  if (every > 0 && m_sweeps % every == 0) {
+  if (!m_contacts && every > 0 && m_sweeps % every == 0) {
     const double dec = correct_rigid_modes(m_settings.chebyshev);
     m_rigid_at_sweep = m_sweeps;
     if (m_settings.chebyshev && m_settings.chebyshev_guard) m_prev_objective -= dec;
@@ -1230,6 +1255,18 @@ void Solver<Real, Elements>::correct_low_modes() {
     correct_coarse(m_settings.chebyshev);
     if (m_settings.chebyshev && m_settings.chebyshev_guard) m_prev_objective = double(objective());
   }
+}
+
+/// Sweep stage with mesh contacts: the rigid correction due after the last sweep (§13).
+template <typename Real, typename Elements>
+bool Solver<Real, Elements>::correct_rigid_before_sweep() {
+  const int every = m_settings.rigid_correction_interval;
+  if (every <= 0 || m_sweeps == 0 || m_sweeps % every != 0 || m_rigid_at_sweep == m_sweeps)
+    return false;
+  const double dec = correct_rigid_modes(m_settings.chebyshev);
+  m_rigid_at_sweep = m_sweeps;
+  if (m_settings.chebyshev && m_settings.chebyshev_guard) m_prev_objective -= dec;
+  return dec > 0.0;
 }
 
 template <typename Real, typename Elements>
@@ -1249,12 +1286,34 @@ double Solver<Real, Elements>::correct_rigid_modes(bool history) {
   Vec3* hist[2] = {m_cheb_prev1.data(), m_cheb_prev2.data()};
   const std::span<Vec3* const> extra =
       history ? std::span<Vec3* const>(hist, 2) : std::span<Vec3* const>();
-  // Not with mesh contacts yet: the correction does not see their terms, and even the
-  // initial guess's correction alone (before DCD) left a light cube resting on a heavy one
-  // jittering by ±2 mm instead of settling. Bodies of a ContactSet scene keep the sweeps'
-  // rigid motion (docs/method.md §13).
-  if (m_contacts) return 0.0;
   const int iterations = m_settings.rigid_correction_iterations;
+  if (m_contacts && !m_settings.rigid_correction_contacts) return 0.0;  // §13, "With mesh contacts"
+  if (m_contacts) {
+    // The bodies with their contacts and the displacement bound, one after the other in body
+    // order (a contact may join two bodies), so any thread count gives the same bits.
+    gather_body_contacts(*m_contacts, std::span<const Index>(m_body_of), nb,
+                         m_body_contact_offsets, m_body_contacts);
+    Vec3* const* ex = history ? hist : nullptr;
+    double total = 0.0;
+    for (Index b = 0; b < nb; ++b) {
+      const auto body = m_bodies.body(b);
+      const std::size_t t0 = std::size_t(m_body_contact_offsets[std::size_t(b)]);
+      const std::size_t t1 = std::size_t(m_body_contact_offsets[std::size_t(b) + 1]);
+      ContactRigidBody<Real> cb{view,
+                                body.data(),
+                                Index(body.size()),
+                                b,
+                                m_body_of.data(),
+                                *m_contacts,
+                                std::span<RigidContactTerm>(m_body_contacts.data() + t0, t1 - t0),
+                                std::span<const Vec3>(m_x_prev),
+                                m_bounded,
+                                ex,
+                                history ? 2 : 0};
+      total += rigid_correct(cb, iterations);
+    }
+    return total;
+  }
   m_body_scratch.assign(std::size_t(nb), 0.0);
   double* out = m_body_scratch.data();
   // Bodies are independent: each one's correction is the same whatever the thread count.
@@ -1348,7 +1407,8 @@ StepReport Solver<Real, Elements>::end_step() {
 /// them.
 template <typename Real, typename Elements>
 void Solver<Real, Elements>::finish_corrections() {
-  if (m_rigid_at_sweep != m_sweeps) correct_rigid_modes(false);
+  // with mesh contacts no correction follows the last sweep: no detection would see it (§13)
+  if (!m_contacts && m_rigid_at_sweep != m_sweeps) correct_rigid_modes(false);
   if (m_coarse_ok && m_coarse_at_sweep != m_sweeps) correct_coarse(false);
 }
 
