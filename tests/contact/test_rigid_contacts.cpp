@@ -2,9 +2,10 @@
 // with SolverSettings::rigid_correction_contacts (the rigid correction with the contacts'
 // terms): free fall while a ContactSet is attached, with and without a displacement bound, a
 // spinning and drifting box, sliding down a collider mesh with and without friction against
-// g (sin θ − μ cos θ), sticking above the friction angle, and the same bits with 1 and 2
-// threads; at the default settings (no correction with a ContactSet), a stack that settles.
-// Each prints the figure it asserts.
+// g (sin θ − μ cos θ), sticking above the friction angle, a stack that never interpenetrates,
+// and the same bits with 1 and 2 threads; at the default settings (no correction with a
+// ContactSet: the same bits as rigid_correction = false), a stack that settles. Each prints the
+// figure it asserts.
 // Also the correction's contact terms against finite differences (ContactSet::gap_derivatives,
 // ContactRigidBody::system) and the per-body contact lists.
 #include <gtest/gtest.h>
@@ -298,6 +299,52 @@ TEST(DefaultSettingsContacts, StackOfTwoCubesSettles) {
   EXPECT_LT(std::abs(drift), 1e-3);
 }
 
+// At the default settings a ContactSet turns the rigid correction off: the same bits as with
+// rigid_correction = false, with a displacement bound (the stack) and without (the block).
+TEST(DefaultSettingsContacts, NoRigidCorrectionWithAContactSet) {
+  std::vector<Vec3d> xs[2];
+  for (int off = 0; off < 2; ++off) {
+    Stack st = stack(false);
+    st.solver->settings().rigid_correction = off == 0;
+    for (int k = 0; k < 30; ++k) ASSERT_TRUE(st.solver->step(1.0 / 60.0).ok());
+    xs[off].assign(st.solver->positions().begin(), st.solver->positions().end());
+  }
+  EXPECT_EQ(std::memcmp(xs[0].data(), xs[1].data(), xs[0].size() * sizeof(Vec3d)), 0);
+  for (int off = 0; off < 2; ++off) {
+    Model<double> m;
+    m.add_tet_mesh(make_tet_box(3, 3, 3, {{0.1, 0.1, 0.1}}, {{-0.05, 0.005, -0.05}}), solid(1e6));
+    m.finalize();
+    Solver<double> s(std::move(m));
+    s.settings().rigid_correction = off == 0;
+    s.settings().gravity = {{kG * std::sin(0.3), -kG * std::cos(0.3), 0.0}};
+    attach(s, params(0.25), {make_box_surface({{-4, -0.2, -1}}, {{4, 0, 1}})});
+    for (int k = 0; k < 30; ++k) ASSERT_TRUE(s.step(1.0 / 60.0).ok());
+    xs[off].assign(s.positions().begin(), s.positions().end());
+  }
+  EXPECT_EQ(std::memcmp(xs[0].data(), xs[1].data(), xs[0].size() * sizeof(Vec3d)), 0);
+}
+
+// With the contacts' terms the stack does not settle (docs/method.md §13, "Limits"), but the
+// correction keeps the bound's guarantee: every step is ok and the light cube never sinks
+// into the heavy one (its lowest vertex stays above the other's highest).
+TEST(RigidCorrectionContacts, StackNeverInterpenetrates) {
+  Stack st = stack(true);
+  Solver<double>& s = *st.solver;
+  const Index n0 = st.n0, n = s.model().num_vertices();
+  double closest = 1e300;
+  for (int k = 0; k < 120; ++k) {
+    const auto r = s.step(1.0 / 60.0);
+    ASSERT_TRUE(r.ok()) << r.message;
+    double top = -1e300, bottom = 1e300;
+    for (Index i = 0; i < n0; ++i) top = std::max(top, s.positions()[i][1]);
+    for (Index i = n0; i < n; ++i) bottom = std::min(bottom, s.positions()[i][1]);
+    closest = std::min(closest, bottom - top);
+    ASSERT_GT(bottom - top, 0.0) << "step " << k;
+  }
+  std::printf("stack with the contacts' terms: smallest gap between the cubes %.3g mm\n",
+              1e3 * closest);
+}
+
 // With the contacts' terms, the sliding block and the two-body stack (a contact joins the
 // bodies) give the same bits with 1 and 2 threads.
 TEST(RigidCorrectionContacts, SameBitsWithOneAndTwoThreads) {
@@ -318,6 +365,7 @@ TEST(RigidCorrectionContacts, SameBitsWithOneAndTwoThreads) {
   }
   set_num_threads(saved);
   EXPECT_EQ(std::memcmp(xs[0].data(), xs[1].data(), xs[0].size() * sizeof(Vec3d)), 0);
+  std::printf("1 and 2 threads: %zu + %zu positions compared\n", one.size(), xs[0].size());
 }
 
 namespace {
@@ -347,7 +395,7 @@ Probe probe() {
   std::vector<Index> body;
   collision_surface(p.model, tris, body);
   p.cs->set_surface(n, tris, body);
-  ContactParams cp = params(0.4, 1.0);  // ε_v h = 1/60 m: the probe's motions are in both regimes
+  ContactParams cp = params(0.4, 0.1);  // ε_v h = 1.7 mm: the probe's motions are in both regimes
   cp.d_hat = 0.06;
   p.cs->set_params(cp);
   const TriMesh floor = make_box_surface({{-1, -0.2, -1}}, {{1, 0, 1}});
@@ -374,9 +422,13 @@ TEST(RigidContactTerms, GapDerivativesMatchFiniteDifferences) {
   Probe p = probe();
   const auto list = p.cs->contacts();
   ASSERT_GT(list.size(), 0u);
-  int checked = 0, rubbing = 0;
+  int checked = 0, rubbing = 0, smoothed = 0, sliding = 0;
+  const double eh = 0.1 / 60.0;  // ε_v h of the probe
   for (const auto& c : list) {
     const Vec3d s = p.cs->gap(c, p.x), st = p.cs->start_gap(c, p.x_t);
+    const double u1 = dot(c.t1, s - st), u2 = dot(c.t2, s - st);
+    const double len = std::sqrt(u1 * u1 + u2 * u2);
+    if (c.lambda > 0 && std::abs(len - eh) < 1e-5) continue;  // at the regimes' seam f₁' jumps
     Vec3d g = Vec3d::zero();
     Mat3d H = Mat3d::zero();
     p.cs->gap_derivatives(c, s, st, g, H);
@@ -397,15 +449,19 @@ TEST(RigidContactTerms, GapDerivativesMatchFiniteDifferences) {
     }
     ++checked;
     rubbing += c.lambda > 0 ? 1 : 0;
+    smoothed += c.lambda > 0 && len < eh ? 1 : 0;
+    sliding += c.lambda > 0 && len > eh ? 1 : 0;
   }
-  std::printf("gap derivatives: %d contacts checked, %d with friction\n", checked, rubbing);
-  EXPECT_GT(rubbing, 0);
+  std::printf("gap derivatives: %d contacts checked, %d with friction (%d below eps_v h, %d above)\n",
+              checked, rubbing, smoothed, sliding);
+  EXPECT_GT(smoothed, 0);
+  EXPECT_GT(sliding, 0);
 }
 
 // The per-body lists hold every uncovered contact with a vertex in the body once, and a
 // contact joining the two bodies in both; ContactRigidBody::system's g_q is the derivative of
 // its energy along the rigid motions (central differences in t and θ), and its translation
-// block the exact Hessian, for each body.
+// rows (∂/∂t of g_q: s moves by W t, exactly linear in t) the exact Hessian, for each body.
 TEST(RigidContactTerms, BodySystemMatchesFiniteDifferencesOfItsEnergy) {
   Probe p = probe();
   const Index n = p.model.num_vertices();
@@ -438,6 +494,28 @@ TEST(RigidContactTerms, BodySystemMatchesFiniteDifferencesOfItsEnergy) {
   ASSERT_GT(collider, 0);
   ASSERT_GT(self, 0);
 
+  // Finite differences need a smooth energy: keep, in each body's list, the contacts at least
+  // 0.1 mm from the penalty's kink (d = 0) and from the friction's seam (‖u‖ = ε_v h), far more
+  // than the probes move them (under 1e-6 m).
+  const double eh = 0.1 / 60.0;
+  std::vector<Index> smooth_offsets{0};
+  std::vector<RigidContactTerm> smooth;
+  for (Index b = 0; b < 2; ++b) {
+    for (Index j = offsets[std::size_t(b)]; j < offsets[std::size_t(b) + 1]; ++j) {
+      const auto& c = list[std::size_t(terms[std::size_t(j)].contact)];
+      const Vec3d sg = p.cs->gap(c, p.x), st = p.cs->start_gap(c, p.x_t);
+      const double d = c.thickness - dot(c.n, sg);
+      const double u1 = dot(c.t1, sg - st), u2 = dot(c.t2, sg - st);
+      const double len = std::sqrt(u1 * u1 + u2 * u2);
+      if (std::abs(d) > 1e-4 && (!(c.lambda > 0) || std::abs(len - eh) > 1e-4))
+        smooth.push_back(terms[std::size_t(j)]);
+    }
+    smooth_offsets.push_back(Index(smooth.size()));
+  }
+  std::printf("kept %zu of %zu terms away from the kinks\n", smooth.size(), terms.size());
+  offsets = smooth_offsets;
+  terms = smooth;
+
   std::vector<double> mass(p.model.masses().begin(), p.model.masses().end());
   RigidStepView<double> view;
   view.x = p.x.data();
@@ -463,7 +541,10 @@ TEST(RigidContactTerms, BodySystemMatchesFiniteDifferencesOfItsEnergy) {
       const Mat3d R = detail::rotation_of(Vec3d{{q[3], q[4], q[5]}});
       return body.energy(c, R, Vec3d{{q[0], q[1], q[2]}});
     };
-    const double e = 1e-6;
+    // steps: the friction's f₀ is cubic below ε_v h with a large third derivative, which a
+    // gradient step must keep small; the Hessian's second differences are exact on cubics and
+    // take a larger step against rounding
+    double e = 1e-7;
     for (int a = 0; a < 6; ++a) {
       double qp[6] = {}, qm[6] = {};
       qp[a] = e;
@@ -471,8 +552,9 @@ TEST(RigidContactTerms, BodySystemMatchesFiniteDifferencesOfItsEnergy) {
       const double fd = (energy(qp) - energy(qm)) / (2 * e);
       EXPECT_NEAR(sys.g[a], fd, 1e-5 * (1.0 + std::abs(fd))) << "body " << b << " g[" << a << "]";
     }
-    for (int a = 0; a < 3; ++a)
-      for (int k = 0; k <= a; ++k) {
+    e = 1e-5;
+    for (int a = 0; a < 6; ++a)
+      for (int k = 0; k <= std::min(a, 2); ++k) {
         double qpp[6] = {}, qpm[6] = {}, qmp[6] = {}, qmm[6] = {};
         qpp[a] += e, qpp[k] += e;
         qpm[a] += e, qpm[k] -= e;

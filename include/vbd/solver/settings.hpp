@@ -93,7 +93,7 @@ struct SolverSettings {
   /// With mesh contacts (a ContactSet): whether the rigid correction runs, with the contacts'
   /// exact rigid-mode terms and the displacement bound (docs/method.md §13, "With mesh
   /// contacts"). On, a stiff cube falls and a block slides down a collider incline as exact
-  /// implicit Euler (within 0.5 % of g (sin θ − μ cos θ) at 20 sweeps, against 95–99 % too
+  /// implicit Euler (within 0.5 % of g (sin θ − μ cos θ) at 20 sweeps, against 95–105 % too
   /// slow without it, and a free fall 26–99.8 % short), but bodies resting on each other or on
   /// a collider mesh do not settle: a cloth on a collider and a light cube on a heavy one keep
   /// vertices moving at 0.15–0.18 m/s (0.003–0.006 m/s without it). Off by default for that.

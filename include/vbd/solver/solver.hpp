@@ -16,8 +16,8 @@
 ///     begin_coarse_correction  the coarse matrix when due and the guess's correction (§16)
 ///     start_acceleration       Chebyshev history (§7)
 ///   sweep()
-///     update_contacts       CCD / snapshot, bound refresh, and the rigid correction due
-///                           with mesh contacts (before the CCD without a bound)
+///     update_contacts       CCD / snapshot, bound refresh, and with rigid_correction_contacts
+///                           the rigid correction due (before the CCD without a bound)
 ///     sweep_colors          for each color (in sequence), for each of its vertices (in parallel
 ///                           chunks through the executor): kernel::update_vertex
 ///                           (vertex_kernel.hpp: f_i, H_i from inertia, elements, damping,
@@ -373,7 +373,8 @@ class Solver {
   /// Rigid-mode correction of the free bodies (SolverSettings::rigid_correction); with
   /// `history` the Chebyshev history moves along. Returns the decrease of G.
   double correct_rigid_modes(bool history);
-  /// With mesh contacts: the correction due at the start of a sweep; whether it moved a body.
+  /// With mesh contacts (and rigid_correction_contacts): the correction due at the start of a
+  /// sweep; whether it moved a body.
   bool correct_rigid_before_sweep();
   void refresh_clamped_bounds();      ///< the bound around x after a clamp (§14)
   /// Two-level correction (SolverSettings::coarse_correction, docs/method.md §16): whether it
@@ -572,6 +573,9 @@ void Solver<Real, Elements>::begin_step(double h) {
   // ‖∇G(x_init)‖ at the guess itself, with the step's contacts and before the corrections of
   // the guess (part of the solve). Detection runs on x^t, which the corrections do not move.
   measure_initial_residual();
+  // with mesh contacts, a guess clamped onto its bound gets the new bound first, which sweep 0
+  // would compute anyway: a vertex on its ball would block the correction (§13, §14)
+  if (m_contacts && m_settings.rigid_correction_contacts) refresh_clamped_bounds();
   correct_rigid_modes(false);
   begin_coarse_correction(h);
   start_acceleration();
@@ -685,7 +689,7 @@ void Solver<Real, Elements>::make_initial_guess() {
       case Initialization::adaptive: {
         // Without history (the first step, a state set by the caller) v^t − v^{t−1} = 0 and
         // nothing is extrapolated; a free body's fall then comes from the rigid-mode
-        // correction that follows. (Taking a_ext in full there instead overshoots pinned
+        // correction that follows (with a ContactSet only with rigid_correction_contacts). (Taking a_ext in full there instead overshoots pinned
         // bodies: a one-sweep clamped beam at h = 1/30 gains 10 J in its first step.)
         Real s = Real(0);
         if (g_norm > Real(0)) {
@@ -1119,12 +1123,13 @@ bool Solver<Real, Elements>::sweep() {
 
 /// Sweep stage: the contacts of this sweep. CCD on the iterate every ccd_interval sweeps (else
 /// a snapshot of x), a new displacement bound around x once a vertex was clamped to it, and
-/// the rigid correction due (§13) with mesh contacts: before the detection without a bound,
-/// after the refresh with one.
+/// with rigid_correction_contacts the rigid correction due (§13): before the detection without a
+/// bound, after the refresh with one.
 template <typename Real, typename Elements>
 void Solver<Real, Elements>::update_contacts() {
   if (!m_contacts) return;
-  // The rigid correction due (§13): without a displacement bound before the detection, so
+  // The rigid correction due (§13; nothing unless rigid_correction_contacts): without a
+  // displacement bound before the detection, so
   // that CCD sees its motion; with one after the bound's refresh, which keeps it safe (and a
   // vertex clamped onto its ball does not block it), then a new snapshot.
   if (!m_bounded) correct_rigid_before_sweep();
@@ -1257,7 +1262,8 @@ void Solver<Real, Elements>::correct_low_modes() {
   }
 }
 
-/// Sweep stage with mesh contacts: the rigid correction due after the last sweep (§13).
+/// Sweep stage with mesh contacts and rigid_correction_contacts: the rigid correction due after
+/// the previous sweep (§13).
 template <typename Real, typename Elements>
 bool Solver<Real, Elements>::correct_rigid_before_sweep() {
   const int every = m_settings.rigid_correction_interval;
