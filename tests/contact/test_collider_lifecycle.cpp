@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "fixtures/contact_fixtures.hpp"
 #include "vbd/core/pose.hpp"
 #include "vbd/mesh/builders.hpp"
 #include "vbd/solver/solver.hpp"
@@ -31,19 +32,12 @@ SolidMaterial rubber(double E = 1e5) {
 
 std::shared_ptr<ContactSet<double>> attach(Solver<double>& s, int ccd_interval = 1,
                                            double mu = 0.0) {
-  auto cs = std::make_shared<ContactSet<double>>();
-  std::vector<std::array<Index, 3>> tris;
-  std::vector<Index> body;
-  collision_surface(s.model(), tris, body);
-  cs->set_surface(s.model().num_vertices(), tris, body);
   ContactParams p;
   p.k_c = 1e5;
   p.d_hat = 0.005;
   p.mu_c = mu;
   p.self_contact = false;
-  cs->set_params(p);
-  s.set_contacts(cs, ccd_interval);
-  return cs;
+  return fixtures::attach_contact_set(s, p, {}, ccd_interval);
 }
 
 double lowest(const Solver<double>& s, Index body) { return s.bounds(body).lo[1]; }

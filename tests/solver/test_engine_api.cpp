@@ -6,6 +6,7 @@
 #include <cmath>
 #include <vector>
 
+#include "fixtures/contact_fixtures.hpp"
 #include "fixtures/scenes.hpp"
 #include "vbd/core/pose.hpp"
 #include "vbd/reference/newton.hpp"
@@ -41,13 +42,7 @@ void box_surface(const Vec3d& half, std::vector<Vec3d>& X, std::vector<std::arra
 }
 
 std::shared_ptr<ContactSet<double>> contacts_for(Solver<double>& s, const ContactParams& p) {
-  auto cs = std::make_shared<ContactSet<double>>();
-  std::vector<std::array<Index, 3>> tris;
-  std::vector<Index> body;
-  collision_surface(s.model(), tris, body);
-  cs->set_surface(s.model().num_vertices(), tris, body);
-  cs->set_params(p);
-  return cs;
+  return fixtures::contact_set_for(s, p);
 }
 
 }  // namespace
