@@ -689,8 +689,9 @@ void Solver<Real, Elements>::make_initial_guess() {
       case Initialization::adaptive: {
         // Without history (the first step, a state set by the caller) v^t − v^{t−1} = 0 and
         // nothing is extrapolated; a free body's fall then comes from the rigid-mode
-        // correction that follows (with a ContactSet only with rigid_correction_contacts). (Taking a_ext in full there instead overshoots pinned
-        // bodies: a one-sweep clamped beam at h = 1/30 gains 10 J in its first step.)
+        // correction that follows (with a ContactSet only with rigid_correction_contacts).
+        // (Taking a_ext in full there instead overshoots pinned bodies: a one-sweep clamped
+        // beam at h = 1/30 gains 10 J in its first step.)
         Real s = Real(0);
         if (g_norm > Real(0)) {
           const Real a_t = dot((Real(1) / h_r) * (m_v[i] - m_v_prev[i]), g_dir);
@@ -1129,9 +1130,9 @@ template <typename Real, typename Elements>
 void Solver<Real, Elements>::update_contacts() {
   if (!m_contacts) return;
   // The rigid correction due (§13; nothing unless rigid_correction_contacts): without a
-  // displacement bound before the detection, so
-  // that CCD sees its motion; with one after the bound's refresh, which keeps it safe (and a
-  // vertex clamped onto its ball does not block it), then a new snapshot.
+  // displacement bound before the detection, so that CCD sees its motion; with one after the
+  // bound's refresh, which keeps it safe (and a vertex clamped onto its ball does not block
+  // it), then a new snapshot.
   if (!m_bounded) correct_rigid_before_sweep();
   if (m_ccd_interval > 0 && m_sweeps % m_ccd_interval == 0)
     m_contacts->detect_ccd(m_x_prev, m_x, m_h);  // CCD on the iterate (snapshots x)
@@ -1266,6 +1267,7 @@ void Solver<Real, Elements>::correct_low_modes() {
 /// the previous sweep (§13).
 template <typename Real, typename Elements>
 bool Solver<Real, Elements>::correct_rigid_before_sweep() {
+  if (!m_settings.rigid_correction_contacts) return false;  // off with mesh contacts
   const int every = m_settings.rigid_correction_interval;
   if (every <= 0 || m_sweeps == 0 || m_sweeps % every != 0 || m_rigid_at_sweep == m_sweeps)
     return false;
